@@ -145,16 +145,54 @@ class Discs:
     """Disc thickness along the rod, mm."""
     mass_g: float = 0.3
     """Mass of one disc, g."""
+    rigid: bool = False
+    """Whether each disc holds the rod rigid over its thickness (guide holes at the disc faces);
+    False (the paper's model) treats a disc as having no extent along the rod."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "radius_mm", _positive("discs.radius_mm", self.radius_mm))
         object.__setattr__(self, "thickness_mm", _positive("discs.thickness_mm", self.thickness_mm))
         object.__setattr__(self, "mass_g", _non_negative("discs.mass_g", self.mass_g))
+        if not isinstance(self.rigid, bool):
+            raise InputError(f"discs.rigid: expected true or false, got {self.rigid!r}")
 
     @property
     def weight_N(self) -> float:
         """Weight of one disc, N."""
         return self.mass_g * 1e-3 * GRAVITY_M_S2
+
+
+#: Directions in which the tendon slides through its guides: toward the motor while winding up
+#: (``"wind"``) or toward the tip while releasing (``"release"``). They matter only with friction.
+DIRECTIONS = ("wind", "release")
+
+#: The largest friction coefficient a design may state (tendon on disc / rod, dry).
+MAX_FRICTION_COEFFICIENT = 1.0
+
+
+@dataclass(frozen=True)
+class Tendon:
+    """The tendon (NOTES.md: "Friction and rigid discs"): its capstan friction at the guide points."""
+
+    friction_coefficient: float = 0.0
+    """Coulomb friction coefficient mu between tendon and guides (disc holes, crossing holes);
+    0 is the frictionless model. At a guide point where the tendon turns by phi, the tensions of
+    the pieces before and after differ by the factor exp(mu phi)."""
+
+    def __post_init__(self) -> None:
+        mu = _non_negative("tendon.friction_coefficient", self.friction_coefficient)
+        if mu > MAX_FRICTION_COEFFICIENT:
+            raise InputError(
+                f"tendon.friction_coefficient: must be in 0..{MAX_FRICTION_COEFFICIENT:g}, got {mu:g}"
+            )
+        object.__setattr__(self, "friction_coefficient", mu)
+
+
+def check_direction(direction: object, field_name: str = "direction") -> str:
+    """Return ``direction`` if it is one of :data:`DIRECTIONS`, else raise InputError."""
+    if direction not in DIRECTIONS:
+        raise InputError(f"{field_name}: expected one of {', '.join(DIRECTIONS)}, got {direction!r}")
+    return str(direction)
 
 
 @dataclass(frozen=True)
@@ -208,6 +246,8 @@ class Design:
     """The discs."""
     poses: tuple[Pose, ...] = ()
     """For a multi-shape design: one (target, winding) per pose; empty otherwise."""
+    tendon: Tendon = field(default_factory=Tendon)
+    """The tendon (its friction)."""
 
     def __post_init__(self) -> None:
         segs = self.segments_mm
@@ -235,6 +275,8 @@ class Design:
             raise InputError("rod: expected a Rod")
         if not isinstance(self.discs, Discs):
             raise InputError("discs: expected a Discs")
+        if not isinstance(self.tendon, Tendon):
+            raise InputError("tendon: expected a Tendon")
         if self.discs.radius_mm <= self.rod.diameter_mm / 2:
             raise InputError(
                 f"discs.radius_mm: must be > rod radius {self.rod.diameter_mm / 2:g}, got {self.discs.radius_mm:g}"
@@ -270,6 +312,15 @@ class Design:
         """Arc length of each crossing midpoint (the hole through the rod), shape (len(crossings),)."""
         s = self.disc_positions_mm
         return np.array([0.5 * (s[j - 1] + s[j]) for j in self.crossings], dtype=float)
+
+    @property
+    def n_tendon_pieces(self) -> int:
+        """Number of straight tendon pieces between guide points, base to tip: N + crossings.
+
+        A crossing splits its segment into two pieces (guide hole -> hole through the rod ->
+        guide hole).
+        """
+        return self.n_segments + len(self.crossings)
 
     @property
     def tendon_length_mm(self) -> float:

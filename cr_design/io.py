@@ -17,11 +17,11 @@ from typing import Any
 
 import numpy as np
 
-from cr_design.design import Design, Discs, Groove, Pose, Rod
+from cr_design.design import Design, Discs, Groove, Pose, Rod, Tendon
 from cr_design.errors import InputError
 
 SCHEMA_VERSION = 1
-_DESIGN_KEYS = {"schema_version", "rod", "discs", "segments_mm", "crossings", "winding_mm", "poses", "name", "notes"}
+_DESIGN_KEYS = {"schema_version", "rod", "discs", "segments_mm", "crossings", "winding_mm", "poses", "name", "notes", "tendon"}
 
 
 def _check_keys(obj: dict, allowed: set[str], where: str) -> None:
@@ -76,6 +76,7 @@ def design_from_dict(obj: Any) -> Design:
         rod=_sub(Rod, obj.get("rod"), "rod"),
         discs=_sub(Discs, obj.get("discs"), "discs"),
         poses=tuple(poses),
+        tendon=_sub(Tendon, obj.get("tendon"), "tendon"),
     )
 
 
@@ -98,6 +99,10 @@ def design_to_dict(design: Design) -> dict[str, Any]:
         "crossings": list(design.crossings),
         "winding_mm": _num(design.winding_mm),
     }
+    if design.discs.rigid:
+        out["discs"]["rigid"] = True
+    if design.tendon.friction_coefficient != 0.0:
+        out["tendon"] = {"friction_coefficient": design.tendon.friction_coefficient}
     if rod.groove is not None:
         out["rod"]["groove"] = {"width_mm": rod.groove.width_mm, "depth_mm": rod.groove.depth_mm}
     if design.poses:
@@ -214,6 +219,7 @@ def shape_to_dict(shape: Any) -> dict[str, Any]:
         "winding_mm": float(shape.winding_mm),
         "tension_N": float(shape.tension_N),
         "antagonist_tension_N": float(shape.antagonist_tension_N),
+        "segment_tensions_N": [float(t) for t in shape.piece_tensions_N],
         "length_mm": shape.length_mm,
         "s_mm": shape.s_mm,
         "x_mm": shape.x_mm,

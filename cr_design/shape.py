@@ -54,9 +54,14 @@ class Shape:
     """Wall time of the solve, ms."""
     info: dict = field(default_factory=dict)
     """Model-specific diagnostics (JSON-serializable scalars)."""
+    segment_tensions_N: NDArray[np.float64] | None = None
+    """Tension of each straight piece of the main tendon between guide points, base to tip,
+    shape (design.n_tendon_pieces,), N; ``None`` for a frictionless model (every piece carries
+    ``tension_N``). With friction the first piece (base guide hole to disc 1) carries ``tension_N``."""
 
     def __post_init__(self) -> None:
-        for name in ("s_mm", "x_mm", "y_mm", "disc_xy_mm", "disc_angle_rad", "tendon_xy_mm", "antagonist_xy_mm"):
+        for name in ("s_mm", "x_mm", "y_mm", "disc_xy_mm", "disc_angle_rad", "tendon_xy_mm", "antagonist_xy_mm",
+                     "segment_tensions_N"):
             value = getattr(self, name)
             if value is None:
                 continue
@@ -86,6 +91,13 @@ class Shape:
         """
         s = np.asarray(s_mm, dtype=float)
         return np.stack([np.interp(s, self.s_mm, self.x_mm), np.interp(s, self.s_mm, self.y_mm)], axis=-1)
+
+    @property
+    def piece_tensions_N(self) -> NDArray[np.float64]:
+        """Tension of each straight tendon piece, base to tip, shape (design.n_tendon_pieces,), N."""
+        if self.segment_tensions_N is not None:
+            return self.segment_tensions_N
+        return np.full(self.design.n_tendon_pieces, float(self.tension_N))
 
     @property
     def tip_mm(self) -> NDArray[np.float64]:

@@ -133,3 +133,38 @@ def test_poses_and_mirror():
     assert design_from_dict(obj) == d
     del obj["winding_mm"]
     assert design_from_dict(obj).winding_mm == 10  # defaults to the first pose
+
+
+# -- friction and rigid discs: the design-file interface ------------------------------------
+@pytest.mark.parametrize("mu", [-0.1, 1.5, float("nan"), "0.2", True])
+def test_tendon_friction_rejects_bad_values(mu):
+    from cr_design.design import Tendon
+
+    with pytest.raises(InputError, match="tendon.friction_coefficient"):
+        Tendon(friction_coefficient=mu)
+
+
+def test_friction_and_rigid_round_trip_and_defaults():
+    from cr_design.design import Tendon
+    from cr_design.io import design_from_dict, design_to_dict
+
+    plain = design_from_dict({"segments_mm": [50, 50], "crossings": [2]})
+    assert plain.tendon.friction_coefficient == 0.0 and plain.discs.rigid is False
+    assert "tendon" not in design_to_dict(plain) and "rigid" not in design_to_dict(plain)["discs"]
+    assert plain.n_tendon_pieces == 3
+    obj = {"segments_mm": [50, 50], "tendon": {"friction_coefficient": 0.2}, "discs": {"rigid": True}}
+    d = design_from_dict(obj)
+    assert d.tendon == Tendon(0.2) and d.discs.rigid is True
+    assert design_from_dict(design_to_dict(d)) == d
+    with pytest.raises(InputError, match="tendon.mu"):
+        design_from_dict({"segments_mm": [50], "tendon": {"mu": 0.2}})
+    with pytest.raises(InputError, match="discs.rigid"):
+        design_from_dict({"segments_mm": [50], "discs": {"rigid": "yes"}})
+
+
+def test_direction_check():
+    from cr_design.design import check_direction
+
+    assert check_direction("release") == "release"
+    with pytest.raises(InputError, match="direction: expected one of wind, release"):
+        check_direction("up")

@@ -15,7 +15,7 @@ from cr_design import __version__
 from cr_design.errors import InputError
 
 #: Sub-command modules, in the order ``--help`` lists them.
-COMMANDS = ["targets", "target", "check", "simulate", "verify", "optimize", "build", "hw", "reproduce"]
+COMMANDS = ["targets", "target", "check", "simulate", "verify", "view", "optimize", "build", "hw", "reproduce"]
 
 
 class _Parser(argparse.ArgumentParser):

@@ -12,7 +12,8 @@ from cr_design.cli._common import finite_float, load_run_design, positive_float,
 from cr_design.errors import InputError
 
 
-def _sweep(text: str) -> tuple[float, float, float]:
+def parse_sweep(text: str) -> tuple[float, float, float]:
+    """An argparse type: ``START:STOP:STEP`` in mm (three finite numbers, STEP > 0)."""
     parts = text.split(":")
     if len(parts) != 3:
         raise argparse.ArgumentTypeError(f"--sweep must be START:STOP:STEP in mm, got {text!r}")
@@ -51,7 +52,7 @@ def register(sub) -> None:
     g = p.add_mutually_exclusive_group()
     g.add_argument("--winding", type=finite_float("--winding"), metavar="MM",
                    help="winding w in mm (default: the design's)")
-    g.add_argument("--sweep", type=_sweep, metavar="START:STOP:STEP",
+    g.add_argument("--sweep", type=parse_sweep, metavar="START:STOP:STEP",
                    help="windings from START to STOP (both included) in steps of STEP, mm")
     g.add_argument("--pose", type=positive_int("--pose"), metavar="K", help="use the winding of pose K (1-based)")
     p.add_argument("--resolution", type=positive_float("--resolution"), metavar="MM",

@@ -1,0 +1,19 @@
+"""The interactive design viewer: a winding slider over a precomputed sweep, in one HTML file.
+
+``view_page(design, shapes, target)`` returns the page as a string; ``cr-design view`` solves the
+sweep and writes it. :mod:`~cr_design.viewer.frames` holds the data, :mod:`~cr_design.viewer.page`
+the HTML.
+"""
+
+from __future__ import annotations
+
+from cr_design.viewer.frames import default_windings, view_data
+from cr_design.viewer.page import render_page
+
+
+def view_page(design, shapes, target=None, points: int = 6, title: str = "design") -> str:
+    """The viewer page of a sweep's shapes (see :func:`~cr_design.viewer.frames.view_data`)."""
+    return render_page(view_data(design, shapes, target, points, title))
+
+
+__all__ = ["default_windings", "render_page", "view_data", "view_page"]

@@ -16,6 +16,10 @@ from numpy.typing import NDArray
 
 from cr_design.errors import InputError
 
+#: Most segments of a design (a solve of 50 segments takes a few seconds; the paper uses 5-6).
+MAX_SEGMENTS = 50
+#: Shortest segment, mm (the discs are 3 mm thick; shorter segments are not buildable).
+MIN_SEGMENT_MM = 1.0
 #: Standard gravity in m/s^2 (weights are computed in N from masses in g and densities in g/cm^3).
 GRAVITY_M_S2 = 9.81
 
@@ -253,9 +257,13 @@ class Design:
         segs = self.segments_mm
         if isinstance(segs, (str, bytes)) or not hasattr(segs, "__iter__"):
             raise InputError("segments_mm: expected a list of segment lengths in mm")
+        segs = tuple(segs)
+        if not 1 <= len(segs) <= MAX_SEGMENTS:
+            raise InputError(f"segments_mm: expected 1 to {MAX_SEGMENTS} segments, got {len(segs)}")
         segs = tuple(_positive(f"segments_mm[{i}]", v) for i, v in enumerate(segs))
-        if not segs:
-            raise InputError("segments_mm: expected at least one segment")
+        for i, v in enumerate(segs):
+            if v < MIN_SEGMENT_MM:
+                raise InputError(f"segments_mm[{i}]: must be >= {MIN_SEGMENT_MM:g} mm, got {v:g}")
         object.__setattr__(self, "segments_mm", segs)
         n = len(segs)
         cross = self.crossings

@@ -15,6 +15,10 @@ from typing import Any
 
 from cr_design.errors import InputError
 from cr_design.io import dumps
+from cr_design.reading import MAX_JSON_DEPTH, json_depth, read_text
+
+#: Largest experiment log read, bytes (a motion record is about 300 bytes: some 200,000 records).
+MAX_LOG_BYTES = 64 * 2**20
 
 
 def now_iso() -> str:
@@ -40,18 +44,22 @@ def append_record(path: str | os.PathLike, record: dict[str, Any]) -> dict[str, 
 def read_records(path: str | os.PathLike) -> list[dict[str, Any]]:
     """All records of a log, in order. A torn last line (a crash mid-write) is skipped."""
     p = Path(path)
-    try:
-        lines = p.read_text(encoding="utf-8").splitlines()
-    except FileNotFoundError:
-        raise InputError(f"log: no such file: {str(p)!r}") from None
+    lines = read_text(p, "log", MAX_LOG_BYTES).splitlines()
     out = []
     for i, line in enumerate(lines):
         if not line.strip():
             continue
+        if json_depth(line) > MAX_JSON_DEPTH:
+            raise InputError(f"log: {p}: line {i + 1} is nested deeper than {MAX_JSON_DEPTH} levels")
         try:
-            out.append(json.loads(line))
+            rec = json.loads(line)
         except json.JSONDecodeError:
             if i == len(lines) - 1:
                 continue
             raise InputError(f"log: {p}: line {i + 1} is not valid JSON") from None
+        except (ValueError, RecursionError):
+            raise InputError(f"log: {p}: line {i + 1} is not valid JSON (a number out of range)") from None
+        if not isinstance(rec, dict):
+            raise InputError(f"log: {p}: line {i + 1} is not a JSON object (a record is {{\"type\": ..., ...}})")
+        out.append(rec)
     return out

@@ -115,18 +115,11 @@ def _num(v: float) -> float | int:
 
 
 def read_json(path: str | os.PathLike, what: str = "file") -> Any:
-    """Parse a JSON file; any problem is an InputError that names the file."""
-    p = Path(path)
-    try:
-        text = p.read_text()
-    except FileNotFoundError:
-        raise InputError(f"{what}: no such file: {str(p)!r}") from None
-    except OSError as exc:
-        raise InputError(f"{what}: cannot read {str(p)!r}: {exc.strerror or exc}") from None
-    try:
-        return json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InputError(f"{what}: {p} is not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})") from None
+    """Parse a JSON file; any problem (missing, too large, not UTF-8, binary, too deep, bad JSON)
+    is an InputError that names the file (:func:`cr_design.reading.read_json`)."""
+    from cr_design.reading import read_json as _read
+
+    return _read(path, what)
 
 
 def load_design(path: str | os.PathLike) -> Design:

@@ -47,6 +47,8 @@ class ReproduceResult:
     """Names of the studies that raised."""
     wall_s: float
     """Total wall time, s."""
+    failed_solves: tuple[str, ...] = ()
+    """Solves that results rest on and that failed (``study: design (who, model): reason``)."""
 
 
 def check_out_dir(out_dir: str | Path, force: bool) -> Path:
@@ -132,6 +134,7 @@ def reproduce(out_dir: str | Path, quick: bool = False, workers: int | None = No
                 failed.append(name)
             bar.update(1, f"{name} done in {time.perf_counter() - ts:.0f} s")
     wall = time.perf_counter() - t0
+    failed_solves = [f"{n}: {f}" for n in names for f in outputs[n].failed_solves]
     summary = summary_table(outputs)
     ordered = [outputs[n] for n in names]
     if summary is not None:
@@ -154,9 +157,10 @@ def reproduce(out_dir: str | Path, quick: bool = False, workers: int | None = No
         "schema_version": 1, "version": __version__, "quick": quick, "workers": workers, "wall_s": wall,
         "studies": {o.name: {"wall_s": o.wall_s, "data": o.data} for o in ordered},
         "failed": failed,
+        "failed_solves": failed_solves,
         "summary": summary.to_dict() if summary is not None else None,
     })
-    return ReproduceResult(root, md, page, tuple(ordered), tuple(failed), wall)
+    return ReproduceResult(root, md, page, tuple(ordered), tuple(failed), wall, tuple(failed_solves))
 
 
 def format_summary(result: ReproduceResult) -> str:
@@ -171,4 +175,6 @@ def format_summary(result: ReproduceResult) -> str:
                              f"{t.cell_text(i, 5):>8s}")
     if result.failed:
         lines.append(f"failed studies: {', '.join(result.failed)}")
+    for f in result.failed_solves:
+        lines.append(f"failed solve: {f}")
     return "\n".join(lines)

@@ -243,10 +243,9 @@ def _resample(x: NDArray, y: NDArray, length_mm: float, scale: bool) -> tuple[ND
 
 def _read_columns(path: Path, what: str) -> NDArray[np.float64]:
     """Read the first two numeric columns of a CSV (a header row and # comments are skipped)."""
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise InputError(f"target {what}: cannot read {str(path)!r}: {exc.strerror or exc}") from None
+    from cr_design.reading import read_text
+
+    text = read_text(path, f"target {what}")
     rows = []
     for i, row in enumerate(csv.reader(line for line in text.splitlines() if not line.lstrip().startswith("#"))):
         if not row or all(not c.strip() for c in row):

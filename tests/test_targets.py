@@ -178,7 +178,7 @@ def test_representative_points():
         ("inchworm:b=abc", "b must be a number"),
         ("sine:ratio", "expected key=value"),
         ("", "expected a spec"),
-        ("csv:/nonexistent/file.csv", "cannot read"),
+        ("csv:/nonexistent/file.csv", "no such file"),
         ("csv:", "expected a file path"),
         ("csv:x.csv,colour=red", "unknown option"),
     ],

@@ -9,6 +9,7 @@ overwritten without ``--force``.
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from cr_design.cli._common import positive_float, positive_int
@@ -167,7 +168,17 @@ def run(args) -> int:
     print(f"E = {result.E_percent:.3f} % (z = {result.z_mm2:.4g} mm^2) after {result.generations} generations, "
           f"{result.evaluations} evaluations, {result.failed_solves} failed solves, {result.wall_s:.1f} s "
           f"[{result.stop_reason}]\n{poses}wrote {out}/design.json, report.json, shape.png")
-    return 0
+    return _failed_solves(result)
+
+
+def _failed_solves(result) -> int:
+    """1 (and one line per pose on stderr) when the best design's fresh solve failed, else 0."""
+    for k, pose in result.failed_poses:
+        d = result.design
+        print(f"cr-design: optimize: the best design (d = {', '.join(f'{v:g}' for v in d.segments_mm)} mm, "
+              f"j = {', '.join(map(str, d.crossings)) or 'none'}) does not solve at pose {k} ({pose.target}, "
+              f"w = {pose.winding_mm:.4g} mm): {pose.message}", file=sys.stderr)
+    return 1 if result.failed_poses else 0
 
 
 def _mkdir(out: Path) -> Path:

@@ -34,4 +34,4 @@ def run(args) -> int:
             raise InputError("--only: expected one or more study names separated by commas")
     result = reproduce(args.out, quick=args.quick, workers=args.workers, force=args.force, studies=only)
     print(format_summary(result))
-    return 1 if result.failed else 0
+    return 1 if result.failed or result.failed_solves else 0

@@ -12,6 +12,12 @@ from cr_design.cli._common import finite_float, load_run_design, positive_float,
 from cr_design.errors import InputError
 
 
+#: Most windings of one sweep (the reduced model; the Exudyn model, about 10 times slower a winding,
+#: takes at most MAX_SWEEP_WINDINGS_EXUDYN).
+MAX_SWEEP_WINDINGS = 1000
+MAX_SWEEP_WINDINGS_EXUDYN = 100
+
+
 def parse_sweep(text: str) -> tuple[float, float, float]:
     """An argparse type: ``START:STOP:STEP`` in mm (three finite numbers, STEP > 0)."""
     parts = text.split(":")
@@ -25,8 +31,10 @@ def parse_sweep(text: str) -> tuple[float, float, float]:
         raise argparse.ArgumentTypeError(f"--sweep values must be finite, got {text!r}")
     if step <= 0:
         raise argparse.ArgumentTypeError(f"--sweep STEP must be > 0, got {step:g}")
-    if (stop - start) / step > 100000:
-        raise argparse.ArgumentTypeError(f"--sweep has more than 100000 steps: {text!r}")
+    n = abs(stop - start) / step + 1
+    if n > MAX_SWEEP_WINDINGS:
+        raise argparse.ArgumentTypeError(f"--sweep takes at most {MAX_SWEEP_WINDINGS} windings, got {math.floor(n):d}"
+                                         f" ({text!r}); use a larger STEP")
     return start, stop, step
 
 
@@ -89,6 +97,8 @@ def run(args) -> int:
     model = get_model(args.model, **kwargs)
     if args.sweep is not None:
         ws = sweep_values(*args.sweep)
+        if args.model == "exudyn" and len(ws) > MAX_SWEEP_WINDINGS_EXUDYN:
+            raise InputError(f"--sweep: at most {MAX_SWEEP_WINDINGS_EXUDYN} windings with --model exudyn, got {len(ws)}")
         for w in (ws[0], ws[-1]):
             design.check_winding(float(w), field_name="--sweep")
         if hasattr(model, "sweep"):

@@ -21,6 +21,7 @@ image's metadata (a PNG text field or a JPEG comment ``scale_mm=50``).
 
 from __future__ import annotations
 
+import io
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,6 +32,10 @@ from numpy.typing import NDArray
 from cr_design.errors import InputError
 from cr_design.measure.points import MIN_POINTS, PixelPoints, check_scale_mm
 
+#: Largest photo file read, bytes.
+MAX_PHOTO_BYTES = 64 * 2**20
+#: Largest photo read, pixels (50 megapixels; phone cameras take 12-50).
+MAX_PHOTO_PIXELS = 50_000_000
 ROLES = ("point", "base", "axis", "scale")
 _COUNTS = {"base": 1, "axis": 1, "scale": 2}
 _SCALE_META = re.compile(r"scale_mm\s*[=:]\s*([0-9.eE+-]+)")
@@ -219,15 +224,21 @@ def read_photo(path: str | Path) -> tuple[NDArray[np.uint8], float | None]:
     """
     from PIL import Image, ImageOps, UnidentifiedImageError
 
+    from cr_design.reading import read_bytes
+
     p = Path(path)
+    data = read_bytes(p, "--photo", MAX_PHOTO_BYTES)
     try:
-        with Image.open(p) as img:
+        with Image.open(io.BytesIO(data)) as img:
+            if img.width * img.height > MAX_PHOTO_PIXELS:
+                raise InputError(f"--photo: {str(p)!r} is {img.width} x {img.height} pixels; at most"
+                                 f" {MAX_PHOTO_PIXELS / 1e6:g} megapixels are allowed")
             info = dict(img.info)
             rgb = np.asarray(ImageOps.exif_transpose(img).convert("RGB"))  # as displayed (EXIF orientation)
-    except FileNotFoundError:
-        raise InputError(f"--photo: no such file: {str(p)!r}") from None
-    except (UnidentifiedImageError, OSError) as exc:
-        raise InputError(f"--photo: cannot read {str(p)!r} as an image: {exc}") from None
+    except (UnidentifiedImageError, OSError, ValueError, SyntaxError, Image.DecompressionBombError) as exc:
+        if isinstance(exc, InputError):
+            raise
+        raise InputError(f"--photo: cannot read {str(p)!r} as an image: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}") from None
     scale = None
     for key in ("scale_mm", "comment", "Comment", "Description"):
         value = info.get(key)

@@ -255,13 +255,10 @@ def parse_points_csv(text: str, name: str = "points CSV") -> PixelPoints:
 
 def read_points_csv(path: str | Path) -> PixelPoints:
     """Read a points CSV file (see :func:`parse_points_csv`)."""
+    from cr_design.reading import read_text
+
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise InputError(f"--points: no such file: {str(p)!r}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"--points: cannot read {str(p)!r}: {exc}") from None
+    text = read_text(p, "--points")
     return parse_points_csv(text, f"--points {p.name}")
 
 

@@ -23,6 +23,11 @@ from numpy.typing import NDArray
 from cr_design.design import Design
 from cr_design.errors import InputError
 
+#: Most stations (K + 1) of one design: the time to build and solve grows with K (about 5 s for
+#: K = 160 and 50 segments, 20 s for K = 800, on a loaded 2-core machine); 401 covers a 500 mm rod
+#: at the default 1.25 mm.
+MAX_STATIONS = 401
+
 
 @dataclass(frozen=True, eq=False)
 class StationGrid:
@@ -76,6 +81,12 @@ def intervals_per_segment(segments_mm: tuple[float, ...], crossings: tuple[int, 
 def station_grid(design: Design, resolution_mm: float) -> StationGrid:
     """The stations of ``design`` with a spacing of at most ``resolution_mm``."""
     m = intervals_per_segment(design.segments_mm, design.crossings, resolution_mm)
+    if sum(m) + 1 > MAX_STATIONS:
+        coarser = design.length_mm / (MAX_STATIONS - 1 - design.n_segments - len(design.crossings))
+        raise InputError(
+            f"resolution_mm (--resolution): this design (L = {design.length_mm:g} mm) needs {sum(m) + 1} stations"
+            f" at a spacing of {resolution_mm:g} mm; at most {MAX_STATIONS} are solved in bounded time"
+            f" (a spacing of {max(coarser, resolution_mm):.3g} mm or more would do)")
     pieces = [np.zeros(1)]
     disc_index = [0]
     crossing_index = []

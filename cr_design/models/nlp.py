@@ -262,14 +262,19 @@ class Compiled:
 
                 from cr_design.models.shooting import Buffered
 
-                resid, jac, full = (f.fn for f in self.shooting(False))
+                plain = self.shooting(False)
+                resid, full = plain[0].fn, plain[2].fn
                 fast = cg.compile_function(resid)
-                jac = cg.ForwardDifferenceJacobian(Buffered(fast)) if fast is not resid else Buffered(jac)
+                jac = cg.ForwardDifferenceJacobian(Buffered(fast)) if fast is not resid else plain[1]
                 self._shoot[True] = (Buffered(fast), jac, Buffered(cg.compile_function(full)))
             else:
                 from cr_design.models import shooting
+                from cr_design.models.codegen import ForwardDifferenceJacobian
 
-                self._shoot[False] = tuple(shooting.Buffered(f) for f in shooting.build(self.topology, self.readout))
+                resid, jac, full = shooting.build(self.topology, self.readout)
+                fast = shooting.Buffered(resid)
+                jac = shooting.Buffered(jac) if jac is not None else ForwardDifferenceJacobian(fast)
+                self._shoot[False] = (fast, jac, shooting.Buffered(full))
         return self._shoot[codegen]
 
 

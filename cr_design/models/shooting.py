@@ -29,6 +29,10 @@ from cr_design.models import nlp as _nlp
 
 _FIXED_POINT = 2
 REFRESH = 0.5
+#: Largest (unknowns x residual instructions) for which the Newton Jacobian is built symbolically;
+#: beyond it (about 20 segments at 1.25 mm) building it would take longer than many solves, and it
+#: is taken by forward differences of the residual instead (N + C + 2 residuals per Jacobian).
+SYMBOLIC_JACOBIAN_WORK = 1_500_000
 
 
 def vertex_rows(topology: _nlp.Topology) -> list[int]:
@@ -44,6 +48,9 @@ def vertex_rows(topology: _nlp.Topology) -> list[int]:
 
 def build(topology: _nlp.Topology, readout: Any) -> tuple[Any, Any, Any]:
     """CasADi functions ``residual(z, pd, pw)``, ``jacobian(z, pd, pw)`` and ``full(z, pd, pw)``.
+
+    ``jacobian`` is None for a large topology (see :data:`SYMBOLIC_JACOBIAN_WORK`): the caller
+    then differentiates the residual numerically.
 
     ``pd`` are the design's parameters, ``pw`` the last N_WINDING_PARAMS ones (targets and the
     active tendon; :func:`cr_design.models.nlp.parameter_vector`), so that a sweep converts the
@@ -148,7 +155,8 @@ def build(topology: _nlp.Topology, readout: Any) -> tuple[Any, Any, Any]:
     r = cs.vertcat(*res)
     pd, pw = p[: -_nlp.N_WINDING_PARAMS], p[-_nlp.N_WINDING_PARAMS:]
     resid = cs.Function("shoot_r", [z, pd, pw], [r])
-    jac = cs.Function("shoot_j", [z, pd, pw], [cs.jacobian(r, z)])
+    small = (nv + 2) * resid.n_instructions() <= SYMBOLIC_JACOBIAN_WORK
+    jac = cs.Function("shoot_j", [z, pd, pw], [cs.jacobian(r, z)]) if small else None
     x = core
     if topology.spring:
         delta = tension * q["inv_k"]

@@ -89,17 +89,17 @@ def load_checkpoint(folder: str | Path, option: str = "--resume") -> dict:
     Raises:
         InputError: the folder is not a run (no readable checkpoint of this kind).
     """
-    import json
+    from cr_design.reading import read_json
 
     p = checkpoint_path(folder)
     if not Path(folder).is_dir():
         raise InputError(f"{option}: {str(folder)!r} is not a folder")
+    if not p.exists():
+        raise InputError(f"{option}: {str(folder)!r} is not an optimization run (no {FILENAME})")
     try:
-        obj = json.loads(p.read_text())
-    except FileNotFoundError:
-        raise InputError(f"{option}: {str(folder)!r} is not an optimization run (no {FILENAME})") from None
-    except (OSError, json.JSONDecodeError) as exc:
-        raise InputError(f"{option}: cannot read {str(p)!r}: {exc}") from None
+        obj = read_json(p, option, max_bytes=256 * 2**20)
+    except InputError as exc:
+        raise InputError(f"{exc} (cannot read the checkpoint)") from None
     if not isinstance(obj, dict) or obj.get("kind") != KIND:
         raise InputError(f"{option}: {str(p)!r} is not a cr-design optimize checkpoint")
     if obj.get("schema_version") != SCHEMA_VERSION:

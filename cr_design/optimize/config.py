@@ -9,6 +9,11 @@ from numbers import Integral, Real
 from cr_design.errors import InputError
 
 VARIANTS = ("auto", "w-sweep", "w-gene")
+#: Largest population, generations and population x generations (evaluations) of a run; the
+#: paper's runs take 24 x 100.
+MAX_POPULATION = 10_000
+MAX_GENERATIONS = 100_000
+MAX_EVALUATIONS = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -51,8 +56,10 @@ class OptimizerConfig:
     sweep_stride: int = 8
     """w-sweep: the coarse sweep visits every ``sweep_stride``-th grid value; the best one is then
     refined on the full grid by halving steps of warm-started solves (1 = sweep the full grid)."""
-    penalty_z_mm2: float = 1.0e6
-    """z given to a candidate whose solves all failed, mm^2."""
+    penalty_z_mm2: float | None = None
+    """z given to a pose whose solve failed, mm^2. None (default): 4 M L^2, which no converged
+    shape reaches (every point of the rod and of the target lies within s_m < L of the origin, so
+    z < 4 M L^2); a value below that bound is raised to it (:func:`failed_solve_penalty_z`)."""
 
     def __post_init__(self) -> None:
         for name, low in (("population", 2), ("generations", 1), ("min_generations", 0), ("elite", 0),
@@ -60,6 +67,12 @@ class OptimizerConfig:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, Integral) or v < low:
                 raise InputError(f"{name}: expected an integer >= {low}, got {v!r}")
+        for name, high in (("population", MAX_POPULATION), ("generations", MAX_GENERATIONS)):
+            if getattr(self, name) > high:
+                raise InputError(f"{name}: at most {high}, got {getattr(self, name)}")
+        if self.population * self.generations > MAX_EVALUATIONS:
+            raise InputError(f"population x generations: at most {MAX_EVALUATIONS} evaluations, got"
+                             f" {self.population} x {self.generations} = {self.population * self.generations}")
         if self.elite >= self.population:
             raise InputError(f"elite: must be < population = {self.population}, got {self.elite}")
 
@@ -78,6 +91,8 @@ class OptimizerConfig:
                 raise InputError(f"{name}: expected a number in [0, 1], got {v!r}")
         for name in ("stop_z_mm2", "penalty_z_mm2"):
             v = getattr(self, name)
+            if v is None and name == "penalty_z_mm2":
+                continue
             if isinstance(v, bool) or not isinstance(v, Real) or not math.isfinite(v) or v < 0:
                 raise InputError(f"{name}: expected a finite number >= 0, got {v!r}")
 

@@ -14,7 +14,8 @@ Two variants (``OptimizerConfig.variant``):
   the refinement use Newton only (no IPOPT fallback), so a winding the rod cannot reach costs
   milliseconds; those failures are counted with the others.
 
-A solve that does not converge is counted and given ``penalty_z_mm2``; it never raises.
+A solve that does not converge is counted and given the penalty :func:`failed_solve_penalty_z`
+(4 M L^2, worse than any converged shape); it never raises.
 Evaluators are cached per process (:func:`evaluate_batch`), so each pool or Dask worker builds
 its model (and its CasADi solvers) once.
 """
@@ -47,6 +48,17 @@ class Evaluation:
     """Equilibrium solves done."""
     failed_solves: int
     """Of those, the ones that did not converge."""
+
+
+def failed_solve_penalty_z(length_mm: float, points: int, configured: float | None = None) -> float:
+    """z of a pose whose solve failed, mm^2: at least 4 M L^2.
+
+    Every representative point of a converged shape and of the target lies within s_m < L of the
+    origin (the clamp), so each point's squared distance is below (2 L)^2 and z < 4 M L^2: the
+    penalty is worse than any converged shape for every L and M.
+    """
+    bound = 4.0 * points * length_mm**2
+    return bound if configured is None else max(float(configured), bound)
 
 
 def layout_for(problem: Problem, variant: str) -> GeneLayout:
@@ -136,6 +148,7 @@ class Evaluator:
         L, M = problem.length_mm, problem.points
         self.s_m = make_target(problem.targets[0], L).representative_points(M)[0]
         self.target_xy = np.stack([make_target(t, L).representative_points(M)[1] for t in problem.targets])
+        self.penalty_z_mm2 = failed_solve_penalty_z(L, M, config.penalty_z_mm2)
         self._solves = 0
         self._failed = 0
 
@@ -143,10 +156,10 @@ class Evaluator:
     def _pose_z(self, shape) -> NDArray[np.float64]:
         """z per target for one shape, shape (T,); penalty if it did not converge."""
         if not shape.converged:
-            return np.full(len(self.target_xy), self.config.penalty_z_mm2)
+            return np.full(len(self.target_xy), self.penalty_z_mm2)
         p = np.asarray(shape.point_at(self.s_m), dtype=float)
         z = np.sum((p[None, :, :] - self.target_xy) ** 2, axis=(1, 2))
-        return np.where(np.isfinite(z), z, self.config.penalty_z_mm2)
+        return np.where(np.isfinite(z), z, self.penalty_z_mm2)
 
     def _count(self, shapes) -> None:
         for sh in shapes:

@@ -179,7 +179,8 @@ def _pose_result(problem: Problem, spec: str, design, winding_mm: float, w_value
     from cr_design.models import simulate
     from cr_design.targets import make_target
 
-    err = target_error(simulate(design), make_target(spec, problem.length_mm), problem.points)
+    shape = simulate(design)
+    err = target_error(shape, make_target(spec, problem.length_mm), problem.points)
     if err is None:
-        return PoseResult(spec, winding_mm, w_value, math.inf, math.inf, False)
+        return PoseResult(spec, winding_mm, w_value, math.inf, math.inf, False, shape.message)
     return PoseResult(spec, winding_mm, w_value, err.z_mm2, err.E_percent, True)

@@ -21,8 +21,16 @@ from numbers import Integral, Real
 import numpy as np
 from numpy.typing import NDArray
 
-from cr_design.design import Design, Discs, Pose, Rod
+from cr_design.design import MAX_SEGMENTS, MIN_SEGMENT_MM, Design, Discs, Pose, Rod
 from cr_design.errors import InputError
+from cr_design.models.grid import MAX_STATIONS
+
+#: Most representative points M.
+MAX_POINTS = 1000
+#: Most values of a d or w grid (the paper's largest has 125).
+MAX_GRID_VALUES = 2000
+#: The reduced model's default station spacing, mm (:class:`cr_design.models.ReducedConfig`).
+DEFAULT_RESOLUTION_MM = 1.25
 
 _TOL = 1e-9
 
@@ -144,8 +152,13 @@ class _Problem:
 
     def __post_init__(self) -> None:
         n = _count("n_segments (N)", self.n_segments)
+        if n > MAX_SEGMENTS:
+            raise InputError(f"n_segments (N): at most {MAX_SEGMENTS}, got {n}")
         object.__setattr__(self, "n_segments", n)
-        object.__setattr__(self, "points", _count("points (M)", self.points))
+        m = _count("points (M)", self.points)
+        if m > MAX_POINTS:
+            raise InputError(f"points (M): at most {MAX_POINTS}, got {m}")
+        object.__setattr__(self, "points", m)
         length = _number("length_mm", self.length_mm)
         if length <= 0:
             raise InputError(f"length_mm: must be > 0, got {length:g}")
@@ -154,6 +167,10 @@ class _Problem:
             g = getattr(self, name)
             if not isinstance(g, Grid):
                 raise InputError(f"{name}: expected a Grid(minimum, maximum, step)")
+            if name == "d_grid" and g.minimum < MIN_SEGMENT_MM:
+                raise InputError(f"d_grid: minimum must be >= {MIN_SEGMENT_MM:g} mm (the shortest segment), got {g.minimum:g}")
+            if g.size > MAX_GRID_VALUES:
+                raise InputError(f"{name}: at most {MAX_GRID_VALUES} values, got {g.size} ({g})")
             if g.name != name:
                 object.__setattr__(self, name, Grid(g.minimum, g.maximum, g.step, name=name))
         object.__setattr__(self, "radius_mm", _number("radius_mm", self.radius_mm))
@@ -175,6 +192,10 @@ class _Problem:
                 f"d_grid: {n} segments on the grid {g} cannot sum to L = {length:g} mm "
                 f"(possible L: {n * g.minimum:g}..{n * g.maximum:g} in steps of {g.step:g})"
             )
+        stations = math.ceil(self.length_mm / DEFAULT_RESOLUTION_MM) + 2 * n + 1
+        if stations > MAX_STATIONS:
+            raise InputError(f"length_mm: a rod of {self.length_mm:g} mm with {n} segments needs up to {stations} stations of the"
+                             f" reduced model; at most {MAX_STATIONS} (L <= {(MAX_STATIONS - 1 - 2 * n) * DEFAULT_RESOLUTION_MM:g} mm)")
 
     def _check_crossings(self, n: int) -> None:
         c = self.crossings

@@ -23,6 +23,8 @@ class PoseResult:
     """E of Eq. 6, percent."""
     converged: bool
     """Whether the fresh solve converged."""
+    message: str = "ok"
+    """The fresh solve's message (why it failed, when it did)."""
 
 
 @dataclass(frozen=True)
@@ -67,6 +69,11 @@ class OptimizationResult:
     """The optimizer config (``config.to_dict()``)."""
 
     @property
+    def failed_poses(self) -> list[tuple[int, PoseResult]]:
+        """The poses (1-based index, pose) whose fresh solve failed: the result rests on them."""
+        return [(i, p) for i, p in enumerate(self.poses, start=1) if not p.converged]
+
+    @property
     def pose_E_percent(self) -> list[float]:
         """E per pose, percent."""
         return [p.E_percent for p in self.poses]
@@ -108,7 +115,7 @@ class OptimizationResult:
             out["objective"] = self.problem.get("objective", "sum")
             out["poses"] = [
                 {"target": p.target, "E_percent": p.E_percent, "z_mm2": p.z_mm2, "winding_mm": p.winding_mm,
-                 "w_grid_value": p.w_grid_value, "converged": p.converged}
+                 "w_grid_value": p.w_grid_value, "converged": p.converged, "message": p.message}
                 for p in self.poses
             ]
         return out

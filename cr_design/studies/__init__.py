@@ -77,7 +77,9 @@ def script_main(name: str, argv: list[str] | None = None) -> int:
         print(f"{ap.prog}: error: {exc}", file=sys.stderr)
         return 2
     print(f"{out.name}: {len(out.tables)} tables, {len(out.figures)} figures in {out.wall_s:.1f} s -> {args.out_dir}")
-    return 0
+    for f in out.failed_solves:
+        print(f"{ap.prog}: failed solve: {f}", file=sys.stderr)
+    return 1 if out.failed_solves else 0
 
 
 __all__ = ["STUDY_NAMES", "Figure", "StudyOutput", "Table", "run_study", "script_main", "study_function"]

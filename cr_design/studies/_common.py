@@ -125,6 +125,8 @@ class StudyOutput:
     """Wall time of the study, s."""
     data: dict[str, Any] = field(default_factory=dict)
     """Key numbers for machines (written into ``studies/<name>.json``)."""
+    failed_solves: tuple[str, ...] = ()
+    """Solves that the study's results rest on and that failed: design, model and reason."""
 
 
 def save_figure(fig, out_dir: str | Path, key: str, caption: str, pdf: bool = True) -> Figure:
@@ -157,6 +159,7 @@ def write_output(out: StudyOutput, out_dir: str | Path) -> StudyOutput:
         "tables": [t.key for t in out.tables],
         "figures": [{"key": f.key, "caption": f.caption, "png": f.png, "pdf": f.pdf} for f in out.figures],
         "data": out.data,
+        "failed_solves": list(out.failed_solves),
     }
     io.write_json(root / "studies" / f"{out.name}.json", summary)
     return out

@@ -120,5 +120,5 @@ def run(table: int, out_dir: str | Path, quick: bool = False, workers: int | Non
         "optimizer_wall_s": sum(x.wall_s for x in r.runs), "E_per_seed_percent": [x.E_percent for x in r.runs],
     } for r in results}
     out = StudyOutput(f"table{table}", f"Table {table}: {STUDY_LABEL[study]} study", (tab,), (), notes,
-                      time.perf_counter() - t0, data)
+                      time.perf_counter() - t0, data, tuple(failures))
     return write_output(out, out_dir)

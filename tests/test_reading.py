@@ -91,6 +91,7 @@ def _design_commands(path: str, tmp) -> list[list[str]]:
         ["simulate", path],
         ["verify", path],
         ["build", path, "--out", str(tmp / "build")],
+        ["view", path, "--out", str(tmp / "view.html")],
         ["hw", "wind", path, "--port", str(tmp / "no-port")],
         ["hw", "measure", path, "--points", str(DESIGNS.parent / "measurements" / "table2_circle_points.csv")],
     ]

@@ -60,21 +60,11 @@ def _check_plot_path(path: str | None) -> None:
         raise InputError(f"--plot: expected a .png, .pdf, .svg or .jpg file, got {path!r}")
 
 
-def _simulate(design, model: str):
-    """The simulated shape at the design's winding (a failed solve is a Shape, not an error)."""
-    from cr_design.models import simulate
-
-    return simulate(design, model=model)
-
-
 def measure(args) -> tuple[object, dict]:
     """Everything ``hw measure`` computes, before anything is written: (Measurement, record)."""
-    from pathlib import Path
-
-    from cr_design.errors import InputError
     from cr_design.io import load_design
-    from cr_design.measure.points import read_points_csv, to_clamp_frame
-    from cr_design.measure.score import score, target_spec_for
+    from cr_design.measure.pipeline import measure_pixels, read_source
+    from cr_design.measure.score import target_spec_for
     from cr_design.targets import make_target
 
     design = load_design(args.design)
@@ -86,20 +76,10 @@ def measure(args) -> tuple[object, dict]:
     spec, pose = target_spec_for(design, args.design, args.pose, args.target)
     target = make_target(spec, design.length_mm) if spec else None
     if args.points:
-        if args.expect_points is not None:
-            raise InputError("--expect-points: only with --photo")
-        pix = read_points_csv(args.points)
-        source_file = args.points
+        pix, source_file = read_source(points=args.points, expect_points=args.expect_points)
     else:
-        from cr_design.measure.photo import detect_photo
-
-        pix = detect_photo(args.photo, expected_points=args.expect_points)
-        source_file = args.photo
-    points_mm, frame = to_clamp_frame(pix, design.length_mm, args.scale_mm, args.mirror)
-    shape = _simulate(design, args.model)
-    extra = {"source_file": str(Path(source_file)), "frame": {"origin_px": list(frame.origin_px),
-             "angle_rad": frame.angle_rad, "mm_per_px": frame.mm_per_px, "mirror": frame.mirror}}
-    m = score(design, points_mm, target, shape, source=pix.source, extra=extra)
+        pix, source_file = read_source(photo=args.photo, expect_points=args.expect_points)
+    m = measure_pixels(design, pix, target, args.scale_mm, args.mirror, args.model, source_file)
     return m, m.to_record(str(args.design), pose)
 
 

@@ -4,7 +4,11 @@ from __future__ import annotations
 
 import matplotlib
 
-if matplotlib.get_backend().lower() not in ("agg", "pdf", "svg", "cairo"):
+_BACKEND = matplotlib.get_backend().lower()
+# Files only (no GUI window from a script or a test), but a notebook's backend ("inline",
+# "module://matplotlib_inline...", ipympl's "widget") is kept, so that figures show in Jupyter.
+_KEEP = ("agg", "pdf", "svg", "cairo", "inline", "nbagg", "widget", "ipympl")
+if not _BACKEND.startswith("module://") and _BACKEND not in _KEEP:
     matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt  # noqa: E402

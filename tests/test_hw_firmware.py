@@ -7,6 +7,7 @@ cr_design.hardware.controller.ControllerLogic, with the motor model of the emula
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import subprocess
@@ -188,6 +189,8 @@ def test_logic_limits(logic):
 def test_firmware_builds_for_the_atmega328p(tmp_path, bridge):
     avr_gcc = shutil.which("avr-gcc")
     if avr_gcc is None:
+        if os.environ.get("CI") == "true":  # .ci/run installs it: missing there is a failure
+            pytest.fail("avr-gcc not installed under CI=true (.ci/run installs gcc-avr avr-libc)")
         pytest.skip("avr-gcc not installed (apt-get install gcc-avr avr-libc): AVR build not checked")
     src = FIRMWARE_DIR / "src"
     elf = tmp_path / "cr_controller.elf"

@@ -61,9 +61,14 @@ class ReducedConfig:
     three times faster solves; the first use of a topology on a machine compiles for ~10-30 s,
     later ones (any process) load the cached library."""
 
+    reach_check: bool = True
+    """When a solve fails, follow the branch from the straight rod to w in a few steps
+    (:func:`cr_design.models.outcome.follow_branch`): a winding past the design's reach then says
+    so, and a converged end of the branch is returned instead of the failure."""
+
     def __post_init__(self) -> None:
         object.__setattr__(self, "resolution_mm", _number("resolution_mm", self.resolution_mm, 0.0))
-        for name in ("gravity", "antagonist", "axial", "warm_start", "codegen"):
+        for name in ("gravity", "antagonist", "axial", "warm_start", "codegen", "reach_check"):
             if not isinstance(getattr(self, name), bool):
                 raise InputError(f"{name}: expected true or false, got {getattr(self, name)!r}")
         object.__setattr__(self, "gravity_direction_deg",

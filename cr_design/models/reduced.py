@@ -46,6 +46,7 @@ from cr_design.design import Design
 from cr_design.errors import InputError
 from cr_design.models.config import ReducedConfig
 from cr_design.models import continuation, shooting
+from cr_design.models.outcome import failure_message, solve_explained
 from cr_design.models.reach import past_pinch, reversed_piece
 from cr_design.models.nlp import Topology
 from cr_design.models.problem import _Problem, _State
@@ -88,6 +89,8 @@ class ReducedModel:
         start = self._state_from_shape(prob, initial) if initial is not None else None
         if start is None:
             start = self._warm(prob)
+        if self.config.reach_check and self.config.solver == "auto" and design.winding_mm != 0.0:
+            return solve_explained(self, prob, start)
         return self._solve(prob, start)
 
     def sweep(self, design: Design, windings_mm: NDArray[np.float64] | list[float]) -> list[Shape]:
@@ -372,12 +375,16 @@ class ReducedModel:
         X, Y, TH, EPS, VM, VA, LM, LA = (np.asarray(v) for v in out)
         L = prob.L
         X, Y, TH = X.ravel() * L, Y.ravel() * L, TH.ravel()
+        reach_hint = False
         if explain and not ok and state.winding_mm != 0.0:  # the start (last good or extrapolated state) explains it
             pieces = np.linalg.norm(np.diff((VM if state.active > 0 else VA).T, axis=0), axis=1) * L
             i = int(np.argmin(pieces))
             if pieces[i] < 0.05 * prob.design.discs.radius_mm:
+                reach_hint = True
                 message += (f" (the tendon's piece {i + 1} shrinks to {pieces[i]:.2f} mm: two guide holes meet,"
                             " past the model's reach)")
+        if not ok:
+            message = failure_message(message, reach_hint)
         g = prob.grid
         di = g.disc_index
         info: dict[str, Any] = {

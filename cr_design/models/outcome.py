@@ -1,0 +1,99 @@
+"""Why a solve did not converge: every failed Shape's message begins with its kind.
+
+Kinds (:data:`FAILURE_KINDS`):
+
+* ``"beyond reach"``: the winding asks for a tendon path shorter than the design allows (two
+  guide holes of the taut tendon meet; :mod:`cr_design.models.reach`). Not a solver problem: no
+  equilibrium exists at that winding. Message: ``beyond the reach of this design: ...``.
+* ``"slack"``: the only equilibrium found needs a pushing tendon (negative tension) or a tendon
+  longer than its length: the tendon cannot hold the shape. Message: ``slack tendon: ...``.
+* ``"solver failure"``: everything else (no convergence, a singular system, non-finite values);
+  a valid equilibrium may exist but the solver did not find it. Message: ``solver failure: ...``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+#: Steps of the branch followed from the straight rod after a failed solve.
+BRANCH_STEPS = 24
+FAILURE_KINDS = ("beyond reach", "slack", "solver failure")
+_PREFIX = {"beyond reach": "beyond the reach of this design", "slack": "slack tendon", "solver failure": "solver failure"}
+_SLACK_WORDS = ("negative tension", "longer than l0", "pushing tendon")
+
+
+def classify(message: str, reach_hint: bool = False) -> str:
+    """The kind of a failure from the solver's reason (``reach_hint``: the tendon piece vanished)."""
+    if message.startswith(_PREFIX["beyond reach"]) or reach_hint:
+        return "beyond reach"
+    if any(w in message for w in _SLACK_WORDS):
+        return "slack"
+    return "solver failure"
+
+
+def failure_message(message: str, reach_hint: bool = False) -> str:
+    """``message`` prefixed with its kind (unchanged when it already starts with one)."""
+    kind = classify(message, reach_hint)
+    prefix = _PREFIX[kind]
+    if message.startswith(prefix):
+        return message
+    return f"{prefix}: {message}"
+
+
+def failure_kind(shape) -> str | None:
+    """The kind of a failed Shape (None when it converged); reads the prefix of its message."""
+    if shape.converged:
+        return None
+    for kind, prefix in _PREFIX.items():
+        if shape.message.startswith(prefix):
+            return kind
+    return classify(shape.message)
+
+
+def solve_explained(model, prob, start):
+    """``model``'s solve of ``prob`` that tells a winding past the reach from a lost solver.
+
+    Newton's fast path first (from a given start: the usual Newton, then IPOPT); when it fails, the branch from the straight rod (a warm-started
+    Newton sweep in :data:`BRANCH_STEPS` steps, :func:`follow_branch`) either converges at w, or
+    finds the reach (two guide holes meet: "beyond the reach of this design"); only when it does
+    neither does IPOPT solve the NLP (after a cold start). Every try's time and iterations are summed.
+    """
+    from cr_design.models.reduced import ReducedModel
+
+    first = model._solve(prob, start, fallback=start is not None)  # from a start: as ever, IPOPT included
+    if first.converged:
+        return first
+    cfg = model.config
+    branch = follow_branch(ReducedModel(replace(cfg, solver="newton", warm_start=False)), prob.design, first)
+    if branch.converged or branch.message.startswith(_PREFIX["beyond reach"]):
+        if branch.converged:
+            model._last[prob.topology] = model._state_from_shape(prob, branch) or model._last.get(prob.topology)
+        return branch
+    if start is not None:
+        return replace(first, solve_ms=first.solve_ms + branch.solve_ms, iterations=first.iterations + branch.iterations)
+    full = ReducedModel(replace(cfg, solver="ipopt", warm_start=False))._solve(prob, start)
+    return replace(full, solve_ms=full.solve_ms + branch.solve_ms, iterations=full.iterations + branch.iterations)
+
+
+def follow_branch(model, design, failed):
+    """After a failed solve: the branch from the straight rod to w, in :data:`BRANCH_STEPS` steps.
+
+    A solve can fail because no equilibrium exists at w (past the reach: the sweep's pinch test,
+    :meth:`cr_design.models.ReducedModel.sweep`, finds where two guide holes meet) or because the
+    solver lost its way; following the branch tells the two apart. Returns the branch's
+    converged end (``info["branch_steps"]`` says how it was found), a "beyond the reach" Shape,
+    or ``failed`` unchanged. The time of every step is added to ``solve_ms``.
+    """
+    w = design.winding_mm
+    family = model.sweep(design, np.linspace(0.0, w, BRANCH_STEPS + 1)[1:])
+    end = family[-1]
+    ms = failed.solve_ms + sum(s.solve_ms for s in family)
+    iters = failed.iterations + sum(s.iterations for s in family)
+    if end.converged:
+        return replace(end, solve_ms=ms, iterations=iters,
+                       info={**end.info, "branch_steps": BRANCH_STEPS, "first_try": failed.message})
+    if end.message.startswith(_PREFIX["beyond reach"]):
+        return replace(end, solve_ms=ms, iterations=iters)
+    return replace(failed, solve_ms=ms, iterations=iters)

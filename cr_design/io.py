@@ -27,7 +27,8 @@ _DESIGN_KEYS = {"schema_version", "rod", "discs", "segments_mm", "crossings", "w
 def _check_keys(obj: dict, allowed: set[str], where: str) -> None:
     for key in obj:
         if key not in allowed:
-            raise InputError(f"{where}{key}: unknown field; allowed: {', '.join(sorted(allowed))}")
+            shown = key if isinstance(key, str) and key.isprintable() and key else repr(key)
+            raise InputError(f"{where}{shown}: unknown field; allowed: {', '.join(sorted(allowed))}")
 
 
 def _sub(cls: type, obj: Any, where: str) -> Any:

@@ -45,8 +45,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         code = args.func(args)
-    except InputError as exc:
-        print(f"cr-design: error: {exc}", file=sys.stderr)
+    except InputError as exc:  # one line, whatever the user's input echoed in it
+        print(f"cr-design: error: {' '.join(str(exc).splitlines())}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("cr-design: interrupted", file=sys.stderr)

@@ -47,6 +47,21 @@ def _non_negative(name: str, value: object) -> float:
     return value
 
 
+def tendon_sides(n_segments: int, crossings: tuple[int, ...]) -> NDArray[np.float64]:
+    """Side (+1 = +y, -1 = -y) of the main tendon at discs 0..N, shape (N + 1,): the one rule.
+
+    The tendon starts on +y at the clamp and changes side in each crossing segment j (between
+    discs j - 1 and j), so disc j and the discs after it until the next crossing are on the other side.
+    """
+    sides = np.ones(n_segments + 1)
+    side = 1.0
+    for n in range(1, n_segments + 1):
+        if n in crossings:
+            side = -side
+        sides[n] = side
+    return sides
+
+
 @dataclass(frozen=True)
 class Groove:
     """The rectangular axial groove of the paper's rod (1.3 mm x 0.4 mm).
@@ -340,13 +355,7 @@ class Design:
 
         The antagonistic tendon is the mirror image: its sides are the negatives of these.
         """
-        sides = np.ones(self.n_segments + 1)
-        side = 1.0
-        for n in range(1, self.n_segments + 1):
-            if n in self.crossings:
-                side = -side
-            sides[n] = side
-        return sides
+        return tendon_sides(self.n_segments, self.crossings)
 
     # -- variants --------------------------------------------------------------------------
     def check_winding(self, winding_mm: float, field_name: str = "winding_mm") -> None:

@@ -33,6 +33,7 @@ from cr_design.errors import InputError
 from cr_design.models.exudyn_build import Mesh, RobotSystem, hermite_points, make_mesh, static_settings
 from cr_design.models.exudyn_config import ExudynConfig
 from cr_design.shape import Shape
+from cr_design.shape_measures import centreline_distance, potential_energy_Nmm
 
 __all__ = ["ExudynConfig", "ExudynModel", "warm_coordinates"]
 
@@ -94,17 +95,16 @@ class ExudynModel:
     # -- the reduced shape ---------------------------------------------------------------------
     def reduced_shape(self, design: Design) -> Shape | None:
         """The reduced model's shape with the same physics options (None if it is unavailable)."""
-        try:
-            from cr_design.models import get_model
-        except ImportError:
-            return None
+        from cr_design.models.config import ReducedConfig
+        from cr_design.models.reduced import ReducedModel
+
         c = self.config
         opts: dict[str, object] = dict(gravity=c.gravity, gravity_direction_deg=c.gravity_direction_deg, axial=c.axial,
                                        antagonist=c.antagonist, tendon=c.tendon,
                                        tendon_stiffness_N_mm=c.tendon_stiffness_N_mm)
         if c.reduced_resolution_mm is not None:
             opts["resolution_mm"] = c.reduced_resolution_mm
-        return get_model("reduced", **opts).solve(design)
+        return ReducedModel(ReducedConfig(**opts)).solve(design)
 
     # -- solve ---------------------------------------------------------------------------------
     def solve(self, design: Design, initial: Shape | None = None) -> Shape:
@@ -308,14 +308,10 @@ def _checked(shape: Shape, system: RobotSystem, q: NDArray[np.float64], avail: t
     if reference is None:
         shape.info["reference"] = "none"
         return shape
-    from cr_design.verify import centreline_distance
-
     _, dist = centreline_distance(shape, reference)
     pct = 100.0 * float(dist.max()) / shape.length_mm
     shape.info["distance_to_reference_percent"] = pct
     if pct > c.check_tolerance_percent:
-        from cr_design.verify import potential_energy_Nmm
-
         g = c.gravity_direction_deg if c.gravity else None
         mine, theirs = potential_energy_Nmm(shape, g), potential_energy_Nmm(reference, g)
         lower = "this one" if mine < theirs else f"the {reference.model} one"

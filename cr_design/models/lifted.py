@@ -1,6 +1,6 @@
 """The NLP that IPOPT solves, in a lifted (sparse) form.
 
-The same problem as :mod:`cr_design.models.nlp` (same energy, same constraints, same optimum),
+The same problem as :mod:`cr_design.models.topology` describes (same energy, same constraints, same optimum),
 but with the station positions and the disc poses as extra variables tied by equality
 constraints: the chain recursion ``p_{k+1} = p_k + g_k (1 + alpha u_k) (t_k + t_{k+1}) / 2`` and the
 (linear, parameter-weighted) selection of the disc and crossing stations. The tendon lengths then
@@ -18,7 +18,8 @@ from __future__ import annotations
 from typing import Any
 
 from cr_design.models import kinematics as kin
-from cr_design.models.nlp import Topology, sides
+from cr_design.models.symbols import Symbols
+from cr_design.models.topology import Topology, sides
 
 
 def n_equalities(topology: Topology) -> int:
@@ -26,27 +27,27 @@ def n_equalities(topology: Topology) -> int:
     return 2 * topology.n_intervals + 3 * (topology.n_segments + 1) + 2 * len(topology.crossings)
 
 
-def build(topology: Topology, sym: dict[str, Any]) -> tuple[dict[str, Any], Any]:
+def build(topology: Topology, sym: Symbols) -> tuple[dict[str, Any], Any]:
     """The lifted NLP (``{"x", "p", "f", "g"}``) and ``lift(x_core_and_delta, p) -> x``.
 
     Args:
         topology: the structure.
-        sym: the symbols of :func:`cr_design.models.nlp._symbols` of the same topology (parameters,
+        sym: the symbols (:func:`cr_design.models.symbols.symbols`) of the same topology (parameters,
             core variables, and the reference expressions used to lift a core solution).
     """
     import casadi as cs
 
     k, n, c = topology.n_intervals, topology.n_segments, len(topology.crossings)
-    p = sym["p"]
-    base = sym["x"]  # core + delta
+    p = sym.p
+    base = sym.x  # core + delta
     pos = cs.SX.sym("pos", 2 * k)
     disc = cs.SX.sym("disc", 3 * (n + 1))
     cross = cs.SX.sym("cross", 2 * c)
     x = cs.vertcat(base, pos, disc, cross)
     theta = [cs.SX(0.0)] + [base[i] for i in range(k)]
     u = [base[k + i] for i in range(topology.n_strain)]
-    g_sp = sym["g"]
-    alpha = sym["alpha"]
+    g_sp = sym.params.g
+    alpha = sym.params.alpha
     X = [cs.SX(0.0)] + [pos[i] for i in range(k)]
     Y = [cs.SX(0.0)] + [pos[k + i] for i in range(k)]
     eq_x, eq_y = [], []
@@ -55,7 +56,7 @@ def build(topology: Topology, sym: dict[str, Any]) -> tuple[dict[str, Any], Any]
         eq_x.append(X[i + 1] - X[i] - stretch * (cs.cos(theta[i]) + cs.cos(theta[i + 1])))
         eq_y.append(Y[i + 1] - Y[i] - stretch * (cs.sin(theta[i]) + cs.sin(theta[i + 1])))
     Xv, Yv, THv = cs.vertcat(*X), cs.vertcat(*Y), cs.vertcat(*theta)
-    sel = sym["sel"]  # rows x (K + 1)
+    sel = sym.params.sel  # rows x (K + 1)
     links = []
     for r in range(n + 1):
         w = sel[r, :].T
@@ -66,15 +67,15 @@ def build(topology: Topology, sym: dict[str, Any]) -> tuple[dict[str, Any], Any]
     discs = [(disc[3 * r], disc[3 * r + 1], disc[3 * r + 2]) for r in range(n + 1)]
     points = [(cross[2 * i], cross[2 * i + 1]) for i in range(c)]
     side = sides(topology)
-    radius = sym["radius"]
+    radius = sym.params.radius
     l_main = kin.path_length(kin.tendon_vertices(discs, side, radius, topology.crossings, points, cs), cs)
     l_ant = kin.path_length(kin.tendon_vertices(discs, -side, radius, topology.crossings, points, cs), cs)
-    energy = kin.bending_energy(theta, g_sp, 1.0) - cs.dot(sym["fx"], Xv) - cs.dot(sym["fy"], Yv)
+    energy = kin.bending_energy(theta, g_sp, 1.0) - cs.dot(sym.params.fx, Xv) - cs.dot(sym.params.fy, Yv)
     if topology.axial:
         energy = energy + kin.axial_energy(u, g_sp, 1.0)
-    delta = sym["delta"]
+    delta = sym.delta
     if topology.spring:
-        energy = energy + 0.5 / cs.fmax(sym["inv_k"], 1e-300) * cs.sumsqr(cs.vertcat(*delta))
+        energy = energy + 0.5 / cs.fmax(sym.params.inv_k, 1e-300) * cs.sumsqr(cs.vertcat(*delta))
         l_main = l_main - delta[0]
         if topology.antagonist:
             l_ant = l_ant - delta[1]
@@ -84,11 +85,11 @@ def build(topology: Topology, sym: dict[str, Any]) -> tuple[dict[str, Any], Any]
     ref_disc = []
     for r in range(n + 1):
         w = sel[r, :].T
-        ref_disc += [cs.dot(w, sym["X"]), cs.dot(w, sym["Y"]), cs.dot(w, sym["TH"])]
+        ref_disc += [cs.dot(w, sym.X), cs.dot(w, sym.Y), cs.dot(w, sym.TH)]
     ref_cross = []
     for i in range(c):
         w = sel[n + 1 + i, :].T
-        ref_cross += [cs.dot(w, sym["X"]), cs.dot(w, sym["Y"])]
-    lifted = cs.vertcat(base, sym["X"][1:], sym["Y"][1:], *ref_disc, *ref_cross)
+        ref_cross += [cs.dot(w, sym.X), cs.dot(w, sym.Y)]
+    lifted = cs.vertcat(base, sym.X[1:], sym.Y[1:], *ref_disc, *ref_cross)
     lift = cs.Function("lift", [base, p], [lifted])
     return {"x": x, "p": p, "f": energy, "g": g}, lift

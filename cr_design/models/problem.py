@@ -17,7 +17,8 @@ from numpy.typing import NDArray
 from cr_design.design import Design
 from cr_design.models.config import ReducedConfig
 from cr_design.models.grid import StationGrid, station_grid, station_loads_N
-from cr_design.models.nlp import N_WINDING_PARAMS, Compiled, Topology, compiled, parameter_vector, scale_alpha
+from cr_design.models.compiled import Compiled, compiled
+from cr_design.models.topology import N_WINDING_PARAMS, Topology, parameter_vector, scale_alpha
 
 
 class _Problem:
@@ -77,8 +78,7 @@ class _Problem:
     def loads_scaled(self, factor: float) -> NDArray[np.float64]:
         """The design's parameters ``pd`` with the station loads (gravity) multiplied by ``factor``."""
         k = self.grid.n_intervals
-        topo = self.topology
-        at = k + (topo.n_segments + 1 + len(topo.crossings)) * (k + 1) + 2  # fx, fy follow g, sel, R, alpha
+        at = self.topology.loads_at
         pd = self.pd.copy()
         pd[at:at + 2 * (k + 1)] *= factor
         return pd

@@ -29,7 +29,8 @@ from numpy.typing import NDArray
 from cr_design.design import Design
 from cr_design.errors import InputError
 from cr_design.models.config import ReducedConfig
-from cr_design.models.nlp import Topology, _symbols
+from cr_design.models.symbols import symbols
+from cr_design.models.topology import Topology
 
 _SOLVERS: dict[Topology, Any] = {}
 
@@ -69,9 +70,9 @@ def _solver(topology: Topology) -> Any:
         return _SOLVERS[topology]
     import casadi as cs
 
-    sym = _symbols(topology, cs)
+    sym = symbols(topology, cs)
     n = topology.n_segments
-    verts = sym["v_main"]
+    verts = sym.v_main
     seg_len = []
     at = 0
     for seg in range(1, n + 1):
@@ -85,16 +86,16 @@ def _solver(topology: Topology) -> Any:
     delta = cs.SX.sym("delta", n)
     natural = cs.SX.sym("natural", n)
     kscaled = cs.SX.sym("k")
-    x = cs.vertcat(sym["x"], delta)
-    p = cs.vertcat(sym["p"], natural, kscaled)
-    nlp = {"x": x, "p": p, "f": sym["energy"] + 0.5 * kscaled * cs.sumsqr(delta),
+    x = cs.vertcat(sym.x, delta)
+    p = cs.vertcat(sym.p, natural, kscaled)
+    nlp = {"x": x, "p": p, "f": sym.energy + 0.5 * kscaled * cs.sumsqr(delta),
            "g": cs.vertcat(*seg_len) - delta - natural}
     opts = {"print_time": False, "error_on_fail": False,
             "ipopt": {"print_level": 0, "sb": "yes", "tol": 1e-12, "constr_viol_tol": 1e-12,
                       "bound_relax_factor": 0.0, "warm_start_init_point": "yes", "mu_init": 1e-4,
                       "max_iter": 200}}
     solver = cs.nlpsol("redistribution", "ipopt", nlp, opts)
-    seg_fn = cs.Function("segments", [sym["x"], sym["p"]], [cs.vertcat(*seg_len), sym["X"], sym["Y"]])
+    seg_fn = cs.Function("segments", [sym.x, sym.p], [cs.vertcat(*seg_len), sym.X, sym.Y])
     _SOLVERS[topology] = (solver, seg_fn)
     return _SOLVERS[topology]
 

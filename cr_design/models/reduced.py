@@ -48,7 +48,7 @@ from cr_design.models.config import ReducedConfig
 from cr_design.models import continuation, shooting
 from cr_design.models.outcome import failure_message, solve_explained
 from cr_design.models.reach import past_pinch, reversed_piece
-from cr_design.models.nlp import Topology
+from cr_design.models.topology import Topology
 from cr_design.models.problem import _Problem, _State
 from cr_design.shape import Shape
 
@@ -226,21 +226,21 @@ class ReducedModel:
         else:
             state, iters, why, method = None, 0, "", ""
             if cfg.solver in ("auto", "newton"):
-                if cfg.codegen not in prob.comp._shoot:
+                if not prob.comp.has_shooting(cfg.codegen):
                     tb = time.perf_counter()
                     prob.comp.shooting(cfg.codegen)
                     build_ms += (time.perf_counter() - tb) * 1e3
                 state, iters, why = self._shoot(prob, start, cold=fallback or start is None)
                 method = "newton"
             if state is None and (cfg.solver == "ipopt" or (cfg.solver == "auto" and fallback)):
-                if not prob.comp._ipopt.get(start is not None):
+                if not prob.comp.has_ipopt(start is not None):
                     tb = time.perf_counter()
                     prob.comp.ipopt(start is not None)
                     build_ms += (time.perf_counter() - tb) * 1e3
                 state, it2, why2 = self._ipopt(prob, start)
                 iters += it2
                 if state is None and start is not None and retry_cold:  # the warm start misled IPOPT
-                    if not prob.comp._ipopt.get(False):
+                    if not prob.comp.has_ipopt(False):
                         tb = time.perf_counter()
                         prob.comp.ipopt(False)
                         build_ms += (time.perf_counter() - tb) * 1e3

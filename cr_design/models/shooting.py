@@ -1,7 +1,7 @@
 """The fast path: Newton's method on the NLP's optimality conditions, condensed by shooting.
 
 With one taut tendon of tension T, the stationarity conditions of the Hencky chain
-(:mod:`cr_design.models.nlp`) can be marched from the clamp to the tip once the loads are known:
+(:mod:`cr_design.models.topology`) can be marched from the clamp to the tip once the loads are known:
 
     M_{j+1/2} = M_{j-1/2} - t'_j . (a_j Q_j + b_j Q_{j-1}) - m_j,     theta_{j+1} = theta_j + g_j M_{j+1/2} / EI
     eps_j = (t_j + t_{j+1}) / 2 . Q_j / EA
@@ -25,7 +25,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from cr_design.models import nlp as _nlp
+from cr_design.models import kinematics as kin
+from cr_design.models import topology as _topo
 
 _FIXED_POINT = 2
 REFRESH = 0.5
@@ -35,7 +36,7 @@ REFRESH = 0.5
 SYMBOLIC_JACOBIAN_WORK = 1_500_000
 
 
-def vertex_rows(topology: _nlp.Topology) -> list[int]:
+def vertex_rows(topology: _topo.Topology) -> list[int]:
     """Row of the selection matrix (discs 0..N, then crossings) of each tendon vertex, in path order."""
     rows = []
     cross = {j: i for i, j in enumerate(topology.crossings)}
@@ -46,14 +47,14 @@ def vertex_rows(topology: _nlp.Topology) -> list[int]:
     return rows
 
 
-def build(topology: _nlp.Topology, readout: Any) -> tuple[Any, Any, Any]:
+def build(topology: _topo.Topology, readout: Any) -> tuple[Any, Any, Any]:
     """CasADi functions ``residual(z, pd, pw)``, ``jacobian(z, pd, pw)`` and ``full(z, pd, pw)``.
 
     ``jacobian`` is None for a large topology (see :data:`SYMBOLIC_JACOBIAN_WORK`): the caller
     then differentiates the residual numerically.
 
     ``pd`` are the design's parameters, ``pw`` the last N_WINDING_PARAMS ones (targets and the
-    active tendon; :func:`cr_design.models.nlp.parameter_vector`), so that a sweep converts the
+    active tendon; :func:`cr_design.models.topology.parameter_vector`), so that a sweep converts the
     design's parameters once. ``full`` returns the NLP's core variables (theta_1..theta_K, u_0..u_{K-1}) of the
     marched chain followed by the outputs of the NLP's ``readout(x, p)``, so that the same
     read-out and checks apply to both solvers.
@@ -65,9 +66,9 @@ def build(topology: _nlp.Topology, readout: Any) -> tuple[Any, Any, Any]:
     nv = len(rows) - 1
     z = cs.SX.sym("z", nv + 2)
     p = cs.SX.sym("p", topology.n_params)
-    q = _nlp.unpack(topology, p, cs)
-    theta1, tension, phi = z[0], z[1] / q["radius"], [z[2 + i] for i in range(nv)]
-    side = _nlp.sides(topology) * 1.0
+    q = _topo.unpack(topology, p, cs)
+    theta1, tension, phi = z[0], z[1] / q.radius, [z[2 + i] for i in range(nv)]
+    side = _topo.sides(topology) * 1.0
     ux = [cs.cos(a) for a in phi]
     uy = [cs.sin(a) for a in phi]
     # Tendon forces at the vertices (vertex 0 is the base hole on the clamp: no effect).
@@ -80,7 +81,7 @@ def build(topology: _nlp.Topology, readout: Any) -> tuple[Any, Any, Any]:
     # Station forces: the inner discs and the crossings through the one-hot selection (disc N is
     # the tip station K, disc 0 the clamp); the disc moments from the main tendon's side there.
     inner = [r for r in range(1, len(rows)) if rows[r] != n]
-    sel_t = q["sel"].T  # (K + 1) x rows
+    sel_t = q.sel.T  # (K + 1) x rows
     cols = [rows[r] for r in inner]
     sub = cs.horzcat(*[sel_t[:, c] for c in cols]) if cols else cs.SX.zeros(k + 1, 0)
     tx = cs.mtimes(sub, cs.vertcat(*[fvx[r] for r in inner])) if cols else cs.SX.zeros(k + 1)
@@ -88,16 +89,16 @@ def build(topology: _nlp.Topology, readout: Any) -> tuple[Any, Any, Any]:
     tip = rows.index(n)
     tx[k] = tx[k] + fvx[tip]
     ty[k] = ty[k] + fvy[tip]
-    Fx, Fy = q["fx"] + tx, q["fy"] + ty
-    moment_arm = q["active"] * q["radius"] * q["station_side"]
+    Fx, Fy = q.fx + tx, q.fy + ty
+    moment_arm = q.active * q.radius * q.station_side
     Gx, Gy = moment_arm * tx, moment_arm * ty
     # Q_i: the force beyond interval i (i = -1..K-1 -> index i + 1).
     Qx, Qy = [None] * (k + 1), [None] * (k + 1)
     Qx[k], Qy[k] = 0.0, 0.0
     for i in range(k - 1, -1, -1):
         Qx[i], Qy[i] = Qx[i + 1] + Fx[i + 1], Qy[i + 1] + Fy[i + 1]
-    a2 = q["alpha"] ** 2
-    g = q["g"]
+    a2 = q.alpha ** 2
+    g = q.g
     theta = [cs.SX(0.0), theta1]
     eps = []
     moment = (theta1 - 0.0) / g[0]
@@ -125,10 +126,8 @@ def build(topology: _nlp.Topology, readout: Any) -> tuple[Any, Any, Any]:
         moment = base - (-s * a * Qx[j] + c * a * Qy[j])
         theta.append(th + g[j] * moment)
     tip_moment = moment
-    core = cs.vertcat(*theta[1:], *([e / q["alpha"] for e in eps] if topology.axial else []))
+    core = cs.vertcat(*theta[1:], *([e / q.alpha for e in eps] if topology.axial else []))
     # Geometry of the marched chain and the active tendon's vertices.
-    from cr_design.models import kinematics as kin
-
     xs, ys = kin.chain_positions(theta, g, eps if topology.axial else None, cs)
     X, Y, TH = cs.vertcat(*xs), cs.vertcat(*ys), cs.vertcat(*theta)
     vert = []
@@ -140,7 +139,7 @@ def build(topology: _nlp.Topology, readout: Any) -> tuple[Any, Any, Any]:
         else:
             px, py, a = cs.dot(sel_t[:, r], X), cs.dot(sel_t[:, r], Y), cs.dot(sel_t[:, r], TH)
         if r <= n:
-            off = q["active"] * side[r] * q["radius"]
+            off = q.active * side[r] * q.radius
             vert.append((px - off * cs.sin(a), py + off * cs.cos(a)))
         else:
             vert.append((px, py))
@@ -150,19 +149,19 @@ def build(topology: _nlp.Topology, readout: Any) -> tuple[Any, Any, Any]:
         cx, cy = vert[i][0] - vert[i - 1][0], vert[i][1] - vert[i - 1][1]
         res.append(ux[i - 1] * cy - uy[i - 1] * cx)
         length = length + cs.sqrt(cx**2 + cy**2)
-    target = 0.5 * (1 + q["active"]) * q["t_main"] + 0.5 * (1 - q["active"]) * q["t_ant"]
-    res.append(length - target - tension * q["inv_k"])
+    target = 0.5 * (1 + q.active) * q.t_main + 0.5 * (1 - q.active) * q.t_ant
+    res.append(length - target - tension * q.inv_k)
     r = cs.vertcat(*res)
-    pd, pw = p[: -_nlp.N_WINDING_PARAMS], p[-_nlp.N_WINDING_PARAMS:]
+    pd, pw = p[: -_topo.N_WINDING_PARAMS], p[-_topo.N_WINDING_PARAMS:]
     resid = cs.Function("shoot_r", [z, pd, pw], [r])
     small = (nv + 2) * resid.n_instructions() <= SYMBOLIC_JACOBIAN_WORK
     jac = cs.Function("shoot_j", [z, pd, pw], [cs.jacobian(r, z)]) if small else None
     x = core
     if topology.spring:
-        delta = tension * q["inv_k"]
-        x = cs.vertcat(core, 0.5 * (1 + q["active"]) * delta)
+        delta = tension * q.inv_k
+        x = cs.vertcat(core, 0.5 * (1 + q.active) * delta)
         if topology.antagonist:
-            x = cs.vertcat(x, 0.5 * (1 - q["active"]) * delta)
+            x = cs.vertcat(x, 0.5 * (1 - q.active) * delta)
     full = cs.Function("shoot_full", [z, pd, pw], [core, *readout.call([x, p])])
     return resid, jac, full
 

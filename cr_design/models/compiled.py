@@ -1,0 +1,143 @@
+"""The CasADi functions of one topology, built once per process: IPOPT, Newton, the read-out.
+
+:class:`Compiled` builds them lazily from the topology's symbols (:mod:`cr_design.models.symbols`):
+IPOPT on the lifted NLP (:mod:`cr_design.models.lifted`), the shooting fast path
+(:mod:`cr_design.models.shooting`), the plain KKT Newton rootfinder, and the read-out of a
+solution. :func:`compiled` caches one per (topology, tolerance, iteration limit).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from cr_design.models import lifted, shooting
+from cr_design.models.symbols import Symbols, symbols
+from cr_design.models.topology import Topology
+
+
+class Compiled:
+    """The CasADi functions of one topology: IPOPT solvers, the Newton rootfinder, the read-out."""
+
+    def __init__(self, topology: Topology, tol: float, max_iter: int) -> None:
+        import casadi as cs
+
+        self.topology = topology
+        sym = symbols(topology, cs)
+        self.n_g = 1 + int(topology.antagonist)
+        self.n_eq = lifted.n_equalities(topology)
+        self._lifted: Any = None
+        self._ipopt_base = {
+            "print_time": False, "error_on_fail": False,
+            "ipopt": {"print_level": 0, "sb": "yes", "tol": tol, "constr_viol_tol": tol,
+                      "dual_inf_tol": 1e-8, "compl_inf_tol": tol, "acceptable_iter": 0,
+                      "max_iter": max_iter, "bound_relax_factor": 0.0, "honor_original_bounds": "yes"},
+        }
+        self._ipopt: dict[bool, Any] = {}
+        self._sym: Symbols = sym
+        self._kkt_newton: Any = None
+        self._shoot: dict[bool, Any] = {}
+        self._tol = tol
+        vm = cs.horzcat(*[cs.vertcat(a, b) for a, b in sym.v_main])
+        va = cs.horzcat(*[cs.vertcat(a, b) for a, b in sym.v_ant])
+        self.readout = cs.Function("readout", [sym.x, sym.p],
+                                   [sym.X, sym.Y, sym.TH, sym.strain, vm, va, sym.l_main, sym.l_ant])
+
+    def has_ipopt(self, warm: bool) -> bool:
+        """Whether :meth:`ipopt` of this kind is built already."""
+        return warm in self._ipopt
+
+    def has_shooting(self, codegen: bool) -> bool:
+        """Whether :meth:`shooting` of this kind is built already."""
+        return codegen in self._shoot
+
+    def ipopt(self, warm: bool) -> Any:
+        """IPOPT on the lifted NLP (:mod:`cr_design.models.lifted`), built on first use; ``warm``
+        starts with a small barrier parameter from given multipliers."""
+        if warm not in self._ipopt:
+            import casadi as cs
+
+            opts = {**self._ipopt_base, "ipopt": dict(self._ipopt_base["ipopt"])}
+            if warm:
+                # a warm start converges in a few iterations or is far from the answer: then the
+                # caller falls back to a cold start (or, in a sweep, reports the failure)
+                opts["ipopt"]["max_iter"] = min(30, opts["ipopt"]["max_iter"])
+                opts["ipopt"].update({"warm_start_init_point": "yes", "mu_init": 1e-6,
+                                      "warm_start_bound_push": 1e-9, "warm_start_mult_bound_push": 1e-9,
+                                      "warm_start_slack_bound_push": 1e-9})
+            if self._lifted is None:
+                self._lifted = lifted.build(self.topology, self._sym)
+            self._ipopt[warm] = cs.nlpsol(f"reduced_ipopt_{int(warm)}", "ipopt", self._lifted[0], opts)
+        return self._ipopt[warm]
+
+    def lift(self, x: NDArray, p: Any) -> NDArray:
+        """The IPOPT variables of the chain described by ``x`` (core and delta); needs :meth:`ipopt` first."""
+        return np.asarray(self._lifted[1](x, p)).ravel()
+
+    def kkt_newton(self, z0: NDArray, p: NDArray) -> tuple[NDArray, bool, int]:
+        """Newton's method on the full optimality conditions in (theta, u, lambda) (CasADi rootfinder).
+
+        The plain alternative to the shooting fast path (:mod:`cr_design.models.shooting`): the
+        same equations with 2K + 1 unknowns and a structurally dense Jacobian; kept for the
+        benchmark and as a cross-check. Returns (z, success, iterations).
+        """
+        if self._kkt_newton is None:
+            self._kkt_newton = self._build_kkt_newton()
+        z = np.asarray(self._kkt_newton(z0, p)).ravel()
+        st = self._kkt_newton.stats()
+        ok = bool(st.get("success", False)) and bool(np.all(np.isfinite(z)))
+        return z, ok, int(st.get("iter_count", 0) or 0)
+
+    def _build_kkt_newton(self) -> Any:
+        import casadi as cs
+
+        topology, sym, tol = self.topology, self._sym, self._tol
+        x, q = sym.x, sym.params
+        # Newton system of the optimality conditions with one taut tendon (delta eliminated).
+        core = x[: topology.n_core]
+        lam = cs.SX.sym("lam")
+        zero_delta = cs.vertcat(core, cs.SX.zeros(topology.n_delta))
+        f_core = cs.substitute(sym.energy, x, zero_delta)
+        act = q.active
+        c = 0.5 * (1 + act) * (sym.l_main - q.t_main) + 0.5 * (1 - act) * (sym.l_ant - q.t_ant)
+        c = cs.substitute(c, x, zero_delta)
+        z = cs.vertcat(core, lam)
+        resid = cs.vertcat(cs.gradient(f_core + lam * c, core), c - lam * q.inv_k)
+        kkt = cs.Function("kkt", [z, sym.p], [resid])
+        return cs.rootfinder("kkt_newton", "newton", kkt,
+                             {"abstol": tol, "max_iter": 30, "error_on_fail": False, "linear_solver": "csparse"})
+
+    def shooting(self, codegen: bool = False) -> tuple[Any, Any, Any]:
+        """``(residual, jacobian, full)`` of the shooting fast path (:func:`cr_design.models.shooting.build`),
+        built on first use; ``codegen`` compiles the residual and ``full`` to C
+        (:mod:`cr_design.models.codegen`) and differentiates the compiled residual."""
+        if codegen not in self._shoot:
+            if codegen:
+                from cr_design.models import codegen as cg
+
+                plain = self.shooting(False)
+                resid, full = plain[0].fn, plain[2].fn
+                fast = cg.compile_function(resid)
+                jac = cg.ForwardDifferenceJacobian(shooting.Buffered(fast)) if fast is not resid else plain[1]
+                self._shoot[True] = (shooting.Buffered(fast), jac, shooting.Buffered(cg.compile_function(full)))
+            else:
+                from cr_design.models.codegen import ForwardDifferenceJacobian
+
+                resid, jac, full = shooting.build(self.topology, self.readout)
+                fast = shooting.Buffered(resid)
+                jac = shooting.Buffered(jac) if jac is not None else ForwardDifferenceJacobian(fast)
+                self._shoot[False] = (fast, jac, shooting.Buffered(full))
+        return self._shoot[codegen]
+
+
+_CACHE: dict[tuple, Compiled] = {}
+
+
+def compiled(topology: Topology, tol: float, max_iter: int) -> Compiled:
+    """The cached :class:`Compiled` of a topology (built on first use in this process)."""
+    key = (topology, tol, max_iter)
+    if key not in _CACHE:
+        _CACHE[key] = Compiled(topology, tol, max_iter)
+    return _CACHE[key]

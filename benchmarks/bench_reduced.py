@@ -32,7 +32,7 @@ import numpy as np
 from cr_design.design import Design, Discs
 from cr_design.io import data_path, load_design
 from cr_design.models import ReducedConfig, ReducedModel
-from cr_design.models.problem import _Problem
+from cr_design.models.problem import Prepared
 
 NAMES = ["table2_circle", "table2_clothoid", "table2_lemniscate", "table3_two_half_circles", "table3_sine",
          "table3_hf", "table4_b0912", "table4_b0606", "table4_b03"]
@@ -80,10 +80,10 @@ def bench_design(name: str, res: float, repeats: int, compare: bool, refine: boo
             m.solve(d.with_winding(d.winding_mm - 1.0))
             t.append(_timed(lambda: m.solve(d))[1])
         row["ipopt_warm"] = statistics.median(t)
-        prob = _Problem(d, cfg)
+        prob = Prepared(d, cfg)
         prev = ReducedModel(cfg)
         prev.solve(d.with_winding(d.winding_mm - 1.0))
-        st = prev._last[prob.topology]
+        st = prev.state_of(d)
         z0 = np.concatenate([st.core, [st.lam_main]])
         prob.comp.kkt_newton(z0, prob.p)  # build
         t = []
@@ -92,7 +92,7 @@ def bench_design(name: str, res: float, repeats: int, compare: bool, refine: boo
             t.append(ms)
         row["kkt_warm"] = statistics.median(t)
         row["kkt_ok"] = ok
-        row["kkt_diff"] = float(np.abs(z[:-1] - np.concatenate([model._last[prob.topology].core])).max())
+        row["kkt_diff"] = float(np.abs(z[:-1] - model.state_of(d).core).max())
     return row
 
 

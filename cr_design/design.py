@@ -9,12 +9,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from numbers import Integral, Real
+from numbers import Integral
 
 import numpy as np
 from numpy.typing import NDArray
 
 from cr_design.errors import InputError
+from cr_design.validate import non_negative, number, positive
 
 #: Most segments of a design (a solve of 50 segments takes a few seconds; the paper uses 5-6).
 MAX_SEGMENTS = 50
@@ -22,29 +23,6 @@ MAX_SEGMENTS = 50
 MIN_SEGMENT_MM = 1.0
 #: Standard gravity in m/s^2 (weights are computed in N from masses in g and densities in g/cm^3).
 GRAVITY_M_S2 = 9.81
-
-
-def _finite(name: str, value: object) -> float:
-    if isinstance(value, bool) or not isinstance(value, Real):
-        raise InputError(f"{name}: expected a number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise InputError(f"{name}: must be finite, got {value!r}")
-    return value
-
-
-def _positive(name: str, value: object) -> float:
-    value = _finite(name, value)
-    if value <= 0.0:
-        raise InputError(f"{name}: must be > 0, got {value:g}")
-    return value
-
-
-def _non_negative(name: str, value: object) -> float:
-    value = _finite(name, value)
-    if value < 0.0:
-        raise InputError(f"{name}: must be >= 0, got {value:g}")
-    return value
 
 
 def tendon_sides(n_segments: int, crossings: tuple[int, ...]) -> NDArray[np.float64]:
@@ -76,8 +54,8 @@ class Groove:
     """Groove depth into the rod, mm."""
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "width_mm", _positive("rod.groove.width_mm", self.width_mm))
-        object.__setattr__(self, "depth_mm", _positive("rod.groove.depth_mm", self.depth_mm))
+        object.__setattr__(self, "width_mm", positive("rod.groove.width_mm", self.width_mm))
+        object.__setattr__(self, "depth_mm", positive("rod.groove.depth_mm", self.depth_mm))
 
 
 @dataclass(frozen=True)
@@ -94,12 +72,12 @@ class Rod:
     """Optional axial groove; ``None`` is a solid circle."""
 
     def __post_init__(self) -> None:
-        d = _positive("rod.diameter_mm", self.diameter_mm)
+        d = positive("rod.diameter_mm", self.diameter_mm)
         object.__setattr__(self, "diameter_mm", d)
         object.__setattr__(
-            self, "youngs_modulus_MPa", _positive("rod.youngs_modulus_MPa", self.youngs_modulus_MPa)
+            self, "youngs_modulus_MPa", positive("rod.youngs_modulus_MPa", self.youngs_modulus_MPa)
         )
-        object.__setattr__(self, "density_g_cm3", _positive("rod.density_g_cm3", self.density_g_cm3))
+        object.__setattr__(self, "density_g_cm3", positive("rod.density_g_cm3", self.density_g_cm3))
         if self.groove is not None:
             if not isinstance(self.groove, Groove):
                 raise InputError("rod.groove: expected a Groove or null")
@@ -169,9 +147,9 @@ class Discs:
     False (the paper's model) treats a disc as having no extent along the rod."""
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "radius_mm", _positive("discs.radius_mm", self.radius_mm))
-        object.__setattr__(self, "thickness_mm", _positive("discs.thickness_mm", self.thickness_mm))
-        object.__setattr__(self, "mass_g", _non_negative("discs.mass_g", self.mass_g))
+        object.__setattr__(self, "radius_mm", positive("discs.radius_mm", self.radius_mm))
+        object.__setattr__(self, "thickness_mm", positive("discs.thickness_mm", self.thickness_mm))
+        object.__setattr__(self, "mass_g", non_negative("discs.mass_g", self.mass_g))
         if not isinstance(self.rigid, bool):
             raise InputError(f"discs.rigid: expected true or false, got {self.rigid!r}")
 
@@ -188,6 +166,10 @@ DIRECTIONS = ("wind", "release")
 #: The largest friction coefficient a design may state (tendon on disc / rod, dry).
 MAX_FRICTION_COEFFICIENT = 1.0
 
+#: How a model treats the tendon's elasticity (``ReducedConfig.tendon``, ``ExudynConfig.tendon``):
+#: ``"inextensible"`` (its path length is a constraint) or ``"spring"`` (tension k (path - length)).
+TENDON_KINDS = ("inextensible", "spring")
+
 
 @dataclass(frozen=True)
 class Tendon:
@@ -199,7 +181,7 @@ class Tendon:
     the pieces before and after differ by the factor exp(mu phi)."""
 
     def __post_init__(self) -> None:
-        mu = _non_negative("tendon.friction_coefficient", self.friction_coefficient)
+        mu = non_negative("tendon.friction_coefficient", self.friction_coefficient)
         if mu > MAX_FRICTION_COEFFICIENT:
             raise InputError(
                 f"tendon.friction_coefficient: must be in 0..{MAX_FRICTION_COEFFICIENT:g}, got {mu:g}"
@@ -226,7 +208,7 @@ class Pose:
     def __post_init__(self) -> None:
         if not isinstance(self.target, str) or not self.target:
             raise InputError("poses[].target: expected a non-empty target spec string")
-        object.__setattr__(self, "winding_mm", _finite("poses[].winding_mm", self.winding_mm))
+        object.__setattr__(self, "winding_mm", number("poses[].winding_mm", self.winding_mm))
 
 
 def tendon_path_straight_mm(
@@ -275,7 +257,7 @@ class Design:
         segs = tuple(segs)
         if not 1 <= len(segs) <= MAX_SEGMENTS:
             raise InputError(f"segments_mm: expected 1 to {MAX_SEGMENTS} segments, got {len(segs)}")
-        segs = tuple(_positive(f"segments_mm[{i}]", v) for i, v in enumerate(segs))
+        segs = tuple(positive(f"segments_mm[{i}]", v) for i, v in enumerate(segs))
         for i, v in enumerate(segs):
             if v < MIN_SEGMENT_MM:
                 raise InputError(f"segments_mm[{i}]: must be >= {MIN_SEGMENT_MM:g} mm, got {v:g}")
@@ -304,7 +286,7 @@ class Design:
             raise InputError(
                 f"discs.radius_mm: must be > rod radius {self.rod.diameter_mm / 2:g}, got {self.discs.radius_mm:g}"
             )
-        w = _finite("winding_mm", self.winding_mm)
+        w = number("winding_mm", self.winding_mm)
         object.__setattr__(self, "winding_mm", w)
         self.check_winding(w, field_name="winding_mm")
         poses = tuple(self.poses)

@@ -6,13 +6,60 @@ measure, verification and the optimizer read only this object.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from cr_design.design import Design
+
+
+class ReadOnlyDict(dict):
+    """A dict that cannot be changed after construction (a frozen result's ``info``); pickles as a dict."""
+
+    def _read_only(self, *args: Any, **kwargs: Any) -> None:
+        raise TypeError("read-only: a result's info cannot be changed; build a new result with dataclasses.replace")
+
+    __setitem__ = __delitem__ = __ior__ = _read_only  # type: ignore[assignment]
+    clear = pop = popitem = setdefault = update = _read_only  # type: ignore[assignment]
+
+    def __reduce__(self) -> tuple:
+        return ReadOnlyDict, (dict(self),)
+
+    def __copy__(self) -> ReadOnlyDict:
+        return self
+
+    def __deepcopy__(self, memo: dict) -> ReadOnlyDict:
+        import copy
+
+        return ReadOnlyDict(copy.deepcopy(dict(self), memo))
+
+
+def read_only(info: Mapping | None) -> ReadOnlyDict:
+    """``info`` as a :class:`ReadOnlyDict` (a copy; None gives an empty one)."""
+    return info if isinstance(info, ReadOnlyDict) else ReadOnlyDict(info or {})
+
+
+@dataclass(frozen=True, eq=False)
+class WarmStart:
+    """What a later solve of the same model can start from: the chain's station angles and strains.
+
+    Filled by the reduced model (``theta_rad`` of its K stations; ``axial_strain`` of its K - 1
+    intervals, empty for an inextensible rod); other models leave :attr:`Shape.warm_start` None.
+    """
+
+    theta_rad: NDArray[np.float64]
+    """Tangent angle at each station, shape (K,), rad."""
+    axial_strain: NDArray[np.float64]
+    """Axial strain of each interval, shape (K - 1,) or (0,)."""
+
+    def __post_init__(self) -> None:
+        for name in ("theta_rad", "axial_strain"):
+            arr = np.array(getattr(self, name), dtype=float).ravel()
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
 
 
 @dataclass(frozen=True, eq=False)
@@ -52,14 +99,18 @@ class Shape:
     """Solver iterations."""
     solve_ms: float = 0.0
     """Wall time of the solve, ms."""
-    info: dict = field(default_factory=dict)
-    """Model-specific diagnostics (JSON-serializable scalars)."""
+    info: Mapping[str, Any] = field(default_factory=dict)
+    """Model-specific diagnostics (JSON-serializable values), read-only after construction."""
     segment_tensions_N: NDArray[np.float64] | None = None
     """Tension of each straight piece of the main tendon between guide points, base to tip,
     shape (design.n_tendon_pieces,), N; ``None`` for a frictionless model (every piece carries
     ``tension_N``). With friction the first piece (base guide hole to disc 1) carries ``tension_N``."""
 
+    warm_start: WarmStart | None = None
+    """The model's own start for a later solve from this shape (``solve(design, initial=shape)``)."""
+
     def __post_init__(self) -> None:
+        object.__setattr__(self, "info", read_only(self.info))
         for name in ("s_mm", "x_mm", "y_mm", "disc_xy_mm", "disc_angle_rad", "tendon_xy_mm", "antagonist_xy_mm",
                      "segment_tensions_N"):
             value = getattr(self, name)

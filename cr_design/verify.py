@@ -8,7 +8,8 @@ verdict against a tolerance in % of L (default 0.5 %).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -16,7 +17,7 @@ from numpy.typing import NDArray
 
 from cr_design.design import Design
 from cr_design.errors import InputError
-from cr_design.shape import Shape
+from cr_design.shape import Shape, read_only
 from cr_design.shape_measures import centreline_distance, potential_energy_Nmm
 
 __all__ = ["Comparison", "DEFAULT_TOLERANCE_PERCENT", "centreline_distance", "compare_shapes",
@@ -56,8 +57,11 @@ class Comparison:
     """Both converged and the largest distance is within the tolerance."""
     verdict: str
     """One line: ``agree``/``disagree``/``failed`` with the numbers or the reason."""
-    info: dict = field(default_factory=dict)
-    """Extras (solve times)."""
+    info: Mapping[str, Any] = field(default_factory=dict)
+    """Extras (solve times), read-only after construction."""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "info", read_only(self.info))
 
 
 def compare_shapes(reference: Shape, other: Shape, tolerance_percent: float = DEFAULT_TOLERANCE_PERCENT) -> Comparison:
@@ -113,9 +117,9 @@ def verify(design: Design, tolerance_percent: float = DEFAULT_TOLERANCE_PERCENT,
     reduced = get_model("reduced", **physics, **(reduced_options or {})).solve(design)
     exudyn = get_model("exudyn", **physics, **(exudyn_options or {})).solve(design, initial=reduced)
     comparison = compare_shapes(reduced, exudyn, tolerance_percent)
-    comparison.info.update(reduced_ms=float(reduced.solve_ms), exudyn_ms=float(exudyn.solve_ms),
-                           exudyn_solver_ms=float(exudyn.info.get("exudyn_ms", float("nan"))))
-    return comparison
+    return replace(comparison, info={**comparison.info, "reduced_ms": float(reduced.solve_ms),
+                                     "exudyn_ms": float(exudyn.solve_ms),
+                                     "exudyn_solver_ms": float(exudyn.info.get("exudyn_ms", float("nan")))})
 
 
 def comparison_to_dict(c: Comparison) -> dict[str, Any]:

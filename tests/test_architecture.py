@@ -106,12 +106,7 @@ def test_no_import_circle():
     assert found == [], "import circles: " + "; ".join(" <-> ".join(c) for c in found)
 
 
-#: Modules still over the limit, being split (issue 12); strict, so a split module must leave this set.
-_BEING_SPLIT = {"cr_design.models.reduced", "cr_design.optimize.problem"}
-
-
-@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.xfail(strict=True, reason="being split"))
-                                  if n in _BEING_SPLIT else n for n in sorted(_modules())])
+@pytest.mark.parametrize("name", sorted(_modules()))
 def test_module_under_max_lines(name):
     lines = len(_modules()[name].read_text().splitlines())
     assert lines <= MAX_LINES, f"{name}: {lines} lines (at most {MAX_LINES})"

@@ -8,6 +8,8 @@ solution. :func:`compiled` caches one per (topology, tolerance, iteration limit)
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -16,6 +18,34 @@ from numpy.typing import NDArray
 from cr_design.models import lifted, shooting
 from cr_design.models.symbols import Symbols, symbols
 from cr_design.models.topology import Topology
+
+
+@dataclass(frozen=True, eq=False)
+class Readout:
+    """A solution read out (scaled by L): the chain and both tendons, as numpy arrays."""
+
+    X: NDArray[np.float64]
+    """Station x / L, shape (K + 1,)."""
+    Y: NDArray[np.float64]
+    """Station y / L, shape (K + 1,)."""
+    theta: NDArray[np.float64]
+    """Station angles, shape (K + 1,), rad."""
+    strain: NDArray[np.float64]
+    """Axial strain of each interval, shape (K,) (empty without ``axial``)."""
+    v_main: NDArray[np.float64]
+    """The main tendon's vertices / L, shape (2, P)."""
+    v_ant: NDArray[np.float64]
+    """The antagonist's vertices / L, shape (2, P)."""
+    l_main: float
+    """The main tendon's path length / L."""
+    l_ant: float
+    """The antagonist's path length / L."""
+
+    @classmethod
+    def of(cls, outputs: Sequence[Any]) -> Readout:
+        """From the outputs of ``Compiled.readout`` (or of the shooting ``full`` after its core)."""
+        X, Y, TH, EPS, VM, VA, LM, LA = (np.asarray(v) for v in outputs)
+        return cls(X.ravel(), Y.ravel(), TH.ravel(), EPS.ravel(), VM, VA, float(LM.ravel()[0]), float(LA.ravel()[0]))
 
 
 class Compiled:
@@ -44,6 +74,10 @@ class Compiled:
         va = cs.horzcat(*[cs.vertcat(a, b) for a, b in sym.v_ant])
         self.readout = cs.Function("readout", [sym.x, sym.p],
                                    [sym.X, sym.Y, sym.TH, sym.strain, vm, va, sym.l_main, sym.l_ant])
+
+    def read(self, x: NDArray, p: Any) -> Readout:
+        """The :class:`Readout` of the NLP variables ``x`` at parameters ``p``."""
+        return Readout.of(self.readout(x, p))
 
     def has_ipopt(self, warm: bool) -> bool:
         """Whether :meth:`ipopt` of this kind is built already."""

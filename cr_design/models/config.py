@@ -2,23 +2,13 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
-from numbers import Integral, Real
 
+from cr_design.design import TENDON_KINDS
 from cr_design.errors import InputError
+from cr_design.validate import choice, flag, integer, number, positive
 
-TENDON_KINDS = ("inextensible", "spring")
 SOLVERS = ("auto", "newton", "ipopt")
-
-
-def _number(name: str, value: object, low: float | None = None, strict: bool = True) -> float:
-    if isinstance(value, bool) or not isinstance(value, Real) or not math.isfinite(float(value)):
-        raise InputError(f"{name}: expected a finite number, got {value!r}")
-    value = float(value)
-    if low is not None and (value <= low if strict else value < low):
-        raise InputError(f"{name}: must be {'>' if strict else '>='} {low:g}, got {value:g}")
-    return value
 
 
 @dataclass(frozen=True)
@@ -67,21 +57,15 @@ class ReducedConfig:
     so, and a converged end of the branch is returned instead of the failure."""
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "resolution_mm", _number("resolution_mm", self.resolution_mm, 0.0))
+        object.__setattr__(self, "resolution_mm", positive("resolution_mm", self.resolution_mm))
         for name in ("gravity", "antagonist", "axial", "warm_start", "codegen", "reach_check"):
-            if not isinstance(getattr(self, name), bool):
-                raise InputError(f"{name}: expected true or false, got {getattr(self, name)!r}")
-        object.__setattr__(self, "gravity_direction_deg",
-                           _number("gravity_direction_deg", self.gravity_direction_deg))
-        if self.tendon not in TENDON_KINDS:
-            raise InputError(f"tendon: expected one of {', '.join(TENDON_KINDS)}, got {self.tendon!r}")
-        object.__setattr__(self, "tendon_stiffness_N_mm",
-                           _number("tendon_stiffness_N_mm", self.tendon_stiffness_N_mm, 0.0))
-        if self.solver not in SOLVERS:
-            raise InputError(f"solver: expected one of {', '.join(SOLVERS)}, got {self.solver!r}")
-        tol = _number("tol", self.tol, 0.0)
+            flag(name, getattr(self, name))
+        object.__setattr__(self, "gravity_direction_deg", number("gravity_direction_deg", self.gravity_direction_deg))
+        choice("tendon", self.tendon, TENDON_KINDS)
+        object.__setattr__(self, "tendon_stiffness_N_mm", positive("tendon_stiffness_N_mm", self.tendon_stiffness_N_mm))
+        choice("solver", self.solver, SOLVERS)
+        tol = positive("tol", self.tol)
         if tol >= 1e-2:
             raise InputError(f"tol: must be in (0, 1e-2), got {tol:g}")
         object.__setattr__(self, "tol", tol)
-        if isinstance(self.max_iter, bool) or not isinstance(self.max_iter, Integral) or self.max_iter < 1:
-            raise InputError(f"max_iter: expected an integer >= 1, got {self.max_iter!r}")
+        integer("max_iter", self.max_iter, 1)

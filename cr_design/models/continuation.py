@@ -28,7 +28,7 @@ Finish = Callable[[NDArray, int, Any], tuple[Any, int, str]]
 
 
 def cold(prob: Any, resid: Any, jac: Any, tol: float, finish: Finish) -> tuple[Any, int, str]:
-    """The equilibrium of ``prob`` (a :class:`cr_design.models.problem._Problem`) by continuation.
+    """The equilibrium of ``prob`` (a :class:`cr_design.models.problem.Prepared`) by continuation.
 
     Args:
         prob: the design at its winding; ``prob.active`` is the taut tendon.
@@ -147,8 +147,8 @@ def settle(prob: Any, resid: Any, jac: Any, z0: NDArray, J0: NDArray, tol: float
 def linear_predictor(prob: Any, jac: Any) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray]:
     """z of the straight rod, dz/dw there (linear beam theory) and the Jacobian there."""
     topo = prob.topology
-    out = prob.comp.readout(np.zeros(topo.n_x), prob.p_dm)
-    verts = np.asarray(out[4] if prob.active > 0 else out[5]).T
+    out = prob.comp.read(np.zeros(topo.n_x), prob.p_dm)
+    verts = (out.v_main if prob.active > 0 else out.v_ant).T
     z0 = shooting.start_from_vertices(0.0, 0.0, prob.radius, verts)
     J = np.asarray(jac(z0, prob.pd, prob.pw))
     rhs = np.zeros(len(z0))

@@ -4,26 +4,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from numbers import Integral, Real
 
+from cr_design.design import TENDON_KINDS
 from cr_design.errors import InputError
 from cr_design.models.exudyn_build import GRAVITY_MM_S2
-
-TENDON_KINDS = ("inextensible", "spring")
-
-
-def _number(name: str, value: object, low: float | None = None) -> float:
-    if isinstance(value, bool) or not isinstance(value, Real) or not math.isfinite(float(value)):
-        raise InputError(f"{name}: expected a finite number, got {value!r}")
-    if low is not None and float(value) <= low:
-        raise InputError(f"{name}: must be > {low:g}, got {float(value):g}")
-    return float(value)
-
-
-def _integer(name: str, value: object, low: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, Integral) or int(value) < low:
-        raise InputError(f"{name}: expected an integer >= {low}, got {value!r}")
-    return int(value)
+from cr_design.validate import choice, flag, integer, number, positive
 
 
 @dataclass(frozen=True)
@@ -80,35 +65,33 @@ class ExudynConfig:
     """Resolution of the reduced model run for the warm start and the check (None: its default)."""
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "element_length_mm", _number("element_length_mm", self.element_length_mm, 0.0))
+        object.__setattr__(self, "element_length_mm", positive("element_length_mm", self.element_length_mm))
         if self.elements_per_segment is not None:
             object.__setattr__(self, "elements_per_segment",
-                               _integer("elements_per_segment", self.elements_per_segment, 1))
+                               integer("elements_per_segment", self.elements_per_segment, 1))
         for name in ("gravity", "axial", "antagonist", "warm_start"):
-            if not isinstance(getattr(self, name), bool):
-                raise InputError(f"{name}: expected true or false, got {getattr(self, name)!r}")
-        object.__setattr__(self, "gravity_direction_deg", _number("gravity_direction_deg", self.gravity_direction_deg))
-        if self.tendon not in TENDON_KINDS:
-            raise InputError(f"tendon: expected one of {', '.join(TENDON_KINDS)}, got {self.tendon!r}")
+            flag(name, getattr(self, name))
+        object.__setattr__(self, "gravity_direction_deg", number("gravity_direction_deg", self.gravity_direction_deg))
+        choice("tendon", self.tendon, TENDON_KINDS)
         for name in ("abs_tol", "jacobian_epsilon", "tendon_stiffness_N_mm", "rope_stiffness_N", "check_tolerance_percent", "length_tolerance_mm",
                      "min_load_step"):
-            object.__setattr__(self, name, _number(name, getattr(self, name), 0.0))
-        step = _number("first_load_step", self.first_load_step, 0.0)
+            object.__setattr__(self, name, positive(name, getattr(self, name)))
+        step = positive("first_load_step", self.first_load_step)
         if step > 1.0:
             raise InputError(f"first_load_step: must be in (0, 1], got {step:g}")
         object.__setattr__(self, "first_load_step", step)
-        tol = _number("tol", self.tol, 0.0)
+        tol = positive("tol", self.tol)
         if tol >= 1e-2:
             raise InputError(f"tol: must be in (0, 1e-2), got {tol:g}")
         object.__setattr__(self, "tol", tol)
-        object.__setattr__(self, "load_steps", _integer("load_steps", self.load_steps, 1))
-        object.__setattr__(self, "max_iter", _integer("max_iter", self.max_iter, 1))
-        object.__setattr__(self, "output_per_element", _integer("output_per_element", self.output_per_element, 1))
+        object.__setattr__(self, "load_steps", integer("load_steps", self.load_steps, 1))
+        object.__setattr__(self, "max_iter", integer("max_iter", self.max_iter, 1))
+        object.__setattr__(self, "output_per_element", integer("output_per_element", self.output_per_element, 1))
         if self.reduced_integration not in (0, 1, 2) or isinstance(self.reduced_integration, bool):
             raise InputError(f"reduced_integration: expected 0, 1 or 2, got {self.reduced_integration!r}")
         if self.reduced_resolution_mm is not None:
             object.__setattr__(self, "reduced_resolution_mm",
-                               _number("reduced_resolution_mm", self.reduced_resolution_mm, 0.0))
+                               positive("reduced_resolution_mm", self.reduced_resolution_mm))
 
     @property
     def gravity_mm_s2(self) -> tuple[float, float] | None:

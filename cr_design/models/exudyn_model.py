@@ -23,7 +23,7 @@ is ramped blindly can converge on another equilibrium). A failed check gives a S
 from __future__ import annotations
 
 import time
-from dataclasses import fields
+from dataclasses import fields, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -87,8 +87,6 @@ class ExudynModel:
                 raise InputError(f"exudyn model: unknown option {key!r}; allowed: {', '.join(sorted(known))}")
             mapped[key] = value
         if config is not None and mapped:
-            from dataclasses import replace
-
             config = replace(config, **mapped)
         self.config = config or ExudynConfig(**mapped)
 
@@ -279,8 +277,6 @@ def _shape(design: Design, system: RobotSystem, mesh: Mesh, q: NDArray[np.float6
 
 
 def _failed(shape: Shape, message: str, **extra: object) -> Shape:
-    from dataclasses import replace
-
     return replace(shape, converged=False, message=message, info={**shape.info, **extra})
 
 
@@ -290,11 +286,13 @@ def _checked(shape: Shape, system: RobotSystem, q: NDArray[np.float64], avail: t
     """Apply the checks of the module docstring to a converged shape."""
     names = ("tendon", "antagonist")
     lengths = [system.routes[k].length(q) for k in (0, 1)]
+    found: dict[str, object] = {}
     for k in (0, 1):
         if system.ropes[k] is None:
             continue
         force = system.rope_force(k) if active[k] else 0.0
-        shape.info[f"{names[k]}_path_mm"] = lengths[k]
+        found[f"{names[k]}_path_mm"] = lengths[k]
+        shape = replace(shape, info={**shape.info, **found})
         if active[k]:
             expected = avail[k] if c.tendon == "inextensible" else avail[k] * (1.0 + force / rope_ea[k])
             if abs(lengths[k] - expected) > c.length_tolerance_mm:
@@ -306,11 +304,10 @@ def _checked(shape: Shape, system: RobotSystem, q: NDArray[np.float64], avail: t
             return _failed(shape, f"tendon length off: slack {names[k]} path {lengths[k]:.4f} mm exceeds its "
                                   f"length {avail[k]:.4f} mm", check="length")
     if reference is None:
-        shape.info["reference"] = "none"
-        return shape
+        return replace(shape, info={**shape.info, "reference": "none"})
     _, dist = centreline_distance(shape, reference)
     pct = 100.0 * float(dist.max()) / shape.length_mm
-    shape.info["distance_to_reference_percent"] = pct
+    shape = replace(shape, info={**shape.info, "distance_to_reference_percent": pct})
     if pct > c.check_tolerance_percent:
         g = c.gravity_direction_deg if c.gravity else None
         mine, theirs = potential_energy_Nmm(shape, g), potential_energy_Nmm(reference, g)

@@ -60,20 +60,19 @@ def solve_explained(model, prob, start):
     finds the reach (two guide holes meet: "beyond the reach of this design"); only when it does
     neither does IPOPT solve the NLP (after a cold start). Every try's time and iterations are summed.
     """
-    from cr_design.models.reduced import ReducedModel
-
+    variant = type(model)  # a model of the same class with other settings (no import of reduced: it imports this)
     first = model._solve(prob, start, fallback=start is not None)  # from a start: as ever, IPOPT included
     if first.converged:
         return first
     cfg = model.config
-    branch = follow_branch(ReducedModel(replace(cfg, solver="newton", warm_start=False)), prob.design, first)
+    branch = follow_branch(variant(replace(cfg, solver="newton", warm_start=False)), prob.design, first)
     if branch.converged or branch.message.startswith(_PREFIX["beyond reach"]):
         if branch.converged:
             model._last[prob.topology] = model._state_from_shape(prob, branch) or model._last.get(prob.topology)
         return branch
     if start is not None:
         return replace(first, solve_ms=first.solve_ms + branch.solve_ms, iterations=first.iterations + branch.iterations)
-    full = ReducedModel(replace(cfg, solver="ipopt", warm_start=False))._solve(prob, start)
+    full = variant(replace(cfg, solver="ipopt", warm_start=False))._solve(prob, start)
     return replace(full, solve_ms=full.solve_ms + branch.solve_ms, iterations=full.iterations + branch.iterations)
 
 

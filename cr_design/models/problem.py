@@ -1,8 +1,8 @@
 """One design prepared for the reduced model's compiled functions, and a solver state.
 
-:class:`_Problem` holds the station grid, the topology's compiled functions and the scaled
-parameter vector of one design at one winding; :class:`_State` is a converged solution in the
-solvers' variables, used for warm starts and continuation.
+:class:`Prepared` holds the station grid, the topology's compiled functions and the scaled
+parameter vector of one design at one winding; :class:`SolverState` is a converged solution in
+the solvers' variables, used for warm starts and continuation.
 """
 
 from __future__ import annotations
@@ -17,12 +17,16 @@ from numpy.typing import NDArray
 from cr_design.design import Design
 from cr_design.models.config import ReducedConfig
 from cr_design.models.grid import StationGrid, station_grid, station_loads_N
-from cr_design.models.compiled import Compiled, compiled
+from cr_design.models.compiled import Compiled, Readout, compiled
 from cr_design.models.topology import N_WINDING_PARAMS, Topology, parameter_vector, scale_alpha
 
 
-class _Problem:
-    """One design prepared for the compiled NLP of its topology (scaled parameters)."""
+class Prepared:
+    """One design prepared for the compiled NLP of its topology (scaled parameters).
+
+    ``readout_cache`` keeps the last accepted state with its read-out, so that building the
+    Shape does not evaluate the read-out again.
+    """
 
     def __init__(self, design: Design, config: ReducedConfig, active: float | None = None) -> None:
         self.design = design
@@ -54,7 +58,7 @@ class _Problem:
         self.pw = self.p[-N_WINDING_PARAMS:].copy()
         self._p_dm: Any = None
         self._vertex_stations: NDArray[np.int64] | None = None
-        self.readout_cache: tuple | None = None
+        self.readout_cache: tuple[SolverState, Readout] | None = None
 
     @property
     def p_dm(self) -> Any:
@@ -83,7 +87,7 @@ class _Problem:
         pd[at:at + 2 * (k + 1)] *= factor
         return pd
 
-    def at_winding(self, winding_mm: float, active: float | None = None) -> _Problem:
+    def at_winding(self, winding_mm: float, active: float | None = None) -> Prepared:
         """The same design at another winding (only the targets and the active tendon change)."""
         new = copy.copy(self)
         new.design = self.design.with_winding(winding_mm)
@@ -99,7 +103,7 @@ class _Problem:
 
 
 @dataclass(frozen=True, eq=False)
-class _State:
+class SolverState:
     """A converged solution in the solvers' variables (for warm starts and continuation)."""
 
     core: NDArray[np.float64]
@@ -115,7 +119,12 @@ class _State:
     """Last Newton Jacobian at z (reused by the next solve)."""
 
     @staticmethod
-    def predict(history: list[_State], w: float) -> _State:
+    def straight(prob: Prepared) -> SolverState:
+        """The straight rod at the winding of ``prob`` (what a failure without a start reports)."""
+        return SolverState(np.zeros(prob.topology.n_core), 0.0, 0.0, prob.design.winding_mm, None, prob.active)
+
+    @staticmethod
+    def predict(history: list[SolverState], w: float) -> SolverState:
         """Polynomial (Lagrange) extrapolation through the last states (up to 3) to winding ``w``."""
         pts = history[-3:]
         last = pts[-1]
@@ -135,5 +144,5 @@ class _State:
 
         same = all(h.z is not None and h.active == last.active for h in pts)
         z = combine([h.z for h in pts]) if same else last.z
-        return _State(combine([h.core for h in pts]), max(0.0, combine([h.lam_main for h in pts])),
+        return SolverState(combine([h.core for h in pts]), max(0.0, combine([h.lam_main for h in pts])),
                       max(0.0, combine([h.lam_ant for h in pts])), w, z, last.active, last.jac)

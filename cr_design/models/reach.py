@@ -35,8 +35,8 @@ def past_pinch(pinch: list[tuple[float, float, int]], w: float) -> tuple[float, 
 def reversed_piece(prob: Any, out: Any) -> str:
     """Empty unless a tendon piece points backwards (two guide holes have passed each other).
 
-    ``prob`` is a :class:`cr_design.models.problem._Problem`; ``out`` the outputs of the NLP's
-    read-out (X, Y, theta, strain, main and antagonist vertices (2, P), path lengths).
+    ``prob`` is a :class:`cr_design.models.problem.Prepared`; ``out`` the
+    :class:`cr_design.models.compiled.Readout` of the state.
 
     A straight tendon piece runs from its vertex on one disc (or crossing point) to the next one;
     it points the way the centreline goes between them (positive dot product of the two chords)
@@ -44,11 +44,10 @@ def reversed_piece(prob: Any, out: Any) -> str:
     equilibrium is beyond the design's reach, not a shape the robot can take.
     """
     st = prob.vertex_stations
-    X, Y = np.asarray(out[0]).ravel(), np.asarray(out[1]).ravel()
+    X, Y = out.X, out.Y
     cx, cy = np.diff(X[st]), np.diff(Y[st])
     names = ("tendon", "antagonist") if prob.topology.antagonist else ("tendon",)
-    for name, verts in zip(names, (out[4], out[5])):
-        v = np.asarray(verts)  # (2, P)
+    for name, v in zip(names, (out.v_main, out.v_ant)):  # (2, P)
         dots = np.diff(v[0]) * cx + np.diff(v[1]) * cy
         i = int(np.argmin(dots))
         if dots[i] <= 0.0:

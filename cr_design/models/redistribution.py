@@ -114,14 +114,14 @@ def redistribute(design: Design, stiffness_N_mm: float = 20.0, step_mm_N: float 
         max_iter: at most this many redistribution steps.
         resolution_mm: station spacing of the inner solves, mm.
     """
-    from cr_design.models.problem import _Problem
+    from cr_design.models.problem import Prepared
 
     if design.winding_mm <= 0:
         raise InputError(f"winding_mm: the redistribution check needs w > 0, got {design.winding_mm:g}")
     ei = design.rod.bending_stiffness_Nmm2
     tau = 0.08 * design.discs.radius_mm**2 * design.length_mm / ei if step_mm_N is None else float(step_mm_N)
     cfg = ReducedConfig(resolution_mm=resolution_mm, antagonist=False)
-    prob = _Problem(design, cfg)
+    prob = Prepared(design, cfg)
     topo = prob.topology
     solver, seg_fn = _solver(topo)
     L, fs = prob.L, prob.force_scale

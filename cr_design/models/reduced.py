@@ -36,6 +36,7 @@ discs touch; a state past it (a piece pointing backwards) is rejected. A sweep s
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
 
@@ -44,15 +45,14 @@ from numpy.typing import NDArray
 
 from cr_design.design import Design
 from cr_design.errors import InputError
+from cr_design.models import shooting, solvers
+from cr_design.models.assemble import NAME, beyond_reach, shape_of
 from cr_design.models.config import ReducedConfig
-from cr_design.models import continuation, shooting
-from cr_design.models.outcome import failure_message, solve_explained
-from cr_design.models.reach import past_pinch, reversed_piece
+from cr_design.models.outcome import solve_explained
+from cr_design.models.problem import Prepared, SolverState
+from cr_design.models.reach import past_pinch
 from cr_design.models.topology import Topology
-from cr_design.models.problem import _Problem, _State
 from cr_design.shape import Shape
-
-_INF = float("inf")
 
 
 class ReducedModel:
@@ -63,7 +63,7 @@ class ReducedModel:
     topology is built on first use and cached for the whole process.
     """
 
-    name = "reduced"
+    name = NAME
 
     def __init__(self, config: ReducedConfig | None = None) -> None:
         if config is None:
@@ -71,7 +71,7 @@ class ReducedModel:
         if not isinstance(config, ReducedConfig):
             raise InputError(f"config: expected a ReducedConfig, got {type(config).__name__}")
         self.config = config
-        self._last: dict[Topology, _State] = {}
+        self._last: dict[Topology, SolverState] = {}
         self._last_of: dict[Topology, tuple] = {}  # the design (without its winding) of each _last
 
     # -- public API ---------------------------------------------------------------------------
@@ -85,7 +85,7 @@ class ReducedModel:
         """
         if not isinstance(design, Design):
             raise InputError(f"design: expected a Design, got {type(design).__name__}")
-        prob = _Problem(design, self.config)
+        prob = Prepared(design, self.config)
         start = self._state_from_shape(prob, initial) if initial is not None else None
         if start is None:
             start = self._warm(prob)
@@ -117,8 +117,8 @@ class ReducedModel:
         for w in ws:
             design.check_winding(float(w), field_name="windings_mm")
         shapes: list[Shape] = []
-        history: list[_State] = []
-        base = _Problem(design, self.config)
+        history: list[SolverState] = []
+        base = Prepared(design, self.config)
         small = 0.1 * design.discs.radius_mm
         failures = 0
         pinch: list[tuple[float, float, int]] = []  # (w, shortest piece mm, its index) of converged steps
@@ -126,9 +126,9 @@ class ReducedModel:
         for w in ws:
             w = float(w)
             prob = base.at_winding(w)
-            start = _State.predict(history, w) if history else self._warm(prob)
+            start = SolverState.predict(history, w) if history else self._warm(prob)
             if reach is not None and np.sign(w) == reach[0] and abs(w) >= abs(reach[1]):
-                shapes.append(self._beyond(prob, start, reach, 0.0))
+                shapes.append(beyond_reach(prob, start, reach, 0.0, self.config.resolution_mm))
                 continue
             past = past_pinch(pinch, w) if failures == 0 else None
             if past is None:
@@ -141,7 +141,7 @@ class ReducedModel:
                     shape = replace(shape, solve_ms=shape.solve_ms + spent)
                 if not shape.converged:
                     reach = (float(np.sign(w)), w, past[0], past[1])
-                    shape = self._beyond(prob, start, reach, shape.solve_ms)
+                    shape = beyond_reach(prob, start, reach, shape.solve_ms, self.config.resolution_mm)
             failures = 0 if shape.converged else failures + 1
             shapes.append(shape)
             if shape.converged:
@@ -152,29 +152,16 @@ class ReducedModel:
                 pinch = [*pinch[-1:], (w, float(pieces[i]), i)]
         return shapes
 
-    def _beyond(self, prob: _Problem, start: _State | None, reach: tuple[float, float, float, int], ms: float
-                ) -> Shape:
-        """The failed Shape of a winding past the design's reach (see :meth:`sweep`); ``ms`` spent on it so far."""
-        t0 = time.perf_counter()
-        w_reach, piece = reach[2], reach[3]
-        min_path = prob.l0 - abs(w_reach)
-        which = "the tendon path cannot shorten past l0 - w" if reach[0] > 0 else \
-            "the antagonist's path cannot shorten past l0 + w"
-        message = (f"beyond the reach of this design: {which} = {min_path:.2f} mm (tendon piece {piece + 1}"
-                   f" shrinks to zero, two guide holes meet, at w = {w_reach:.2f} mm)")
-        topo = prob.topology
-        w = prob.design.winding_mm
-        state = start if start is not None else _State(np.zeros(topo.n_core), 0.0, 0.0, w, None, prob.active)
-        shape = self._shape(prob, state, 0, False, message, 0.0, "reach", 0.0, explain=False,
-                            extra={"reach_winding_mm": w_reach, "min_path_mm": min_path})
-        return replace(shape, solve_ms=ms + (time.perf_counter() - t0) * 1e3)
+    def state_of(self, design: Design) -> SolverState | None:
+        """The remembered solution of the design's topology (the next solve's warm start), if any."""
+        return self._last.get(Prepared(design, self.config).topology)
 
     # -- internals ----------------------------------------------------------------------------
     @staticmethod
     def _identity(design: Design) -> tuple:
         return (design.segments_mm, design.crossings, design.rod, design.discs)
 
-    def _warm(self, prob: _Problem) -> _State | None:
+    def _warm(self, prob: Prepared) -> SolverState | None:
         """The remembered start for ``prob``: the last solution of its topology (if ``warm_start``).
 
         Under loads (gravity) a long rod can have several stable equilibria, and Newton's method
@@ -190,14 +177,15 @@ class ReducedModel:
             return None
         return start
 
-    def _state_from_shape(self, prob: _Problem, shape: Shape) -> _State | None:
+    def _state_from_shape(self, prob: Prepared, shape: Shape) -> SolverState | None:
         topo = prob.topology
-        theta = np.asarray(shape.info.get("theta_rad", []), dtype=float)
-        if not shape.converged or len(theta) != topo.n_intervals + 1:
+        ws = shape.warm_start
+        if ws is None or not shape.converged or len(ws.theta_rad) != topo.n_intervals + 1:
             return None
+        theta = ws.theta_rad
         core = [theta[1:]]
         if topo.axial:
-            eps = np.asarray(shape.info.get("axial_strain") or np.zeros(topo.n_intervals), dtype=float)
+            eps = ws.axial_strain if len(ws.axial_strain) else np.zeros(topo.n_intervals)
             if len(eps) != topo.n_intervals:
                 return None
             core.append(eps / prob.alpha)
@@ -208,9 +196,9 @@ class ReducedModel:
         z = None
         if verts is not None and len(verts) == topo.n_vertices:
             z = shooting.start_from_vertices(theta[1], lam_m if active > 0 else lam_a, prob.radius, verts)
-        return _State(np.concatenate(core), lam_m, lam_a, shape.winding_mm, z, active)
+        return SolverState(np.concatenate(core), lam_m, lam_a, shape.winding_mm, z, active)
 
-    def _solve(self, prob: _Problem, start: _State | None, fallback: bool = True, retry_cold: bool = True) -> Shape:
+    def _solve(self, prob: Prepared, start: SolverState | None, fallback: bool = True, retry_cold: bool = True) -> Shape:
         """Solve with the configured solver(s).
 
         ``fallback=False`` tries only Newton from ``start``; ``retry_cold`` lets IPOPT start from
@@ -219,195 +207,45 @@ class ReducedModel:
         t0 = time.perf_counter()
         cfg = self.config
         topo = prob.topology
-        w = prob.design.winding_mm
-        build_ms = 0.0
-        if w == 0.0 and not prob.has_loads:
-            state, iters, why, method = _State(np.zeros(topo.n_core), 0.0, 0.0, 0.0, None, 1.0), 0, "", "exact"
+        if prob.design.winding_mm == 0.0 and not prob.has_loads:
+            state, iters, why, method, build_ms = SolverState(np.zeros(topo.n_core), 0.0, 0.0, 0.0, None, 1.0), 0, "", \
+                "exact", 0.0
         else:
-            state, iters, why, method = None, 0, "", ""
-            if cfg.solver in ("auto", "newton"):
-                if not prob.comp.has_shooting(cfg.codegen):
-                    tb = time.perf_counter()
-                    prob.comp.shooting(cfg.codegen)
-                    build_ms += (time.perf_counter() - tb) * 1e3
-                state, iters, why = self._shoot(prob, start, cold=fallback or start is None)
-                method = "newton"
-            if state is None and (cfg.solver == "ipopt" or (cfg.solver == "auto" and fallback)):
-                if not prob.comp.has_ipopt(start is not None):
-                    tb = time.perf_counter()
-                    prob.comp.ipopt(start is not None)
-                    build_ms += (time.perf_counter() - tb) * 1e3
-                state, it2, why2 = self._ipopt(prob, start)
-                iters += it2
-                if state is None and start is not None and retry_cold:  # the warm start misled IPOPT
-                    if not prob.comp.has_ipopt(False):
-                        tb = time.perf_counter()
-                        prob.comp.ipopt(False)
-                        build_ms += (time.perf_counter() - tb) * 1e3
-                    state, it3, why2 = self._ipopt(prob, None)
-                    iters += it3
-                why = why2 if state is None else ""
-                method = "ipopt" if not method else method + "+ipopt"
+            state, iters, why, method, build_ms = self._run_solvers(prob, start, fallback, retry_cold)
         ms = (time.perf_counter() - t0) * 1e3 - build_ms
         if state is not None:
             self._last[topo] = state
             self._last_of[topo] = self._identity(prob.design)
-            return self._shape(prob, state, iters, True, "ok", ms, method, build_ms)
-        failed = start if start is not None else _State(np.zeros(topo.n_core), 0.0, 0.0, w, None, prob.active)
-        return self._shape(prob, failed, iters, False, why or "no solution", ms, method, build_ms)
+            return shape_of(prob, state, iters, True, "ok", ms, method, build_ms, cfg.resolution_mm)
+        failed = start if start is not None else SolverState.straight(prob)
+        return shape_of(prob, failed, iters, False, why or "no solution", ms, method, build_ms, cfg.resolution_mm)
 
-    def _x_full(self, prob: _Problem, core: NDArray, lam_m: float, lam_a: float) -> NDArray:
-        topo = prob.topology
-        if not topo.spring:
-            return core
-        deltas = [max(lam_m, 0.0) * prob.inv_k] + ([max(lam_a, 0.0) * prob.inv_k] if topo.antagonist else [])
-        return np.concatenate([core, deltas])
-
-    def _accept(self, prob: _Problem, state: _State, out: Any = None) -> str:
-        """Empty if ``state`` is a valid tension-only equilibrium, else the reason (keeps the read-out)."""
-        tol = 1e-7
-        x = self._x_full(prob, state.core, state.lam_main, state.lam_ant)
-        if not np.all(np.isfinite(x)):
-            return "non-finite solution"
-        if out is None:
-            out = prob.comp.readout(x, prob.p_dm)
-        prob.readout_cache = (state, out)
-        l_main, l_ant = float(np.asarray(out[6]).ravel()[0]), float(np.asarray(out[7]).ravel()[0])
-        if state.lam_main < -tol or state.lam_ant < -tol:
-            return "negative tension"
-        if l_main - max(state.lam_main, 0.0) * prob.inv_k > prob.targets[0] + tol:
-            return "main tendon longer than l0 - w"
-        if prob.topology.antagonist and l_ant - max(state.lam_ant, 0.0) * prob.inv_k > prob.targets[1] + tol:
-            return "antagonist longer than l0 + w"
-        return reversed_piece(prob, out)
-
-    def _shoot(self, prob: _Problem, start: _State | None, cold: bool = True) -> tuple[_State | None, int, str]:
-        """The fast path: Newton on the shooting system from the warm start or (``cold``) a continuation."""
-        resid, jac, _ = prob.comp.shooting(self.config.codegen)
-        tol = self.config.tol
-        iters = 0
-        if start is not None and start.z is not None and start.active == prob.active:
-            z0 = start.z
-            dw = prob.design.winding_mm - start.winding_mm
-            if dw and start.jac is not None:  # tangent predictor: d(target)/dw = -/+ 1 / L
-                e = np.zeros(len(z0))
-                e[-1] = prob.active / prob.L
-                try:
-                    z0 = z0 - dw * np.linalg.solve(start.jac, e)
-                except np.linalg.LinAlgError:
-                    pass
-            z, ok, iters, why, J = shooting.newton(resid, jac, z0, (prob.pd, prob.pw), tol, start.jac,
-                                                   max_iter=12 if cold else 4)
-            if ok:
-                return self._from_z(prob, z, iters, J)
-            if self.config.solver == "auto" or not cold:
-                return None, iters, why
-        # Cold: linear beam theory (after settling under the loads), continuation in w.
-        state, n, why = continuation.cold(prob, resid, jac, tol, lambda z, it, J: self._from_z(prob, z, it, J))
-        return state, iters + n, why
-
-    def _from_z(self, prob: _Problem, z: NDArray, iters: int, J: NDArray | None) -> tuple[_State | None, int, str]:
-        _, _, full = prob.comp.shooting(self.config.codegen)
-        out = full(z, prob.pd, prob.pw)
-        core = np.asarray(out[0]).ravel()
-        lam = float(z[1]) / prob.radius
-        lam_m, lam_a = (lam, 0.0) if prob.active > 0 else (0.0, lam)
-        state = _State(core, lam_m, lam_a, prob.design.winding_mm, z, prob.active, J)
-        why = self._accept(prob, state, out[1:])
-        if why:
-            return None, iters, "newton: " + why
-        return state, iters, ""
-
-    def _ipopt(self, prob: _Problem, start: _State | None) -> tuple[_State | None, int, str]:
-        topo = prob.topology
-        comp = prob.comp
-        warm = start is not None
-        solver = comp.ipopt(warm)
-        n_eq, n_g = comp.n_eq, comp.n_g
-        if warm:
-            base = self._x_full(prob, start.core, start.lam_main, start.lam_ant)
-            lam_t = [start.lam_main] + ([start.lam_ant] if topo.antagonist else [])
-        else:
-            base = np.zeros(topo.n_x)
-            lam_t = [0.0] * n_g
-        x0 = comp.lift(base, prob.p_dm)
-        lbx = np.full(len(x0), -_INF)
-        lbx[topo.n_core:topo.n_x] = 0.0
-        ubg = np.concatenate([np.zeros(n_eq), prob.targets[:n_g]])
-        lbg = np.concatenate([np.zeros(n_eq), np.full(n_g, -_INF)])
-        lam_g0 = np.concatenate([np.zeros(n_eq), lam_t])
-        try:
-            sol = solver(x0=x0, p=prob.p_dm, lbx=lbx, ubx=_INF, lbg=lbg, ubg=ubg, lam_g0=lam_g0)
-            st = solver.stats()
-        except RuntimeError as exc:  # CasADi raises on evaluation errors (NaN) despite error_on_fail
-            return None, 0, f"ipopt: {exc}".splitlines()[0]
-        x = np.asarray(sol["x"]).ravel()
-        lam = np.asarray(sol["lam_g"]).ravel()[n_eq:]
-        slack = ubg[n_eq:] - np.asarray(sol["g"]).ravel()[n_eq:]
-        lam[slack > 1e-9] = 0.0  # an interior point's multiplier of an inactive constraint is ~mu / slack
-        lam_m = float(lam[0])
-        lam_a = float(lam[1]) if topo.antagonist else 0.0
-        iters = int(st.get("iter_count", 0))
-        if not st.get("success", False):
-            return None, iters, f"ipopt: {st.get('return_status', 'failed')}"
-        core = x[: topo.n_core]
-        raw = _State(core, lam_m, lam_a, prob.design.winding_mm, None, 1.0)
-        why = self._accept(prob, raw)
-        if why:
-            return None, iters, "ipopt: " + why
-        lam_m, lam_a = max(lam_m, 0.0), max(lam_a, 0.0)
-        active = 1.0 if lam_m >= lam_a else -1.0
-        out = prob.readout_cache[1]
-        verts = np.asarray(out[4] if active > 0 else out[5]).T
-        z = shooting.start_from_vertices(float(core[0]), lam_m if active > 0 else lam_a, prob.radius, verts)
-        state = _State(core, lam_m, lam_a, prob.design.winding_mm, z, active)
-        prob.readout_cache = (state, out)
-        return state, iters, ""
-
-    def _shape(self, prob: _Problem, state: _State, iters: int, ok: bool, message: str, ms: float,
-               method: str, build_ms: float, explain: bool = True, extra: dict | None = None) -> Shape:
-        lam_m, lam_a = (max(state.lam_main, 0.0), max(state.lam_ant, 0.0)) if ok else (0.0, 0.0)
-        cached = prob.readout_cache
-        if ok and cached is not None and cached[0] is state:
-            out = cached[1]
-        else:
-            out = prob.comp.readout(self._x_full(prob, state.core, lam_m, lam_a), prob.p_dm)
-        X, Y, TH, EPS, VM, VA, LM, LA = (np.asarray(v) for v in out)
-        L = prob.L
-        X, Y, TH = X.ravel() * L, Y.ravel() * L, TH.ravel()
-        reach_hint = False
-        if explain and not ok and state.winding_mm != 0.0:  # the start (last good or extrapolated state) explains it
-            pieces = np.linalg.norm(np.diff((VM if state.active > 0 else VA).T, axis=0), axis=1) * L
-            i = int(np.argmin(pieces))
-            if pieces[i] < 0.05 * prob.design.discs.radius_mm:
-                reach_hint = True
-                message += (f" (the tendon's piece {i + 1} shrinks to {pieces[i]:.2f} mm: two guide holes meet,"
-                            " past the model's reach)")
-        if not ok:
-            message = failure_message(message, reach_hint)
-        g = prob.grid
-        di = g.disc_index
-        info: dict[str, Any] = {
-            "theta_rad": TH.tolist(),
-            "axial_strain": EPS.ravel().tolist() if prob.topology.axial else [],
-            "l0_mm": prob.l0,
-            "tendon_path_mm": float(LM.item()) * L,
-            "antagonist_path_mm": float(LA.item()) * L,
-            "target_path_mm": prob.targets[0] * L,
-            "stations": int(g.n_intervals + 1),
-            "resolution_mm": self.config.resolution_mm,
-            "solver": method,
-            "build_ms": build_ms,
-            **(extra or {}),
-        }
-        return Shape(
-            model=self.name, design=prob.design, converged=bool(ok), message=message,
-            s_mm=g.s_mm, x_mm=X, y_mm=Y,
-            disc_xy_mm=np.column_stack([X[di], Y[di]]), disc_angle_rad=TH[di],
-            tendon_xy_mm=VM.T * L, tension_N=lam_m * prob.force_scale,
-            antagonist_tension_N=lam_a * prob.force_scale,
-            antagonist_xy_mm=VA.T * L if prob.topology.antagonist else None,
-            iterations=int(iters), solve_ms=float(ms), info=info,
-        )
+    def _run_solvers(self, prob: Prepared, start: SolverState | None, fallback: bool, retry_cold: bool
+                     ) -> tuple[SolverState | None, int, str, str, float]:
+        """(state or None, iterations, reason, method, ms spent building solvers) of the configured solvers."""
+        cfg, comp = self.config, prob.comp
+        state, iters, why, method, build_ms = None, 0, "", "", 0.0
+        if cfg.solver in ("auto", "newton"):
+            build_ms += _build_ms(comp.has_shooting(cfg.codegen), lambda: comp.shooting(cfg.codegen))
+            state, iters, why = solvers.shoot(prob, start, cfg, cold=fallback or start is None)
+            method = "newton"
+        if state is None and (cfg.solver == "ipopt" or (cfg.solver == "auto" and fallback)):
+            build_ms += _build_ms(comp.has_ipopt(start is not None), lambda: comp.ipopt(start is not None))
+            state, it2, why2 = solvers.ipopt(prob, start)
+            iters += it2
+            if state is None and start is not None and retry_cold:  # the warm start misled IPOPT
+                build_ms += _build_ms(comp.has_ipopt(False), lambda: comp.ipopt(False))
+                state, it3, why2 = solvers.ipopt(prob, None)
+                iters += it3
+            why = why2 if state is None else ""
+            method = "ipopt" if not method else method + "+ipopt"
+        return state, iters, why, method, build_ms
 
 
+def _build_ms(ready: bool, build: Callable[[], object]) -> float:
+    """Build a solver unless it is ``ready``; the time that took, ms."""
+    if ready:
+        return 0.0
+    t0 = time.perf_counter()
+    build()
+    return (time.perf_counter() - t0) * 1e3

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, fields
-from numbers import Integral, Real
+from numbers import Real
 
 from cr_design.errors import InputError
+from cr_design.validate import choice, integer, non_negative
 
 VARIANTS = ("auto", "w-sweep", "w-gene")
 #: Largest population, generations and population x generations (evaluations) of a run; the
@@ -64,9 +65,7 @@ class OptimizerConfig:
     def __post_init__(self) -> None:
         for name, low in (("population", 2), ("generations", 1), ("min_generations", 0), ("elite", 0),
                           ("local_search", 0), ("tournament", 1), ("sweep_stride", 1)):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, Integral) or v < low:
-                raise InputError(f"{name}: expected an integer >= {low}, got {v!r}")
+            integer(name, getattr(self, name), low)
         for name, high in (("population", MAX_POPULATION), ("generations", MAX_GENERATIONS)):
             if getattr(self, name) > high:
                 raise InputError(f"{name}: at most {high}, got {getattr(self, name)}")
@@ -80,21 +79,17 @@ class OptimizerConfig:
             b = self.budget_s
             if isinstance(b, bool) or not isinstance(b, Real) or not math.isfinite(b) or b <= 0:
                 raise InputError(f"budget_s (--budget-s): must be a finite number > 0, got {b!r}")
-        if self.variant not in VARIANTS:
-            raise InputError(f"variant: expected one of {', '.join(VARIANTS)}, got {self.variant!r}")
-        if self.workers is not None and (isinstance(self.workers, bool) or not isinstance(self.workers, Integral)
-                                         or self.workers < 1):
-            raise InputError(f"workers: expected an integer >= 1, got {self.workers!r}")
+        choice("variant", self.variant, VARIANTS)
+        if self.workers is not None:
+            integer("workers", self.workers, 1)
         for name in ("crossover_rate", "mutation_rate"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, Real) or not 0.0 <= v <= 1.0:
                 raise InputError(f"{name}: expected a number in [0, 1], got {v!r}")
         for name in ("stop_z_mm2", "penalty_z_mm2"):
-            v = getattr(self, name)
-            if v is None and name == "penalty_z_mm2":
+            if getattr(self, name) is None and name == "penalty_z_mm2":
                 continue
-            if isinstance(v, bool) or not isinstance(v, Real) or not math.isfinite(v) or v < 0:
-                raise InputError(f"{name}: expected a finite number >= 0, got {v!r}")
+            non_negative(name, getattr(self, name))
 
     def resolved(self, n_targets: int) -> OptimizerConfig:
         """This config with ``variant="auto"`` replaced by the concrete variant for ``n_targets``."""

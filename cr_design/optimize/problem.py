@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from numbers import Integral, Real
+from numbers import Integral
 
 import numpy as np
 from numpy.typing import NDArray
@@ -24,6 +24,8 @@ from numpy.typing import NDArray
 from cr_design.design import MAX_SEGMENTS, MIN_SEGMENT_MM, Design, Discs, Pose, Rod
 from cr_design.errors import InputError
 from cr_design.models.grid import MAX_STATIONS
+from cr_design.optimize.grid import Grid
+from cr_design.validate import integer, number, positive
 
 #: Most representative points M.
 MAX_POINTS = 1000
@@ -32,86 +34,8 @@ MAX_GRID_VALUES = 2000
 #: The reduced model's default station spacing, mm (:class:`cr_design.models.ReducedConfig`).
 DEFAULT_RESOLUTION_MM = 1.25
 
-_TOL = 1e-9
-
-
-def _number(name: str, value: object) -> float:
-    if isinstance(value, bool) or not isinstance(value, Real) or not math.isfinite(float(value)):
-        raise InputError(f"{name}: expected a finite number, got {value!r}")
-    return float(value)
-
-
-def _count(name: str, value: object, low: int = 1) -> int:
-    if isinstance(value, bool) or not isinstance(value, Integral) or int(value) < low:
-        raise InputError(f"{name}: expected an integer >= {low}, got {value!r}")
-    return int(value)
-
-
-@dataclass(frozen=True)
-class Grid:
-    """A uniform grid ``minimum, minimum + step, ..., maximum`` (mm)."""
-
-    minimum: float
-    """Smallest value, mm (> 0)."""
-    maximum: float
-    """Largest value, mm (>= minimum, on the grid)."""
-    step: float
-    """Spacing, mm (> 0)."""
-    name: str = "grid"
-    """Field name used in error messages (``d_grid``, ``w_grid``)."""
-
-    def __post_init__(self) -> None:
-        lo = _number(f"{self.name}.minimum", self.minimum)
-        hi = _number(f"{self.name}.maximum", self.maximum)
-        st = _number(f"{self.name}.step", self.step)
-        if lo <= 0:
-            raise InputError(f"{self.name}: minimum must be > 0 mm, got {lo:g}")
-        if st <= 0:
-            raise InputError(f"{self.name}: step must be > 0 mm, got {st:g}")
-        if hi < lo:
-            raise InputError(f"{self.name}: maximum {hi:g} must be >= minimum {lo:g}")
-        k = (hi - lo) / st
-        if abs(k - round(k)) > 1e-6:
-            raise InputError(f"{self.name}: (maximum - minimum) / step must be an integer, got {lo:g}..{hi:g}/{st:g}")
-        object.__setattr__(self, "minimum", lo)
-        object.__setattr__(self, "maximum", hi)
-        object.__setattr__(self, "step", st)
-
-    @property
-    def size(self) -> int:
-        """Number of grid values."""
-        return int(round((self.maximum - self.minimum) / self.step)) + 1
-
-    @property
-    def values(self) -> NDArray[np.float64]:
-        """All grid values, shape (size,), mm."""
-        return self.minimum + self.step * np.arange(self.size, dtype=float)
-
-    def value(self, index: int) -> float:
-        """The grid value at ``index`` (0-based), mm."""
-        return float(self.minimum + self.step * int(index))
-
-    def index_of(self, value: float) -> int:
-        """The index of a value on the grid; InputError if it is off the grid."""
-        k = (float(value) - self.minimum) / self.step
-        if abs(k - round(k)) > 1e-6 or not 0 <= round(k) < self.size:
-            raise InputError(f"{self.name}: {value:g} is not on the grid {self}")
-        return int(round(k))
-
-    def __str__(self) -> str:
-        return f"{self.minimum:g}..{self.maximum:g}/{self.step:g}"
-
-    def to_dict(self) -> dict[str, float]:
-        """JSON form: ``{"min", "max", "step"}``."""
-        return {"min": self.minimum, "max": self.maximum, "step": self.step}
-
-    @classmethod
-    def from_dict(cls, obj: dict, name: str) -> Grid:
-        """Inverse of :meth:`to_dict`."""
-        try:
-            return cls(obj["min"], obj["max"], obj["step"], name=name)
-        except (KeyError, TypeError):
-            raise InputError(f"{name}: expected {{min, max, step}}, got {obj!r}") from None
+__all__ = ["OBJECTIVES", "WINDING_SCALES", "BaseProblem", "DesignProblem", "Grid", "MultiTargetProblem", "Problem",
+           "design_with_poses", "problem_from_dict"]
 
 
 WINDING_SCALES = ("paper", "tendon")
@@ -119,7 +43,7 @@ OBJECTIVES = ("sum", "max")
 
 
 @dataclass(frozen=True, kw_only=True)
-class _Problem:
+class BaseProblem:
     """Fields shared by the single- and the multi-target problem."""
 
     n_segments: int = 6
@@ -151,17 +75,15 @@ class _Problem:
     """Name of the study preset it came from, if any (reports only)."""
 
     def __post_init__(self) -> None:
-        n = _count("n_segments (N)", self.n_segments)
+        n = integer("n_segments (N)", self.n_segments, 1)
         if n > MAX_SEGMENTS:
             raise InputError(f"n_segments (N): at most {MAX_SEGMENTS}, got {n}")
         object.__setattr__(self, "n_segments", n)
-        m = _count("points (M)", self.points)
+        m = integer("points (M)", self.points, 1)
         if m > MAX_POINTS:
             raise InputError(f"points (M): at most {MAX_POINTS}, got {m}")
         object.__setattr__(self, "points", m)
-        length = _number("length_mm", self.length_mm)
-        if length <= 0:
-            raise InputError(f"length_mm: must be > 0, got {length:g}")
+        length = positive("length_mm", self.length_mm)
         object.__setattr__(self, "length_mm", length)
         for name in ("d_grid", "w_grid"):
             g = getattr(self, name)
@@ -173,7 +95,7 @@ class _Problem:
                 raise InputError(f"{name}: at most {MAX_GRID_VALUES} values, got {g.size} ({g})")
             if g.name != name:
                 object.__setattr__(self, name, Grid(g.minimum, g.maximum, g.step, name=name))
-        object.__setattr__(self, "radius_mm", _number("radius_mm", self.radius_mm))
+        object.__setattr__(self, "radius_mm", number("radius_mm", self.radius_mm))
         if not isinstance(self.rod, Rod):
             raise InputError("rod: expected a Rod")
         Discs(radius_mm=self.radius_mm)  # validates R > 0
@@ -206,7 +128,7 @@ class _Problem:
             if c == "none":
                 object.__setattr__(self, "crossings", ())
             else:
-                k = _count("free_crossings", self.free_crossings)
+                k = integer("free_crossings", self.free_crossings, 1)
                 if k > n:
                     raise InputError(f"free_crossings: must be <= N = {n}, got {k}")
             return
@@ -332,7 +254,7 @@ def _check_spec(spec: object, length_mm: float, where: str) -> str:
 
 
 @dataclass(frozen=True, kw_only=True)
-class DesignProblem(_Problem):
+class DesignProblem(BaseProblem):
     """Find d_n (and j, w) so that the rod's shape matches one target (Eq. 5)."""
 
     target: str
@@ -348,7 +270,7 @@ class DesignProblem(_Problem):
 
 
 @dataclass(frozen=True, kw_only=True)
-class MultiTargetProblem(_Problem):
+class MultiTargetProblem(BaseProblem):
     """One body (d_n, j) and one winding per target; minimize the sum (or max) of the z's."""
 
     target_specs: tuple[str, ...]

@@ -15,7 +15,7 @@ from __future__ import annotations
 from dataclasses import fields
 
 from cr_design.errors import InputError
-from cr_design.optimize.problem import DesignProblem, Grid, MultiTargetProblem, _Problem
+from cr_design.optimize.problem import BaseProblem, DesignProblem, Grid, MultiTargetProblem
 
 STUDIES: dict[str, dict] = {
     "plain": dict(length_mm=180.0, n_segments=6, points=6, d_grid=Grid(5, 90, 5, "d_grid"),
@@ -27,7 +27,7 @@ STUDIES: dict[str, dict] = {
 }
 """Settings of each study (fields of the problem dataclasses)."""
 
-_COMMON = {f.name for f in fields(_Problem)}
+_COMMON = {f.name for f in fields(BaseProblem)}
 _MULTI = {"monotone": "monotone_windings", "objective": "combine"}
 
 

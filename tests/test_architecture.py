@@ -110,3 +110,50 @@ def test_no_import_circle():
 def test_module_under_max_lines(name):
     lines = len(_modules()[name].read_text().splitlines())
     assert lines <= MAX_LINES, f"{name}: {lines} lines (at most {MAX_LINES})"
+
+
+#: The optimizer's core: no file I/O and no terminal output (observers do that, wired in at the edges).
+PURE_CORE = ("cr_design.optimize.optimizer", "cr_design.optimize.ga", "cr_design.optimize.fitness")
+_IO_MODULES = {"sys", "os", "io", "json", "pickle", "shutil", "pathlib", "tempfile", "logging", "csv",
+               "cr_design.io", "cr_design.explog", "cr_design.progress", "cr_design.plotting",
+               "cr_design.optimize.checkpoint", "cr_design.optimize.observers", "cr_design.optimize.run"}
+_IO_CALLS = {"open", "print", "input"}
+_IO_METHODS = {"write", "writelines", "read_text", "write_text", "read_bytes", "write_bytes", "mkdir", "flush",
+               "unlink", "rename", "replace_file", "savefig", "tofile", "save", "savez", "dump"}
+
+
+def io_uses(source: str) -> list[str]:
+    """What in ``source`` reads or writes files or the terminal (imports, calls), one line each."""
+    found = []
+    for node in ast.walk(ast.parse(source)):
+        names: list[str] = []
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and not node.level:
+            names = [node.module or ""] + [f"{node.module}.{a.name}" for a in node.names]
+        found += [f"line {node.lineno}: imports {n}" for n in names
+                  if any(n == m or n.startswith(m + ".") for m in _IO_MODULES)]
+        if isinstance(node, ast.Call):
+            f = node.func
+            if isinstance(f, ast.Name) and f.id in _IO_CALLS:
+                found.append(f"line {node.lineno}: calls {f.id}()")
+            if isinstance(f, ast.Attribute) and f.attr in _IO_METHODS:
+                found.append(f"line {node.lineno}: calls .{f.attr}()")
+    return sorted(set(found))
+
+
+@pytest.mark.parametrize("source, expected", [
+    ("print('x')", "calls print()"),
+    ("import sys\nsys.stderr.write('x')", "imports sys"),
+    ("from cr_design.optimize.checkpoint import save_checkpoint", "imports cr_design.optimize.checkpoint"),
+    ("def f(p):\n    p.write_text('x')", "calls .write_text()"),
+    ("with open('f') as fh:\n    pass", "calls open()"),
+])
+def test_io_finder_finds_io(source, expected):
+    assert any(expected in line for line in io_uses(source)), io_uses(source)
+
+
+@pytest.mark.parametrize("name", PURE_CORE)
+def test_optimizer_core_does_no_io(name):
+    found = io_uses(_modules()[name].read_text())
+    assert found == [], f"{name}: " + "; ".join(found)

@@ -196,7 +196,7 @@ def write_outputs(out: Path, result) -> None:
 
     save_design(out / "design.json", result.design)
     write_json(out / "report.json", result.to_report_dict())
-    L, M = result.design.length_mm, int(result.problem["points"])
+    L, M = result.design.length_mm, result.problem.points
     designs = [result.design.at_pose(k + 1) for k in range(len(result.design.poses))] or [result.design]
     shapes = [simulate(d) for d in designs]
     targets = [make_target(p.target, L) for p in result.poses]

@@ -14,13 +14,16 @@ CasADi is imported only when a fitness is evaluated, never at package import.
 from __future__ import annotations
 
 from cr_design.optimize.config import VARIANTS, OptimizerConfig
-from cr_design.optimize.optimizer import optimize
+from cr_design.optimize.optimizer import Callback, Generation, minimize
 from cr_design.optimize.problem import DesignProblem, Grid, MultiTargetProblem
 from cr_design.optimize.result import OptimizationResult, PoseResult
+from cr_design.optimize.run import optimize
 from cr_design.optimize.studies import STUDIES, study_problem
 
 __all__ = [
+    "Callback",
     "DesignProblem",
+    "Generation",
     "Grid",
     "MultiTargetProblem",
     "OptimizationResult",
@@ -28,6 +31,7 @@ __all__ = [
     "PoseResult",
     "STUDIES",
     "VARIANTS",
+    "minimize",
     "optimize",
     "study_problem",
 ]

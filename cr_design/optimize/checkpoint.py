@@ -9,56 +9,20 @@ interrupted generation with the same random numbers and ends with the same resul
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import json
 from pathlib import Path
 
 from cr_design.errors import InputError
-from cr_design.optimize.fitness import Evaluation
-from cr_design.optimize.ga import Genome
+from cr_design.optimize.config import OptimizerConfig
+from cr_design.optimize.optimizer import Resume, RunState
+from cr_design.optimize.problem import Problem
+
+__all__ = ["FILENAME", "KIND", "SCHEMA_VERSION", "RunState", "checkpoint_path", "load_checkpoint", "load_run",
+           "resume_point", "save_checkpoint"]
 
 FILENAME = "checkpoint.json"
 KIND = "cr-design optimize checkpoint"
 SCHEMA_VERSION = 1
-
-
-@dataclass
-class RunState:
-    """The mutable bookkeeping of a run besides the GA itself."""
-
-    cache: dict[Genome, Evaluation] = field(default_factory=dict)
-    """Fitness of every distinct genome evaluated so far."""
-    history: list[float] = field(default_factory=list)
-    """Best E (percent) after each generation."""
-    history_s: list[float] = field(default_factory=list)
-    """Elapsed wall time at the end of each generation, s."""
-    evaluations: int = 0
-    """Distinct genomes evaluated."""
-    solves: int = 0
-    """Equilibrium solves."""
-    failed_solves: int = 0
-    """Solves that did not converge."""
-    elapsed_s: float = 0.0
-    """Wall time of the completed generations, s."""
-
-    def to_dict(self) -> dict:
-        return {
-            "cache": [[list(g), e.z_mm2, list(e.pose_z_mm2), list(e.w_index), e.solves, e.failed_solves]
-                      for g, e in self.cache.items()],
-            "history": list(self.history),
-            "history_s": list(self.history_s),
-            "evaluations": self.evaluations,
-            "solves": self.solves,
-            "failed_solves": self.failed_solves,
-            "elapsed_s": self.elapsed_s,
-        }
-
-    @classmethod
-    def from_dict(cls, obj: dict) -> RunState:
-        cache = {tuple(int(v) for v in g): Evaluation(float(z), tuple(float(v) for v in pz), tuple(int(v) for v in wi),
-                                                      int(s), int(f))
-                 for g, z, pz, wi, s, f in obj["cache"]}
-        return cls(cache, [float(v) for v in obj["history"]], [float(v) for v in obj["history_s"]],
-                   int(obj["evaluations"]), int(obj["solves"]), int(obj["failed_solves"]), float(obj["elapsed_s"]))
 
 
 def checkpoint_path(folder: str | Path) -> Path:
@@ -110,9 +74,34 @@ def load_checkpoint(folder: str | Path, option: str = "--resume") -> dict:
     return obj
 
 
-def load_run(folder: str | Path, option: str = "--resume"):
+def resume_point(folder: str | Path, problem: Problem, config: OptimizerConfig, seed: int) -> Resume:
+    """Where the run in ``folder`` goes on from; it must be of ``problem``, ``config`` (resolved) and ``seed``.
+
+    ``generations``, ``budget_s`` and ``workers`` may differ (a resumed run may run longer); the
+    other settings shape the search and must match.
+
+    Raises:
+        InputError: no checkpoint there, or one of another problem, seed or GA settings.
+    """
+    ck = load_checkpoint(folder)
+    if ck["problem"] != _roundtrip(problem.to_dict()) or ck["seed"] != seed:
+        raise InputError(f"--resume: the checkpoint in {str(folder)!r} is of another problem or seed")
+    free = ("generations", "budget_s", "workers")  # may change on resume; the rest shapes the search
+    mine = {k: v for k, v in _roundtrip(config.to_dict()).items() if k not in free}
+    if {k: v for k, v in ck["config"].items() if k not in free} != mine:
+        raise InputError(f"--resume: the checkpoint in {str(folder)!r} was run with other GA settings")
+    return Resume(ck["ga"], RunState.from_dict(ck["state"]))
+
+
+def _roundtrip(obj: dict) -> dict:
+    """``obj`` as it reads back from JSON (tuples become lists)."""
+    from cr_design.io import dumps
+
+    return json.loads(dumps(obj))
+
+
+def load_run(folder: str | Path, option: str = "--resume") -> tuple[Problem, OptimizerConfig, int]:
     """The (problem, config, seed) of a run folder, to resume it."""
-    from cr_design.optimize.config import OptimizerConfig
     from cr_design.optimize.problem import problem_from_dict
 
     obj = load_checkpoint(folder, option)

@@ -22,7 +22,6 @@ its model (and its CasADi solvers) once.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -254,13 +253,12 @@ class Evaluator:
 
 
 # -- per-process cache and the executor task ----------------------------------------------------
-_EVALUATORS: dict[str, Evaluator] = {}
+_EVALUATORS: dict[tuple, Evaluator] = {}
 
 
-def _key(problem: Problem, config: OptimizerConfig) -> str:
-    c = config.to_dict()
-    relevant = {k: c[k] for k in ("variant", "sweep_stride", "penalty_z_mm2")}
-    return json.dumps([problem.to_dict(), relevant], sort_keys=True, default=str)
+def _key(problem: Problem, config: OptimizerConfig) -> tuple:
+    """What an evaluator depends on: the problem (frozen, hashable) and three settings."""
+    return (problem, config.variant, config.sweep_stride, config.penalty_z_mm2)
 
 
 def evaluator_for(problem: Problem, config: OptimizerConfig) -> Evaluator:

@@ -1,18 +1,26 @@
-"""``optimize(problem, config, seed)``: the GA loop joining problem, fitness, executor, checkpoints."""
+"""The GA loop joining problem, fitness and executor; observers see each generation (no I/O here).
+
+:func:`minimize` is the core (pymoo's ``minimize(problem, algorithm, termination)``): it asks the
+GA for genomes, evaluates the new ones through the executor, tells the GA their fitness and,
+once before the first generation and after each, hands every callback a :class:`Generation`.
+Checkpoints and the progress bar are such callbacks (:mod:`cr_design.optimize.observers`), wired
+in by :func:`cr_design.optimize.optimize`, the CLI and the studies; this module neither reads
+nor writes files nor prints.
+"""
 
 from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from concurrent.futures import Executor
-from pathlib import Path
+from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
 from cr_design.errors import InputError
 from cr_design.metrics import error_percent_from_z
-from cr_design.optimize.checkpoint import RunState, load_checkpoint, save_checkpoint
 from cr_design.optimize.config import OptimizerConfig
 from cr_design.optimize.fitness import Evaluation, evaluate_batch, layout_for
 from cr_design.optimize.ga import GeneticAlgorithm, Genome
@@ -21,6 +29,165 @@ from cr_design.optimize.problem import Problem, design_with_poses
 from cr_design.optimize.result import OptimizationResult, PoseResult
 
 Fitness = Callable[[Problem, OptimizerConfig, list[Genome]], list[Evaluation]]
+
+
+@dataclass
+class RunState:
+    """The mutable bookkeeping of a run besides the GA itself."""
+
+    cache: dict[Genome, Evaluation] = field(default_factory=dict)
+    """Fitness of every distinct genome evaluated so far."""
+    history: list[float] = field(default_factory=list)
+    """Best E (percent) after each generation."""
+    history_s: list[float] = field(default_factory=list)
+    """Elapsed wall time at the end of each generation, s."""
+    evaluations: int = 0
+    """Distinct genomes evaluated."""
+    solves: int = 0
+    """Equilibrium solves."""
+    failed_solves: int = 0
+    """Solves that did not converge."""
+    elapsed_s: float = 0.0
+    """Wall time of the completed generations, s."""
+
+    def to_dict(self) -> dict:
+        """JSON form (checkpoints)."""
+        return {
+            "cache": [[list(g), e.z_mm2, list(e.pose_z_mm2), list(e.w_index), e.solves, e.failed_solves]
+                      for g, e in self.cache.items()],
+            "history": list(self.history),
+            "history_s": list(self.history_s),
+            "evaluations": self.evaluations,
+            "solves": self.solves,
+            "failed_solves": self.failed_solves,
+            "elapsed_s": self.elapsed_s,
+        }
+
+    @classmethod
+    def from_dict(cls, obj: dict) -> RunState:
+        """Inverse of :meth:`to_dict`."""
+        cache = {tuple(int(v) for v in g): Evaluation(float(z), tuple(float(v) for v in pz), tuple(int(v) for v in wi),
+                                                      int(s), int(f))
+                 for g, z, pz, wi, s, f in obj["cache"]}
+        return cls(cache, [float(v) for v in obj["history"]], [float(v) for v in obj["history_s"]],
+                   int(obj["evaluations"]), int(obj["solves"]), int(obj["failed_solves"]), float(obj["elapsed_s"]))
+
+
+@dataclass(frozen=True)
+class Resume:
+    """Where a run goes on from: the GA's state and the bookkeeping of its completed generations."""
+
+    ga_state: dict
+    """:meth:`GeneticAlgorithm.state_dict` of the last completed generation."""
+    state: RunState
+    """The run's bookkeeping then."""
+
+
+@dataclass(frozen=True, eq=False)
+class Generation:
+    """What a callback sees: the run before its first generation (``started``) or after one.
+
+    ``algorithm`` and ``state`` are the live objects of the run, to be read, not changed.
+    """
+
+    problem: Problem
+    config: OptimizerConfig
+    """The resolved config (``variant`` concrete)."""
+    seed: int
+    algorithm: GeneticAlgorithm
+    state: RunState
+    started: bool
+    """True for the call before the first generation of this call of :func:`minimize`."""
+    resumed: bool
+    """The run goes on from a :class:`Resume`."""
+    rate_per_s: float = 0.0
+    """Evaluations per second in the last generation."""
+    stop_reason: str | None = None
+    """Why the run stops after this generation; None while it goes on."""
+
+    @property
+    def generation(self) -> int:
+        """Generations completed."""
+        return self.algorithm.generation
+
+    @property
+    def best_E_percent(self) -> float:
+        """The best E so far, percent (nan before the first generation)."""
+        return self.state.history[-1] if self.state.history else math.nan
+
+
+class Callback(Protocol):
+    """An observer of a run (pymoo's ``Callback``), called with each :class:`Generation`."""
+
+    def __call__(self, generation: Generation) -> None: ...
+
+
+def minimize(problem: Problem, config: OptimizerConfig | None = None, seed: int = 0,
+             executor: Executor | None = None, fitness: Fitness | None = None,
+             callbacks: Sequence[Callback] = (), resume: Resume | None = None) -> OptimizationResult:
+    """Optimize a design with the GA; return the best design and its recomputed error.
+
+    Args:
+        problem: a :class:`DesignProblem` or :class:`MultiTargetProblem`.
+        config: GA settings; default ``OptimizerConfig()``.
+        seed: seed of the run's ``numpy.random.Generator``; the same seed gives the same result.
+        executor: where evaluations run; default a local process pool over ``config.workers``
+            CPUs (this process when 1). A Dask ``Client.get_executor()`` works too.
+        fitness: the batch fitness function (``evaluate_batch``, the reduced model, by default;
+            tests pass a cheap stand-in). Must be picklable for process pools.
+        callbacks: observers called before the first generation and after each one.
+        resume: go on from a completed generation of the same problem, config and seed.
+    """
+    config = (config or OptimizerConfig()).resolved(len(problem.targets))
+    seed = check_seed(seed)
+    fitness = fitness or evaluate_batch
+    ga = GeneticAlgorithm(layout_for(problem, config.variant), config, np.random.default_rng(seed))
+    state = RunState()
+    if resume is not None:
+        ga.load_state_dict(resume.ga_state)
+        state = resume.state
+
+    def tell_all(**kw) -> None:
+        report = Generation(problem, config, seed, ga, state, resumed=resume is not None, **kw)
+        for callback in callbacks:
+            callback(report)
+
+    t_start = time.perf_counter() - state.elapsed_s
+    stop = _stop_reason(ga, config, ga.best[1], state.elapsed_s) if ga.generation else None
+    tell_all(started=True, stop_reason=stop)
+    with _executor(executor, config.workers) as (ex, workers):
+        while stop is None:
+            rate = _generation(ga, state, fitness, problem, config, ex, workers)
+            state.elapsed_s = time.perf_counter() - t_start
+            state.history_s.append(state.elapsed_s)
+            stop = _stop_reason(ga, config, ga.best[1], state.elapsed_s)
+            tell_all(started=False, rate_per_s=rate, stop_reason=stop)
+    best_g, _ = ga.best
+    return _result(problem, config, seed, best_g, state.cache[best_g], ga.generation, state, stop)
+
+
+def check_seed(seed: object) -> int:
+    """The seed as an int; InputError unless it is an integer >= 0."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise InputError(f"seed: expected an integer >= 0, got {seed!r}")
+    return int(seed)
+
+
+def _generation(ga: GeneticAlgorithm, state: RunState, fitness: Fitness, problem: Problem, config: OptimizerConfig,
+                executor: Executor, workers: int) -> float:
+    """One generation: ask, evaluate the new genomes, tell; returns evaluations per second."""
+    genomes = ga.ask(state.cache)
+    todo = list(dict.fromkeys(g for g in genomes if g not in state.cache))
+    t0 = time.perf_counter()
+    for g, ev in zip(todo, _evaluate(fitness, problem, config, todo, executor, workers)):
+        state.cache[g] = ev
+        state.evaluations += 1
+        state.solves += ev.solves
+        state.failed_solves += ev.failed_solves
+    rate = len(todo) / max(time.perf_counter() - t0, 1e-9)
+    ga.tell(genomes, [state.cache[g].z_mm2 for g in genomes])
+    state.history.append(_objective_E(problem, ga.best[1]))
+    return rate
 
 
 def _evaluate(fitness: Fitness, problem: Problem, config: OptimizerConfig, genomes: list[Genome],
@@ -40,93 +207,6 @@ def _stop_reason(ga: GeneticAlgorithm, config: OptimizerConfig, best_z: float, e
     if config.budget_s is not None and elapsed_s >= config.budget_s:
         return "budget"
     return None
-
-
-def optimize(
-    problem: Problem,
-    config: OptimizerConfig | None = None,
-    seed: int = 0,
-    executor: Executor | None = None,
-    progress: bool = True,
-    checkpoint_dir: str | Path | None = None,
-    resume: bool = False,
-    fitness: Fitness | None = None,
-) -> OptimizationResult:
-    """Optimize a design with the GA; return the best design and its recomputed error.
-
-    Args:
-        problem: a :class:`DesignProblem` or :class:`MultiTargetProblem`.
-        config: GA settings; default ``OptimizerConfig()``.
-        seed: seed of the run's ``numpy.random.Generator``; the same seed gives the same result.
-        executor: where evaluations run; default a local process pool over ``config.workers``
-            CPUs (this process when 1). A Dask ``Client.get_executor()`` works too.
-        progress: draw a progress bar on stderr (generation, best E, evaluations per second).
-        checkpoint_dir: write ``checkpoint.json`` there after each generation.
-        resume: continue from the checkpoint in ``checkpoint_dir`` (which must match problem,
-            config and seed) instead of starting afresh.
-        fitness: the batch fitness function (``evaluate_batch``, the reduced model, by default;
-            tests pass a cheap stand-in). Must be picklable for process pools.
-    """
-    from cr_design.progress import Progress
-
-    config = (config or OptimizerConfig()).resolved(len(problem.targets))
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise InputError(f"seed: expected an integer >= 0, got {seed!r}")
-    seed = int(seed)
-    fitness = fitness or evaluate_batch
-    layout = layout_for(problem, config.variant)
-    ga = GeneticAlgorithm(layout, config, np.random.default_rng(seed))
-    state = RunState()
-    pdict, cdict = problem.to_dict(), config.to_dict()
-    if resume:
-        if checkpoint_dir is None:
-            raise InputError("resume: needs checkpoint_dir")
-        ck = load_checkpoint(checkpoint_dir)
-        if ck["problem"] != _roundtrip(pdict) or ck["seed"] != seed:
-            raise InputError(f"--resume: the checkpoint in {str(checkpoint_dir)!r} is of another problem or seed")
-        free = ("generations", "budget_s", "workers")  # may change on resume; the rest shapes the search
-        if {k: v for k, v in ck["config"].items() if k not in free} != {k: v for k, v in _roundtrip(cdict).items()
-                                                                         if k not in free}:
-            raise InputError(f"--resume: the checkpoint in {str(checkpoint_dir)!r} was run with other GA settings")
-        ga.load_state_dict(ck["ga"])
-        state = RunState.from_dict(ck["state"])
-    elif checkpoint_dir is not None:  # generation 0: a run killed before its first generation resumes too
-        save_checkpoint(checkpoint_dir, pdict, cdict, seed, ga.state_dict(), state)
-
-    t_start = time.perf_counter() - state.elapsed_s
-    stop = _stop_reason(ga, config, ga.best[1], state.elapsed_s) if ga.generation else None
-    with _executor(executor, config.workers) as (ex, workers), \
-            Progress(config.generations, "optimize", enabled=progress) as bar:
-        bar.count = ga.generation
-        while stop is None:
-            genomes = ga.ask(state.cache)
-            todo = list(dict.fromkeys(g for g in genomes if g not in state.cache))
-            t0 = time.perf_counter()
-            for g, ev in zip(todo, _evaluate(fitness, problem, config, todo, ex, workers)):
-                state.cache[g] = ev
-                state.evaluations += 1
-                state.solves += ev.solves
-                state.failed_solves += ev.failed_solves
-            rate = len(todo) / max(time.perf_counter() - t0, 1e-9)
-            ga.tell(genomes, [state.cache[g].z_mm2 for g in genomes])
-            best_g, best_z = ga.best
-            state.history.append(_objective_E(problem, best_z))
-            state.elapsed_s = time.perf_counter() - t_start
-            state.history_s.append(state.elapsed_s)
-            stop = _stop_reason(ga, config, best_z, state.elapsed_s)
-            if checkpoint_dir is not None:
-                save_checkpoint(checkpoint_dir, pdict, cdict, seed, ga.state_dict(), state, finished=stop is not None)
-            bar.update(1, f"gen {ga.generation} best E {state.history[-1]:.2f} % {rate:.1f} eval/s")
-    best_g, _ = ga.best
-    return _result(problem, config, seed, best_g, state.cache[best_g], ga.generation, state, stop)
-
-
-def _roundtrip(obj: dict) -> dict:
-    import json
-
-    from cr_design.io import dumps
-
-    return json.loads(dumps(obj))
 
 
 class _executor:
@@ -169,8 +249,8 @@ def _result(problem: Problem, config: OptimizerConfig, seed: int, genome: Genome
     return OptimizationResult(
         design=design, E_percent=E, z_mm2=z, poses=poses, generations=generations,
         evaluations=state.evaluations, solves=state.solves, failed_solves=state.failed_solves,
-        wall_s=state.elapsed_s, history=tuple(state.history), history_s=tuple(state.history_s), stop_reason=stop, seed=seed,
-        problem=_roundtrip(problem.to_dict()), config=config.to_dict(),
+        wall_s=state.elapsed_s, history=tuple(state.history), history_s=tuple(state.history_s), stop_reason=stop,
+        seed=seed, problem=problem, config=config,
     )
 
 

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import json
+from dataclasses import dataclass
 
 from cr_design.design import Design
+from cr_design.optimize.config import OptimizerConfig
+from cr_design.optimize.problem import Problem
 
 
 @dataclass(frozen=True)
@@ -63,10 +66,10 @@ class OptimizationResult:
     """``"z-threshold"``, ``"generations"`` or ``"budget"``."""
     seed: int
     """The seed."""
-    problem: dict = field(default_factory=dict)
-    """The problem (``problem.to_dict()``)."""
-    config: dict = field(default_factory=dict)
-    """The optimizer config (``config.to_dict()``)."""
+    problem: Problem
+    """The problem."""
+    config: OptimizerConfig
+    """The optimizer config (resolved: ``variant`` is concrete)."""
 
     @property
     def failed_poses(self) -> list[tuple[int, PoseResult]]:
@@ -87,13 +90,14 @@ class OptimizationResult:
 
     def to_report_dict(self) -> dict:
         """The report.json object (issue 5; ``"poses"`` for several targets, issue 8)."""
-        from cr_design.io import design_to_dict
+        from cr_design.io import design_to_dict, dumps
 
+        problem = json.loads(dumps(self.problem.to_dict()))
         targets = [p.target for p in self.poses]
         out = {
             "schema_version": 1,
             "target": targets[0] if len(targets) == 1 else targets,
-            "study": self.problem.get("study"),
+            "study": self.problem.study,
             "E_percent": self.E_percent,
             "z_mm2": self.z_mm2,
             "seed": self.seed,
@@ -103,16 +107,16 @@ class OptimizationResult:
             "failed_solves": self.failed_solves,
             "wall_s": self.wall_s,
             "stop_reason": self.stop_reason,
-            "variant": self.config.get("variant"),
+            "variant": self.config.variant,
             "winding_mm": self.design.winding_mm,
             "history": list(self.history),
             "history_s": list(self.history_s),
             "design": design_to_dict(self.design),
-            "problem": self.problem,
-            "config": self.config,
+            "problem": problem,
+            "config": self.config.to_dict(),
         }
         if len(self.poses) > 1 or self.design.poses:
-            out["objective"] = self.problem.get("objective", "sum")
+            out["objective"] = self.problem.objective
             out["poses"] = [
                 {"target": p.target, "E_percent": p.E_percent, "z_mm2": p.z_mm2, "winding_mm": p.winding_mm,
                  "w_grid_value": p.w_grid_value, "converged": p.converged, "message": p.message}

@@ -1,0 +1,60 @@
+"""``optimize(problem, config, seed)``: the GA core with the usual observers wired in.
+
+:func:`optimize` is :func:`cr_design.optimize.optimizer.minimize` plus what a run on a terminal
+wants: a progress bar on stderr (``progress``), a checkpoint after every generation
+(``checkpoint_dir``) and resuming from one (``resume``). Further observers come in ``callbacks``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from concurrent.futures import Executor
+from pathlib import Path
+
+from cr_design.errors import InputError
+from cr_design.optimize.checkpoint import resume_point
+from cr_design.optimize.config import OptimizerConfig
+from cr_design.optimize.observers import Checkpointer, ProgressBar
+from cr_design.optimize.optimizer import Callback, Fitness, check_seed, minimize
+from cr_design.optimize.problem import Problem
+from cr_design.optimize.result import OptimizationResult
+
+
+def optimize(
+    problem: Problem,
+    config: OptimizerConfig | None = None,
+    seed: int = 0,
+    executor: Executor | None = None,
+    progress: bool = True,
+    checkpoint_dir: str | Path | None = None,
+    resume: bool = False,
+    fitness: Fitness | None = None,
+    callbacks: Sequence[Callback] = (),
+) -> OptimizationResult:
+    """Optimize a design with the GA; return the best design and its recomputed error.
+
+    Args:
+        problem: a :class:`DesignProblem` or :class:`MultiTargetProblem`.
+        config: GA settings; default ``OptimizerConfig()``.
+        seed: seed of the run's ``numpy.random.Generator``; the same seed gives the same result.
+        executor: where evaluations run; default a local process pool over ``config.workers``
+            CPUs (this process when 1). A Dask ``Client.get_executor()`` works too.
+        progress: draw a progress bar on stderr (generation, best E, evaluations per second).
+        checkpoint_dir: write ``checkpoint.json`` there after each generation.
+        resume: continue from the checkpoint in ``checkpoint_dir`` (which must match problem,
+            config and seed) instead of starting afresh.
+        fitness: the batch fitness function (``evaluate_batch``, the reduced model, by default;
+            tests pass a cheap stand-in). Must be picklable for process pools.
+        callbacks: further observers, called before the first generation and after each one.
+    """
+    config = (config or OptimizerConfig()).resolved(len(problem.targets))
+    seed = check_seed(seed)
+    start = None
+    if resume:
+        if checkpoint_dir is None:
+            raise InputError("resume: needs checkpoint_dir")
+        start = resume_point(checkpoint_dir, problem, config, seed)
+    observers: list[Callback] = [Checkpointer(checkpoint_dir)] if checkpoint_dir is not None else []
+    with ProgressBar(config.generations, enabled=progress) as bar:
+        return minimize(problem, config, seed, executor=executor, fitness=fitness,
+                        callbacks=[*observers, bar, *callbacks], resume=start)

@@ -18,7 +18,7 @@ from cr_design.optimize.optimizer import Callback, Generation, minimize
 from cr_design.optimize.problem import DesignProblem, Grid, MultiTargetProblem
 from cr_design.optimize.result import OptimizationResult, PoseResult
 from cr_design.optimize.run import optimize
-from cr_design.optimize.studies import STUDIES, study_problem
+from cr_design.optimize.studies import STUDIES, Study, study_problem
 
 __all__ = [
     "Callback",
@@ -30,6 +30,7 @@ __all__ = [
     "OptimizerConfig",
     "PoseResult",
     "STUDIES",
+    "Study",
     "VARIANTS",
     "minimize",
     "optimize",

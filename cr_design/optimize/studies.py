@@ -12,20 +12,48 @@ published windings (75 for inchworm b = 0.3) lie on the grid.
 
 from __future__ import annotations
 
-from dataclasses import fields
+from dataclasses import dataclass, fields
 
 from cr_design.errors import InputError
 from cr_design.optimize.problem import BaseProblem, DesignProblem, Grid, MultiTargetProblem
 
-STUDIES: dict[str, dict] = {
-    "plain": dict(length_mm=180.0, n_segments=6, points=6, d_grid=Grid(5, 90, 5, "d_grid"),
-                  w_grid=Grid(1, 125, 1, "w_grid"), crossings=()),
-    "penetration-1": dict(length_mm=180.0, n_segments=6, points=9, d_grid=Grid(5, 50, 5, "d_grid"),
-                          w_grid=Grid(1, 75, 1, "w_grid"), crossings="free", free_crossings=1),
-    "penetration-2": dict(length_mm=150.0, n_segments=5, points=6, d_grid=Grid(5, 50, 5, "d_grid"),
-                          w_grid=Grid(1, 75, 1, "w_grid"), crossings=(2, 4)),
+
+@dataclass(frozen=True)
+class Study:
+    """One row of the paper's table of studies: the problem settings it fixes."""
+
+    length_mm: float
+    """Rod length L, mm."""
+    n_segments: int
+    """N."""
+    points: int
+    """M, representative points."""
+    d_grid: Grid
+    """Grid of the segment lengths, mm."""
+    w_grid: Grid
+    """Grid of the paper's w, mm."""
+    crossings: tuple[int, ...] | str
+    """Fixed crossing segments, or ``"free"`` (the optimizer places ``free_crossings``)."""
+    free_crossings: int | None = None
+    """How many free crossings (only with ``crossings="free"``)."""
+
+    def settings(self) -> dict[str, object]:
+        """The problem fields this study sets (``free_crossings`` only where it has one)."""
+        out = {f.name: getattr(self, f.name) for f in fields(self)}
+        if out["free_crossings"] is None:
+            del out["free_crossings"]
+        return out
+
+
+STUDIES: dict[str, Study] = {
+    "plain": Study(length_mm=180.0, n_segments=6, points=6, d_grid=Grid(5, 90, 5, "d_grid"),
+                   w_grid=Grid(1, 125, 1, "w_grid"), crossings=()),
+    "penetration-1": Study(length_mm=180.0, n_segments=6, points=9, d_grid=Grid(5, 50, 5, "d_grid"),
+                           w_grid=Grid(1, 75, 1, "w_grid"), crossings="free", free_crossings=1),
+    "penetration-2": Study(length_mm=150.0, n_segments=5, points=6, d_grid=Grid(5, 50, 5, "d_grid"),
+                           w_grid=Grid(1, 75, 1, "w_grid"), crossings=(2, 4)),
 }
-"""Settings of each study (fields of the problem dataclasses)."""
+"""The paper's three studies by name."""
 
 _COMMON = {f.name for f in fields(BaseProblem)}
 _MULTI = {"monotone": "monotone_windings", "objective": "combine"}
@@ -49,7 +77,7 @@ def study_problem(study_name: str, target_spec: str | list[str] | tuple[str, ...
     specs = [target_spec] if isinstance(target_spec, str) else list(target_spec)
     if not specs:
         raise InputError("--target: at least one target is needed")
-    kwargs = dict(STUDIES[study_name], study=study_name)
+    kwargs = dict(STUDIES[study_name].settings(), study=study_name)
     multi = {}
     for key, value in overrides.items():
         if value is None:

@@ -12,17 +12,11 @@ import importlib
 import sys
 
 from cr_design import __version__
+from cr_design.cli._common import Parser as _Parser
 from cr_design.errors import InputError
 
 #: Sub-command modules, in the order ``--help`` lists them.
 COMMANDS = ["targets", "target", "check", "simulate", "verify", "view", "optimize", "build", "hw", "reproduce"]
-
-
-class _Parser(argparse.ArgumentParser):
-    """An ArgumentParser whose usage errors are one line (``cr-design: error: ...``), exit 2."""
-
-    def error(self, message: str) -> None:  # noqa: D401 - argparse API
-        self.exit(2, f"cr-design: error: {self.prog.removeprefix('cr-design ')}: {message}\n")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -9,6 +9,13 @@ from pathlib import Path
 from cr_design.errors import InputError
 
 
+class Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose usage errors are one line (``cr-design: error: ...``), exit 2."""
+
+    def error(self, message: str) -> None:  # noqa: D401 - argparse API
+        self.exit(2, f"cr-design: error: {self.prog.removeprefix('cr-design ')}: {message}\n")
+
+
 def _number(name: str, allowed: str, ok):
     """An argparse type: a finite float for which ``ok(v)`` holds (the error names the option and ``allowed``)."""
 

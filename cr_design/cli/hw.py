@@ -19,28 +19,40 @@ def register(sub) -> None:
     p = sub.add_parser("hw", help="drive the prototype's controller (or its emulator) over a serial port",
                        description="Drive the prototype: one gearmotor winding the tendon, through the "
                        "cr-design controller protocol (docs/protocol.md).")
-    from cr_design.cli import _Parser
+    from cr_design.cli import hw_measure
+    from cr_design.cli._common import Parser
 
-    hw_sub = p.add_subparsers(dest="hw_command", metavar="HW_COMMAND", parser_class=_Parser)
+    hw_sub = p.add_subparsers(dest="hw_command", metavar="HW_COMMAND", parser_class=Parser)
 
     def usage(args) -> int:
         p.print_help()
         return 2
 
     p.set_defaults(func=usage)
+    _add_emulate(hw_sub)
+    q = hw_sub.add_parser("ports", help="list serial ports", description="List the serial ports of this machine.")
+    q.set_defaults(func=run_ports)
+    _add_status_stop_home(hw_sub)
+    _add_calibrate(hw_sub)
+    _add_wind(hw_sub)
+    hw_measure.register(hw_sub)
 
-    def port_parser(name: str, help_: str, description: str, port_required: bool = True):
-        q = hw_sub.add_parser(name, help=help_, description=description)
-        q.add_argument("--port", required=port_required, help="serial port (/dev/ttyACM0, COM3, /dev/pts/N)")
-        q.add_argument("--reply-timeout", type=positive_float("--reply-timeout"), default=0.25, metavar="S",
-                       help="seconds to wait for one reply (default 0.25)")
-        return q
+
+def _port_parser(hw_sub, name: str, help_: str, description: str, port_required: bool = True):
+    """A sub-command that talks to the controller: --port and --reply-timeout."""
+    q = hw_sub.add_parser(name, help=help_, description=description)
+    q.add_argument("--port", required=port_required, help="serial port (/dev/ttyACM0, COM3, /dev/pts/N)")
+    q.add_argument("--reply-timeout", type=positive_float("--reply-timeout"), default=0.25, metavar="S",
+                   help="seconds to wait for one reply (default 0.25)")
+    return q
+
+
+def _add_emulate(hw_sub) -> None:
+    from cr_design.hardware.emulator import FAULT_KINDS
 
     q = hw_sub.add_parser("emulate", help="run a controller emulator on a pseudo-terminal",
                           description="Emulate the controller (motor, encoder, firmware logic) on a new "
                           "pseudo-terminal; the first line of output is its port. Serves until Ctrl-C.")
-    from cr_design.hardware.emulator import FAULT_KINDS
-
     q.add_argument("--fault", default="none", choices=FAULT_KINDS, help="fault to inject (default none)")
     q.add_argument("--backend", default="python", choices=("python", "firmware"),
                    help="controller logic: the Python mirror, or the C firmware compiled for the host")
@@ -52,19 +64,18 @@ def register(sub) -> None:
                    help="disconnect: the port vanishes this long after the first move began (default 300)")
     q.set_defaults(func=run_emulate)
 
-    q = hw_sub.add_parser("ports", help="list serial ports", description="List the serial ports of this machine.")
-    q.set_defaults(func=run_ports)
 
-    q = port_parser("status", "print the controller's identity and state", "Read ID and STAT (nothing moves).")
+def _add_status_stop_home(hw_sub) -> None:
+    q = _port_parser(hw_sub, "status", "print the controller's identity and state", "Read ID and STAT (nothing moves).")
     q.add_argument("--calibration", metavar="FILE", help="calibration file, to show the winding in mm")
     q.set_defaults(func=run_status)
 
-    q = port_parser("stop", "stop the motor and clear a fault", "Send STOP: brake the motor, clear a fault.")
+    q = _port_parser(hw_sub, "stop", "stop the motor and clear a fault", "Send STOP: brake the motor, clear a fault.")
     q.set_defaults(func=run_stop)
 
-    q = port_parser("home", "move back to the straight rod (position 0), or set it",
-                    "Move to position 0 (the straight rod). With --zero, nothing moves: the current "
-                    "position becomes 0 (straighten the rod by hand first).")
+    q = _port_parser(hw_sub, "home", "move back to the straight rod (position 0), or set it",
+                     "Move to position 0 (the straight rod). With --zero, nothing moves: the current "
+                     "position becomes 0 (straighten the rod by hand first).")
     q.add_argument("--zero", action="store_true", help="set the current position as 0 instead of moving")
     q.add_argument("--timeout", type=positive_float("--timeout"), default=60.0, metavar="S",
                    help="longest motion time, s (default 60)")
@@ -72,11 +83,13 @@ def register(sub) -> None:
     q.add_argument("--log", metavar="LOG", help="experiment log (JSONL) to append the motion to")
     q.set_defaults(func=run_home)
 
-    q = port_parser("calibrate", "measure the pulley and write a calibration file",
-                    "Turn the pulley --turns output revolutions, then take the tendon length that was "
-                    "wound in (--measured, or asked for) and write the pulley radius and direction to "
-                    "--out; the pulley then returns. With --pulley-radius nothing moves: the file is "
-                    "written from the given values.", port_required=False)
+
+def _add_calibrate(hw_sub) -> None:
+    q = _port_parser(hw_sub, "calibrate", "measure the pulley and write a calibration file",
+                     "Turn the pulley --turns output revolutions, then take the tendon length that was "
+                     "wound in (--measured, or asked for) and write the pulley radius and direction to "
+                     "--out; the pulley then returns. With --pulley-radius nothing moves: the file is "
+                     "written from the given values.", port_required=False)
     q.add_argument("--out", required=True, metavar="FILE", help="calibration file to write (JSON)")
     q.add_argument("--turns", type=positive_float("--turns"), default=1.0, metavar="T",
                    help="output revolutions to turn, at most 5 (default 1)")
@@ -92,10 +105,12 @@ def register(sub) -> None:
     q.add_argument("--log", metavar="LOG", help="experiment log (JSONL) to append the motions to")
     q.set_defaults(func=run_calibrate)
 
-    q = port_parser("wind", "wind the tendon to a design's winding",
-                    "Wind the tendon to the design's winding (or --winding, or pose --pose) and log the "
-                    "motion. A winding beyond the design's limit (|w| < l0) or the configured range is "
-                    "refused before the port is opened.")
+
+def _add_wind(hw_sub) -> None:
+    q = _port_parser(hw_sub, "wind", "wind the tendon to a design's winding",
+                     "Wind the tendon to the design's winding (or --winding, or pose --pose) and log the "
+                     "motion. A winding beyond the design's limit (|w| < l0) or the configured range is "
+                     "refused before the port is opened.")
     q.add_argument("design", help="design file (JSON)")
     q.add_argument("--winding", type=finite_float("--winding"), metavar="MM", help="winding w, mm (default: the design's)")
     q.add_argument("--pose", type=positive_int("--pose"), metavar="K", help="wind to pose K (1-based) of a multi-pose design")
@@ -106,10 +121,6 @@ def register(sub) -> None:
     q.add_argument("--timeout", type=positive_float("--timeout"), default=60.0, metavar="S",
                    help="longest motion time, s (default 60)")
     q.set_defaults(func=run_wind)
-
-    from cr_design.cli import hw_measure
-
-    hw_measure.register(hw_sub)
 
 
 # -- helpers ---------------------------------------------------------------------------------

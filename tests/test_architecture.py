@@ -32,6 +32,9 @@ def _imported(name: str, path: Path, known: set[str]) -> set[str]:
     package = name if path.name == "__init__.py" else name.rpartition(".")[0]
     out: set[str] = set()
     for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Call) and _is_import_module(node.func) and node.args:
+            out.update(_dynamic_targets(node.args[0], known))
+            continue
         if isinstance(node, ast.Import):
             targets = [alias.name for alias in node.names]
         elif isinstance(node, ast.ImportFrom):
@@ -45,6 +48,22 @@ def _imported(name: str, path: Path, known: set[str]) -> set[str]:
             continue
         out.update(t for t in targets if t in known and t != name)
     return out
+
+
+def _is_import_module(func: ast.expr) -> bool:
+    return (isinstance(func, ast.Attribute) and func.attr == "import_module") or \
+        (isinstance(func, ast.Name) and func.id == "import_module")
+
+
+def _dynamic_targets(arg: ast.expr, known: set[str]) -> set[str]:
+    """Modules an ``importlib.import_module(arg)`` may import: a literal name, or every module
+    under the literal prefix of an f-string (``f"cr_design.cli.{name}"``)."""
+    if isinstance(arg, ast.Constant) and isinstance(arg.value, str):
+        return {arg.value} & known
+    if isinstance(arg, ast.JoinedStr) and arg.values and isinstance(arg.values[0], ast.Constant):
+        prefix = str(arg.values[0].value)
+        return {m for m in known if m.startswith(prefix) and "." not in m[len(prefix):]}
+    return set()
 
 
 def import_graph() -> dict[str, set[str]]:
@@ -95,10 +114,11 @@ def test_cycle_finder_finds_a_circle():
     assert cycles({"a": {"b"}, "b": set()}) == []
 
 
-def test_graph_sees_lazy_and_relative_imports(tmp_path):
+def test_graph_sees_lazy_and_dynamic_imports():
     graph = import_graph()
     assert "cr_design.models.reduced" in graph["cr_design.models"]  # the package's own import
     assert "cr_design.models.exudyn_model" in graph["cr_design.models"]  # a lazy one inside a function
+    assert "cr_design.cli.hw" in graph["cr_design.cli"]  # importlib.import_module(f"cr_design.cli.{name}")
 
 
 def test_no_import_circle():

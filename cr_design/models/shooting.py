@@ -61,25 +61,48 @@ def build(topology: _topo.Topology, readout: Any) -> tuple[Any, Any, Any]:
     """
     import casadi as cs
 
-    k, n = topology.n_intervals, topology.n_segments
     rows = vertex_rows(topology)
     nv = len(rows) - 1
     z = cs.SX.sym("z", nv + 2)
     p = cs.SX.sym("p", topology.n_params)
     q = _topo.unpack(topology, p, cs)
     theta1, tension, phi = z[0], z[1] / q.radius, [z[2 + i] for i in range(nv)]
-    side = _topo.sides(topology) * 1.0
     ux = [cs.cos(a) for a in phi]
     uy = [cs.sin(a) for a in phi]
-    # Tendon forces at the vertices (vertex 0 is the base hole on the clamp: no effect).
+    tx, ty = _station_forces(topology, q, rows, ux, uy, tension, cs)
+    theta, eps, tip_moment = _march(topology, q, theta1, tx, ty, cs)
+    core = cs.vertcat(*theta[1:], *([e / q.alpha for e in eps] if topology.axial else []))
+    res = [tip_moment] + _tendon_residuals(topology, q, rows, theta, eps, ux, uy, tension, cs)
+    r = cs.vertcat(*res)
+    pd, pw = p[: -_topo.N_WINDING_PARAMS], p[-_topo.N_WINDING_PARAMS:]
+    resid = cs.Function("shoot_r", [z, pd, pw], [r])
+    small = (nv + 2) * resid.n_instructions() <= SYMBOLIC_JACOBIAN_WORK
+    jac = cs.Function("shoot_j", [z, pd, pw], [cs.jacobian(r, z)]) if small else None
+    x = core
+    if topology.spring:
+        delta = tension * q.inv_k
+        x = cs.vertcat(core, 0.5 * (1 + q.active) * delta)
+        if topology.antagonist:
+            x = cs.vertcat(x, 0.5 * (1 - q.active) * delta)
+    full = cs.Function("shoot_full", [z, pd, pw], [core, *readout.call([x, p])])
+    return resid, jac, full
+
+
+def _station_forces(topology: _topo.Topology, q: _topo.Parameters, rows: list[int], ux: list, uy: list,
+                    tension: Any, cs: Any) -> tuple[Any, Any]:
+    """The tendon's forces on the stations, (K + 1,) each in x and y, from its pieces' directions.
+
+    At an inner vertex the tendon pulls with T (u_{i+1} - u_i), at the tip anchor with -T u_V;
+    vertex 0 is the base hole on the clamp (no effect). The inner discs and the crossings reach
+    their stations through the one-hot selection; disc N is the tip station K.
+    """
+    k, n, nv = topology.n_intervals, topology.n_segments, len(rows) - 1
     fvx, fvy = [cs.SX(0.0)] * (nv + 1), [cs.SX(0.0)] * (nv + 1)
     for i in range(1, nv + 1):
         nxt_x = ux[i] if i < nv else 0.0
         nxt_y = uy[i] if i < nv else 0.0
         fvx[i] = tension * (nxt_x - ux[i - 1])
         fvy[i] = tension * (nxt_y - uy[i - 1])
-    # Station forces: the inner discs and the crossings through the one-hot selection (disc N is
-    # the tip station K, disc 0 the clamp); the disc moments from the main tendon's side there.
     inner = [r for r in range(1, len(rows)) if rows[r] != n]
     sel_t = q.sel.T  # (K + 1) x rows
     cols = [rows[r] for r in inner]
@@ -89,8 +112,16 @@ def build(topology: _topo.Topology, readout: Any) -> tuple[Any, Any, Any]:
     tip = rows.index(n)
     tx[k] = tx[k] + fvx[tip]
     ty[k] = ty[k] + fvy[tip]
+    return tx, ty
+
+
+def _march(topology: _topo.Topology, q: _topo.Parameters, theta1: Any, tx: Any, ty: Any, cs: Any
+           ) -> tuple[list, list, Any]:
+    """March the chain from the clamp: (theta_0..theta_K, eps_0..eps_{K-1} (empty without axial),
+    the free-end moment M_{K+1/2}) from theta_1 and the station forces (the module docstring)."""
+    k = topology.n_intervals
     Fx, Fy = q.fx + tx, q.fy + ty
-    moment_arm = q.active * q.radius * q.station_side
+    moment_arm = q.active * q.radius * q.station_side  # the disc moments from the tendon's side there
     Gx, Gy = moment_arm * tx, moment_arm * ty
     # Q_i: the force beyond interval i (i = -1..K-1 -> index i + 1).
     Qx, Qy = [None] * (k + 1), [None] * (k + 1)
@@ -125,10 +156,17 @@ def build(topology: _topo.Topology, readout: Any) -> tuple[Any, Any, Any]:
             a = 0.5 * g[j]
         moment = base - (-s * a * Qx[j] + c * a * Qy[j])
         theta.append(th + g[j] * moment)
-    tip_moment = moment
-    core = cs.vertcat(*theta[1:], *([e / q.alpha for e in eps] if topology.axial else []))
-    # Geometry of the marched chain and the active tendon's vertices.
-    xs, ys = kin.chain_positions(theta, g, eps if topology.axial else None, cs)
+    return theta, eps, moment
+
+
+def _tendon_residuals(topology: _topo.Topology, q: _topo.Parameters, rows: list[int], theta: list, eps: list,
+                      ux: list, uy: list, tension: Any, cs: Any) -> list:
+    """u_i x (actual piece i) for each piece of the active tendon, then its path length (or spring law)."""
+    n = topology.n_segments
+    nv = len(rows) - 1
+    side = _topo.sides(topology) * 1.0
+    sel_t = q.sel.T
+    xs, ys = kin.chain_positions(theta, q.g, eps if topology.axial else None, cs)
     X, Y, TH = cs.vertcat(*xs), cs.vertcat(*ys), cs.vertcat(*theta)
     vert = []
     for r in rows:
@@ -143,7 +181,7 @@ def build(topology: _topo.Topology, readout: Any) -> tuple[Any, Any, Any]:
             vert.append((px - off * cs.sin(a), py + off * cs.cos(a)))
         else:
             vert.append((px, py))
-    res = [tip_moment]
+    res = []
     length = 0.0
     for i in range(1, nv + 1):
         cx, cy = vert[i][0] - vert[i - 1][0], vert[i][1] - vert[i - 1][1]
@@ -151,19 +189,7 @@ def build(topology: _topo.Topology, readout: Any) -> tuple[Any, Any, Any]:
         length = length + cs.sqrt(cx**2 + cy**2)
     target = 0.5 * (1 + q.active) * q.t_main + 0.5 * (1 - q.active) * q.t_ant
     res.append(length - target - tension * q.inv_k)
-    r = cs.vertcat(*res)
-    pd, pw = p[: -_topo.N_WINDING_PARAMS], p[-_topo.N_WINDING_PARAMS:]
-    resid = cs.Function("shoot_r", [z, pd, pw], [r])
-    small = (nv + 2) * resid.n_instructions() <= SYMBOLIC_JACOBIAN_WORK
-    jac = cs.Function("shoot_j", [z, pd, pw], [cs.jacobian(r, z)]) if small else None
-    x = core
-    if topology.spring:
-        delta = tension * q.inv_k
-        x = cs.vertcat(core, 0.5 * (1 + q.active) * delta)
-        if topology.antagonist:
-            x = cs.vertcat(x, 0.5 * (1 - q.active) * delta)
-    full = cs.Function("shoot_full", [z, pd, pw], [core, *readout.call([x, p])])
-    return resid, jac, full
+    return res
 
 
 def start_from_vertices(theta1: float, tension_scaled: float, radius_scaled: float,

@@ -58,30 +58,49 @@ class Drawing:
 def layout(sheet: BuildSheet) -> Drawing:
     """The drawing of ``sheet`` (positions in page mm; s maps to x = ``rod_x0_mm`` + s)."""
     d, st = sheet.design, sheet.settings
-    L, R, t = d.length_mm, d.discs.radius_mm, d.discs.thickness_mm
+    L, R = d.length_mm, d.discs.radius_mm
     half = 1.3 * R
     width = max(PAGE_MM[0], L + st.clamp_mm + 2 * MARGIN_MM + 10.0)
     height = PAGE_MM[1]
     x0 = MARGIN_MM + st.clamp_mm + 5.0
     y = 30.0 + half + 8.0
-    items: list[Item] = []
-    add = items.append
     crossing = ", ".join(f"j={j}" for j in d.crossings) or "none"
-    add(Item("text", (MARGIN_MM, 14.0), text=f"{sheet.name}: L = {L:g} mm, N = {d.n_segments}, crossings {crossing}, "
-             f"R = {R:g} mm, rod {d.rod.diameter_mm:g} mm", size=4.0))
-    add(Item("text", (MARGIN_MM, 20.0), text="1:1 - print at 100 % (no fit to page); the scale bar must measure 100 mm", size=3.0))
-    rd = d.rod.diameter_mm
-    add(Item("rect", (x0 - st.clamp_mm, y - rd / 2, st.clamp_mm, rd), cls="clamp", dash=True, width=0.2))
-    add(Item("text", (x0 - st.clamp_mm / 2, y + rd / 2 + 4.0), text="clamp", size=2.0, anchor="middle"))
-    add(Item("rect", (x0, y - rd / 2, L, rd), cls="rod", fill="#dddddd", width=0.3))
+    items = [Item("text", (MARGIN_MM, 14.0), text=f"{sheet.name}: L = {L:g} mm, N = {d.n_segments}, crossings {crossing}, "
+                  f"R = {R:g} mm, rod {d.rod.diameter_mm:g} mm", size=4.0),
+             Item("text", (MARGIN_MM, 20.0), text="1:1 - print at 100 % (no fit to page); the scale bar must measure 100 mm",
+                  size=3.0)]
+    items += _rod_and_discs(sheet, x0, y, half)
+    items += _tendons(sheet, x0, y)
+    yr = y + half + 12.0
+    items += _ruler(sheet, x0, yr)
+    items += _notes(sheet, yr + 26.0)
+    items += _template_and_scale(sheet, width, height, half)
+    return Drawing(width, height, tuple(items), x0, y)
+
+
+def _rod_and_discs(sheet: BuildSheet, x0: float, y: float, half: float) -> list[Item]:
+    """The clamp, the rod, the discs with their guide holes and labels, the crossing holes."""
+    d, st = sheet.design, sheet.settings
+    L, R, t, rd = d.length_mm, d.discs.radius_mm, d.discs.thickness_mm, d.rod.diameter_mm
+    items = [Item("rect", (x0 - st.clamp_mm, y - rd / 2, st.clamp_mm, rd), cls="clamp", dash=True, width=0.2),
+             Item("text", (x0 - st.clamp_mm / 2, y + rd / 2 + 4.0), text="clamp", size=2.0, anchor="middle"),
+             Item("rect", (x0, y - rd / 2, L, rd), cls="rod", fill="#dddddd", width=0.3)]
     for k, s in enumerate(sheet.disc_positions_mm):
         x = x0 + s
-        add(Item("rect", (x - t / 2, y - half, t, 2 * half), cls="disc", fill="#bbbbbb", width=0.2))
+        items.append(Item("rect", (x - t / 2, y - half, t, 2 * half), cls="disc", fill="#bbbbbb", width=0.2))
         for side in (1, -1):
-            add(Item("circle", (x, y - side * R, st.hole_diameter_mm / 2), cls="guide-hole", fill="#ffffff", width=0.15))
-        add(Item("text", (x, y - half - 2.0 - 3.5 * (k % 2)), text=f"D{k}", size=2.5, anchor="middle"))
+            items.append(Item("circle", (x, y - side * R, st.hole_diameter_mm / 2), cls="guide-hole", fill="#ffffff",
+                              width=0.15))
+        items.append(Item("text", (x, y - half - 2.0 - 3.5 * (k % 2)), text=f"D{k}", size=2.5, anchor="middle"))
     for j, s in zip(d.crossings, sheet.crossing_positions_mm):
-        add(Item("circle", (x0 + s, y, st.hole_diameter_mm / 2), cls="crossing-hole", fill="#ffffff", width=0.2))
+        items.append(Item("circle", (x0 + s, y, st.hole_diameter_mm / 2), cls="crossing-hole", fill="#ffffff", width=0.2))
+    return items
+
+
+def _tendons(sheet: BuildSheet, x0: float, y: float) -> list[Item]:
+    """Both tendons' paths through the guide holes (and the crossing holes), with labels."""
+    d = sheet.design
+    L, R = d.length_mm, d.discs.radius_mm
     main, anta = [], []
     sides = sheet.tendon_sides
     pos = sheet.disc_positions_mm
@@ -92,50 +111,68 @@ def layout(sheet: BuildSheet) -> Drawing:
             anta.append((x0 + mid, y))
         main.append((x0 + pos[n], y - sides[n] * R))
         anta.append((x0 + pos[n], y + sides[n] * R))
-    add(Item("polyline", tuple(c for p in main for c in p), cls="tendon-main", stroke="#1f77b4", width=0.35))
-    add(Item("polyline", tuple(c for p in anta for c in p), cls="tendon-antagonist", stroke="#9467bd", width=0.35, dash=True))
-    add(Item("text", (x0 + L + 4.0, y - R + 1.0), text="main (+y)", size=2.2))
-    add(Item("text", (x0 + L + 4.0, y + R + 1.0), text="antagonist", size=2.2))
-    # ruler along the rod: 1 mm ticks, 5 mm longer, 10 mm numbered; disc and crossing s labelled
-    yr = y + half + 12.0
-    add(Item("line", (x0, yr, x0 + L, yr), cls="ruler", width=0.2))
+    return [Item("polyline", tuple(c for p in main for c in p), cls="tendon-main", stroke="#1f77b4", width=0.35),
+            Item("polyline", tuple(c for p in anta for c in p), cls="tendon-antagonist", stroke="#9467bd", width=0.35,
+                 dash=True),
+            Item("text", (x0 + L + 4.0, y - R + 1.0), text="main (+y)", size=2.2),
+            Item("text", (x0 + L + 4.0, y + R + 1.0), text="antagonist", size=2.2)]
+
+
+def _ruler(sheet: BuildSheet, x0: float, yr: float) -> list[Item]:
+    """The ruler along the rod: 1 mm ticks, 5 mm longer, 10 mm numbered; disc and crossing s labelled."""
+    d = sheet.design
+    L = d.length_mm
+    items = [Item("line", (x0, yr, x0 + L, yr), cls="ruler", width=0.2)]
     for mm in range(0, int(L) + 1):
         h = 3.0 if mm % 10 == 0 else (2.0 if mm % 5 == 0 else 1.0)
-        add(Item("line", (x0 + mm, yr, x0 + mm, yr + h), cls="tick", width=0.1))
+        items.append(Item("line", (x0 + mm, yr, x0 + mm, yr + h), cls="tick", width=0.1))
         if mm % 10 == 0:
-            add(Item("text", (x0 + mm, yr + 5.5), text=f"{mm}", size=1.8, anchor="middle"))
+            items.append(Item("text", (x0 + mm, yr + 5.5), text=f"{mm}", size=1.8, anchor="middle"))
     for k, s in enumerate(sheet.disc_positions_mm):
-        add(Item("line", (x0 + s, yr - 8.0, x0 + s, yr), cls="disc-mark", stroke="#d62728", width=0.3))
-        add(Item("text", (x0 + s, yr + 9.5 + 3.0 * (k % 2)), text=f"D{k} {s:.1f}", size=2.0, anchor="middle"))
+        items.append(Item("line", (x0 + s, yr - 8.0, x0 + s, yr), cls="disc-mark", stroke="#d62728", width=0.3))
+        items.append(Item("text", (x0 + s, yr + 9.5 + 3.0 * (k % 2)), text=f"D{k} {s:.1f}", size=2.0, anchor="middle"))
     for j, s in zip(d.crossings, sheet.crossing_positions_mm):
-        add(Item("line", (x0 + s, yr - 8.0, x0 + s, yr), cls="crossing-mark", stroke="#2ca02c", width=0.3, dash=True))
-        add(Item("text", (x0 + s, yr + 16.0), text=f"hole j={j} {s:.1f}", size=2.0, anchor="middle"))
-    add(Item("text", (x0 - 2.0, yr + 2.0), text="s (mm)", size=2.0, anchor="end"))
-    yn = yr + 26.0
+        items.append(Item("line", (x0 + s, yr - 8.0, x0 + s, yr), cls="crossing-mark", stroke="#2ca02c", width=0.3,
+                          dash=True))
+        items.append(Item("text", (x0 + s, yr + 16.0), text=f"hole j={j} {s:.1f}", size=2.0, anchor="middle"))
+    items.append(Item("text", (x0 - 2.0, yr + 2.0), text="s (mm)", size=2.0, anchor="end"))
+    return items
+
+
+def _notes(sheet: BuildSheet, yn: float) -> list[Item]:
+    """The cut lengths and the windings (pulley turns, encoder counts) as text lines."""
+    d, st = sheet.design, sheet.settings
+    L, t = d.length_mm, d.discs.thickness_mm
     notes = [f"rod: cut {sheet.rod_cut_mm:.1f} mm (L {L:g} + clamp {st.clamp_mm:g}); discs {d.n_segments + 1} x {t:g} mm, mid-plane at s",
              f"tendons: l0 = {sheet.l0_mm:.1f} mm; cut main {sheet.main_cut_mm:.1f} mm, antagonist {sheet.antagonist_cut_mm:.1f} mm "
              f"(margin {sheet.margin_mm:.1f} mm, see build_sheet.md)"]
     notes += [f"{row.label}{' ' + row.target if row.target else ''}: w = {row.winding_mm:.3f} mm = {row.turns:.4f} pulley turns "
               f"= {row.counts} counts (r = {sheet.pulley_radius_mm:g} mm)" for row in sheet.windings[:6]]
-    for i, text in enumerate(notes):
-        add(Item("text", (MARGIN_MM, yn + 5.0 * i), text=text, size=2.8))
-    # disc template and scale bar at the bottom
+    return [Item("text", (MARGIN_MM, yn + 5.0 * i), text=text, size=2.8) for i, text in enumerate(notes)]
+
+
+def _template_and_scale(sheet: BuildSheet, width: float, height: float, half: float) -> list[Item]:
+    """The disc template and the 100 mm scale bar at the bottom of the page."""
+    d, st = sheet.design, sheet.settings
+    R, t, rd = d.discs.radius_mm, d.discs.thickness_mm, d.rod.diameter_mm
     yt = height - 35.0
     cx = MARGIN_MM + half
-    add(Item("circle", (cx, yt, half), cls="disc-outline", width=0.25))
-    add(Item("circle", (cx, yt, rd / 2), cls="rod-hole", width=0.2))
+    items = [Item("circle", (cx, yt, half), cls="disc-outline", width=0.25),
+             Item("circle", (cx, yt, rd / 2), cls="rod-hole", width=0.2)]
     for side in (1, -1):
-        add(Item("circle", (cx, yt - side * R, st.hole_diameter_mm / 2), cls="template-hole", width=0.15))
-    add(Item("text", (cx + half + 3.0, yt - 2.0), text=f"disc template ({d.n_segments + 1} off): rod hole {rd:g} mm,", size=2.5))
-    add(Item("text", (cx + half + 3.0, yt + 2.0), text=f"guide holes {st.hole_diameter_mm:g} mm at +-{R:g} mm, {t:g} mm thick", size=2.5))
+        items.append(Item("circle", (cx, yt - side * R, st.hole_diameter_mm / 2), cls="template-hole", width=0.15))
+    items.append(Item("text", (cx + half + 3.0, yt - 2.0), text=f"disc template ({d.n_segments + 1} off): rod hole {rd:g} mm,",
+                      size=2.5))
+    items.append(Item("text", (cx + half + 3.0, yt + 2.0),
+                      text=f"guide holes {st.hole_diameter_mm:g} mm at +-{R:g} mm, {t:g} mm thick", size=2.5))
     xb, yb = width - MARGIN_MM - SCALE_BAR_MM, height - 15.0
-    add(Item("rect", (xb, yb - 2.0, SCALE_BAR_MM, 2.0), cls="scale-bar", width=0.2))
+    items.append(Item("rect", (xb, yb - 2.0, SCALE_BAR_MM, 2.0), cls="scale-bar", width=0.2))
     for i in range(0, 11):
         if i % 2 == 0 and i < 10:
-            add(Item("rect", (xb + 10.0 * i, yb - 2.0, 10.0, 2.0), cls="scale-fill", fill="#000000", width=0.0))
-        add(Item("line", (xb + 10.0 * i, yb, xb + 10.0 * i, yb + 1.5), cls="tick", width=0.15))
-    add(Item("text", (xb + SCALE_BAR_MM / 2, yb + 5.0), text=f"{SCALE_BAR_MM:g} mm", size=2.5, anchor="middle"))
-    return Drawing(width, height, tuple(items), x0, y)
+            items.append(Item("rect", (xb + 10.0 * i, yb - 2.0, 10.0, 2.0), cls="scale-fill", fill="#000000", width=0.0))
+        items.append(Item("line", (xb + 10.0 * i, yb, xb + 10.0 * i, yb + 1.5), cls="tick", width=0.15))
+    items.append(Item("text", (xb + SCALE_BAR_MM / 2, yb + 5.0), text=f"{SCALE_BAR_MM:g} mm", size=2.5, anchor="middle"))
+    return items
 
 
 def _svg_item(it: Item) -> str:

@@ -150,72 +150,13 @@ class ExudynModel:
         settings = static_settings(c.tol, c.abs_tol, c.max_iter, c.jacobian_epsilon)
         info.update(elements=mesh.n_elements, build_ms=1e3 * (time.perf_counter() - t0))
         t_solve = time.perf_counter()
-
-        warm = c.warm_start and reference is not None
-        info["start"] = "reduced" if warm else "straight"
-        if warm:
-            q0 = warm_coordinates(mesh.s_mm, reference)
-            system.set_initial(q0)
-            tensions = (reference.tension_N, reference.antagonist_tension_N)
-            taut = [t > _TAUT_N for t in tensions]
-            active = [taut[0] or (w > 0 and not taut[1]), c.antagonist and taut[1]]
-            start = [system.routes[k].length(q0) / (1.0 + max(tensions[k], 0.0) / rope_ea[k]) for k in (0, 1)]
-            start_g, first = 1.0, 1.0
-        else:
-            active = [w > 0.0, c.antagonist and w < 0.0]
-            start, start_g, first = [l0, l0], 0.0, c.first_load_step
-        for k in (0, 1):
-            system.set_rope(k, start[k] if active[k] else None)
-        system.set_gravity_scale(start_g)
-        target = list(avail)
         state = _Homotopy(system, settings, c)
-        ok, msg = state.run(start, target, start_g, 1.0, active, first)
-        if not ok and warm:  # fall back to the ramp from the straight rod
-            info["warm_start_failed"] = msg
-            system.set_initial(system.reference)
-            active = [w > 0.0, c.antagonist and w < 0.0]
-            for k in (0, 1):
-                system.set_rope(k, l0 if active[k] else None)
-            system.set_gravity_scale(0.0)
-            info["start"] = "straight"
-            ok, msg = state.run([l0, l0], target, 0.0, 1.0, active, c.first_load_step)
-
-        # tension only: drop a rope that pushes, pick up a slack one that would be stretched
+        ok, msg, active = _ramp(design, system, state, reference, avail, rope_ea, c, info)
         swaps = 0
-        while ok and swaps < 4:
-            q = system.coordinates()
-            changed = False
-            now = [system.reference_lengths[k] or system.routes[k].length(q) for k in (0, 1)]
-            for k in (0, 1):
-                if system.ropes[k] is None:
-                    continue
-                if active[k] and system.rope_force(k) < 0.0:
-                    active[k], changed = False, True
-                    system.set_rope(k, None)
-                elif not active[k] and system.routes[k].length(q) > avail[k] + 1e-9 * design.length_mm:
-                    active[k], changed = True, True
-                    now[k] = system.routes[k].length(q)
-            if not changed:
-                break
-            swaps += 1
-            ok, msg = state.run(now, target, 1.0, 1.0, active, c.first_load_step)
-        # inextensible: shorten the stiff rope by its stretch so that the path is l0 -+ w
+        if ok:
+            ok, msg, swaps = _tension_only(design, system, state, active, avail, c)
         if ok and c.tendon == "inextensible":
-            for _ in range(3):
-                q = system.coordinates()
-                err = max((abs(system.routes[k].length(q) - avail[k]) for k in (0, 1) if active[k]), default=0.0)
-                if err < 1e-9 * design.length_mm:
-                    break
-                for k in (0, 1):
-                    if active[k]:
-                        system.set_rope(k, avail[k] / (1.0 + system.rope_force(k) / rope_ea[k]))
-                ok, n, msg = system.solve_static(settings)
-                state.iterations += n
-                state.steps += 1
-                if not ok:
-                    msg = f"not converged: {msg} in the tendon-length correction"
-                    break
-                system.accept()
+            ok, msg = _correct_lengths(design, system, state, settings, active, avail, rope_ea)
         exudyn_ms = 1e3 * (time.perf_counter() - t_solve)
         info.update(exudyn_ms=exudyn_ms, load_steps=state.steps, active_set_changes=swaps)
         if not ok:
@@ -225,6 +166,89 @@ class ExudynModel:
         if not ok:
             return shape
         return _checked(shape, system, q, avail, active, rope_ea, reference, c, info)
+
+
+def _ramp(design: Design, system: RobotSystem, state: _Homotopy, reference: Shape | None,
+          avail: tuple[float, float], rope_ea: tuple[float, float], c: ExudynConfig, info: dict
+          ) -> tuple[bool, str, list[bool]]:
+    """The homotopy to the winding: one step from the reference shape (warm), else (or when that
+    fails) load steps from the straight rod; returns (ok, message, which ropes are active)."""
+    w, l0 = design.winding_mm, design.tendon_length_mm
+    warm = c.warm_start and reference is not None
+    info["start"] = "reduced" if warm else "straight"
+    if warm:
+        q0 = warm_coordinates(system.mesh.s_mm, reference)
+        system.set_initial(q0)
+        tensions = (reference.tension_N, reference.antagonist_tension_N)
+        taut = [t > _TAUT_N for t in tensions]
+        active = [taut[0] or (w > 0 and not taut[1]), c.antagonist and taut[1]]
+        start = [system.routes[k].length(q0) / (1.0 + max(tensions[k], 0.0) / rope_ea[k]) for k in (0, 1)]
+        start_g, first = 1.0, 1.0
+    else:
+        active = [w > 0.0, c.antagonist and w < 0.0]
+        start, start_g, first = [l0, l0], 0.0, c.first_load_step
+    for k in (0, 1):
+        system.set_rope(k, start[k] if active[k] else None)
+    system.set_gravity_scale(start_g)
+    target = list(avail)
+    ok, msg = state.run(start, target, start_g, 1.0, active, first)
+    if not ok and warm:  # fall back to the ramp from the straight rod
+        info["warm_start_failed"] = msg
+        system.set_initial(system.reference)
+        active = [w > 0.0, c.antagonist and w < 0.0]
+        for k in (0, 1):
+            system.set_rope(k, l0 if active[k] else None)
+        system.set_gravity_scale(0.0)
+        info["start"] = "straight"
+        ok, msg = state.run([l0, l0], target, 0.0, 1.0, active, c.first_load_step)
+    return ok, msg, active
+
+
+def _tension_only(design: Design, system: RobotSystem, state: _Homotopy, active: list[bool],
+                  avail: tuple[float, float], c: ExudynConfig) -> tuple[bool, str, int]:
+    """Tension only: drop a rope that pushes, pick up a slack one that would be stretched (changes
+    ``active``); returns (ok, message, active-set changes)."""
+    ok, msg, swaps = True, "ok", 0
+    target = list(avail)
+    while ok and swaps < 4:
+        q = system.coordinates()
+        changed = False
+        now = [system.reference_lengths[k] or system.routes[k].length(q) for k in (0, 1)]
+        for k in (0, 1):
+            if system.ropes[k] is None:
+                continue
+            if active[k] and system.rope_force(k) < 0.0:
+                active[k], changed = False, True
+                system.set_rope(k, None)
+            elif not active[k] and system.routes[k].length(q) > avail[k] + 1e-9 * design.length_mm:
+                active[k], changed = True, True
+                now[k] = system.routes[k].length(q)
+        if not changed:
+            break
+        swaps += 1
+        ok, msg = state.run(now, target, 1.0, 1.0, active, c.first_load_step)
+    return ok, msg, swaps
+
+
+def _correct_lengths(design: Design, system: RobotSystem, state: _Homotopy, settings: object, active: list[bool],
+                     avail: tuple[float, float], rope_ea: tuple[float, float]) -> tuple[bool, str]:
+    """Inextensible tendon: shorten each stiff rope by its stretch so that its path is l0 -/+ w."""
+    ok, msg = True, "ok"
+    for _ in range(3):
+        q = system.coordinates()
+        err = max((abs(system.routes[k].length(q) - avail[k]) for k in (0, 1) if active[k]), default=0.0)
+        if err < 1e-9 * design.length_mm:
+            break
+        for k in (0, 1):
+            if active[k]:
+                system.set_rope(k, avail[k] / (1.0 + system.rope_force(k) / rope_ea[k]))
+        ok, n, msg = system.solve_static(settings)
+        state.iterations += n
+        state.steps += 1
+        if not ok:
+            return False, f"not converged: {msg} in the tendon-length correction"
+        system.accept()
+    return ok, msg
 
 
 class _Homotopy:

@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 
 from cr_design.design import MAX_SEGMENTS, MIN_SEGMENT_MM, Design, Discs, Pose, Rod
 from cr_design.errors import InputError
+from cr_design.models.config import ReducedConfig
 from cr_design.models.grid import MAX_STATIONS
 from cr_design.optimize.grid import Grid
 from cr_design.validate import integer, number, positive
@@ -32,7 +33,7 @@ MAX_POINTS = 1000
 #: Most values of a d or w grid (the paper's largest has 125).
 MAX_GRID_VALUES = 2000
 #: The reduced model's default station spacing, mm (:class:`cr_design.models.ReducedConfig`).
-DEFAULT_RESOLUTION_MM = 1.25
+DEFAULT_RESOLUTION_MM = ReducedConfig.resolution_mm
 
 __all__ = ["OBJECTIVES", "WINDING_SCALES", "BaseProblem", "DesignProblem", "Grid", "MultiTargetProblem", "Problem",
            "design_with_poses", "problem_from_dict"]

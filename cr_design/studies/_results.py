@@ -18,10 +18,12 @@ from typing import Any
 from cr_design import io
 from cr_design.design import Design
 from cr_design.metrics import target_error
+from cr_design.optimize.studies import STUDIES
 
-#: The paper's three studies (NOTES.md): M, the number of representative points, and the w grid.
-STUDY_POINTS = {"plain": 6, "penetration-1": 9, "penetration-2": 6}
-STUDY_W_MAX_MM = {"plain": 125.0, "penetration-1": 75.0, "penetration-2": 75.0}
+#: The paper's three studies (NOTES.md, :data:`cr_design.optimize.STUDIES`): M, the number of
+#: representative points, and the largest w of the grid.
+STUDY_POINTS = {name: study.points for name, study in STUDIES.items()}
+STUDY_W_MAX_MM = {name: study.w_grid.maximum for name, study in STUDIES.items()}
 STUDY_LABEL = {"plain": "plain", "penetration-1": "penetration (i)", "penetration-2": "penetration (ii)"}
 TABLE_STUDY = {2: "plain", 3: "penetration-1", 4: "penetration-2"}
 #: The paper's figure numbers: shapes and bar charts per table.

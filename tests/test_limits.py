@@ -70,7 +70,7 @@ def test_optimizer_budget_limit():
 def test_fifty_segments_solve_with_the_numerical_jacobian():
     """A topology above the symbolic-Jacobian bound (forward differences) converges to a valid equilibrium."""
     from cr_design.models import shooting
-    from cr_design.models.problem import _Problem
+    from cr_design.models.problem import Prepared as _Problem
 
     d = Design(segments_mm=(4.0,) * 50, crossings=(10, 30), winding_mm=20.0)
     prob = _Problem(d, ReducedConfig())
@@ -87,7 +87,7 @@ def test_fifty_segments_solve_with_the_numerical_jacobian():
 def test_numerical_jacobian_matches_the_symbolic_one():
     from cr_design.models import shooting
     from cr_design.models.codegen import ForwardDifferenceJacobian
-    from cr_design.models.problem import _Problem
+    from cr_design.models.problem import Prepared as _Problem
 
     d = Design(segments_mm=(30.0, 40.0, 50.0), crossings=(2,), winding_mm=15.0)
     prob = _Problem(d, ReducedConfig(resolution_mm=5.0))

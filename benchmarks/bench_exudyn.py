@@ -11,6 +11,13 @@ shape (default stations and 2.5 mm) in % of L, and the tension difference. Then 
 
     python benchmarks/bench_exudyn.py                 # all nine, gravity off and on, 5 repeats
     python benchmarks/bench_exudyn.py --designs table2_circle table4_b03 --repeat 11 --no-gravity
+    python benchmarks/bench_exudyn.py --friction 0.1 0.3 --repeat 3   # friction table only (no gravity)
+
+``--friction MU ...``: for each design, each MU and both directions, the reduced model's friction
+shape (1.25 mm stations), then the Exudyn solve warm-started from it (its own friction, median of
+``--repeat``) next to the frictionless Exudyn solve of the same design: the Exudyn time, the time
+of the friction fixed point, its iterations and static solves, the ratio to frictionless, and the
+largest centreline distance (% of L) and piece-tension difference (%) to the reduced model.
 """
 
 from __future__ import annotations
@@ -57,14 +64,64 @@ def run(names: list[str], gravity: bool, repeat: int, cold: bool) -> list[dict]:
     return rows
 
 
+def run_friction(names: list[str], mus: list[float], repeat: int) -> None:
+    """Print the friction table of the module docstring."""
+    from dataclasses import replace
+
+    from cr_design.design import Tendon
+    from cr_design.io import data_path, load_design
+    from cr_design.models.exudyn_model import ExudynModel
+    from cr_design.verify import compare_shapes
+
+    model = ExudynModel(reduced_resolution_mm=1.25)
+    head = (f"{'design':24s} {'mu':>4s} {'direction':9s} {'ok':>3s} {'exudyn ms':>9s} {'friction ms':>11s} "
+            f"{'outer':>5s} {'solves':>6s} {'free ms':>7s} {'ratio':>5s} {'d %L':>7s} {'dT_piece %':>10s}")
+    print(head)
+    print("-" * len(head))
+    rows = []
+    for name in names:
+        d = load_design(data_path("designs", f"{name}.json"))
+        free_ref = model.reduced_shape(d)
+        free = statistics.median(model.solve(d, initial=free_ref).info["exudyn_ms"] for _ in range(repeat))
+        for mu in mus:
+            dm = replace(d, tendon=Tendon(friction_coefficient=mu))
+            for direction in ("wind", "release"):
+                ref = model.reduced_shape(dm, direction)
+                shapes = [model.solve(dm, initial=ref, direction=direction) for _ in range(repeat)]
+                e = shapes[-1]
+                c = compare_shapes(ref, e)
+                row = dict(ok=all(s.converged for s in shapes), ms=statistics.median(s.info["exudyn_ms"] for s in shapes),
+                           fr=statistics.median(s.info.get("friction_ms", 0.0) for s in shapes), d=c.max_distance_percent,
+                           dT=c.piece_tension_difference_percent, friction=ref.segment_tensions_N is not None)
+                rows.append(row)
+                print(f"{name:24s} {mu:4.2f} {direction:9s} {'yes' if row['ok'] else 'NO':>3s} {row['ms']:9.1f} "
+                      f"{row['fr']:11.1f} {e.info.get('friction_outer', 0):5d} {e.info.get('friction_solves', 0):6d} "
+                      f"{free:7.1f} {row['ms'] / free:5.1f} {row['d']:7.4f} {row['dT']:10.4f}"
+                      + ("" if row["friction"] else "  (reduced model without friction)")
+                      + ("" if e.converged else f"  {e.message}"))
+    print()
+    print(f"converged {sum(r['ok'] for r in rows)}/{len(rows)}; Exudyn friction solve median "
+          f"{statistics.median(r['ms'] for r in rows):.1f} ms, worst {max(r['ms'] for r in rows):.1f} ms; largest "
+          f"distance to the reduced friction shape {max(r['d'] for r in rows):.4f} % of L (target 0.1 %), largest "
+          f"piece-tension difference {max(r['dT'] for r in rows):.3f} %")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--designs", nargs="+", default=NAMES, choices=NAMES, metavar="NAME")
     ap.add_argument("--repeat", type=int, default=5, help="Exudyn solves per design (median), default 5")
     ap.add_argument("--no-gravity", action="store_true", help="only gravity off")
     ap.add_argument("--no-cold", action="store_true", help="skip the cold solves")
+    ap.add_argument("--friction", nargs="+", type=float, metavar="MU",
+                    help="only the friction table at these friction coefficients (both directions)")
     args = ap.parse_args()
     import exudyn
+
+    if args.friction:
+        print(f"Exudyn {exudyn.__version__}; element length 5 mm; friction: warm start from the reduced friction "
+              f"shape (1.25 mm stations); median of {args.repeat} solves")
+        run_friction(args.designs, args.friction, args.repeat)
+        return
 
     from cr_design.models import ReducedConfig
 

@@ -132,13 +132,15 @@ def target_error(shape: Shape, target: Target, points: int = 6) -> ShapeError | 
     return _target_error(shape, target, points)
 
 
-def verify_design(design: Design, tolerance_percent: float = 0.5, *, gravity: bool = False) -> Comparison:
+def verify_design(design: Design, tolerance_percent: float = 0.5, *, gravity: bool = False,
+                  direction: str = "wind") -> Comparison:
     """Solve ``design`` with the reduced model and with Exudyn; compare the two shapes.
 
     Args:
         design: the robot at its winding.
         tolerance_percent: the verdict's tolerance on the largest centreline distance, % of L.
         gravity: whether the weight of the rod and the discs acts (in both models).
+        direction: with friction, the slip branch of both models: ``"wind"`` or ``"release"``.
 
     Examples:
         >>> import cr_design as cr
@@ -149,7 +151,7 @@ def verify_design(design: Design, tolerance_percent: float = 0.5, *, gravity: bo
     """
     from cr_design.verify import verify as _verify
 
-    return _verify(design, tolerance_percent, gravity=gravity)
+    return _verify(design, tolerance_percent, gravity=gravity, direction=direction)
 
 
 def optimize_design(target: str | list[str], study: str = "plain", *, seed: int = 0, generations: int | None = None,

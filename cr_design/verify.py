@@ -59,6 +59,12 @@ class Comparison:
     """One line: ``agree``/``disagree``/``failed`` with the numbers or the reason."""
     info: Mapping[str, Any] = field(default_factory=dict)
     """Extras (solve times), read-only after construction."""
+    piece_tension_difference_N: NDArray[np.float64] | None = None
+    """other - reference for every tendon piece of the main tendon, base to tip, shape
+    (design.n_tendon_pieces,), N (the same as the tension difference without friction)."""
+    piece_tension_difference_percent: float = 0.0
+    """Largest |difference| of a piece's tension, % of the reference's largest piece tension
+    (0 when both tendons are slack)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "info", read_only(self.info))
@@ -94,13 +100,16 @@ def compare_shapes(reference: Shape, other: Shape, tolerance_percent: float = DE
         word = "agree" if agree else "disagree"
         verdict = (f"{word}: largest centreline distance {pct:.4f} % of L "
                    f"({'<=' if agree else '>'} {tolerance_percent:g} %)")
+    dpiece = np.asarray(other.piece_tensions_N, dtype=float) - np.asarray(reference.piece_tensions_N, dtype=float)
+    scale = float(np.max(np.abs(reference.piece_tensions_N), initial=0.0))
+    dpiece_pct = 100.0 * float(np.max(np.abs(dpiece), initial=0.0)) / scale if scale > 0 else 0.0
     return Comparison(reference, other, s, dist, max_mm, pct, float(s[k]), tip, dt, dta, float(tolerance_percent),
-                      agree, verdict)
+                      agree, verdict, piece_tension_difference_N=dpiece, piece_tension_difference_percent=dpiece_pct)
 
 
 def verify(design: Design, tolerance_percent: float = DEFAULT_TOLERANCE_PERCENT, *, gravity: bool = False,
            gravity_direction_deg: float = -90.0, reduced_options: dict[str, Any] | None = None,
-           exudyn_options: dict[str, Any] | None = None) -> Comparison:
+           exudyn_options: dict[str, Any] | None = None, direction: str = "wind") -> Comparison:
     """Solve ``design`` with the reduced model and with Exudyn (warm-started from it); compare.
 
     Args:
@@ -110,14 +119,24 @@ def verify(design: Design, tolerance_percent: float = DEFAULT_TOLERANCE_PERCENT,
         gravity_direction_deg: its direction, degrees from +x.
         reduced_options: further ReducedConfig fields (for example ``resolution_mm``).
         exudyn_options: further ExudynConfig fields (for example ``element_length_mm``).
+        direction: ``"wind"`` or ``"release"``, the slip branch of both models (with friction,
+            ``design.tendon.friction_coefficient`` > 0; each model solves its own friction).
     """
+    from cr_design.design import check_direction
     from cr_design.models import get_model
+    from cr_design.models.exudyn_friction import friction_reference
 
+    check_direction(direction, "--direction")
     physics = dict(gravity=gravity, gravity_direction_deg=gravity_direction_deg)
-    reduced = get_model("reduced", **physics, **(reduced_options or {})).solve(design)
-    exudyn = get_model("exudyn", **physics, **(exudyn_options or {})).solve(design, initial=reduced)
+    reduced_model = get_model("reduced", **physics, **(reduced_options or {}))
+    if design.tendon.friction_coefficient > 0:
+        reduced = friction_reference(reduced_model, design, direction)
+    else:
+        reduced = reduced_model.solve(design)
+    exudyn = get_model("exudyn", **physics, **(exudyn_options or {})).solve(design, initial=reduced,
+                                                                           direction=direction)
     comparison = compare_shapes(reduced, exudyn, tolerance_percent)
-    return replace(comparison, info={**comparison.info, "reduced_ms": float(reduced.solve_ms),
+    return replace(comparison, info={**comparison.info, "direction": direction, "reduced_ms": float(reduced.solve_ms),
                                      "exudyn_ms": float(exudyn.solve_ms),
                                      "exudyn_solver_ms": float(exudyn.info.get("exudyn_ms", float("nan")))})
 
@@ -135,6 +154,10 @@ def comparison_to_dict(c: Comparison) -> dict[str, Any]:
         "at_s_mm": c.at_s_mm,
         "tip_distance_mm": c.tip_distance_mm,
         "tension_difference_N": c.tension_difference_N,
+        "direction": c.info.get("direction", "wind"),
+        "friction_coefficient": float(c.reference.design.tendon.friction_coefficient),
+        "piece_tension_difference_N": [float(t) for t in c.piece_tension_difference_N],
+        "piece_tension_difference_percent": c.piece_tension_difference_percent,
         "antagonist_tension_difference_N": c.antagonist_tension_difference_N,
         "agree": bool(c.agree),
         "verdict": c.verdict,

@@ -6,6 +6,7 @@ import math
 import sys
 
 from cr_design.cli._common import finite_float, load_run_design, positive_float, positive_int
+from cr_design.design import DIRECTIONS
 
 
 def register(sub) -> None:
@@ -22,6 +23,9 @@ def register(sub) -> None:
     p.add_argument("--tolerance", type=positive_float("--tolerance"), default=0.5, metavar="PCT",
                    help="largest allowed centreline distance, %% of L (default 0.5)")
     p.add_argument("--gravity", action="store_true", help="include the weight of the rod and the discs (-y)")
+    p.add_argument("--direction", choices=DIRECTIONS, default="wind",
+                   help="with friction (the design's tendon.friction_coefficient): the slip branch, wind "
+                        "(tendon slides toward the motor, default) or release (toward the tip)")
     p.add_argument("--resolution", type=positive_float("--resolution"), metavar="MM",
                    help="station spacing of the reduced model, mm (default: the model's)")
     p.add_argument("--element-length", type=positive_float("--element-length"), metavar="MM",
@@ -38,7 +42,8 @@ def run(args) -> int:
     design = load_run_design(args)
     reduced = {"resolution_mm": args.resolution} if args.resolution is not None else {}
     exudyn = {"element_length_mm": args.element_length} if args.element_length is not None else {}
-    c = verify(design, args.tolerance, gravity=args.gravity, reduced_options=reduced, exudyn_options=exudyn)
+    c = verify(design, args.tolerance, gravity=args.gravity, reduced_options=reduced, exudyn_options=exudyn,
+               direction=args.direction)
     if args.json:
         doc = comparison_to_dict(c)
         doc["design"] = args.design
@@ -65,4 +70,11 @@ def _summary(name: str, c, out) -> None:
           file=out)
     print(f"tip distance  {c.tip_distance_mm:.4f} mm", file=out)
     print(f"tension diff  {c.tension_difference_N:+.5f} N (exudyn - reduced)", file=out)
+    mu = r.design.tendon.friction_coefficient
+    if mu > 0:
+        print(f"friction      mu = {mu:g}, {c.info.get('direction', 'wind')}; piece tensions (N, base to tip):",
+              file=out)
+        for sh in (r, e):
+            print(f"  {sh.model:11s} " + " ".join(f"{t:.4f}" for t in sh.piece_tensions_N), file=out)
+        print(f"piece diff    {c.piece_tension_difference_percent:.3f} % of the largest piece tension", file=out)
     print(f"verdict       {c.verdict}", file=out)

@@ -50,6 +50,8 @@ class Mesh:
     """Node index of each disc, length N + 1."""
     crossing_nodes: tuple[int, ...]
     """Node index of each crossing midpoint, one per crossing."""
+    rigid_elements: tuple[int, ...] = ()
+    """Elements held straight and unbent (inside rigid discs; see ``exudyn_rigid``)."""
 
     @property
     def n_elements(self) -> int:
@@ -124,6 +126,9 @@ class Route:
     """Rod node of every further guide point, base side first."""
     offsets_mm: tuple[float, ...]
     """Lateral offset of each of those guide points along the rod's normal (0: through the centreline), mm."""
+    in_hole: tuple[bool, ...] = ()
+    """Per straight run (base to tip): True for a run inside a rigid disc's guide hole (no tendon
+    piece of its own); empty: every run is a piece."""
 
     def path(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """Vertices of the tendon for absolute node coordinates q (E + 1, 4), shape (P, 2), mm."""
@@ -158,7 +163,7 @@ class RobotSystem:
 
     def __init__(self, design: Design, mesh: Mesh, *, axial_stiffness_N: float, rope_stiffness_N: tuple[float, float],
                  ropes: tuple[bool, bool], gravity_mm_s2: tuple[float, float] | None,
-                 reduced_integration: int = 0) -> None:
+                 reduced_integration: int = 0, route_pair: tuple[Route, Route] | None = None) -> None:
         """Build the system.
 
         Args:
@@ -169,6 +174,7 @@ class RobotSystem:
             ropes: which ropes to add (main, antagonist).
             gravity_mm_s2: gravity vector (gx, gy) in mm/s^2, or None.
             reduced_integration: ``useReducedOrderIntegration`` of the cable elements.
+            route_pair: the tendons' routes (default :func:`routes`).
         """
         import exudyn as exu
         from exudyn.itemInterface import (CoordinateConstraint, LoadForceVector, LoadMassProportional,
@@ -213,12 +219,14 @@ class RobotSystem:
                 self.gravity_loads.append((load, disc_mass_t))
         self.gravity_mm_s2 = gravity_mm_s2
 
-        self.routes = routes(design, mesh)
+        self.routes = route_pair or routes(design, mesh)
         self.ropes: list[int | None] = []
+        self.rope_markers: list[list[int]] = []  # the guide markers of each rope, base to tip
         self.reference_lengths: list[float | None] = [None, None]
         for k, route in enumerate(self.routes):
             if not ropes[k]:
                 self.ropes.append(None)
+                self.rope_markers.append([])
                 continue
             markers = [mbs.AddMarker(MarkerBodyRigid(bodyNumber=ground, localPosition=[*route.base_xy_mm, 0.0]))]
             for node, off in zip(route.nodes, route.offsets_mm):
@@ -227,6 +235,7 @@ class RobotSystem:
                 else:  # the tip node: the end of the last element
                     body, x = self.elements[-1], float(s[-1] - s[-2])
                 markers.append(mbs.AddMarker(MarkerBodyRigid(bodyNumber=body, localPosition=[x, off, 0.0])))
+            self.rope_markers.append(markers)
             self.ropes.append(mbs.AddObject(ObjectConnectorReevingSystemSprings(
                 markerNumbers=markers, stiffnessPerLength=rope_stiffness_N[k], referenceLength=1.0,
                 regularizationForce=-1.0, sheavesAxes=exu.Vector3DList([[0.0, 0.0, 1.0]] * len(markers)),

@@ -28,10 +28,12 @@ from dataclasses import fields, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from cr_design.design import Design
+from cr_design.design import Design, Tendon, check_direction
 from cr_design.errors import InputError
 from cr_design.models.exudyn_build import Mesh, RobotSystem, hermite_points, make_mesh, static_settings
 from cr_design.models.exudyn_config import ExudynConfig
+from cr_design.models.exudyn_friction import PieceForces, friction_pieces, friction_reference
+from cr_design.models.exudyn_rigid import check_rigid, hold_rigid, layout
 from cr_design.shape import Shape
 from cr_design.shape_measures import centreline_distance, potential_energy_Nmm
 
@@ -91,8 +93,12 @@ class ExudynModel:
         self.config = config or ExudynConfig(**mapped)
 
     # -- the reduced shape ---------------------------------------------------------------------
-    def reduced_shape(self, design: Design) -> Shape | None:
-        """The reduced model's shape with the same physics options (None if it is unavailable)."""
+    def reduced_shape(self, design: Design, direction: str = "wind") -> Shape | None:
+        """The reduced model's shape with the same physics options (None if it is unavailable).
+
+        With friction: the reduced model's slip equilibrium in ``direction`` where it has one,
+        else its frictionless shape (only a warm start then; see :func:`friction_reference`).
+        """
         from cr_design.models.config import ReducedConfig
         from cr_design.models.reduced import ReducedModel
 
@@ -102,42 +108,64 @@ class ExudynModel:
                                        tendon_stiffness_N_mm=c.tendon_stiffness_N_mm)
         if c.reduced_resolution_mm is not None:
             opts["resolution_mm"] = c.reduced_resolution_mm
-        return ReducedModel(ReducedConfig(**opts)).solve(design)
+        model = ReducedModel(ReducedConfig(**opts))
+        return friction_reference(model, design, direction) if design.tendon.friction_coefficient > 0 else model.solve(design)
 
     # -- solve ---------------------------------------------------------------------------------
-    def solve(self, design: Design, initial: Shape | None = None) -> Shape:
+    def solve(self, design: Design, initial: Shape | None = None, *, direction: str = "wind") -> Shape:
         """Static equilibrium of ``design`` at ``design.winding_mm``.
 
         Args:
             design: the robot and its winding.
             initial: a shape of the same design (normally the reduced model's) for the warm start
-                and the wrong-equilibrium check; None computes the reduced shape here.
+                and the wrong-equilibrium check; None computes the reduced shape here. With
+                friction the check is made only against a shape with friction (its
+                ``segment_tensions_N`` set); a frictionless one is only a warm start.
+            direction: ``"wind"`` or ``"release"``: which way the tendon slides through its guides
+                (matters only with ``design.tendon.friction_coefficient`` > 0).
 
         Returns:
             A Shape with ``model="exudyn"``; ``converged=False`` and a message when Newton failed
             or a check failed. Never raises on solver failure.
         """
+        check_direction(direction)
+        if design.discs.rigid:
+            check_rigid(design)
         t_start = time.perf_counter()
         info: dict[str, object] = {}
         if initial is None:
             t0 = time.perf_counter()
             try:
-                initial = self.reduced_shape(design)
+                initial = self.reduced_shape(design, direction)
             except Exception as exc:  # the reduced model should not raise, but a check must not crash
                 initial, info["reference_error"] = None, f"{type(exc).__name__}: {exc}"
             info["reference_ms"] = 1e3 * (time.perf_counter() - t0)
         reference = initial if initial is not None and initial.converged else None
+        start = reference
+        if reference is not None and reference.segment_tensions_N is not None and self.config.warm_start:
+            start = self._frictionless_start(design, info) or reference
         try:
-            return self._solve(design, reference, info, t_start)
+            return self._solve(design, reference, info, t_start, direction, start)
         except Exception as exc:  # pragma: no cover - a bug, reported rather than raised
             return _straight_failure(design, f"exudyn model error: {type(exc).__name__}: {exc}", info, t_start)
 
-    def _solve(self, design: Design, reference: Shape | None, info: dict, t_start: float) -> Shape:
+    def _frictionless_start(self, design: Design, info: dict) -> Shape | None:
+        """The reduced model's frictionless shape: the start of the frictionless stage of a friction
+        solve (a friction shape is a poor start for the frictionless rope)."""
+        t0 = time.perf_counter()
+        try:
+            shape = self.reduced_shape(replace(design, tendon=Tendon()))
+        except Exception:  # the warm start is an optimization only
+            return None
+        info["frictionless_start_ms"] = 1e3 * (time.perf_counter() - t0)
+        return shape if shape is not None and shape.converged else None
+
+    def _solve(self, design: Design, reference: Shape | None, info: dict, t_start: float,
+               direction: str = "wind", start_shape: Shape | None = None) -> Shape:
         c = self.config
         t0 = time.perf_counter()
-        mesh = make_mesh(design, c.element_length_mm, c.elements_per_segment)
         w = design.winding_mm
-        l0 = design.tendon_length_mm
+        mesh, pair, l0 = layout(design, c.element_length_mm, c.elements_per_segment, make_mesh)
         avail = (l0 - w, l0 + w)
         rod_ea = design.rod.axial_stiffness_N * (1.0 if c.axial else 1e3)
         if c.tendon == "spring":
@@ -146,23 +174,31 @@ class ExudynModel:
             rope_ea = (c.rope_stiffness_N, c.rope_stiffness_N)
         system = RobotSystem(design, mesh, axial_stiffness_N=rod_ea, rope_stiffness_N=rope_ea,
                              ropes=(True, c.antagonist), gravity_mm_s2=c.gravity_mm_s2,
-                             reduced_integration=c.reduced_integration)
+                             reduced_integration=c.reduced_integration, route_pair=pair)
+        if design.discs.rigid:
+            hold_rigid(system, mesh)
+        mu, driven = design.tendon.friction_coefficient, (0 if w >= 0 else 1)  # friction acts on the wound tendon
+        forces = PieceForces(system, driven, mesh) if mu > 0 and system.ropes[driven] is not None else None
         settings = static_settings(c.tol, c.abs_tol, c.max_iter, c.jacobian_epsilon)
         info.update(elements=mesh.n_elements, build_ms=1e3 * (time.perf_counter() - t0))
         t_solve = time.perf_counter()
         state = _Homotopy(system, settings, c)
-        ok, msg, active = _ramp(design, system, state, reference, avail, rope_ea, c, info)
+        ok, msg, active = _ramp(design, system, state, start_shape or reference, avail, rope_ea, c, info)
         swaps = 0
         if ok:
             ok, msg, swaps = _tension_only(design, system, state, active, avail, c)
         if ok and c.tendon == "inextensible":
             ok, msg = _correct_lengths(design, system, state, settings, active, avail, rope_ea)
+        if ok and forces is not None and active[driven]:
+            ok, msg = forces.solve(settings, state, design, direction, avail[driven], rope_ea[driven], c, info)
         exudyn_ms = 1e3 * (time.perf_counter() - t_solve)
         info.update(exudyn_ms=exudyn_ms, load_steps=state.steps, active_set_changes=swaps)
         if not ok:
             system.restore()  # report the last accepted state, not the failed iterate
         q = system.coordinates()
-        shape = _shape(design, system, mesh, q, ok, msg if not ok else "ok", active, state.iterations, info, t_start, c)
+        segs, reference = friction_pieces(design, system, forces, driven, reference, info)
+        shape = _shape(design, system, mesh, q, ok, msg if not ok else "ok", active, state.iterations, info, t_start, c,
+                       segs)
         if not ok:
             return shape
         return _checked(shape, system, q, avail, active, rope_ea, reference, c, info)
@@ -173,7 +209,7 @@ def _ramp(design: Design, system: RobotSystem, state: _Homotopy, reference: Shap
           ) -> tuple[bool, str, list[bool]]:
     """The homotopy to the winding: one step from the reference shape (warm), else (or when that
     fails) load steps from the straight rod; returns (ok, message, which ropes are active)."""
-    w, l0 = design.winding_mm, design.tendon_length_mm
+    w, l0 = design.winding_mm, 0.5 * (avail[0] + avail[1])
     warm = c.warm_start and reference is not None
     info["start"] = "reduced" if warm else "straight"
     if warm:
@@ -286,7 +322,8 @@ class _Homotopy:
 
 
 def _shape(design: Design, system: RobotSystem, mesh: Mesh, q: NDArray[np.float64], ok: bool, msg: str,
-           active: list[bool], iterations: int, info: dict, t_start: float, c: ExudynConfig) -> Shape:
+           active: list[bool], iterations: int, info: dict, t_start: float, c: ExudynConfig,
+           segment_tensions: NDArray[np.float64] | None = None) -> Shape:
     s, pts = hermite_points(mesh.s_mm, q, c.output_per_element)
     angles = np.unwrap(np.arctan2(q[:, 3], q[:, 2]))
     discs = list(mesh.disc_nodes)
@@ -297,7 +334,7 @@ def _shape(design: Design, system: RobotSystem, mesh: Mesh, q: NDArray[np.float6
                  disc_xy_mm=q[discs, :2], disc_angle_rad=angles[discs], tendon_xy_mm=main.path(q),
                  tension_N=float(tension), antagonist_tension_N=float(anta_t),
                  antagonist_xy_mm=anta.path(q) if c.antagonist else None, iterations=int(iterations),
-                 solve_ms=1e3 * (time.perf_counter() - t_start), info=dict(info))
+                 solve_ms=1e3 * (time.perf_counter() - t_start), info=dict(info), segment_tensions_N=segment_tensions)
 
 
 def _failed(shape: Shape, message: str, **extra: object) -> Shape:
@@ -328,7 +365,7 @@ def _checked(shape: Shape, system: RobotSystem, q: NDArray[np.float64], avail: t
             return _failed(shape, f"tendon length off: slack {names[k]} path {lengths[k]:.4f} mm exceeds its "
                                   f"length {avail[k]:.4f} mm", check="length")
     if reference is None:
-        return replace(shape, info={**shape.info, "reference": "none"})
+        return replace(shape, info={"reference": "none", **shape.info})
     _, dist = centreline_distance(shape, reference)
     pct = 100.0 * float(dist.max()) / shape.length_mm
     shape = replace(shape, info={**shape.info, "distance_to_reference_percent": pct})

@@ -1,26 +1,42 @@
-"""A small progress bar on stderr for long work (no dependency)."""
+"""The progress bar on stderr for long work: a thin layer over tqdm.
+
+Callers (the optimizer's, the reproduction's and the motor's loops, through the CLI) see one
+small interface: ``Progress(total, label)`` as a context manager, ``update(n, text)``, ``count``.
+"""
 
 from __future__ import annotations
 
 import sys
 import time
 
+from tqdm import tqdm
+
 
 class Progress:
-    """Progress of ``total`` steps, drawn on stderr; a plain line per update when not a TTY.
+    """Progress of ``total`` steps, drawn on stderr by tqdm.
 
-    Use as a context manager; ``update(n, **fields)`` advances and shows extra fields
-    (``best E 2.31 %``). ``enabled=False`` silences it.
+    Use as a context manager; ``update(n, text)`` advances by ``n`` steps and shows ``text``
+    beside the bar (``best E 2.31 %``). ``enabled=False`` silences it. On a stream that is not a
+    terminal (a log file, CI) it redraws at most every 5 s instead of ``min_interval_s``.
     """
 
     def __init__(self, total: int | None, label: str, enabled: bool = True, stream=None, min_interval_s: float = 0.2):
         self.total, self.label, self.enabled = total, label, enabled
         self.stream = stream or sys.stderr
-        self.count = 0
-        self.start = time.perf_counter()
-        self._last = 0.0
-        self._interval = min_interval_s
-        self._tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self._count = 0
+        tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self._bar = tqdm(total=total, desc=label, file=self.stream, disable=not enabled, leave=True,
+                         mininterval=min_interval_s if tty else max(min_interval_s, 5.0),
+                         dynamic_ncols=tty, ncols=None if tty else 100, ascii=not tty, unit="step")
+
+    @property
+    def count(self) -> int:
+        """Steps done so far."""
+        return self._count
+
+    @count.setter
+    def count(self, value: int) -> None:
+        self.update(int(value) - self._count)
 
     def __enter__(self) -> Progress:
         return self
@@ -29,29 +45,17 @@ class Progress:
         self.close()
 
     def update(self, n: int = 1, text: str = "") -> None:
-        self.count += n
-        now = time.perf_counter()
-        final = self.total is not None and self.count >= self.total
-        if not self.enabled or (now - self._last < self._interval and not final):
+        """Advance by ``n`` steps (0: only change the text)."""
+        self._count += n
+        if not self.enabled:
             return
-        self._last = now
-        self._draw(text)
-
-    def _draw(self, text: str) -> None:
-        elapsed = time.perf_counter() - self.start
-        if self.total:
-            frac = min(1.0, self.count / self.total)
-            bar = "#" * int(24 * frac) + "-" * (24 - int(24 * frac))
-            line = f"{self.label} [{bar}] {self.count}/{self.total} {elapsed:6.1f}s {text}"
-        else:
-            line = f"{self.label} {self.count} {elapsed:6.1f}s {text}"
-        if self._tty:
-            self.stream.write("\r" + line[:120].ljust(120))
-        else:
-            self.stream.write(line + "\n")
-        self.stream.flush()
+        if text:
+            self._bar.set_postfix_str(text, refresh=False)
+        if n:
+            self._bar.update(n)
+        elif time.time() - self._bar.last_print_t >= self._bar.mininterval:
+            self._bar.refresh()
 
     def close(self) -> None:
-        if self.enabled and self._tty:
-            self.stream.write("\n")
-            self.stream.flush()
+        """Finish the bar (its last line stays on the terminal)."""
+        self._bar.close()

@@ -1,4 +1,4 @@
-"""Gait (issue 8): one inchworm body for three poses, its animation and shape family.
+"""Gait: one inchworm body for three poses, its animation and shape family.
 
 Usage: `python studies/gait.py OUT_DIR [--quick] [--workers K]` (the logic lives in :mod:`cr_design.studies`).
 """

@@ -41,3 +41,14 @@ def test_every_page_is_in_the_nav():
     found = {str(p.relative_to(ROOT / "docs")) for p in (ROOT / "docs").rglob("*.md")}
     assert found - listed == set() and listed - found == set()
 
+
+
+def test_product_text_names_features_not_work_tickets():
+    import re
+
+    pattern = re.compile(r"\b(issue|ticket)s? #?\d+", re.I)
+    files = [*(ROOT / "cr_design").rglob("*.py"), *(ROOT / "cr_design").rglob("*.html"), *(ROOT / "studies").glob("*.py"),
+             *(ROOT / "docs").rglob("*.md"), ROOT / "README.md", *(ROOT / "benchmarks").glob("*.py")]
+    hits = [f"{p.relative_to(ROOT)}:{n}" for p in files for n, line in enumerate(p.read_text().splitlines(), 1)
+            if pattern.search(line)]
+    assert hits == []

@@ -19,7 +19,7 @@ from cr_design.verify import compare_shapes, potential_energy_Nmm
 
 HEAVY = Design(segments_mm=(25.0, 30.0, 55.0, 25.0, 20.0, 20.0, 50.0), discs=Discs(radius_mm=13.06),
                winding_mm=23.46)
-#: IPOPT and Exudyn (issue report): tip (173.7, 81.8) mm, about 4.3 N mm.
+#: IPOPT and Exudyn (a reported heavy design): tip (173.7, 81.8) mm, about 4.3 N mm.
 HEAVY_TIP_MM = (173.69, 81.80)
 
 

@@ -1,4 +1,5 @@
-"""Automatic detection of coloured markers in a photo (Pillow reads the image; numpy does the rest).
+"""Automatic detection of coloured markers in a photo (Pillow reads the image, scipy.ndimage labels the
+markers, numpy does the rest).
 
 Four marker colours, told apart by hue (HSV), each a round sticker (best with a thin white rim):
 
@@ -106,49 +107,21 @@ def hsv(rgb: NDArray) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray
 
 
 def label_components(mask: NDArray[np.bool_]) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
-    """8-connected components of a boolean image.
-
-    Union-find over the mask's pixels only (hooking roots by index, then pointer jumping), all in
-    numpy; the work grows with the number of mask pixels, not with the image size.
+    """8-connected components of a boolean image (``scipy.ndimage.label``).
 
     Args:
         mask: shape (H, W).
 
     Returns:
-        (rows, cols, component) of every mask pixel, each of shape (P,); components are 0..C-1.
+        (rows, cols, component) of every mask pixel in raster order, each of shape (P,);
+        components are 0..C-1, numbered in the raster order of their first pixel.
     """
+    from scipy import ndimage
+
     mask = np.asarray(mask, dtype=bool)
-    h, w = mask.shape
+    labels, _ = ndimage.label(mask, structure=np.ones((3, 3), dtype=bool))
     ys, xs = np.nonzero(mask)
-    lin = ys.astype(np.int64) * w + xs
-    n = len(lin)
-    parent = np.arange(n)
-    if n == 0:
-        return ys, xs, parent
-    a_list, b_list = [], []
-    for dy, dx in ((0, 1), (1, 0), (1, 1), (1, -1)):
-        ok = (xs + dx >= 0) & (xs + dx < w) & (ys + dy < h)
-        src = np.nonzero(ok)[0]
-        tgt = lin[src] + dy * w + dx
-        j = np.minimum(np.searchsorted(lin, tgt), n - 1)
-        hit = lin[j] == tgt
-        a_list.append(src[hit])
-        b_list.append(j[hit])
-    a, b = np.concatenate(a_list), np.concatenate(b_list)
-    while True:
-        while True:  # pointer jumping until every pixel points at its root
-            pp = parent[parent]
-            if np.array_equal(pp, parent):
-                break
-            parent = pp
-        ra, rb = parent[a], parent[b]
-        diff = ra != rb
-        if not diff.any():
-            break
-        ra, rb = ra[diff], rb[diff]
-        np.minimum.at(parent, np.maximum(ra, rb), np.minimum(ra, rb))
-    _, comp = np.unique(parent, return_inverse=True)
-    return ys, xs, comp.reshape(-1)
+    return ys.astype(np.int64), xs.astype(np.int64), labels[ys, xs].astype(np.int64) - 1
 
 
 def find_blobs(rgb: NDArray, colors: MarkerColors = MarkerColors()) -> dict[str, list[Blob]]:

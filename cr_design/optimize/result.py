@@ -89,7 +89,7 @@ class OptimizationResult:
         return None
 
     def to_report_dict(self) -> dict:
-        """The report.json object (issue 5; ``"poses"`` for several targets, issue 8)."""
+        """The report.json object of ``cr-design optimize`` (with ``"poses"`` for several targets)."""
         from cr_design.io import design_to_dict, dumps
 
         problem = json.loads(dumps(self.problem.to_dict()))

@@ -1,4 +1,4 @@
-"""The gait study (issue 8): one inchworm body that reaches all three of the paper's poses by its
+"""The gait study: one inchworm body that reaches all three of the paper's poses by its
 winding alone, next to the paper's three separate designs; an animation of the gait; the shape
 family of one design over its whole w range."""
 
@@ -25,7 +25,7 @@ from cr_design.studies.tables import target_results
 STUDY = "penetration-2"
 #: The paper's inchworm poses in gait order (the winding grows as the body arches).
 POSES = ("inchworm:b=0.912", "inchworm:b=0.606", "inchworm:b=0.3")
-#: The issue's aim: every pose of the single body within this factor of the separate designs' E.
+#: The study's aim: every pose of the single body within this factor of the separate designs' E.
 AIM_RATIO = 1.5
 
 
@@ -108,7 +108,7 @@ def run(out_dir: str | Path, quick: bool = False, workers: int | None = None) ->
         f"Worst pose ratio to our separate designs: {worst:.2f} (aim <= {AIM_RATIO:g}); "
         f"{'met' if worst <= AIM_RATIO else 'not met'}.",
     )
-    out = StudyOutput("gait", "Gait: one body, many shapes (issue 8)", (tab,), tuple(figs), notes,
+    out = StudyOutput("gait", "Gait: one body, many shapes", (tab,), tuple(figs), notes,
                       time.perf_counter() - t0,
                       {"pose_E_percent": [r[3] for r in rows], "separate_E_percent": [r[5] for r in rows],
                        "paper_separate_E_percent": [r[6] for r in rows], "worst_ratio": worst,

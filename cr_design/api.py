@@ -156,7 +156,8 @@ def verify_design(design: Design, tolerance_percent: float = 0.5, *, gravity: bo
 
 def optimize_design(target: str | list[str], study: str = "plain", *, seed: int = 0, generations: int | None = None,
              population: int | None = None, budget_s: float | None = None, workers: int | None = 1,
-             progress: bool = False, **settings: Any) -> OptimizationResult:
+             base: Design | None = None, gravity: bool = False, progress: bool = False,
+             **settings: Any) -> OptimizationResult:
     """Design a robot for a target (or one body for several targets) with the genetic algorithm.
 
     Args:
@@ -166,6 +167,10 @@ def optimize_design(target: str | list[str], study: str = "plain", *, seed: int 
         seed: the run's seed (the same seed gives the same result).
         generations, population, budget_s: GA settings (defaults: [`OptimizerConfig`][cr_design.optimize.config.OptimizerConfig]).
         workers: processes (1: this process; None: every CPU).
+        base: a design whose rod, discs and tendon the optimized design keeps (its segments,
+            crossings and winding are what is optimized); default the NOTES.md defaults.
+        gravity: optimize under the weight of the rod and the discs (every solve, and the result's
+            recomputed E; simulate the result with ``gravity=True`` too).
         progress: draw a progress bar on stderr.
         **settings: any problem setting of [`study_problem`][cr_design.optimize.studies.study_problem]
             (``n_segments``, ``points``, ``length_mm``, ``d_grid``, ``crossings``, ...).
@@ -183,6 +188,11 @@ def optimize_design(target: str | list[str], study: str = "plain", *, seed: int 
 
     given = dict(generations=generations, population=population, budget_s=budget_s, workers=workers)
     config = OptimizerConfig(**{k: v for k, v in given.items() if v is not None or k == "workers"})
+    if base is not None:
+        settings = {"rod": base.rod, "disc_template": base.discs, "tendon": base.tendon,
+                    "radius_mm": base.discs.radius_mm, **settings}
+    if gravity:
+        settings["gravity"] = True
     known = {f.name for f in fields(OptimizerConfig)}
     if known & set(settings):
         raise TypeError(f"optimize_design: GA settings go by name: {sorted(known & set(settings))}")

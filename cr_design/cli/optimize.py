@@ -74,6 +74,12 @@ def register(subparsers) -> None:
     p.add_argument("--d-grid", type=_grid("--d-grid"), metavar="MIN:MAX:STEP", help="segment-length grid, mm")
     p.add_argument("--w-grid", type=_grid("--w-grid"), metavar="MIN:MAX:STEP", help="winding grid, mm")
     p.add_argument("--radius", type=positive_float("--radius"), metavar="MM", help="guide-hole offset R, mm")
+    p.add_argument("--base-design", metavar="FILE",
+                   help="design file whose rod, discs (R, thickness, mass, rigidity) and tendon the optimized "
+                        "design keeps (its segments, crossings and winding are ignored); --radius overrides R")
+    p.add_argument("--gravity", action="store_true",
+                   help="optimize under the weight of the rod and the discs (-y); simulate/verify the result "
+                        "with --gravity too")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--workers", type=positive_int("--workers"), metavar="K", help="local processes (default: all CPUs)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (tcp://host:8786)")
@@ -115,10 +121,18 @@ def _build(args):
     free = {}
     if isinstance(crossings, tuple) and crossings and crossings[0] in ("free", "upto"):
         crossings, free = crossings[0], {"free_crossings": crossings[1]}
+    hardware = {}
+    if args.base_design:
+        from cr_design.io import load_design
+
+        base = load_design(args.base_design)
+        hardware = {"rod": base.rod, "disc_template": base.discs, "tendon": base.tendon,
+                    "radius_mm": args.radius if args.radius is not None else base.discs.radius_mm}
     problem = study_problem(
         args.study, args.target if len(args.target) > 1 else args.target[0],
         n_segments=args.segments, points=args.points, length_mm=args.length, crossings=crossings, **free,
-        d_grid=args.d_grid, w_grid=args.w_grid, radius_mm=args.radius,
+        d_grid=args.d_grid, w_grid=args.w_grid, **({"radius_mm": args.radius} | hardware),
+        gravity=True if args.gravity else None,
         monotone=True if args.monotone else None, objective=args.objective if len(args.target) > 1 else None,
     )
     if args.monotone and len(args.target) == 1:
@@ -198,7 +212,8 @@ def write_outputs(out: Path, result) -> None:
     write_json(out / "report.json", result.to_report_dict())
     L, M = result.design.length_mm, result.problem.points
     designs = [result.design.at_pose(k + 1) for k in range(len(result.design.poses))] or [result.design]
-    shapes = [simulate(d) for d in designs]
+    options = {"gravity": True} if result.problem.get("gravity") else {}
+    shapes = [simulate(d, **options) for d in designs]
     targets = [make_target(p.target, L) for p in result.poses]
     title = f"{', '.join(p.target for p in result.poses)}: E = {result.E_percent:.2f} %"
     save_figure(plot_optimized(shapes, targets, M, [p.E_percent for p in result.poses], title), out / "shape.png")

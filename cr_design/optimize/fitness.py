@@ -124,7 +124,8 @@ class Evaluator:
         problem: the design problem.
         config: the optimizer config (variant, sweep stride, penalty).
         model: a model with ``solve(design, initial=None)`` and ``sweep(design, windings_mm)``;
-            default: ``ReducedModel(ReducedConfig(warm_start=False, reach_check=False))``: every solve without an explicit
+            default: ``ReducedModel(ReducedConfig(warm_start=False, reach_check=False, **problem.model_options))``:
+            every solve without an explicit
             ``initial`` is a cold solve, exactly as ``cr-design simulate`` does in a fresh process.
     """
 
@@ -137,7 +138,7 @@ class Evaluator:
         from cr_design.models import ReducedConfig, ReducedModel
 
         if model is None:
-            model = ReducedModel(ReducedConfig(warm_start=False, reach_check=False))
+            model = ReducedModel(ReducedConfig(warm_start=False, reach_check=False, **problem.model_options))
         self.model = model
         # the sweep and its refinement only rank windings: Newton from warm starts and no IPOPT
         # fallback, so that a failing step (a winding beyond what the rod can take) costs

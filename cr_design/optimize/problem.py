@@ -21,7 +21,7 @@ from numbers import Integral
 import numpy as np
 from numpy.typing import NDArray
 
-from cr_design.design import MAX_SEGMENTS, MIN_SEGMENT_MM, Design, Discs, Pose, Rod
+from cr_design.design import MAX_SEGMENTS, MIN_SEGMENT_MM, Design, Discs, Pose, Rod, Tendon
 from cr_design.errors import InputError
 from cr_design.models.config import ReducedConfig
 from cr_design.models.grid import MAX_STATIONS
@@ -68,6 +68,12 @@ class BaseProblem:
     """Lateral offset R of the guide holes, mm."""
     rod: Rod = field(default_factory=Rod)
     """The rod."""
+    disc_template: Discs = field(default_factory=Discs)
+    """The discs' thickness, mass and rigidity (their guide-hole offset is ``radius_mm``)."""
+    tendon: Tendon = field(default_factory=Tendon)
+    """The tendon (its friction coefficient)."""
+    gravity: bool = False
+    """Whether the weight of the rod and the discs acts (-y) in every solve of the optimization."""
     winding_scale: str = "paper"
     """How a w-grid value maps to the design's ``winding_mm``: ``"paper"``: the paper's w, which
     scales every natural length by (1 - w/L), so winding_mm = w * l0 / L (NOTES.md; the same as
@@ -99,6 +105,13 @@ class BaseProblem:
         object.__setattr__(self, "radius_mm", number("radius_mm", self.radius_mm))
         if not isinstance(self.rod, Rod):
             raise InputError("rod: expected a Rod")
+        if not isinstance(self.disc_template, Discs) or not isinstance(self.tendon, Tendon):
+            raise InputError("disc_template, tendon: expected a Discs and a Tendon")
+        from dataclasses import replace
+
+        object.__setattr__(self, "disc_template", replace(self.disc_template, radius_mm=self.radius_mm))
+        if not isinstance(self.gravity, bool):
+            raise InputError(f"gravity: expected true or false, got {self.gravity!r}")
         Discs(radius_mm=self.radius_mm)  # validates R > 0
         if self.radius_mm <= self.rod.diameter_mm / 2:
             raise InputError(f"radius_mm: must be > rod radius {self.rod.diameter_mm / 2:g}, got {self.radius_mm:g}")
@@ -188,8 +201,13 @@ class BaseProblem:
 
     @property
     def discs(self) -> Discs:
-        """The discs (guide holes at R)."""
-        return Discs(radius_mm=self.radius_mm)
+        """The discs (``disc_template``, whose guide holes are set to R = ``radius_mm``)."""
+        return self.disc_template
+
+    @property
+    def model_options(self) -> dict:
+        """The reduced model's options every solve of this problem uses (``ReducedConfig`` fields)."""
+        return {"gravity": True} if self.gravity else {}
 
     def segments_mm(self, k: NDArray[np.int64] | list[int]) -> tuple[float, ...]:
         """Segment lengths from the d genes ``k`` (shape (N,)), mm."""
@@ -211,6 +229,7 @@ class BaseProblem:
             winding_mm=0.0,
             rod=self.rod,
             discs=self.discs,
+            tendon=self.tendon,
         )
 
     def winding_mm(self, design: Design, w_value: float) -> float:
@@ -223,7 +242,8 @@ class BaseProblem:
         """JSON form of the problem (checkpoints and reports)."""
         from cr_design.io import design_to_dict
 
-        rod = design_to_dict(Design((1.0,), rod=self.rod))["rod"]
+        probe = design_to_dict(Design((1.0,), rod=self.rod, discs=self.discs, tendon=self.tendon))
+        rod = probe["rod"]
         out = {
             "kind": "multi" if isinstance(self, MultiTargetProblem) else "single",
             "targets": list(self.targets),
@@ -237,6 +257,9 @@ class BaseProblem:
             "free_crossings": self.free_crossings,
             "radius_mm": self.radius_mm,
             "rod": rod,
+            "discs": probe["discs"],
+            "tendon": probe.get("tendon", {}),
+            "gravity": self.gravity,
             "winding_scale": self.winding_scale,
         }
         if isinstance(self, MultiTargetProblem):
@@ -316,7 +339,9 @@ def problem_from_dict(obj: dict) -> Problem:
     from cr_design.io import design_from_dict
 
     try:
-        rod = design_from_dict({"segments_mm": [1], "rod": obj["rod"]}).rod
+        probe = design_from_dict({"segments_mm": [1], "rod": obj["rod"], "discs": obj.get("discs"),
+                                  "tendon": obj.get("tendon")})
+        rod = probe.rod
         common = dict(
             n_segments=obj["n_segments"],
             points=obj["points"],
@@ -327,6 +352,9 @@ def problem_from_dict(obj: dict) -> Problem:
             free_crossings=obj["free_crossings"],
             radius_mm=obj["radius_mm"],
             rod=rod,
+            disc_template=probe.discs,
+            tendon=probe.tendon,
+            gravity=bool(obj.get("gravity", False)),
             winding_scale=obj["winding_scale"],
             study=obj.get("study"),
         )

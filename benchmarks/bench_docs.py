@@ -25,7 +25,8 @@ def main() -> None:
     path = ROOT / "docs" / "tutorial.ipynb"
     nb = nbformat.read(path, as_version=4)
     t0 = time.perf_counter()
-    NotebookClient(nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(ROOT)}}).execute()
+    NotebookClient(nb, timeout=600, startup_timeout=300, kernel_name="python3",
+                   resources={"metadata": {"path": str(ROOT)}}).execute()  # a loaded machine starts kernels slowly
     print(f"tutorial.ipynb   executed in {time.perf_counter() - t0:6.1f} s ({len(nb.cells)} cells)")
     if args.save:
         nbformat.write(nb, path)

@@ -15,7 +15,8 @@ NOTEBOOK = ROOT / "docs" / "tutorial.ipynb"
 
 def test_tutorial_notebook_executes(tmp_path):
     nb = nbformat.read(NOTEBOOK, as_version=4)
-    NotebookClient(nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(ROOT)}}).execute()
+    NotebookClient(nb, timeout=600, startup_timeout=300, kernel_name="python3",
+                   resources={"metadata": {"path": str(ROOT)}}).execute()  # a loaded machine starts kernels slowly
     outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
     assert not [o for o in outputs if o.output_type == "error"]
     text = "".join(o.get("text", "") for o in outputs if o.output_type == "stream")

@@ -212,7 +212,7 @@ def write_outputs(out: Path, result) -> None:
     write_json(out / "report.json", result.to_report_dict())
     L, M = result.design.length_mm, result.problem.points
     designs = [result.design.at_pose(k + 1) for k in range(len(result.design.poses))] or [result.design]
-    options = {"gravity": True} if result.problem.get("gravity") else {}
+    options = result.problem.model_options
     shapes = [simulate(d, **options) for d in designs]
     targets = [make_target(p.target, L) for p in result.poses]
     title = f"{', '.join(p.target for p in result.poses)}: E = {result.E_percent:.2f} %"

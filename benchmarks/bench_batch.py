@@ -1,0 +1,101 @@
+"""Equilibria per second per core: the single-design reduced model vs the batched solver, in one run.
+
+For each of the nine published designs' studies (plain, penetration (i), penetration (ii)) a set
+of segmentations of the study's grid (the published one first, then random ones of the same
+topology class) is wound through the study's whole w grid:
+
+* single: ``ReducedModel.sweep`` (the warm-started continuation the GA's w-sweep uses) on a few
+  segmentations;
+* batched: :func:`cr_design.models.batch.solver.sweep` on ``--batch`` segmentations in one call.
+
+Printed per study: equilibria, seconds, equilibria per second (one process, one core), residual
+and Jacobian evaluations per equilibrium, failed points, and the largest deviation between the two
+solvers' centrelines on the segmentations both solved. The machine's load average is printed too:
+this project's machine has two cores shared by several users, so figures vary with the load.
+
+    python benchmarks/bench_batch.py                 # 400 segmentations per study, 3 single sweeps
+    python benchmarks/bench_batch.py --batch 2000 --single 5
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+import numpy as np
+
+
+def main() -> None:
+    from cr_design.io import data_path, read_json
+    from cr_design.models import ReducedConfig, ReducedModel
+    from cr_design.models.batch.solver import sweep
+    from cr_design.optimize import study_problem
+    from cr_design.optimize.exhaustive import compositions
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--batch", type=int, default=400, help="segmentations per study in the batched run")
+    ap.add_argument("--single", type=int, default=3, help="segmentations per study swept by the single-design model")
+    args = ap.parse_args()
+    published = read_json(data_path("published.json"), "published.json")
+    print(f"cpus {os.cpu_count()}, load average {os.getloadavg()[0]:.2f} (1 process)")
+    print(f"{'study / target':34s} {'solver':8s} {'equilibria':>10s} {'s':>7s} {'eq/s':>8s} {'res/eq':>6s} "
+          f"{'jac/eq':>6s} {'failed':>6s} {'max dev mm':>10s}")
+    seen = set()
+    totals = {"single": [0, 0.0], "batched": [0, 0.0]}
+    for entry in _designs(published):
+        study, target, seg, crossings = entry
+        key = (study, crossings)
+        if key in seen:
+            continue
+        seen.add(key)
+        problem = study_problem(study, target)
+        step, lo = problem.d_grid.step, problem.d_grid.minimum
+        k0 = tuple(int(round((d - lo) / step)) for d in seg)
+        ks = compositions(problem.d_index_sum, problem.n_segments, problem.d_grid.size - 1)
+        rng = np.random.default_rng(0)
+        pick = [k0] + [ks[i] for i in rng.choice(len(ks), min(len(ks), args.batch) - 1, replace=False)]
+        jg = crossings if problem.crossings == "free" else ()
+        designs = [problem.base_design(k, jg) for k in pick]
+        ws = np.array([[problem.winding_mm(d, v) for v in problem.w_grid.values] for d in designs])
+        s = np.linspace(0.0, problem.length_mm, 13)
+        sweep(designs[:1], ws[:1], s)  # compile / load the kernel
+        t0 = time.perf_counter()
+        res = sweep(designs, ws, s)
+        tb = time.perf_counter() - t0
+        model = ReducedModel(ReducedConfig())
+        model.sweep(designs[-1], ws[-1][:3])  # build the topology's CasADi functions (not timed)
+        t0 = time.perf_counter()
+        singles = [model.sweep(d, ws[b]) for b, d in enumerate(designs[:args.single])]
+        ts = time.perf_counter() - t0
+        dev = 0.0
+        failed_single = 0
+        for b, shapes in enumerate(singles):
+            for w, sh in enumerate(shapes):
+                failed_single += 0 if sh.converged else 1
+                if sh.converged and res.converged[b, w]:
+                    dev = max(dev, float(np.abs(sh.point_at(s) - res.points_mm[b, w]).max()))
+        n_s, n_b = args.single * ws.shape[1], ws.size
+        totals["single"][0] += n_s
+        totals["single"][1] += ts
+        totals["batched"][0] += n_b
+        totals["batched"][1] += tb
+        label = f"{study} {','.join(map(str, crossings)) or '-'} ({target})"
+        ev = res.evaluations.sum(axis=0) / n_b
+        print(f"{label:34s} {'single':8s} {n_s:10d} {ts:7.2f} {n_s / ts:8.0f} {'':>6s} {'':>6s} {failed_single:6d}")
+        print(f"{'':34s} {'batched':8s} {n_b:10d} {tb:7.2f} {n_b / tb:8.0f} {ev[0]:6.2f} {ev[1]:6.2f} "
+              f"{int((~res.converged).sum()):6d} {dev:10.2e}", flush=True)
+    for name, (n, t) in totals.items():
+        print(f"all studies, {name}: {n} equilibria in {t:.1f} s = {n / t:.0f} equilibria/s/core")
+    print(f"speed-up {totals['batched'][0] / totals['batched'][1] / (totals['single'][0] / totals['single'][1]):.1f}x; "
+          f"load average now {os.getloadavg()[0]:.2f}")
+
+
+def _designs(published):
+    """(study, target, segments, crossings) of the published designs (data/published.json)."""
+    for row in published["designs"]:
+        yield row["study"], row["target"], tuple(float(v) for v in row["segments_mm"]), tuple(row["crossings"])
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,213 @@
+"""The shooting system of the reduced model, vectorized over a batch of designs.
+
+The same discrete equations as the single-design fast path (:mod:`cr_design.models.shooting`,
+frictionless, no gravity, inextensible tendon): the Hencky chain is marched from the clamp to the
+tip once the tendon's tension and the directions of its straight pieces are known, and the
+residuals are the free-end moment, the pieces' alignment with the marched holes and the path
+length. Every array carries the batch on its last axis, so that one pass of the station loop
+serves B designs at once. All quantities are scaled like the NLP's (lengths by L, forces by
+EI / L^2).
+
+A batch is one topology class: the same number of segments N, the same crossings and the same
+number of stations K (for example every segmentation of a study on a grid that the station
+spacing divides). Where discs and crossing holes sit differs per design.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from cr_design.design import Design
+from cr_design.errors import InputError
+from cr_design.models.grid import station_grid
+from cr_design.models.nlp import Topology, scale_alpha, sides
+from cr_design.models.shooting import vertex_rows
+
+
+@dataclass(frozen=True, eq=False)
+class Chain:
+    """The per-design arrays of a batch of B designs of one topology class (scaled by each L)."""
+
+    topology: Topology
+    """The shared structure (N, crossings, K, axial; never a spring tendon)."""
+    spacing: NDArray[np.float64]
+    """g_k / L, shape (K, B)."""
+    vertex_station: NDArray[np.int64]
+    """Station of each tendon vertex in path order, shape (V + 1, B)."""
+    vertex_disc: NDArray[np.bool_]
+    """Whether vertex r sits on a disc (else on a crossing midpoint), shape (V + 1,)."""
+    vertex_side: NDArray[np.float64]
+    """The main tendon's side at each vertex (0 at a crossing), shape (V + 1,)."""
+    radius: NDArray[np.float64]
+    """R / L, shape (B,)."""
+    alpha: NDArray[np.float64]
+    """sqrt(EI / (EA L^2)), shape (B,) (0 for an inextensible rod)."""
+    length_mm: NDArray[np.float64]
+    """L, shape (B,), mm."""
+    l0_mm: NDArray[np.float64]
+    """Tendon path on the straight rod, shape (B,), mm."""
+    s_mm: NDArray[np.float64]
+    """Undeformed arc length of the stations, shape (K + 1, B), mm."""
+
+    @property
+    def size(self) -> int:
+        """B."""
+        return self.spacing.shape[1]
+
+    @property
+    def n_unknowns(self) -> int:
+        """Shooting unknowns per design: theta_1, T R L / EI and the V piece directions."""
+        return len(self.vertex_side) + 1
+
+    def take(self, idx: NDArray[np.int64]) -> Chain:
+        """The sub-batch of the designs ``idx``."""
+        return Chain(self.topology, self.spacing[:, idx], self.vertex_station[:, idx], self.vertex_disc,
+                     self.vertex_side, self.radius[idx], self.alpha[idx], self.length_mm[idx], self.l0_mm[idx],
+                     self.s_mm[:, idx])
+
+
+def topology_class(design: Design, resolution_mm: float, axial: bool = True) -> Topology:
+    """The batch class of ``design`` (frictionless, no spring tendon, with the antagonist)."""
+    grid = station_grid(design, resolution_mm)
+    return Topology(design.n_segments, design.crossings, grid.n_intervals, axial, False, True)
+
+
+def prepare(designs: list[Design], resolution_mm: float = 1.25, axial: bool = True) -> Chain:
+    """The batch arrays of ``designs``, which must share one topology class.
+
+    Raises:
+        InputError: an empty batch, or designs of different classes.
+    """
+    if not designs:
+        raise InputError("designs: the batch is empty")
+    grids = [station_grid(d, resolution_mm) for d in designs]
+    topo = Topology(designs[0].n_segments, designs[0].crossings, grids[0].n_intervals, axial, False, True)
+    for i, (d, g) in enumerate(zip(designs, grids)):
+        if (d.n_segments, d.crossings, g.n_intervals) != (topo.n_segments, topo.crossings, topo.n_intervals):
+            raise InputError(f"designs[{i}]: N = {d.n_segments}, crossings {d.crossings}, K = {g.n_intervals}"
+                             f" differ from the batch's {topo.n_segments}, {topo.crossings}, {topo.n_intervals}")
+    L = np.array([d.length_mm for d in designs])
+    rows = vertex_rows(topo)
+    stations = np.stack([np.concatenate([g.disc_index, g.crossing_index])[rows] for g in grids], axis=1)
+    n = topo.n_segments
+    disc_side = sides(topo)
+    vertex_side = np.array([disc_side[r] if r <= n else 0.0 for r in rows])
+    alpha = np.array([scale_alpha(d.rod.bending_stiffness_Nmm2, d.rod.axial_stiffness_N, d.length_mm)
+                      if axial else 0.0 for d in designs])
+    s = np.stack([g.s_mm for g in grids], axis=1)
+    return Chain(topo, np.diff(s, axis=0) / L, stations, np.array([r <= n for r in rows]), vertex_side,
+                 np.array([d.discs.radius_mm for d in designs]) / L, alpha, L,
+                 np.array([d.tendon_length_mm for d in designs]), s)
+
+
+@dataclass(frozen=True, eq=False)
+class March:
+    """The marched chain of a batch: residuals and geometry (scaled by L), batch on the last axis."""
+
+    residual: NDArray[np.float64]
+    """Shooting residuals, shape (V + 2, B)."""
+    x: NDArray[np.float64]
+    """Station x, shape (K + 1, B)."""
+    y: NDArray[np.float64]
+    """Station y, shape (K + 1, B)."""
+    theta: NDArray[np.float64]
+    """Link angles, shape (K + 1, B), rad."""
+    main: NDArray[np.float64]
+    """Main tendon vertices, shape (2, V + 1, B)."""
+
+
+def march(chain: Chain, z: NDArray[np.float64], target: NDArray[np.float64], geometry: bool = False
+          ) -> March | NDArray[np.float64]:
+    """The shooting residuals of every design at ``z``; with ``geometry`` the whole :class:`March`.
+
+    Args:
+        chain: the batch. z: shooting unknowns, shape (V + 2, B). target: (l0 - w) / L, shape (B,).
+    """
+    k = chain.topology.n_intervals
+    nb = z.shape[1]
+    cols = np.arange(nb)
+    radius, g, st = chain.radius, chain.spacing, chain.vertex_station
+    tension = z[1] / radius
+    ux, uy = np.cos(z[2:]), np.sin(z[2:])  # (V, B)
+    nv = ux.shape[0]
+    nxt_x = np.concatenate([ux[1:], np.zeros((1, nb))])
+    nxt_y = np.concatenate([uy[1:], np.zeros((1, nb))])
+    fvx, fvy = tension * (nxt_x - ux), tension * (nxt_y - uy)  # forces at vertices 1..V
+    Fx, Fy = np.zeros((k + 1, nb)), np.zeros((k + 1, nb))
+    Fx[st[1:], cols] = fvx
+    Fy[st[1:], cols] = fvy
+    arm = (chain.vertex_side[1:, None] * radius) * np.ones((1, nb))
+    Gx, Gy = np.zeros((k + 1, nb)), np.zeros((k + 1, nb))
+    Gx[st[1:], cols] = arm * fvx
+    Gy[st[1:], cols] = arm * fvy
+    # Q_i, the force beyond interval i (i = 0..K; Q_K = 0)
+    Qx = np.concatenate([np.cumsum(Fx[:0:-1], axis=0)[::-1], np.zeros((1, nb))])
+    Qy = np.concatenate([np.cumsum(Fy[:0:-1], axis=0)[::-1], np.zeros((1, nb))])
+    theta, cos_, sin_, eps = _stations(chain, z[0], Qx, Qy, Gx, Gy)
+    tip_moment = theta.pop()
+    c, s = np.asarray(cos_), np.asarray(sin_)
+    th = np.asarray(theta)
+    stretch = 0.5 * g * (1.0 + np.asarray(eps)) if chain.topology.axial else 0.5 * g
+    x = np.concatenate([np.zeros((1, nb)), np.cumsum(stretch * (c[:-1] + c[1:]), axis=0)])
+    y = np.concatenate([np.zeros((1, nb)), np.cumsum(stretch * (s[:-1] + s[1:]), axis=0)])
+    px, py, pa = x[st, cols], y[st, cols], th[st, cols]
+    off = chain.vertex_side[:, None] * radius
+    vx = px - off * np.sin(pa)
+    vy = py + off * np.cos(pa)
+    cx, cy = np.diff(vx, axis=0), np.diff(vy, axis=0)
+    res = np.empty((nv + 2, nb))
+    res[0] = tip_moment
+    res[1:nv + 1] = ux * cy - uy * cx
+    res[nv + 1] = np.sqrt(cx**2 + cy**2).sum(axis=0) - target
+    if not geometry:
+        return res
+    return March(res, x, y, th, np.stack([vx, vy]))
+
+
+def _stations(chain: Chain, theta1: NDArray, Qx: NDArray, Qy: NDArray, Gx: NDArray, Gy: NDArray
+              ) -> tuple[list, list, list, list]:
+    """The station loop of :func:`march` (the single-design loop of :func:`cr_design.models.shooting.build`).
+
+    Returns theta_0..theta_K followed by the tip moment, cos and sin of theta_0..theta_K and the
+    strains of the K intervals (lists of (B,) arrays).
+    """
+    k = chain.topology.n_intervals
+    g = chain.spacing
+    axial = chain.topology.axial
+    a2 = chain.alpha**2
+    zero = np.zeros_like(theta1)
+    theta, cos_, sin_ = [zero, theta1], [zero + 1.0], [zero]
+    eps = []
+    moment = theta1 / g[0]
+    c, s = np.cos(theta1), np.sin(theta1)
+    if axial:
+        eps.append(a2 * (0.5 * (1.0 + c) * Qx[0] + 0.5 * s * Qy[0]))
+    for j in range(1, k + 1):
+        th = theta[j]
+        cos_.append(c)
+        sin_.append(s)
+        b = 0.5 * g[j - 1] * (1.0 + eps[j - 1]) if axial else 0.5 * g[j - 1]
+        base = moment + b * (s * Qx[j - 1] - c * Qy[j - 1]) + s * Gy[j] + c * Gx[j]
+        if j == k:
+            moment = base
+            break
+        gj, qx, qy = g[j], Qx[j], Qy[j]
+        if axial:
+            e = a2 * (c * qx + s * qy)
+            for _ in range(2):
+                a = 0.5 * gj * (1.0 + e)
+                nxt = th + gj * (base + a * (s * qx - c * qy))
+                e = a2 * (0.5 * (c + np.cos(nxt)) * qx + 0.5 * (s + np.sin(nxt)) * qy)
+            eps.append(e)
+            a = 0.5 * gj * (1.0 + e)
+        else:
+            a = 0.5 * gj
+        moment = base + a * (s * qx - c * qy)
+        new = th + gj * moment
+        theta.append(new)
+        c, s = np.cos(new), np.sin(new)
+    theta.append(moment)
+    return theta, cos_, sin_, eps

@@ -1,0 +1,246 @@
+"""Compiled kernel of the batched solver: the shooting march with forward-mode derivatives.
+
+The same equations as :func:`cr_design.models.batch.chain.march` (and so as the single-design
+fast path :func:`cr_design.models.shooting.build`), written as scalar loops that Numba compiles:
+the march carries the derivatives of every station quantity with respect to the n = V + 2
+shooting unknowns (forward mode), so that one pass gives the residual and the exact Jacobian.
+Plain NumPy needs ~50 array operations per station (about 90 us per design and residual on this
+project's machine); compiled, one residual of a 150 mm rod (120 stations) costs a few us.
+
+Unknowns z: theta_1, T R L / EI, the directions phi_1..phi_V of the tendon's straight pieces.
+Residuals: the free-end moment, u_i x (chord i) for i = 1..V, path length - (l0 - w) / L.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+_FAST = {"contract", "arcp", "nsz", "reassoc"}  # fastmath without nnan / ninf: non-finite values stay detectable
+
+
+@njit(cache=True, inline="always", fastmath=_FAST)
+def _rotate(c, s, d):
+    """cos and sin of (theta + d) from c = cos theta, s = sin theta (series for |d| <= 0.25, error < 1e-17)."""
+    if abs(d) > 0.25:
+        return c * math.cos(d) - s * math.sin(d), s * math.cos(d) + c * math.sin(d)
+    d2 = d * d
+    sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0 * (1.0 - d2 / 110.0 * (1.0 - d2 / 156.0))))))
+    cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0 * (1.0 - d2 / 90.0 * (1.0 - d2 / 132.0 * (1.0 - d2 / 182.0))))))
+    return c * cd - s * sd, s * cd + c * sd
+
+
+@njit(cache=True, fastmath=_FAST)
+def evaluate(z, t_main, g, vst, vside, R, a2, need_jac, r, J, W, D):
+    """Residual ``r`` (n,) at ``z`` and, with ``need_jac``, the Jacobian ``J`` (n, n).
+
+    Args:
+        z: unknowns (n,). t_main: (l0 - w) / L. g: g_k / L (K,). vst: vertex stations (V + 1,).
+        vside: main tendon's side at each vertex, 0 at a crossing (V + 1,). R: R / L.
+        a2: alpha^2 (0: inextensible rod). W: (6, K + 1) work space, filled with theta, cos,
+            sin, strain, x, y of the stations. D: (6, K + 1, n) their derivatives.
+    """
+    K = g.shape[0]
+    nv = vst.shape[0] - 1
+    n = nv + 2
+    tau = z[1] / R
+    ux = np.cos(z[2:])
+    uy = np.sin(z[2:])
+    fx = np.zeros(nv + 1)
+    fy = np.zeros(nv + 1)
+    dfx = np.zeros((nv + 1, n))
+    dfy = np.zeros((nv + 1, n))
+    for v in range(1, nv + 1):
+        nx = ux[v] if v < nv else 0.0
+        ny = uy[v] if v < nv else 0.0
+        fx[v] = tau * (nx - ux[v - 1])
+        fy[v] = tau * (ny - uy[v - 1])
+        if need_jac:
+            dfx[v, 1] = (nx - ux[v - 1]) / R
+            dfy[v, 1] = (ny - uy[v - 1]) / R
+            dfx[v, 1 + v] = tau * uy[v - 1]
+            dfy[v, 1 + v] = -tau * ux[v - 1]
+            if v < nv:
+                dfx[v, 2 + v] = -tau * uy[v]
+                dfy[v, 2 + v] = tau * ux[v]
+    qsx = np.zeros(nv + 2)
+    qsy = np.zeros(nv + 2)
+    dqsx = np.zeros((nv + 2, n))
+    dqsy = np.zeros((nv + 2, n))
+    for v in range(nv, 0, -1):
+        qsx[v] = qsx[v + 1] + fx[v]
+        qsy[v] = qsy[v + 1] + fy[v]
+        if need_jac:
+            for i in range(n):
+                dqsx[v, i] = dqsx[v + 1, i] + dfx[v, i]
+                dqsy[v, i] = dqsy[v + 1, i] + dfy[v, i]
+    TH, C, S, EPS, X, Y = W[0], W[1], W[2], W[3], W[4], W[5]
+    dTH, dC, dS, dEPS, dX, dY = D[0], D[1], D[2], D[3], D[4], D[5]
+    TH[0], C[0], S[0] = 0.0, 1.0, 0.0
+    th = z[0]
+    c, s = math.cos(th), math.sin(th)
+    dth = np.zeros(n)
+    dc = np.zeros(n)
+    ds = np.zeros(n)
+    dmom = np.zeros(n)
+    dbase = np.zeros(n)
+    dqx = np.zeros(n)
+    dqy = np.zeros(n)
+    de = np.zeros(n)
+    dlev = np.zeros(n)
+    dnxt = np.zeros(n)
+    if need_jac:
+        for i in range(n):
+            dTH[0, i] = 0.0
+            dC[0, i] = 0.0
+            dS[0, i] = 0.0
+        dth[0] = 1.0
+        dc[0] = -s
+        ds[0] = c
+        dmom[0] = 1.0 / g[0]
+        for i in range(n):
+            dqx[i] = dqsx[1, i]
+            dqy[i] = dqsy[1, i]
+    mom = th / g[0]
+    ptr = 1  # the first vertex beyond the current interval
+    qx, qy = qsx[1], qsy[1]
+    EPS[0] = a2 * (0.5 * (1.0 + c) * qx + 0.5 * s * qy)
+    if need_jac:
+        for i in range(n):
+            dEPS[0, i] = a2 * (0.5 * dc[i] * qx + 0.5 * (1.0 + c) * dqx[i] + 0.5 * ds[i] * qy + 0.5 * s * dqy[i])
+    for j in range(1, K + 1):
+        TH[j], C[j], S[j] = th, c, s
+        b = 0.5 * g[j - 1] * (1.0 + EPS[j - 1])
+        lev = s * qx - c * qy  # lever of the previous interval's force
+        base = mom + b * lev
+        if need_jac:
+            hb = 0.5 * g[j - 1]
+            for i in range(n):
+                dTH[j, i], dC[j, i], dS[j, i] = dth[i], dc[i], ds[i]
+                dbase[i] = dmom[i] + hb * dEPS[j - 1, i] * lev + b * (ds[i] * qx + s * dqx[i] - dc[i] * qy - c * dqy[i])
+        if vst[ptr] == j:  # a vertex: the moment of its force about the disc centre; Q drops it
+            arm = vside[ptr] * R
+            base += arm * (s * fy[ptr] + c * fx[ptr])
+            if need_jac:
+                for i in range(n):
+                    dbase[i] += arm * (ds[i] * fy[ptr] + s * dfy[ptr, i] + dc[i] * fx[ptr] + c * dfx[ptr, i])
+            ptr += 1
+            qx, qy = qsx[ptr], qsy[ptr]
+            if need_jac:
+                for i in range(n):
+                    dqx[i] = dqsx[ptr, i]
+                    dqy[i] = dqsy[ptr, i]
+        if j == K:
+            mom = base
+            if need_jac:
+                for i in range(n):
+                    dmom[i] = dbase[i]
+            break
+        gj = g[j]
+        lev = s * qx - c * qy
+        if need_jac:
+            for i in range(n):
+                dlev[i] = ds[i] * qx + s * dqx[i] - dc[i] * qy - c * dqy[i]
+        e = a2 * (c * qx + s * qy)
+        if need_jac:
+            for i in range(n):
+                de[i] = a2 * (dc[i] * qx + c * dqx[i] + ds[i] * qy + s * dqy[i])
+        if a2 > 0.0:
+            for _ in range(2):
+                a = 0.5 * gj * (1.0 + e)
+                cn, sn = _rotate(c, s, gj * (base + a * lev))
+                if need_jac:
+                    for i in range(n):
+                        dnxt[i] = dth[i] + gj * (dbase[i] + 0.5 * gj * de[i] * lev + a * dlev[i])
+                        de[i] = a2 * (0.5 * (dc[i] - sn * dnxt[i]) * qx + 0.5 * (c + cn) * dqx[i]
+                                      + 0.5 * (ds[i] + cn * dnxt[i]) * qy + 0.5 * (s + sn) * dqy[i])
+                e = a2 * (0.5 * (c + cn) * qx + 0.5 * (s + sn) * qy)
+        EPS[j] = e
+        a = 0.5 * gj * (1.0 + e)
+        mom = base + a * lev
+        th = th + gj * mom
+        c, s = _rotate(c, s, gj * mom)
+        if need_jac:
+            for i in range(n):
+                dEPS[j, i] = de[i]
+                dmom[i] = dbase[i] + 0.5 * gj * de[i] * lev + a * dlev[i]
+                dth[i] = dth[i] + gj * dmom[i]
+                dc[i] = -s * dth[i]
+                ds[i] = c * dth[i]
+    r[0] = mom
+    if need_jac:
+        for i in range(n):
+            J[0, i] = dmom[i]
+    X[0], Y[0] = 0.0, 0.0
+    if need_jac:
+        for i in range(n):
+            dX[0, i] = 0.0
+            dY[0, i] = 0.0
+    for k in range(K):
+        h = 0.5 * g[k] * (1.0 + EPS[k])
+        X[k + 1] = X[k] + h * (C[k] + C[k + 1])
+        Y[k + 1] = Y[k] + h * (S[k] + S[k + 1])
+        if need_jac:
+            hk = 0.5 * g[k]
+            for i in range(n):
+                dh = hk * dEPS[k, i]
+                dX[k + 1, i] = dX[k, i] + dh * (C[k] + C[k + 1]) + h * (dC[k, i] + dC[k + 1, i])
+                dY[k + 1, i] = dY[k, i] + dh * (S[k] + S[k + 1]) + h * (dS[k, i] + dS[k + 1, i])
+    length = 0.0
+    st = vst[0]
+    off = vside[0] * R
+    px, py = X[st] - off * S[st], Y[st] + off * C[st]
+    if need_jac:
+        for i in range(n):
+            J[nv + 1, i] = 0.0
+    for v in range(1, nv + 1):
+        sv = vst[v]
+        offv = vside[v] * R
+        qxv, qyv = X[sv] - offv * S[sv], Y[sv] + offv * C[sv]
+        cx, cy = qxv - px, qyv - py
+        r[v] = ux[v - 1] * cy - uy[v - 1] * cx
+        ln = math.sqrt(cx * cx + cy * cy)
+        length += ln
+        if need_jac:
+            for i in range(n):
+                dcx = (dX[sv, i] - offv * dS[sv, i]) - (dX[st, i] - off * dS[st, i])
+                dcy = (dY[sv, i] + offv * dC[sv, i]) - (dY[st, i] + off * dC[st, i])
+                J[v, i] = ux[v - 1] * dcy - uy[v - 1] * dcx
+                J[nv + 1, i] += (cx * dcx + cy * dcy) / ln
+            J[v, 1 + v] += -uy[v - 1] * cy - ux[v - 1] * cx
+        px, py, st, off = qxv, qyv, sv, offv
+    r[nv + 1] = length - t_main
+
+
+@njit(cache=True)
+def solve_small(A, b, out):
+    """out = A^-1 b by Gaussian elimination with partial pivoting (A is copied); False if singular."""
+    n = b.shape[0]
+    M = A.copy()
+    x = b.copy()
+    for k in range(n):
+        p = k
+        big = abs(M[k, k])
+        for i in range(k + 1, n):
+            if abs(M[i, k]) > big:
+                big, p = abs(M[i, k]), i
+        if big == 0.0 or not np.isfinite(big):
+            return False
+        if p != k:
+            for j in range(n):
+                M[k, j], M[p, j] = M[p, j], M[k, j]
+            x[k], x[p] = x[p], x[k]
+        for i in range(k + 1, n):
+            f = M[i, k] / M[k, k]
+            if f != 0.0:
+                for j in range(k, n):
+                    M[i, j] -= f * M[k, j]
+                x[i] -= f * x[k]
+    for k in range(n - 1, -1, -1):
+        acc = x[k]
+        for j in range(k + 1, n):
+            acc -= M[k, j] * out[j]
+        out[k] = acc / M[k, k]
+    return bool(np.all(np.isfinite(out)))

@@ -1,0 +1,128 @@
+"""The batched equilibrium solver: many designs of one topology class wound through many windings.
+
+``sweep(designs, windings_mm, sample_s_mm)`` returns, for every design and winding, the
+centreline points at the given arc lengths, the tension and a status; a failure is a status of
+that design and winding, never an exception. It solves the same discrete equations as the
+single-design reduced model (:class:`cr_design.models.ReducedModel`, frictionless, no gravity,
+inextensible tendon, the default ``ReducedConfig``) to the same tolerance, so the two agree to
+rounding (tests/test_batch_solver.py: <= 1e-6 mm); :func:`applies` says whether a configuration is
+covered (otherwise use the single-design model).
+
+Cost: one compiled call per batch; in a w-sweep each further winding is one predictor and one or
+two Newton corrections (benchmarks/bench_batch.py prints equilibria per second).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from cr_design.design import Design
+from cr_design.errors import InputError
+from cr_design.models.batch.chain import Chain, prepare
+from cr_design.models.batch.sweep_kernel import OK, REFRESH, STATUS, sweep_many
+from cr_design.models.config import ReducedConfig
+
+
+def applies(config: ReducedConfig) -> bool:
+    """Whether the batched solver covers the reduced model with ``config`` (else: single-design solver)."""
+    return (not config.gravity and config.tendon == "inextensible" and config.antagonist
+            and config.solver in ("auto", "newton"))
+
+
+@dataclass(frozen=True, eq=False)
+class BatchSweep:
+    """Equilibria of B designs at W windings each."""
+
+    windings_mm: NDArray[np.float64]
+    """Windings, shape (B, W), mm."""
+    points_mm: NDArray[np.float64]
+    """Centreline points at the sample arc lengths, shape (B, W, M, 2), mm (NaN where failed)."""
+    status: NDArray[np.int8]
+    """0 where converged and accepted, else a code of :data:`cr_design.models.batch.sweep_kernel.STATUS`, (B, W)."""
+    tension_N: NDArray[np.float64]
+    """Tendon tension, shape (B, W), N (NaN where failed)."""
+    iterations: NDArray[np.int32]
+    """Newton iterations spent on each winding, shape (B, W)."""
+    xy_mm: NDArray[np.float64] | None
+    """Station positions, shape (B, W, K + 1, 2), mm (only when asked for)."""
+    evaluations: NDArray[np.int64]
+    """Residual evaluations without and with the Jacobian spent on each design, shape (B, 2)."""
+
+    @property
+    def converged(self) -> NDArray[np.bool_]:
+        """Where the equilibrium was found and accepted, shape (B, W)."""
+        return self.status == OK
+
+    def message(self, b: int, w: int) -> str:
+        """The status of design ``b`` at winding ``w`` in words."""
+        return STATUS[int(self.status[b, w])]
+
+
+def straight_start(chain: Chain) -> NDArray[np.float64]:
+    """Shooting unknowns of the straight rod (theta_1 = 0, T = 0, the pieces' directions), shape (B, V + 2)."""
+    st = chain.vertex_station
+    cols = np.arange(chain.size)
+    s = chain.s_mm[st, cols] / chain.length_mm  # (V + 1, B)
+    y = chain.vertex_side[:, None] * chain.radius
+    phi = np.arctan2(np.diff(y, axis=0), np.diff(s, axis=0))
+    return np.concatenate([np.zeros((2, chain.size)), phi]).T.copy()
+
+
+def sweep(designs: list[Design], windings_mm: NDArray[np.float64] | list[list[float]],
+          sample_s_mm: NDArray[np.float64] | list[float], config: ReducedConfig | None = None,
+          keep_xy: bool = False, chain: Chain | None = None, refresh: float = REFRESH) -> BatchSweep:
+    """Equilibria of every design at each of its windings (continuation from the straight rod).
+
+    Args:
+        designs: B designs of one topology class (:func:`cr_design.models.batch.chain.prepare`).
+        windings_mm: shape (B, W), each row > 0, increasing, below the design's l0.
+        sample_s_mm: arc lengths at which to return the centreline, shape (M,), mm (in [0, L]).
+        config: the reduced model's settings (resolution, axial, tol); must satisfy :func:`applies`.
+        keep_xy: also return every station's position (memory B x W x (K + 1) x 2).
+        chain: the prepared batch, if the caller has it already.
+        refresh: Newton takes a fresh Jacobian after a step that reduced max |r| by less than this factor.
+    Raises:
+        InputError: a configuration the batch does not cover, or bad windings / arc lengths.
+    """
+    config = config or ReducedConfig()
+    if not applies(config):
+        raise InputError("config: the batched solver covers only the frictionless model without gravity, "
+                         "with an inextensible tendon and its antagonist (use ReducedModel)")
+    chain = chain or prepare(designs, config.resolution_mm, config.axial)
+    ws = np.atleast_2d(np.asarray(windings_mm, dtype=float))
+    nb = chain.size
+    if ws.shape[0] != nb:
+        raise InputError(f"windings_mm: expected {nb} rows (one per design), got {ws.shape[0]}")
+    if not np.all(np.isfinite(ws)) or np.any(ws <= 0) or np.any(np.diff(ws, axis=1) <= 0):
+        raise InputError("windings_mm: every row must be finite, > 0 and increasing")
+    if np.any(ws >= chain.l0_mm[:, None]):
+        raise InputError("windings_mm: every winding must be below the design's tendon path l0")
+    s = np.asarray(sample_s_mm, dtype=float).ravel()
+    if len(s) == 0 or np.any(~np.isfinite(s)) or np.any(s < 0) or np.any(s > chain.length_mm.min() + 1e-9):
+        raise InputError("sample_s_mm: expected arc lengths in [0, L] mm")
+    k = chain.topology.n_intervals
+    idx = np.empty((nb, len(s)), dtype=np.int64)
+    wt = np.empty((nb, len(s)))
+    for b in range(nb):
+        sb = chain.s_mm[:, b]
+        i = np.clip(np.searchsorted(sb, s, side="right") - 1, 0, k - 1)
+        idx[b], wt[b] = i, (s - sb[i]) / (sb[i + 1] - sb[i])
+    L = chain.length_mm
+    t0 = chain.l0_mm / L
+    targets = (chain.l0_mm[:, None] - ws) / L[:, None]
+    ant = (chain.l0_mm[:, None] + ws) / L[:, None]
+    points = np.full((nb, ws.shape[1], len(s), 2), np.nan)
+    status = np.zeros(ws.shape, dtype=np.int8)
+    tension = np.full(ws.shape, np.nan)
+    iters = np.zeros(ws.shape, dtype=np.int32)
+    xy = np.zeros((nb, ws.shape[1] if keep_xy else 0, k + 1, 2))
+    cnt = np.zeros((nb, 2), dtype=np.int64)
+    sweep_many(straight_start(chain), t0, targets, ant, np.ascontiguousarray(chain.spacing.T),
+               np.ascontiguousarray(chain.vertex_station.T), chain.vertex_side, chain.radius,
+               chain.alpha**2, config.tol, float(refresh), idx, wt, L, points, status, tension, iters, xy, cnt)
+    ei = np.array([d.rod.bending_stiffness_Nmm2 for d in designs]) if designs else np.ones(nb)
+    tension = tension / chain.radius[:, None] * (ei / L**2)[:, None]
+    return BatchSweep(ws, points, status, tension, iters, xy if keep_xy else None, cnt)

@@ -1,0 +1,106 @@
+"""The batched solver (cr_design.models.batch) against the single-design reduced model."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cr_design.design import Design
+from cr_design.errors import InputError
+from cr_design.models import ReducedConfig, ReducedModel
+from cr_design.models.batch import chain as ch
+from cr_design.models.batch import kernel
+from cr_design.models.batch.solver import applies, sweep
+from cr_design.models.problem import _Problem
+
+# (segments mm, crossings): plain, one crossing, two crossings; all on the 5 mm grid
+DESIGNS = [
+    ((50.0, 15.0, 20.0, 25.0, 30.0, 40.0), ()),
+    ((45.0, 10.0, 20.0, 50.0, 30.0, 25.0), (4,)),
+    ((25.0, 25.0, 45.0, 35.0, 20.0), (2, 4)),
+    ((15.0, 45.0, 25.0, 50.0, 15.0), (2, 4)),
+]
+
+
+def _design(segments, crossings, w=0.0):
+    return Design(segments_mm=segments, crossings=crossings, winding_mm=w)
+
+
+@pytest.mark.parametrize("segments,crossings", DESIGNS)
+def test_march_and_kernel_equal_the_single_design_shooting_system(segments, crossings):
+    """Residual (NumPy reference and compiled kernel) and the kernel's forward-mode Jacobian equal
+    the CasADi shooting functions of the single-design fast path at an arbitrary point."""
+    d = _design(segments, crossings, 30.0)
+    prob = _Problem(d, ReducedConfig())
+    resid, jac, _ = prob.comp.shooting(False)
+    c = ch.prepare([d])
+    n = c.n_unknowns
+    z = np.random.default_rng(1).normal(0.0, 0.3, n)
+    z[1] = 0.4
+    t = prob.targets[0]
+    r_ref = np.asarray(resid(z, prob.pd, prob.pw)).ravel()
+    j_ref = np.asarray(jac(z, prob.pd, prob.pw))
+    r_np = ch.march(c, z[:, None], np.array([t]))[:, 0]
+    k = c.topology.n_intervals
+    r, J = np.zeros(n), np.zeros((n, n))
+    kernel.evaluate(z, t, c.spacing[:, 0].copy(), c.vertex_station[:, 0].copy(), c.vertex_side, float(c.radius[0]),
+                    float(c.alpha[0] ** 2), True, r, J, np.zeros((6, k + 1)), np.zeros((6, k + 1, n)))
+    scale = max(1.0, float(np.abs(r_ref).max()))
+    assert np.abs(r_np - r_ref).max() <= 1e-12 * scale
+    assert np.abs(r - r_ref).max() <= 1e-12 * scale
+    assert np.abs(J - j_ref).max() <= 1e-10 * max(1.0, float(np.abs(j_ref).max()))
+
+
+def test_sweep_equals_cold_single_design_solves():
+    """Every design of a mixed batch (same class: two crossings at 2 and 4) wound through the
+    windings agrees with cold single-design solves to 1e-6 mm in every station and in the tension."""
+    designs = [_design(s, c) for s, c in DESIGNS[2:]] + [_design((35.0, 15.0, 45.0, 35.0, 20.0), (2, 4))]
+    ws = np.array([[5.0, 20.0, 40.0, 55.0]] * len(designs))
+    res = sweep(designs, ws, [0.0, 75.0, 150.0], keep_xy=True)
+    assert res.converged.all()
+    model = ReducedModel(ReducedConfig(warm_start=False))
+    for b, d in enumerate(designs):
+        for w in range(ws.shape[1]):
+            shape = model.solve(d.with_winding(ws[b, w]))
+            assert shape.converged
+            xy = np.column_stack([shape.x_mm, shape.y_mm])
+            assert np.abs(xy - res.xy_mm[b, w]).max() <= 1e-6
+            assert res.tension_N[b, w] == pytest.approx(shape.tension_N, rel=1e-7)
+            assert np.abs(res.points_mm[b, w] - shape.point_at([0.0, 75.0, 150.0])).max() <= 1e-6
+
+
+def test_a_design_past_its_reach_fails_there_and_the_others_go_on():
+    """Failures are per design and winding: a plain design wound to 116 mm fails there and at every
+    larger winding, exactly where the single-design model fails (it converges at 115 mm); its
+    batch mate is unaffected."""
+    far = _design((5.0, 10.0, 25.0, 40.0, 85.0, 15.0), ())
+    good = _design((50.0, 15.0, 20.0, 25.0, 30.0, 40.0), ())
+    ws = np.array([[100.0, 110.0, 115.0, 116.0, 120.0], [10.0, 20.0, 30.0, 40.0, 50.0]])
+    res = sweep([far, good], ws, [90.0])
+    assert res.converged[1].all()
+    assert res.converged[0].tolist() == [True, True, True, False, False]
+    assert "reach" in res.message(0, 4)
+    assert np.isnan(res.points_mm[0, 3:]).all() and np.isfinite(res.points_mm[0, :3]).all()
+    single = ReducedModel(ReducedConfig(warm_start=False))
+    assert single.solve(far.with_winding(115.0)).converged
+    assert not single.solve(far.with_winding(116.0)).converged
+
+
+@pytest.mark.parametrize("config,ok", [(ReducedConfig(), True), (ReducedConfig(gravity=True), False),
+                                       (ReducedConfig(tendon="spring"), False), (ReducedConfig(solver="ipopt"), False)])
+def test_applies_to_the_frictionless_model_only(config, ok):
+    assert applies(config) is ok
+
+
+def test_bad_input():
+    a, b = _design(*DESIGNS[0]), _design(*DESIGNS[1])
+    with pytest.raises(InputError, match="designs"):
+        sweep([a, b], [[1.0], [1.0]], [10.0])  # two topology classes
+    with pytest.raises(InputError, match="windings_mm"):
+        sweep([a], [[2.0, 1.0]], [10.0])
+    with pytest.raises(InputError, match="windings_mm"):
+        sweep([a], [[1e4]], [10.0])
+    with pytest.raises(InputError, match="sample_s_mm"):
+        sweep([a], [[1.0]], [500.0])
+    with pytest.raises(InputError, match="config"):
+        sweep([a], [[1.0]], [10.0], config=ReducedConfig(gravity=True))

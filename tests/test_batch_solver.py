@@ -104,3 +104,9 @@ def test_bad_input():
         sweep([a], [[1.0]], [500.0])
     with pytest.raises(InputError, match="config"):
         sweep([a], [[1.0]], [10.0], config=ReducedConfig(gravity=True))
+    from dataclasses import replace
+
+    from cr_design.design import Tendon
+
+    with pytest.raises(InputError, match="friction"):
+        sweep([replace(a, tendon=Tendon(friction_coefficient=0.1))], [[1.0]], [10.0])

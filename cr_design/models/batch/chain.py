@@ -83,6 +83,10 @@ def prepare(designs: list[Design], resolution_mm: float = 1.25, axial: bool = Tr
     """
     if not designs:
         raise InputError("designs: the batch is empty")
+    for i, d in enumerate(designs):
+        if d.tendon.friction_coefficient != 0.0 or d.discs.rigid:
+            raise InputError(f"designs[{i}]: the batched solver covers the frictionless model with thin discs "
+                             "(tendon.friction_coefficient = 0, discs.rigid = false); use ReducedModel")
     grids = [station_grid(d, resolution_mm) for d in designs]
     topo = Topology(designs[0].n_segments, designs[0].crossings, grids[0].n_intervals, axial, False, True)
     for i, (d, g) in enumerate(zip(designs, grids)):

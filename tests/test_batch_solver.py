@@ -11,7 +11,7 @@ from cr_design.models import ReducedConfig, ReducedModel
 from cr_design.models.batch import chain as ch
 from cr_design.models.batch import kernel
 from cr_design.models.batch.solver import applies, sweep
-from cr_design.models.problem import _Problem
+from cr_design.models.problem import Prepared
 
 # (segments mm, crossings): plain, one crossing, two crossings; all on the 5 mm grid
 DESIGNS = [
@@ -31,7 +31,7 @@ def test_march_and_kernel_equal_the_single_design_shooting_system(segments, cros
     """Residual (NumPy reference and compiled kernel) and the kernel's forward-mode Jacobian equal
     the CasADi shooting functions of the single-design fast path at an arbitrary point."""
     d = _design(segments, crossings, 30.0)
-    prob = _Problem(d, ReducedConfig())
+    prob = Prepared(d, ReducedConfig())
     resid, jac, _ = prob.comp.shooting(False)
     c = ch.prepare([d])
     n = c.n_unknowns

@@ -1,6 +1,6 @@
 """Benchmark of the reduced model on the nine published designs (prints a table; no files written).
 
-    python benchmarks/bench_reduced.py [--resolution MM] [--repeats N] [--compare] [--no-refine]
+    python benchmarks/bench_reduced.py [--resolution MM] [--repeats N] [--compare] [--no-refine] [--friction MU]
 
 Per design at the given resolution (default: the model's default):
 - build: first-use construction of the shooting (fast-path) functions, ms;
@@ -15,6 +15,10 @@ includes it). With ``--compare``: IPOPT cold and warm (the robust path) and Newt
 conditions (CasADi rootfinder, 2K + 1 unknowns) from the same warm start, ms. Times are wall clock
 around the call, including the Python read-out and the Shape.
 
+With ``--friction MU``: the same cold and warm solves of each design with capstan friction mu on
+the wind and the release branch (:mod:`cr_design.models.hysteresis`), next to the frictionless
+ones of the same run, and their ratio (target: <= 2).
+
 Last, under gravity (``--no-gravity`` skips it): the heavy design of the wrong-equilibrium report
 (segments 25 30 55 25 20 20 50 mm, R = 13.06 mm, w = 23.46 mm): cold (load and winding
 continuation), warm (from w - 1 mm) and IPOPT cold, ms, with the tip of each.
@@ -26,10 +30,11 @@ import argparse
 import os
 import statistics
 import time
+from dataclasses import replace
 
 import numpy as np
 
-from cr_design.design import Design, Discs
+from cr_design.design import Design, Discs, Tendon
 from cr_design.io import data_path, load_design
 from cr_design.models import ReducedConfig, ReducedModel
 from cr_design.models.problem import Prepared
@@ -96,6 +101,45 @@ def bench_design(name: str, res: float, repeats: int, compare: bool, refine: boo
     return row
 
 
+def bench_friction(name: str, res: float, repeats: int, mu: float, direction: str) -> dict:
+    """Cold and warm solves (as in :func:`bench_design`) with friction mu on one slip branch, ms."""
+    d = replace(load_design(data_path("designs", f"{name}.json")), tendon=Tendon(mu))
+    cfg = ReducedConfig(resolution_mm=res)
+    first = ReducedModel(cfg).solve(d, direction=direction)  # builds the friction functions
+    row = {"ok": first.converged}
+    row["cold"] = statistics.median(_timed(lambda: ReducedModel(cfg).solve(d, direction=direction))[1]
+                                    for _ in range(repeats))
+    model = ReducedModel(cfg)
+    warm = []
+    for _ in range(repeats):
+        model.solve(d.with_winding(d.winding_mm - 1.0), direction=direction)
+        sh, ms = _timed(lambda: model.solve(d, direction=direction))
+        warm.append(ms)
+        row["ok"] = row["ok"] and sh.converged
+    row["warm"] = statistics.median(warm)
+    row["warm_iter"] = sh.iterations
+    return row
+
+
+def print_friction(rows: list[dict], args) -> None:
+    """The friction table: cold and warm with friction next to the frictionless ones of ``rows``."""
+    print(f"friction mu = {args.friction:g} (cold and warm as above; ratio = friction / frictionless)")
+    print(f"{'design':26s} {'branch':8s} {'cold0':>7s} {'cold':>7s} {'ratio':>5s} {'warm0':>6s} {'warm':>6s} "
+          f"{'ratio':>5s} {'it':>3s} ok")
+    ratios = {"cold": [], "warm": []}
+    for r in rows:
+        for direction in ("wind", "release"):
+            f = bench_friction(r["name"], args.resolution, args.repeats, args.friction, direction)
+            rc, rw = f["cold"] / r["cold"], f["warm"] / r["warm"]
+            ratios["cold"].append(rc)
+            ratios["warm"].append(rw)
+            print(f"{r['name']:26s} {direction:8s} {r['cold']:7.2f} {f['cold']:7.2f} {rc:5.2f} {r['warm']:6.2f} "
+                  f"{f['warm']:6.2f} {rw:5.2f} {f['warm_iter']:3d} {f['ok']}", flush=True)
+    print(f"friction / frictionless: cold median {statistics.median(ratios['cold']):.2f} "
+          f"(worst {max(ratios['cold']):.2f}), warm median {statistics.median(ratios['warm']):.2f} "
+          f"(worst {max(ratios['warm']):.2f})")
+
+
 def bench_gravity(res: float, repeats: int) -> None:
     """Cold, warm and IPOPT solves of the heavy design under gravity (see the module docstring)."""
     d = Design(segments_mm=(25.0, 30.0, 55.0, 25.0, 20.0, 20.0, 50.0), discs=Discs(radius_mm=13.06),
@@ -127,6 +171,7 @@ def main() -> None:
     ap.add_argument("--designs", nargs="*", default=NAMES)
     ap.add_argument("--codegen", action="store_true", help="the fast path compiled to C (ReducedConfig.codegen)")
     ap.add_argument("--no-gravity", dest="gravity", action="store_false", help="skip the gravity case")
+    ap.add_argument("--friction", type=float, metavar="MU", help="also time solves with capstan friction mu")
     args = ap.parse_args()
     load0 = os.getloadavg()
     print(f"reduced model, resolution {args.resolution:g} mm, codegen {args.codegen}, {os.cpu_count()} cores, "
@@ -155,6 +200,8 @@ def main() -> None:
     print(f"worst: cold {max(r['cold'] for r in rows):.2f} ms, warm {max(r['warm'] for r in rows):.2f} ms, "
           f"sweep {max(r['sweep'] for r in rows):.1f} ms"
           + (f", refinement {max(r['refine_pct'] for r in rows):.4f} % of L" if args.refine else ""))
+    if args.friction is not None:
+        print_friction(rows, args)
     if args.gravity:
         bench_gravity(args.resolution, args.repeats)
     load1 = os.getloadavg()

@@ -161,6 +161,9 @@ class Model(Protocol):
 
     name: str
 
-    def solve(self, design: Design) -> Shape:
-        """Static equilibrium of ``design`` at ``design.winding_mm``; never raises on solver failure."""
+    def solve(self, design: Design, initial: Shape | None = None, *, direction: str = "wind") -> Shape:
+        """Static equilibrium of ``design`` at ``design.winding_mm``; never raises on solver failure.
+
+        ``direction`` (``"wind"`` or ``"release"``) picks the slip branch of a tendon with friction.
+        """
         ...

@@ -12,7 +12,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from cr_design.cli._common import positive_float, positive_int
+from cr_design.cli._common import non_negative_float, positive_float, positive_int
 from cr_design.errors import InputError
 
 OUTPUTS = ("design.json", "report.json", "shape.png", "convergence.png", "checkpoint.json")
@@ -80,6 +80,10 @@ def register(subparsers) -> None:
     p.add_argument("--gravity", action="store_true",
                    help="optimize under the weight of the rod and the discs (-y); simulate/verify the result "
                         "with --gravity too")
+    p.add_argument("--friction", type=non_negative_float("--friction"), metavar="MU",
+                   help="optimize under capstan friction mu (0..1) of the tendon; design.json carries "
+                        "tendon.friction_coefficient (default 0, frictionless)")
+    p.add_argument("--direction", metavar="DIR", help="with --friction: the slip branch, wind (default) or release")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--workers", type=positive_int("--workers"), metavar="K", help="local processes (default: all CPUs)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (tcp://host:8786)")
@@ -132,12 +136,28 @@ def _build(args):
         args.study, args.target if len(args.target) > 1 else args.target[0],
         n_segments=args.segments, points=args.points, length_mm=args.length, crossings=crossings, **free,
         d_grid=args.d_grid, w_grid=args.w_grid, **({"radius_mm": args.radius} | hardware),
-        gravity=True if args.gravity else None,
+        gravity=True if args.gravity else None, friction_coefficient=_friction(args), direction=args.direction,
         monotone=True if args.monotone else None, objective=args.objective if len(args.target) > 1 else None,
     )
     if args.monotone and len(args.target) == 1:
         raise InputError("--monotone: needs two or more --target")
     return problem, OptimizerConfig(**_config_overrides(args))
+
+
+def _friction(args) -> float | None:
+    """--friction as a checked mu (and --direction checked), naming the option on bad input."""
+    if args.direction is not None:
+        from cr_design.design import check_direction
+
+        check_direction(args.direction, "--direction")
+    if args.friction is not None:
+        from cr_design.design import Tendon
+
+        try:
+            return Tendon(args.friction).friction_coefficient
+        except InputError as exc:
+            raise InputError(str(exc).replace("tendon.friction_coefficient", "--friction")) from None
+    return None
 
 
 def run(args) -> int:
@@ -213,7 +233,7 @@ def write_outputs(out: Path, result) -> None:
     L, M = result.design.length_mm, result.problem.points
     designs = [result.design.at_pose(k + 1) for k in range(len(result.design.poses))] or [result.design]
     options = result.problem.model_options
-    shapes = [simulate(d, **options) for d in designs]
+    shapes = [simulate(d, direction=result.problem.direction, **options) for d in designs]
     targets = [make_target(p.target, L) for p in result.poses]
     title = f"{', '.join(p.target for p in result.poses)}: E = {result.E_percent:.2f} %"
     save_figure(plot_optimized(shapes, targets, M, [p.E_percent for p in result.poses], title), out / "shape.png")

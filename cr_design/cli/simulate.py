@@ -38,6 +38,39 @@ def parse_sweep(text: str) -> tuple[float, float, float]:
     return start, stop, step
 
 
+def parse_sweeps(text: str) -> tuple[tuple[float, float, float], ...]:
+    """An argparse type: one or more runs ``START:STOP:STEP`` joined by commas, mm.
+
+    ``0:60:2,60:0:-2`` winds from 0 to 60 mm and releases back to 0 (a hysteresis loop with
+    friction). STEP may carry the run's sign (``60:0:-2``) or not (``60:0:2``); its size must be > 0.
+    """
+    runs = []
+    for part in text.split(","):
+        bits = part.strip().split(":")
+        negative = len(bits) == 3 and bits[2].strip().startswith("-")
+        if negative:
+            bits[2] = bits[2].strip()[1:]
+        start, stop, step = parse_sweep(":".join(bits))
+        if negative and stop > start:
+            raise argparse.ArgumentTypeError(f"--sweep: a negative STEP needs STOP < START, got {part!r}")
+        runs.append((start, stop, step))
+    total = sum(math.floor(abs(b - a) / st + 1e-9) + 1 for a, b, st in runs)
+    if total > MAX_SWEEP_WINDINGS:
+        raise argparse.ArgumentTypeError(f"--sweep takes at most {MAX_SWEEP_WINDINGS} windings, got {total}")
+    return tuple(runs)
+
+
+def sweeps_values(runs: tuple[tuple[float, float, float], ...]) -> np.ndarray:
+    """The windings of consecutive runs (a run's first value is dropped where it repeats the last), mm."""
+    out: list[float] = []
+    for run in runs:
+        ws = list(sweep_values(*run))
+        if out and abs(ws[0] - out[-1]) < 1e-12:
+            ws = ws[1:]
+        out.extend(ws)
+    return np.asarray(out, dtype=float)
+
+
 def sweep_values(start: float, stop: float, step: float) -> np.ndarray:
     """Windings from START to STOP inclusive (STOP < START runs downwards), mm."""
     n = int(math.floor(abs(stop - start) / step + 1e-9))
@@ -60,8 +93,14 @@ def register(sub) -> None:
     g = p.add_mutually_exclusive_group()
     g.add_argument("--winding", type=finite_float("--winding"), metavar="MM",
                    help="winding w in mm (default: the design's)")
-    g.add_argument("--sweep", type=parse_sweep, metavar="START:STOP:STEP",
-                   help="windings from START to STOP (both included) in steps of STEP, mm")
+    g.add_argument("--sweep", type=parse_sweeps, metavar="START:STOP:STEP[,...]",
+                   help="windings from START to STOP (both included) in steps of STEP, mm; runs joined by "
+                        "commas follow each other (0:60:2,60:0:-2 winds up and releases: with friction a "
+                        "hysteresis loop, each step's direction from the change of the winding)")
+    p.add_argument("--direction", default="wind", metavar="DIR",
+                   help="with friction (the design's tendon.friction_coefficient): the slip branch, wind "
+                        "(default; the tendon slides toward the motor) or release; for --sweep the "
+                        "direction of the first step")
     g.add_argument("--pose", type=positive_int("--pose"), metavar="K", help="use the winding of pose K (1-based)")
     p.add_argument("--resolution", type=positive_float("--resolution"), metavar="MM",
                    help="station spacing of the model, mm (default: the model's)")
@@ -81,6 +120,9 @@ def run(args) -> int:
     from cr_design.io import shape_to_dict, write_json
     from cr_design.models import get_model
 
+    from cr_design.design import check_direction
+
+    direction = check_direction(args.direction, "--direction")
     design = load_run_design(args)
     spec = args.target
     if spec is None and args.pose is not None:
@@ -96,18 +138,15 @@ def run(args) -> int:
         kwargs["gravity"] = True
     model = get_model(args.model, **kwargs)
     if args.sweep is not None:
-        ws = sweep_values(*args.sweep)
+        ws = sweeps_values(args.sweep)
         if args.model == "exudyn" and len(ws) > MAX_SWEEP_WINDINGS_EXUDYN:
             raise InputError(f"--sweep: at most {MAX_SWEEP_WINDINGS_EXUDYN} windings with --model exudyn, got {len(ws)}")
-        for w in (ws[0], ws[-1]):
+        for w in (ws.min(), ws.max()):
             design.check_winding(float(w), field_name="--sweep")
-        if hasattr(model, "sweep"):
-            shapes = model.sweep(design, ws)
-        else:
-            shapes = [model.solve(design.with_winding(float(w))) for w in ws]
+        shapes = _sweep(model, design, ws, direction)
         doc = {"shapes": [shape_to_dict(s) for s in shapes]}
     else:
-        shapes = [model.solve(design)]
+        shapes = [_solve(model, design, direction)]
         doc = shape_to_dict(shapes[0])
     errors = None
     if spec is not None:
@@ -123,8 +162,15 @@ def run(args) -> int:
         from cr_design.cli._common import save_figure
         from cr_design.plotting.simulate import plot_simulation
 
-        fig = plot_simulation(shapes, title=f"{args.design}")
-        if spec is not None:
+        if _reverses(shapes):
+            from cr_design.plotting.hysteresis import plot_hysteresis
+
+            from pathlib import Path
+
+            fig = plot_hysteresis(shapes, title=Path(args.design).name)
+        else:
+            fig = plot_simulation(shapes, title=f"{args.design}")
+        if spec is not None and not _reverses(shapes):
             from cr_design.plotting.shapes import draw_target
 
             draw_target(fig.axes[0], target, points=args.points, label=f"target {spec}")
@@ -135,6 +181,36 @@ def run(args) -> int:
     return 0 if all(s.converged for s in shapes) else 1
 
 
+def _takes_direction(model) -> bool:
+    import inspect
+
+    return "direction" in inspect.signature(model.solve).parameters
+
+
+def _solve(model, design, direction: str):
+    if _takes_direction(model):
+        return model.solve(design, direction=direction)
+    if design.tendon.friction_coefficient > 0.0 or direction != "wind":
+        raise InputError(f"--model {model.name}: this model has no friction (--direction, "
+                         "tendon.friction_coefficient); use --model reduced")
+    return model.solve(design)
+
+
+def _sweep(model, design, ws, direction: str):
+    if hasattr(model, "sweep") and _takes_direction(model):
+        return model.sweep(design, ws, direction=direction)
+    if hasattr(model, "sweep") and design.tendon.friction_coefficient == 0.0 and direction == "wind":
+        return model.sweep(design, ws)
+    return [_solve(model, design.with_winding(float(w)), direction) for w in ws]
+
+
+def _reverses(shapes) -> bool:
+    """Whether a sweep changes direction (its plot is then the hysteresis loop)."""
+    dw = np.diff([s.winding_mm for s in shapes])
+    dw = dw[dw != 0]
+    return len(dw) > 1 and bool(np.any(np.sign(dw[1:]) != np.sign(dw[:-1])))
+
+
 def _summary(shapes, out, errors=None) -> None:
     if len(shapes) == 1:
         s = shapes[0]
@@ -142,6 +218,9 @@ def _summary(shapes, out, errors=None) -> None:
         print(f"winding     {s.winding_mm:g} mm", file=out)
         print(f"converged   {'yes' if s.converged else 'no'} ({s.message})", file=out)
         print(f"tension     {s.tension_N:.4f} N (antagonist {s.antagonist_tension_N:.4f} N)", file=out)
+        if s.segment_tensions_N is not None:
+            print(f"pieces      {' '.join(f'{t:.4f}' for t in s.segment_tensions_N)} N, base to tip "
+                  f"(mu = {s.design.tendon.friction_coefficient:g}, {s.info.get('direction', 'wind')})", file=out)
         print(f"tip         x = {s.tip_mm[0]:.3f} mm, y = {s.tip_mm[1]:.3f} mm, "
               f"angle = {math.degrees(s.disc_angle_rad[-1]):.2f} deg", file=out)
         print(f"solver      {s.iterations} iterations, {s.solve_ms:.2f} ms", file=out)

@@ -38,9 +38,13 @@ def get_model(name: str = "reduced", **config_kwargs: Any) -> Any:
     raise InputError(f"model: unknown model {name!r}; allowed: {', '.join(MODELS)}")
 
 
-def simulate(design: Design, model: str = "reduced", **config_kwargs: Any) -> Shape:
-    """The equilibrium Shape of ``design`` at its winding (a fresh model, so a cold solve)."""
-    return get_model(model, **config_kwargs).solve(design)
+def simulate(design: Design, model: str = "reduced", *, direction: str = "wind", **config_kwargs: Any) -> Shape:
+    """The equilibrium Shape of ``design`` at its winding (a fresh model, so a cold solve).
+
+    ``direction`` is the slip branch with friction (``"wind"`` or ``"release"``; NOTES.md).
+    """
+    solver = get_model(model, **config_kwargs)
+    return solver.solve(design) if direction == "wind" else solver.solve(design, direction=direction)
 
 
 __all__ = ["MODELS", "ReducedConfig", "ReducedModel", "get_model", "simulate"]

@@ -43,9 +43,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from cr_design.design import Design
+from cr_design.design import Design, check_direction
 from cr_design.errors import InputError
-from cr_design.models import shooting, solvers
+from cr_design.models import hysteresis, shooting, solvers
 from cr_design.models.assemble import NAME, beyond_reach, shape_of
 from cr_design.models.config import ReducedConfig
 from cr_design.models.outcome import solve_explained
@@ -73,28 +73,41 @@ class ReducedModel:
         self.config = config
         self._last: dict[Topology, SolverState] = {}
         self._last_of: dict[Topology, tuple] = {}  # the design (without its winding) of each _last
+        self._last_friction: dict[tuple, Any] = {}  # (topology, direction) -> last friction state
+        self._last_friction_of: dict[tuple, tuple] = {}
 
     # -- public API ---------------------------------------------------------------------------
-    def solve(self, design: Design, initial: Shape | None = None) -> Shape:
+    def solve(self, design: Design, initial: Shape | None = None, *, direction: str = "wind") -> Shape:
         """Static equilibrium of ``design`` at ``design.winding_mm``; never raises on solver failure.
 
         Args:
             design: the robot and its winding.
             initial: a previous Shape of the same topology to start from (default: this model's
                 last solution of that topology, if ``config.warm_start``).
+            direction: with friction (``design.tendon.friction_coefficient`` > 0), the slip
+                branch: ``"wind"`` or ``"release"`` (:mod:`cr_design.models.hysteresis`);
+                without friction it changes nothing.
         """
         if not isinstance(design, Design):
             raise InputError(f"design: expected a Design, got {type(design).__name__}")
+        check_direction(direction)
         prob = Prepared(design, self.config)
         start = self._state_from_shape(prob, initial) if initial is not None else None
         if start is None:
             start = self._warm(prob)
+        if design.tendon.friction_coefficient > 0.0:
+            return hysteresis.solve(self, prob, start, direction, initial)
         if self.config.reach_check and self.config.solver == "auto" and design.winding_mm != 0.0:
             return solve_explained(self, prob, start)
         return self._solve(prob, start)
 
-    def sweep(self, design: Design, windings_mm: NDArray[np.float64] | list[float]) -> list[Shape]:
+    def sweep(self, design: Design, windings_mm: NDArray[np.float64] | list[float], *,
+              direction: str = "wind") -> list[Shape]:
         """Equilibria at each winding, in the given order, by continuation.
+
+        With friction the sweep has hysteresis (:func:`cr_design.models.hysteresis.sweep`: each
+        step's direction from the change of |w|, the first step's from ``direction``, the tendon
+        sticking after a reversal); without friction ``direction`` changes nothing and:
 
         The start of each step is extrapolated (polynomial through the last three converged
         states) and the Newton Jacobian is carried along. Returns one Shape per winding; a failed
@@ -116,6 +129,9 @@ class ReducedModel:
         ws = np.asarray(windings_mm, dtype=float).ravel()
         for w in ws:
             design.check_winding(float(w), field_name="windings_mm")
+        check_direction(direction)
+        if design.tendon.friction_coefficient > 0.0:
+            return hysteresis.sweep(self, design, ws, direction)
         shapes: list[Shape] = []
         history: list[SolverState] = []
         base = Prepared(design, self.config)

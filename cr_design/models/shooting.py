@@ -47,11 +47,17 @@ def vertex_rows(topology: _topo.Topology) -> list[int]:
     return rows
 
 
-def build(topology: _topo.Topology, readout: Any) -> tuple[Any, Any, Any]:
+def build(topology: _topo.Topology, readout: Any, friction: bool = False) -> tuple[Any, Any, Any]:
     """CasADi functions ``residual(z, pd, pw)``, ``jacobian(z, pd, pw)`` and ``full(z, pd, pw)``.
 
     ``jacobian`` is None for a large topology (see :data:`SYMBOLIC_JACOBIAN_WORK`): the caller
     then differentiates the residual numerically.
+
+    ``friction`` builds the variant with one tension per piece (:mod:`cr_design.models.friction`):
+    z = (theta_1, tau_1..tau_V, phi_1..phi_V) with tau_i = T_i L R / EI, the functions take a
+    fourth argument ``pf`` (:func:`cr_design.models.friction.guide_parameters`) and the residual
+    gains one row per guide point (the slip law or, where the tendon sticks, the fixed length of
+    tendon beyond it). Without ``friction`` the functions are exactly the frictionless ones.
 
     ``pd`` are the design's parameters, ``pw`` the last N_WINDING_PARAMS ones (targets and the
     active tendon; :func:`cr_design.models.topology.parameter_vector`), so that a sweep converts the
@@ -63,33 +69,67 @@ def build(topology: _topo.Topology, readout: Any) -> tuple[Any, Any, Any]:
 
     rows = vertex_rows(topology)
     nv = len(rows) - 1
-    z = cs.SX.sym("z", nv + 2)
+    z = cs.SX.sym("z", 2 * nv + 1 if friction else nv + 2)
     p = cs.SX.sym("p", topology.n_params)
     q = _topo.unpack(topology, p, cs)
-    theta1, tension, phi = z[0], z[1] / q.radius, [z[2 + i] for i in range(nv)]
+    if friction:
+        theta1, phi = z[0], [z[1 + nv + i] for i in range(nv)]
+        piece_t = [z[1 + i] / q.radius for i in range(nv)]
+        tension = piece_t[0]
+    else:
+        theta1, tension, phi = z[0], z[1] / q.radius, [z[2 + i] for i in range(nv)]
+        piece_t = None
     ux = [cs.cos(a) for a in phi]
     uy = [cs.sin(a) for a in phi]
-    tx, ty = _station_forces(topology, q, rows, ux, uy, tension, cs)
+    tx, ty = _station_forces(topology, q, rows, ux, uy, tension, cs, piece_t)
     theta, eps, tip_moment = _march(topology, q, theta1, tx, ty, cs)
     core = cs.vertcat(*theta[1:], *([e / q.alpha for e in eps] if topology.axial else []))
-    res = [tip_moment] + _tendon_residuals(topology, q, rows, theta, eps, ux, uy, tension, cs)
-    r = cs.vertcat(*res)
+    pieces: list = []
+    res = [tip_moment] + _tendon_residuals(topology, q, rows, theta, eps, ux, uy, tension, cs, piece_t, pieces)
     pd, pw = p[: -_topo.N_WINDING_PARAMS], p[-_topo.N_WINDING_PARAMS:]
-    resid = cs.Function("shoot_r", [z, pd, pw], [r])
-    small = (nv + 2) * resid.n_instructions() <= SYMBOLIC_JACOBIAN_WORK
-    jac = cs.Function("shoot_j", [z, pd, pw], [cs.jacobian(r, z)]) if small else None
+    args = [z, pd, pw]
+    if friction:
+        pf = cs.SX.sym("pf", 3 * (nv - 1))
+        res.extend(guide_rows(z[1:1 + nv], phi, pieces, pf, cs))
+        args.append(pf)
+        tension = sum(t * piece for t, piece in zip(piece_t, pieces)) / sum(pieces)
+    r = cs.vertcat(*res)
+    resid = cs.Function("shoot_r", args, [r])
+    small = z.shape[0] * resid.n_instructions() <= SYMBOLIC_JACOBIAN_WORK
+    jac = cs.Function("shoot_j", args, [cs.jacobian(r, z)]) if small else None
     x = core
     if topology.spring:
         delta = tension * q.inv_k
         x = cs.vertcat(core, 0.5 * (1 + q.active) * delta)
         if topology.antagonist:
             x = cs.vertcat(x, 0.5 * (1 - q.active) * delta)
-    full = cs.Function("shoot_full", [z, pd, pw], [core, *readout.call([x, p])])
+    full = cs.Function("shoot_full", args, [core, *readout.call([x, p])])
     return resid, jac, full
 
 
+def guide_rows(tau: Any, phi: list[Any], pieces: list[Any], pf: Any, cs: Any) -> list[Any]:
+    """One friction residual row per guide point (CasADi expressions; :mod:`cr_design.models.friction`).
+
+    At guide g (between pieces g and g + 1) the tendon turns by |phi_{g+1} - phi_g|; sliding, the
+    row is tau_{g+1} - tau_g exp(c_g turn) (c_g = -/+ mu); stuck, the length of tendon beyond the
+    guide minus its frozen value.
+
+    Args:
+        tau: the V scaled piece tensions. phi: the V piece angles, rad. pieces: the V piece
+            lengths (scaled by L). pf: (c_g, stuck_g, beyond_g) of the V - 1 guides, 3 (V - 1).
+    """
+    nv = len(phi)
+    rows = []
+    for g in range(nv - 1):
+        c, stuck, beyond = pf[g], pf[nv - 1 + g], pf[2 * (nv - 1) + g]
+        turn = cs.fabs(phi[g + 1] - phi[g])
+        slip = tau[g + 1] - tau[g] * cs.exp(c * turn)
+        rows.append((1 - stuck) * slip + stuck * (sum(pieces[g + 1:]) - beyond))
+    return rows
+
+
 def _station_forces(topology: _topo.Topology, q: _topo.Parameters, rows: list[int], ux: list, uy: list,
-                    tension: Any, cs: Any) -> tuple[Any, Any]:
+                    tension: Any, cs: Any, piece_t: list | None = None) -> tuple[Any, Any]:
     """The tendon's forces on the stations, (K + 1,) each in x and y, from its pieces' directions.
 
     At an inner vertex the tendon pulls with T (u_{i+1} - u_i), at the tip anchor with -T u_V;
@@ -101,8 +141,13 @@ def _station_forces(topology: _topo.Topology, q: _topo.Parameters, rows: list[in
     for i in range(1, nv + 1):
         nxt_x = ux[i] if i < nv else 0.0
         nxt_y = uy[i] if i < nv else 0.0
-        fvx[i] = tension * (nxt_x - ux[i - 1])
-        fvy[i] = tension * (nxt_y - uy[i - 1])
+        if piece_t is not None:  # each piece pulls its two end points toward each other with its own tension
+            t_next = piece_t[i] if i < nv else 0.0
+            fvx[i] = t_next * nxt_x - piece_t[i - 1] * ux[i - 1]
+            fvy[i] = t_next * nxt_y - piece_t[i - 1] * uy[i - 1]
+        else:
+            fvx[i] = tension * (nxt_x - ux[i - 1])
+            fvy[i] = tension * (nxt_y - uy[i - 1])
     inner = [r for r in range(1, len(rows)) if rows[r] != n]
     sel_t = q.sel.T  # (K + 1) x rows
     cols = [rows[r] for r in inner]
@@ -160,8 +205,13 @@ def _march(topology: _topo.Topology, q: _topo.Parameters, theta1: Any, tx: Any, 
 
 
 def _tendon_residuals(topology: _topo.Topology, q: _topo.Parameters, rows: list[int], theta: list, eps: list,
-                      ux: list, uy: list, tension: Any, cs: Any) -> list:
-    """u_i x (actual piece i) for each piece of the active tendon, then its path length (or spring law)."""
+                      ux: list, uy: list, tension: Any, cs: Any, piece_t: list | None = None,
+                      pieces: list | None = None) -> list:
+    """u_i x (actual piece i) for each piece of the active tendon, then its path length (or spring law).
+
+    With ``piece_t`` (friction) a spring tendon stretches by its length-weighted mean tension / k;
+    ``pieces`` (a list) receives the pieces' lengths."""
+    pieces = [] if pieces is None else pieces
     n = topology.n_segments
     nv = len(rows) - 1
     side = _topo.sides(topology) * 1.0
@@ -186,8 +236,11 @@ def _tendon_residuals(topology: _topo.Topology, q: _topo.Parameters, rows: list[
     for i in range(1, nv + 1):
         cx, cy = vert[i][0] - vert[i - 1][0], vert[i][1] - vert[i - 1][1]
         res.append(ux[i - 1] * cy - uy[i - 1] * cx)
-        length = length + cs.sqrt(cx**2 + cy**2)
+        pieces.append(cs.sqrt(cx**2 + cy**2))
+        length = length + pieces[-1]
     target = 0.5 * (1 + q.active) * q.t_main + 0.5 * (1 - q.active) * q.t_ant
+    if piece_t is not None:
+        tension = sum(t * piece for t, piece in zip(piece_t, pieces)) / length
     res.append(length - target - tension * q.inv_k)
     return res
 
@@ -201,7 +254,7 @@ def start_from_vertices(theta1: float, tension_scaled: float, radius_scaled: flo
 
 
 def newton(resid: Any, jac: Any, z0: NDArray[np.float64], args: tuple, tol: float, jac0: NDArray | None = None,
-           max_iter: int = 30) -> tuple[NDArray[np.float64], bool, int, str, NDArray | None]:
+           max_iter: int = 30, n_tension: int = 1) -> tuple[NDArray[np.float64], bool, int, str, NDArray | None]:
     """Newton's method with Jacobian reuse (Broyden updates) and backtracking on max |r|.
 
     The exact Jacobian costs about ten residuals, so it is evaluated only at the start (unless
@@ -209,7 +262,7 @@ def newton(resid: Any, jac: Any, z0: NDArray[np.float64], args: tuple, tol: floa
     updated Jacobian fails to reduce the residual, and after a step that reduced it by less than
     a factor of 1 / REFRESH; otherwise good-Broyden rank-one updates keep it current. Only an exact
     Jacobian's step is shortened (halved up to 8 times) when it fails. Steps are limited to 0.5 rad
-    in every angle and to max(0.5, |z_1|) in the scaled tension moment z_1.
+    in every angle and to max(0.5, |z_i|) in the scaled tension moments z_1..z_n_tension.
 
     Args:
         resid, jac: ``f(z, *args)``, see :func:`build`.
@@ -243,7 +296,7 @@ def newton(resid: Any, jac: Any, z0: NDArray[np.float64], args: tuple, tol: floa
             J = None
             continue
         limit = np.full(len(z), 0.5)
-        limit[1] = max(0.5, abs(z[1]))
+        limit[1:1 + n_tension] = np.maximum(0.5, np.abs(z[1:1 + n_tension]))
         big = float(np.max(np.abs(step) / limit))
         if big > 1.0:
             step /= big

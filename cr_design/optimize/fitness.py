@@ -169,7 +169,11 @@ class Evaluator:
     def _solve(self, base, w_index: int, initial=None, scout: bool = False):
         p = self.problem
         design = base.with_winding(p.winding_mm(base, p.w_grid.value(w_index)))
-        shape = (self.scout if scout else self.model).solve(design, initial=initial)
+        model = self.scout if scout else self.model
+        if p.friction_coefficient > 0.0:  # friction: the single-design path, on the problem's slip branch
+            shape = model.solve(design, initial=initial, direction=p.direction)
+        else:
+            shape = model.solve(design, initial=initial)
         self._count([shape])
         return shape
 
@@ -207,7 +211,7 @@ class Evaluator:
         for b in range(0, len(coarse), block):
             idx = coarse[b:b + block]
             windings = [p.winding_mm(base, p.w_grid.value(i)) for i in idx]
-            shapes = list(self.scout.sweep(base.with_winding(windings[0]), windings))
+            shapes = self._sweep(base, windings)
             self._count(shapes)
             for i, sh in zip(idx, shapes):
                 known[i] = (self._pose_z(sh), sh if sh.converged else None)
@@ -221,6 +225,16 @@ class Evaluator:
         table = np.stack([known[i][0] for i in cols], axis=1)  # (T, C)
         pick = choose_windings(table, p.monotone, p.objective)
         return [cols[c] for c in pick]
+
+    def _sweep(self, base, windings: list[float]) -> list:
+        """The scout's sweep over ``windings`` (ascending). With friction every point is on the
+        problem's slip branch: ascending for ``wind``, descending (then reordered) for ``release``."""
+        p = self.problem
+        if p.friction_coefficient == 0.0:
+            return list(self.scout.sweep(base.with_winding(windings[0]), windings))
+        order = windings if p.direction == "wind" else windings[::-1]
+        shapes = list(self.scout.sweep(base.with_winding(order[0]), order, direction=p.direction))
+        return shapes if p.direction == "wind" else shapes[::-1]
 
     @staticmethod
     def _past_minimum(known: dict) -> bool:

@@ -259,7 +259,7 @@ def _pose_result(problem: Problem, spec: str, design, winding_mm: float, w_value
     from cr_design.models import simulate
     from cr_design.targets import make_target
 
-    shape = simulate(design, **problem.model_options)
+    shape = simulate(design, direction=problem.direction, **problem.model_options)
     err = target_error(shape, make_target(spec, problem.length_mm), problem.points)
     if err is None:
         return PoseResult(spec, winding_mm, w_value, math.inf, math.inf, False, shape.message)

@@ -21,7 +21,7 @@ from numbers import Integral
 import numpy as np
 from numpy.typing import NDArray
 
-from cr_design.design import MAX_SEGMENTS, MIN_SEGMENT_MM, Design, Discs, Pose, Rod, Tendon
+from cr_design.design import MAX_SEGMENTS, MIN_SEGMENT_MM, Design, Discs, Pose, Rod, Tendon, check_direction
 from cr_design.errors import InputError
 from cr_design.models.config import ReducedConfig
 from cr_design.models.grid import MAX_STATIONS
@@ -80,6 +80,11 @@ class BaseProblem:
     ``"tendon"`` without crossings); ``"tendon"``: winding_mm = w."""
     study: str | None = None
     """Name of the study preset it came from, if any (reports only)."""
+    friction_coefficient: float = 0.0
+    """Capstan friction mu of the tendon (NOTES.md): the designs carry it and the fitness solves
+    the friction equilibrium (``direction``'s slip branch)."""
+    direction: str = "wind"
+    """With friction, the slip branch the fitness solves: ``"wind"`` or ``"release"``."""
 
     def __post_init__(self) -> None:
         n = integer("n_segments (N)", self.n_segments, 1)
@@ -121,6 +126,8 @@ class BaseProblem:
             raise InputError(f"w_grid: maximum must be < L = {length:g} mm (the tendon cannot be wound in "
                              f"further than its length), got {self.w_grid.maximum:g}")
         self._check_crossings(n)
+        object.__setattr__(self, "friction_coefficient", Tendon(self.friction_coefficient).friction_coefficient)
+        check_direction(self.direction, "direction")
         s = self.d_index_sum_exact
         if s is None:
             g = self.d_grid
@@ -229,7 +236,7 @@ class BaseProblem:
             winding_mm=0.0,
             rod=self.rod,
             discs=self.discs,
-            tendon=self.tendon,
+            tendon=Tendon(self.friction_coefficient) if self.friction_coefficient > 0.0 else self.tendon,
         )
 
     def winding_mm(self, design: Design, w_value: float) -> float:
@@ -262,6 +269,9 @@ class BaseProblem:
             "gravity": self.gravity,
             "winding_scale": self.winding_scale,
         }
+        if self.friction_coefficient > 0.0 or self.direction != "wind":
+            out["friction_coefficient"] = self.friction_coefficient
+            out["direction"] = self.direction
         if isinstance(self, MultiTargetProblem):
             out["objective"] = self.objective
             out["monotone"] = self.monotone
@@ -357,6 +367,8 @@ def problem_from_dict(obj: dict) -> Problem:
             gravity=bool(obj.get("gravity", False)),
             winding_scale=obj["winding_scale"],
             study=obj.get("study"),
+            friction_coefficient=obj.get("friction_coefficient", 0.0),
+            direction=obj.get("direction", "wind"),
         )
         if obj["kind"] == "multi":
             return MultiTargetProblem(

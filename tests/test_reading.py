@@ -109,6 +109,11 @@ def _other_commands(path: str, tmp) -> list[list[str]]:
         ["hw", "measure", design, "--points", path],
         ["hw", "measure", design, "--photo", path],
         ["hw", "report", path],
+        ["simulate", design, "--calibration", path],
+        ["verify", design, "--calibration", path],
+        ["optimize", "--target", "circle", "--calibration", path, "--out", str(tmp / "opt2")],
+        ["calibrate", path, "--out", str(tmp / "cal.json")],
+        ["hw", "emulate", "--prototype", path, "--camera", str(tmp / "cam")],
     ]
 
 

@@ -132,7 +132,7 @@ def _calibration(calibration) -> tuple[float, float, str, object]:
 
 def build_sheet(design: Design, name: str = "design", settings: BuildSettings = BuildSettings(),
                 calibration=None, pose: int | None = None, calibration_source: str | None = None,
-                target: str | None = None) -> BuildSheet:
+                target: str | None = None, command=None) -> BuildSheet:
     """The build sheet of ``design``.
 
     Args:
@@ -143,18 +143,21 @@ def build_sheet(design: Design, name: str = "design", settings: BuildSettings = 
         pose: only this pose (1-based) of a multi-pose design; ``None``: every pose.
         calibration_source: how to name the calibration on the sheet (e.g. its file).
         target: the target of a single-shape design (shown beside its winding), if known.
+        command: maps a design winding to the winding to command on the prototype, mm -> mm (a
+            model calibration's winding offset and scale); ``None``: the identity.
     """
     r, cpr, source, cal = _calibration(calibration)
+    cmd = command or (lambda w: w)
     if pose is not None:
         design.at_pose(pose)  # validates the pose number
     rows = []
     if design.poses:
         for k, p in enumerate(design.poses, start=1):
             if pose is None or k == pose:
-                rows.append(WindingRow(f"pose {k}", p.target, p.winding_mm, p.winding_mm / (2 * math.pi * r),
-                                       cal.mm_to_counts(p.winding_mm)))
+                w = cmd(p.winding_mm)
+                rows.append(WindingRow(f"pose {k}", p.target, w, w / (2 * math.pi * r), cal.mm_to_counts(w)))
     else:
-        w = design.winding_mm
+        w = cmd(design.winding_mm)
         rows.append(WindingRow("design", target, w, w / (2 * math.pi * r), cal.mm_to_counts(w)))
     return BuildSheet(design, name, settings, r, cpr, calibration_source or source, tuple(rows),
                       design.disc_positions_mm, design.crossing_positions_mm, design.tendon_sides())

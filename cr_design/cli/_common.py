@@ -74,7 +74,7 @@ def load_run_design(args):
     (``--json``, ``--plot``) checked before any work, then ``--pose K`` and ``--winding MM`` applied."""
     from cr_design.io import load_design
 
-    design = load_design(args.design)
+    design = apply_model_calibration(load_design(args.design), getattr(args, "calibration", None))
     if args.json and args.json != "-":
         output_path("--json", args.json)
     if args.plot:
@@ -85,6 +85,28 @@ def load_run_design(args):
         design.check_winding(args.winding, field_name="--winding")
         design = design.with_winding(args.winding)
     return design
+
+
+def add_calibration_argument(p, pulley: bool = False) -> None:
+    """``--calibration FILE``: a model calibration (``cr-design calibrate``); with ``pulley`` also
+    a pulley calibration (``hw calibrate``), the option then given once per file."""
+    if pulley:
+        p.add_argument("--calibration", action="append", metavar="FILE",
+                       help="calibration file: the pulley's (hw calibrate) and/or the model's (cr-design calibrate: "
+                            "friction, winding offset and scale); repeat for both")
+    else:
+        p.add_argument("--calibration", metavar="FILE",
+                       help="model calibration file (cr-design calibrate): friction, rigid discs, E, disc mass")
+
+
+def apply_model_calibration(design, path: str | None):
+    """``design`` with the model calibration file ``path`` applied (unchanged for None)."""
+    if path is None:
+        return design
+    from cr_design.calibration import apply_calibration, load_calibration_files
+
+    _, cal = load_calibration_files(path, pulley=False)
+    return apply_calibration(design, cal)
 
 
 def save_figure(fig, path: str | Path) -> None:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from cr_design.cli._common import non_negative_float, positive_int
+from cr_design.cli._common import add_calibration_argument, non_negative_float, positive_int
 
 
 def register(sub) -> None:
@@ -15,7 +15,7 @@ def register(sub) -> None:
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.add_argument("--pose", type=positive_int("--pose"), metavar="K", help="only pose K of a multi-pose design (default: all)")
     p.add_argument("--force", action="store_true", help="overwrite the build files in a non-empty DIR")
-    p.add_argument("--calibration", metavar="CAL.json", help="pulley calibration file (default: r = 5 mm, 2987.76 counts per turn)")
+    add_calibration_argument(p, pulley=True)
     p.add_argument("--lead-mm", type=non_negative_float("--lead-mm"), default=150.0, metavar="MM",
                    help="tendon from the base disc to the pulley (default 150)")
     p.add_argument("--anchor-mm", type=non_negative_float("--anchor-mm"), default=30.0, metavar="MM",
@@ -32,17 +32,25 @@ def run(args) -> int:
     from cr_design.io import load_design
     from cr_design.measure.score import published_target
 
+    from cr_design.calibration import apply_calibration, load_calibration_files
+
     design = load_design(args.design)
     check_out_dir(args.out, args.force)
-    cal = None
-    if args.calibration:
-        from cr_design.hardware.calibration import Calibration
-
-        cal = Calibration.load(args.calibration)
-    settings = BuildSettings(lead_mm=args.lead_mm, anchor_mm=args.anchor_mm, clamp_mm=args.clamp_mm)
+    cal, model_cal = load_calibration_files(args.calibration)
     target = None if design.poses else published_target(design, args.design)
-    sheet = build_sheet(design, Path(args.design).stem, settings, cal, args.pose,
-                        calibration_source=f"calibration {args.calibration}" if args.calibration else None, target=target)
+    source = None
+    if args.calibration:
+        source = "calibration " + ", ".join(args.calibration)
+        if cal is None:
+            source += " (pulley defaults)"
+    if model_cal is not None and model_cal.maps_winding:
+        source += (f"; windings are the commanded ones, w = (w_model - {model_cal.winding_offset_mm:g}) / "
+                   f"{model_cal.winding_scale:g}")
+    design = apply_calibration(design, model_cal)
+    command = model_cal.commanded_winding_mm if model_cal is not None else None
+    settings = BuildSettings(lead_mm=args.lead_mm, anchor_mm=args.anchor_mm, clamp_mm=args.clamp_mm)
+    sheet = build_sheet(design, Path(args.design).stem, settings, cal, args.pose, calibration_source=source,
+                        target=target, command=command)
     paths = write_build(sheet, args.out, force=args.force)
     print(f"build sheet of {args.design}: L = {design.length_mm:g} mm, {design.n_segments + 1} discs, "
           f"tendons {sheet.main_cut_mm:.0f} / {sheet.antagonist_cut_mm:.0f} mm")

@@ -62,6 +62,9 @@ def _add_emulate(hw_sub) -> None:
                    help="stall: the pulley jams after this many counts of a move (default 400)")
     q.add_argument("--disconnect-after", type=positive_int("--disconnect-after"), default=300, metavar="MS",
                    help="disconnect: the port vanishes this long after the first move began (default 300)")
+    from cr_design.cli import hw_truth
+
+    hw_truth.add_arguments(q)
     q.set_defaults(func=run_emulate)
 
 
@@ -114,7 +117,10 @@ def _add_wind(hw_sub) -> None:
     q.add_argument("design", help="design file (JSON)")
     q.add_argument("--winding", type=finite_float("--winding"), metavar="MM", help="winding w, mm (default: the design's)")
     q.add_argument("--pose", type=positive_int("--pose"), metavar="K", help="wind to pose K (1-based) of a multi-pose design")
-    q.add_argument("--calibration", metavar="FILE", help="calibration file (default: 5 mm pulley, 2987.76 counts/rev)")
+    q.add_argument("--calibration", action="append", metavar="FILE",
+                   help="calibration file: the pulley's (hw calibrate; default 5 mm pulley, 2987.76 counts/rev) and/or "
+                        "the model's (cr-design calibrate: the winding offset and scale turn the design's winding into "
+                        "the one commanded); repeat for both")
     q.add_argument("--log", metavar="LOG", help="experiment log (JSONL) to append the motion to")
     q.add_argument("--min-winding", type=finite_float("--min-winding"), metavar="MM", help="refuse windings below this, mm")
     q.add_argument("--max-winding", type=finite_float("--max-winding"), metavar="MM", help="refuse windings above this, mm")
@@ -178,7 +184,9 @@ def run_emulate(args) -> int:
 
     fault = FaultConfig(kind=args.fault, every=args.every, stall_after_counts=args.stall_after,
                         disconnect_after_ms=args.disconnect_after)
-    emu = Emulator(fault, backend=args.backend)
+    from cr_design.cli.hw_truth import camera
+
+    emu = Emulator(fault, backend=args.backend, camera=camera(args))
     port = emu.open()
     print(port, flush=True)
     print(f"emulating a CRCTL controller on {port} (fault: {args.fault}, logic: {args.backend}); "
@@ -341,18 +349,26 @@ def run_wind(args) -> int:
         raise InputError("--pose: give either --pose or --winding, not both")
     if args.pose is not None:
         design = design.at_pose(args.pose)
-    winding = design.winding_mm if args.winding is None else args.winding
+    from cr_design.calibration import apply_calibration, load_calibration_files
+
+    pulley, model_cal = load_calibration_files(args.calibration)
+    cal = pulley or _calibration(None)
+    model_winding = design.winding_mm if args.winding is None else args.winding
+    winding = model_winding if model_cal is None else model_cal.commanded_winding_mm(model_winding)
     field = "--winding" if args.winding is not None else (f"poses[{args.pose}]" if args.pose else "winding_mm")
+    if model_cal is not None and model_cal.maps_winding:
+        field += f" (commanded {winding:g} mm after the calibration's winding offset and scale)"
     limits = WindingLimits(args.min_winding, args.max_winding)
     check_winding(design, winding, limits, field=field)
-    cal = _calibration(args.calibration)
     lim = counts_range(design, cal, limits)
     if args.log is not None:
         from cr_design.cli._common import output_path
 
         output_path("--log", args.log)
-    record = {"command": "wind", "design": design_to_dict(design.with_winding(winding)),
+    record = {"command": "wind", "design": design_to_dict(apply_calibration(design, model_cal).with_winding(model_winding)),
               "design_file": str(args.design), "pose": args.pose}
+    if model_cal is not None:
+        record["model_calibration"] = {k: v for k, v in model_cal.to_dict().items() if k != "fit"}
     target = cal.mm_to_counts(winding)
     try:
         with _sigterm_as_interrupt(), _controller(args) as ctl:
@@ -364,5 +380,6 @@ def run_wind(args) -> int:
     except HardwareError as exc:
         return _fail(exc)
     print(f"wound to w = {res.reached_winding_mm:.3f} mm (commanded {winding:g} mm, {res.reached_counts} of "
-          f"{res.commanded_counts} counts) in {res.duration_s:.2f} s")
+          f"{res.commanded_counts} counts) in {res.duration_s:.2f} s"
+          + (f"; the calibrated model's winding is {model_winding:g} mm" if winding != model_winding else ""))
     return 0

@@ -1,8 +1,8 @@
 """``cr-design hw measure`` and ``cr-design hw report`` (registered into the ``hw`` group).
 
 ``hw measure DESIGN.json (--points CSV | --photo IMG) [--winding MM] [--pose K] [--target SPEC]
-[--scale-mm MM] [--log LOG] [--plot PNG]`` converts clicked points or detected markers into the
-clamp frame, scores them against the target and the simulation at the same winding, appends a
+[--scale-mm MM] [--direction wind|release] [--log LOG] [--plot PNG]`` converts clicked points or
+detected markers into the clamp frame, scores them against the target and the simulation at the same winding, appends a
 ``measurement`` record to the experiment log and plots it. ``hw report LOG [--plot PNG]`` prints
 the E table of a log and plots measured vs simulated vs target per design and winding.
 
@@ -14,6 +14,7 @@ from __future__ import annotations
 import sys
 
 from cr_design.cli._common import finite_float, positive_float, positive_int
+from cr_design.design import DIRECTIONS
 
 
 def register(hw_sub) -> None:
@@ -34,6 +35,9 @@ def register(hw_sub) -> None:
     p.add_argument("--mirror", action="store_true", help="the photo shows the robot from behind (flip y)")
     p.add_argument("--expect-points", type=positive_int("--expect-points"), metavar="M", help="number of point markers the photo must show")
     p.add_argument("--model", choices=("reduced", "exudyn"), default="reduced", help="model of the simulation to compare with (default reduced)")
+    p.add_argument("--direction", choices=DIRECTIONS,
+                   help="how the tendon last slid before the photo: wind (wound in) or release (paid out); default: "
+                        "the direction of the log's last motion, else wind (matters with friction)")
     p.add_argument("--log", metavar="LOG", help="experiment log (JSONL) to append the measurement to")
     p.add_argument("--plot", metavar="PNG", help="plot measured vs simulated vs target")
     p.set_defaults(func=run_measure)
@@ -60,6 +64,28 @@ def _check_plot_path(path: str | None) -> None:
         raise InputError(f"--plot: expected a .png, .pdf, .svg or .jpg file, got {path!r}")
 
 
+def measure_direction(option: str | None, log: str | None) -> tuple[str, str]:
+    """The winding direction of a measurement and where it came from.
+
+    Returns:
+        (direction, source): ``--direction`` (``"option"``), else the ``direction`` of the log's last
+        motion record that moved (``"log"``), else ``"wind"`` (``"default"``).
+    """
+    if option is not None:
+        return option, "option"
+    if log is not None:
+        from pathlib import Path
+
+        from cr_design.explog import read_records
+
+        if Path(log).is_file():
+            moved = [r for r in read_records(log) if isinstance(r, dict) and r.get("type") == "motion"
+                     and r.get("direction") in DIRECTIONS]
+            if moved:
+                return moved[-1]["direction"], "log"
+    return "wind", "default"
+
+
 def measure(args) -> tuple[object, dict]:
     """Everything ``hw measure`` computes, before anything is written: (Measurement, record)."""
     from cr_design.io import load_design
@@ -79,8 +105,10 @@ def measure(args) -> tuple[object, dict]:
         pix, source_file = read_source(points=args.points, expect_points=args.expect_points)
     else:
         pix, source_file = read_source(photo=args.photo, expect_points=args.expect_points)
-    m = measure_pixels(design, pix, target, args.scale_mm, args.mirror, args.model, source_file)
-    return m, m.to_record(str(args.design), pose)
+    direction, direction_source = measure_direction(args.direction, args.log)
+    m = measure_pixels(design, pix, target, args.scale_mm, args.mirror, args.model, source_file, direction=direction)
+    record = {**m.to_record(str(args.design), pose), "direction": direction, "direction_source": direction_source}
+    return m, record
 
 
 def run_measure(args) -> int:
@@ -92,7 +120,7 @@ def run_measure(args) -> int:
     if args.log:
         record = append_record(args.log, record)
     d = m.design
-    print(f"measured {args.design} at w = {m.winding_mm:g} mm: M = {m.points} points from {m.source} "
+    print(f"measured {args.design} at w = {m.winding_mm:g} mm ({record['direction']}): M = {m.points} points from {m.source} "
           f"{args.points or args.photo} (L = {d.length_mm:g} mm)")
     if m.E_target_percent is not None:
         print(f"E vs target {m.target_spec}: {m.E_target_percent:.2f} %")

@@ -84,6 +84,9 @@ def register(subparsers) -> None:
                    help="optimize under capstan friction mu (0..1) of the tendon; design.json carries "
                         "tendon.friction_coefficient (default 0, frictionless)")
     p.add_argument("--direction", metavar="DIR", help="with --friction: the slip branch, wind (default) or release")
+    p.add_argument("--calibration", metavar="FILE",
+                   help="model calibration file (cr-design calibrate): optimize under its friction coefficient "
+                        "(instead of --friction); its rigid discs, E and disc mass are not part of the problem")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--workers", type=positive_int("--workers"), metavar="K", help="local processes (default: all CPUs)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (tcp://host:8786)")
@@ -150,6 +153,13 @@ def _friction(args) -> float | None:
         from cr_design.design import check_direction
 
         check_direction(args.direction, "--direction")
+    if args.calibration is not None:
+        if args.friction is not None:
+            raise InputError("--calibration: give either --friction or --calibration, not both")
+        from cr_design.calibration import load_calibration_files
+
+        _, cal = load_calibration_files(args.calibration, pulley=False)
+        return cal.friction_coefficient
     if args.friction is not None:
         from cr_design.design import Tendon
 

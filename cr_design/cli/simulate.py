@@ -8,7 +8,8 @@ import sys
 
 import numpy as np
 
-from cr_design.cli._common import finite_float, load_run_design, positive_float, positive_int
+from cr_design.cli._common import (add_calibration_argument, finite_float, load_run_design, positive_float,
+                                   positive_int)
 from cr_design.errors import InputError
 
 
@@ -112,6 +113,7 @@ def register(sub) -> None:
                    help="representative points M for --target (default 6; the studies use 6, 9 or 6)")
     p.add_argument("--json", metavar="PATH", help="write the shape(s) as JSON ('-' = stdout)")
     p.add_argument("--plot", metavar="PNG", help="plot rod, discs, tendon and tension (and the target)")
+    add_calibration_argument(p)
     p.set_defaults(func=run)
 
 

@@ -5,7 +5,8 @@ from __future__ import annotations
 import math
 import sys
 
-from cr_design.cli._common import finite_float, load_run_design, positive_float, positive_int
+from cr_design.cli._common import (add_calibration_argument, finite_float, load_run_design, positive_float,
+                                   positive_int)
 from cr_design.design import DIRECTIONS
 
 
@@ -32,6 +33,7 @@ def register(sub) -> None:
                    help="largest ANCF element length of the Exudyn model, mm (default 5)")
     p.add_argument("--plot", metavar="PNG", help="overlay both shapes with discs and tendon, and the distance along s")
     p.add_argument("--json", metavar="PATH", help="write the comparison and both shapes as JSON ('-' = stdout)")
+    add_calibration_argument(p)
     p.set_defaults(func=run)
 
 

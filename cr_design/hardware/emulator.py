@@ -14,6 +14,11 @@ Faults (``fault=``):
 - ``garbage``: every reply is replaced by random bytes.
 - ``stall``: the pulley jams once it has turned ``stall_after_counts`` from where a move began.
 - ``disconnect``: the port disappears ``disconnect_after_ms`` after the first move began.
+
+Truth mode (``camera=``): the emulator drives a synthetic prototype with hidden friction, rigid
+discs and build tolerances (:mod:`cr_design.truth`) and photographs it after every settled move
+(:mod:`cr_design.hardware.camera`), so that ``hw wind`` + ``hw measure --photo`` measure a robot
+that is not the model.
 """
 
 from __future__ import annotations
@@ -120,10 +125,15 @@ class Emulator:
         fault: a fault kind (str) or a FaultConfig.
         backend: ``"python"`` (ControllerLogic) or ``"firmware"`` (the C code via ctypes).
         motor: the motor model.
+        camera: truth mode: a :class:`~cr_design.hardware.camera.Camera` photographing a synthetic
+            prototype (:mod:`cr_design.truth`) whenever the motor settles at a new position.
     """
 
     def __init__(self, fault: str | FaultConfig = "none", *, backend: str = "python",
-                 motor: MotorModel | None = None) -> None:
+                 motor: MotorModel | None = None, camera=None) -> None:
+        self.camera = camera
+        """A :class:`cr_design.hardware.camera.Camera` that photographs the synthetic prototype
+        after every settled move (truth mode), or None."""
         self.fault = fault if isinstance(fault, FaultConfig) else FaultConfig(kind=fault)
         self.logic = _make_logic(backend)
         self.motor = Motor(motor or MotorModel())
@@ -195,6 +205,8 @@ class Emulator:
                 n, sim_s = _MAX_CATCH_UP_MS, now
             for _ in range(n):
                 self._tick()
+            if self.camera is not None:
+                self.camera.observe(self.motor.counts, n)
             if self._check_disconnect():
                 return
             if ready:

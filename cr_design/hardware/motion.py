@@ -71,6 +71,8 @@ def move_counts(ctl: Controller, calibration: Calibration, target_counts: int, *
     target = int(target_counts)
     if winding_mm is None:
         winding_mm = calibration.counts_to_mm(target)
+    start = None if ctl.last_status is None else ctl.last_status.position_counts
+    record = {**(record or {}), "direction": motion_direction(calibration, start, target)}
     args = (calibration, winding_mm, target)
     t0 = time.monotonic()
     try:
@@ -90,6 +92,15 @@ def move_counts(ctl: Controller, calibration: Calibration, target_counts: int, *
             message = "interrupted (Ctrl-C); STOP not acknowledged"
         _result(*args, ctl.last_status, "interrupted", message, t0, log, record, ctl)
         raise
+
+
+def motion_direction(calibration: Calibration, start_counts: int | None, target_counts: int) -> str | None:
+    """``"wind"`` when a move from ``start_counts`` to ``target_counts`` winds the main tendon in,
+    ``"release"`` when it pays it out, None when it does not move or the start is unknown."""
+    if start_counts is None or start_counts == target_counts:
+        return None
+    dw = calibration.counts_to_mm(target_counts) - calibration.counts_to_mm(start_counts)
+    return "wind" if dw > 0 else "release"
 
 
 def _result(cal: Calibration, winding_mm: float, target: int, final: Status | None, status: str,

@@ -36,7 +36,8 @@ def read_source(photo: str | Path | None = None, points: str | Path | None = Non
 
 
 def measure_pixels(design: Design, pixels, target=None, scale_mm: float | None = None, mirror: bool = False,
-                   model: str = "reduced", source_file: str | Path | None = None) -> Measurement:
+                   model: str = "reduced", source_file: str | Path | None = None,
+                   direction: str = "wind") -> Measurement:
     """Score pixel points of the prototype at ``design.winding_mm``.
 
     Args:
@@ -47,12 +48,14 @@ def measure_pixels(design: Design, pixels, target=None, scale_mm: float | None =
         mirror: flip +y (camera behind the bending plane).
         model: the model simulated for comparison (``reduced`` or ``exudyn``).
         source_file: recorded in the measurement's ``extra``.
+        direction: how the tendon last slid (``wind`` or ``release``): the simulation's slip branch
+            (it matters only with friction).
     """
     from cr_design.measure.points import to_clamp_frame
     from cr_design.models import simulate
 
     points_mm, frame = to_clamp_frame(pixels, design.length_mm, scale_mm, mirror)
-    shape = simulate(design, model=model)  # a failed solve is a Shape, not an error
+    shape = simulate(design, model=model, direction=direction)  # a failed solve is a Shape, not an error
     extra = {"frame": {"origin_px": list(frame.origin_px), "angle_rad": frame.angle_rad,
                        "mm_per_px": frame.mm_per_px, "mirror": frame.mirror}}
     if source_file is not None:

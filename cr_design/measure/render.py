@@ -7,7 +7,9 @@ yellow scale-bar markers ``scale_mm`` apart below the robot, and a red marker at
 representative point (:mod:`cr_design.measure.photo` names the colours). The scene is drawn with
 supersampling, mapped into the image by a similarity transform (rotation, scale, optional mirror),
 then blurred and given Gaussian noise. The true transform and marker positions come back with the
-image, so a test can compare what detection finds with what was drawn.
+image, so a test can compare what detection finds with what was drawn. Truth mode
+(:func:`render_markers_at`, used by :class:`cr_design.truth.Prototype`) photographs a built robot
+that differs from its design, with the markers where the design put them.
 """
 
 from __future__ import annotations
@@ -120,6 +122,27 @@ def render_shape(shape, points: int, settings: RenderSettings = RenderSettings()
     discs = [(np.asarray(c), float(a)) for c, a in zip(shape.disc_xy_mm, shape.disc_angle_rad)]
     return render_scene(shape.xy_mm, pts, d.length_mm, settings, rod_diameter_mm=d.rod.diameter_mm,
                         discs=discs, disc_half_mm=1.3 * d.discs.radius_mm, disc_thickness_mm=d.discs.thickness_mm,
+                        tendon_mm=shape.tendon_xy_mm)
+
+
+def render_markers_at(shape, length_mm: float, points: int, settings: RenderSettings = RenderSettings()) -> Photo:
+    """Truth mode (:mod:`cr_design.truth`): a photo of a built robot's ``shape`` whose M markers sit at the
+    nominal arc lengths s_m = m ``length_mm`` / (M + 1) (where they were glued by the design's
+    drawing), while rod, discs and tendon are drawn as built.
+
+    Args:
+        shape: the built robot's Shape (its own segment lengths, R, rigid discs).
+        length_mm: the nominal rod length L, mm (also places the axis marker).
+        points: M.
+        settings: this shot's camera.
+    """
+    from cr_design.metrics import representative_arclengths
+
+    d = shape.design
+    pts = shape.point_at(representative_arclengths(length_mm, points))
+    discs = [(np.asarray(c), float(a)) for c, a in zip(shape.disc_xy_mm, shape.disc_angle_rad)]
+    return render_scene(shape.xy_mm, pts, length_mm, settings, rod_diameter_mm=d.rod.diameter_mm, discs=discs,
+                        disc_half_mm=1.3 * d.discs.radius_mm, disc_thickness_mm=d.discs.thickness_mm,
                         tendon_mm=shape.tendon_xy_mm)
 
 

@@ -26,6 +26,7 @@ _REGISTRY: dict[str, tuple[str, str, tuple]] = {
     "convergence": ("convergence", "run", ()),
     "timing": ("timing", "run", ()),
     "gait": ("gait", "run", ()),
+    "sim_to_real": ("sim_to_real", "run", ()),
 }
 
 #: Every study, in the order the report shows them.

@@ -1,0 +1,20 @@
+"""Sim-to-real (beyond the paper): frictionless designs on a synthetic prototype with hidden friction,
+calibration of mu from five photos, friction-aware designs and their measured E.
+
+Usage: `python studies/sim_to_real.py OUT_DIR [--quick] [--workers K]` (the logic lives in :mod:`cr_design.studies`).
+"""
+
+from __future__ import annotations
+
+import sys
+
+from cr_design.studies import StudyOutput, run_study, script_main
+
+
+def main(out_dir: str, quick: bool = False, workers: int | None = None) -> StudyOutput:
+    """Run the study with its fixed seed; writes only under ``out_dir``."""
+    return run_study("sim_to_real", out_dir, quick=quick, workers=workers)
+
+
+if __name__ == "__main__":
+    sys.exit(script_main("sim_to_real"))

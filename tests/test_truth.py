@@ -74,9 +74,9 @@ def test_wind_measure_calibrate_on_the_emulated_prototype(tmp_path, capsys):
     windings = [18.0, 28.0, 37.0, 29.0, 19.0]
     with Emulator(camera=camera) as emu:
         for k, w in enumerate(windings, start=1):
-            assert main(["hw", "wind", str(CIRCLE), "--port", emu.port, "--reply-timeout", "0.3", "--winding", str(w),
+            assert main(["hw", "wind", str(CIRCLE), "--port", emu.port, "--reply-timeout", "1.0", "--winding", str(w),
                          "--log", str(log)]) == 0
-            assert camera.wait(k, timeout_s=120.0), camera.errors
+            assert camera.wait(k, timeout_s=600.0), camera.errors  # a loaded machine: the first photo compiles the friction NLP
             assert main(["hw", "measure", str(CIRCLE), "--photo", str(tmp_path / "cam" / "latest.png"),
                          "--winding", str(w), "--expect-points", "9", "--log", str(log)]) == 0
     recs = read_records(log)

@@ -134,6 +134,34 @@ def test_a_port_gone_while_the_timeout_is_set_is_a_disconnect():
             ctl.close()
 
 
+def test_a_port_gone_while_flushing_is_a_disconnect():
+    """termios.tcdrain (pyserial's flush) on a vanished pty raises termios.error, which is not an
+    OSError; seen once in a loaded full run. It must come out as a disconnect HardwareError."""
+    import termios
+
+    class Gone:
+        def __init__(self, real):
+            self._real = real
+
+        def __getattr__(self, name):
+            return getattr(self._real, name)
+
+        def flush(self):
+            raise termios.error(5, "Input/output error")
+
+    with Emulator() as emu:
+        ctl = Controller(emu.port, stop_on_exit=False, **FAST).__enter__()
+        real = ctl._serial
+        ctl._serial = Gone(real)
+        try:
+            with pytest.raises(HardwareError) as err:
+                ctl.status()
+            assert err.value.kind == "disconnect" and "Input/output error" in str(err.value)
+        finally:
+            ctl._serial = real
+            ctl.close()
+
+
 def test_controller_stops_when_the_host_goes_silent():
     with Emulator() as emu, Controller(emu.port, heartbeat_ms=100, **FAST) as ctl:
         ctl.move_to(20000)

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import errno
 import os
+import termios
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -139,7 +140,7 @@ class Controller:
             try:  # setting the timeout reconfigures the port (termios), which fails once it is gone
                 self._serial.timeout = left
                 line = self._serial.readline()
-            except (serial.SerialException, OSError) as exc:
+            except (serial.SerialException, OSError, termios.error) as exc:
                 raise self._io_error(exc) from None
             if not line:
                 return None, garbage
@@ -168,7 +169,7 @@ class Controller:
             try:
                 self._serial.write(frame)
                 self._serial.flush()
-            except (serial.SerialException, OSError) as exc:
+            except (serial.SerialException, OSError, termios.error) as exc:
                 raise self._io_error(exc) from None
             reply, bad = self._read_reply(seq)
             garbage = bad or garbage

@@ -6,7 +6,7 @@ Internally a target is a dense polyline parameterised by arc length (20 001 samp
 library's families, so interpolation errors are below 1e-6 L).
 
 Specs, as on the command line: ``circle``, ``clothoid:turn_deg=120``, ``inchworm:b=0.606``,
-``hf:c1=0.1,c2=0.3``, ``csv:path/to/points.csv[,scale=yes|no][,align=yes|no]``,
+``hf:c1=0.1,c2=0.3,waves=0.5``, ``csv:path/to/points.csv[,scale=yes|no][,align=yes|no]``,
 ``curvature:path/to/kappa.csv``.
 """
 
@@ -151,9 +151,11 @@ def _sine(ratio: float) -> tuple[NDArray, NDArray]:
     return _from_parametric(c * x - s * y, s * x + c * y)
 
 
-def _hf(c1: float, c2: float) -> tuple[NDArray, NDArray]:
+def _hf(c1: float, c2: float, waves: float) -> tuple[NDArray, NDArray]:
+    # y = (c1 xi + c2 xi^2) sin(2 pi waves xi), xi = x / lambda in [0, 1]; y'(0) = 0 and y'' > 0 near 0,
+    # so the curve leaves along +x and bends toward +y first (waves = 0.5 reverses curvature once)
     xi = np.linspace(0.0, 1.0, _FINE)
-    y = (c1 * xi + c2 * xi**2) * np.sin(2.0 * math.pi * xi)
+    y = (c1 * xi + c2 * xi**2) * np.sin(2.0 * math.pi * waves * xi)
     return _from_parametric(xi, y)
 
 
@@ -180,8 +182,9 @@ FAMILIES: dict[str, Family] = {
                {"turn_deg": 180.0}, {"turn_deg": (1.0, 270.0)}, _two_half_circles),
         Family("sine", "one period of y = -a sin(2 pi x / lambda), ratio = a / lambda",
                {"ratio": 0.2}, {"ratio": (0.01, 1.0)}, _sine),
-        Family("hf", "fish-body wave y = (c1 xi + c2 xi^2) sin(2 pi xi) (Eq. 7)",
-               {"c1": 0.1, "c2": 0.3}, {"c1": (0.0, 2.0), "c2": (0.0, 2.0)}, _hf),
+        Family("hf", "fish-body wave y = (c1 xi + c2 xi^2) sin(2 pi waves xi) (Eq. 7; waves = 0.5 reverses once)",
+               {"c1": 0.1, "c2": 0.3, "waves": 0.5},
+               {"c1": (0.0, 2.0), "c2": (0.0, 2.0), "waves": (0.05, 2.0)}, _hf),
         Family("inchworm", "inchworm pose psi = B(b) sin(2 pi s / L) (Eqs. 8-9)",
                {"b": 0.606}, {"b": (0.3, 0.912)}, _inchworm),
     )

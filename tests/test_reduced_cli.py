@@ -56,6 +56,17 @@ def test_plots_one_shape_and_a_family(tmp_path):
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.parametrize(("spec", "low", "high"), [("hf", 0.0, 3.0), ("hf:waves=1", 10.0, 100.0)])
+def test_paper_hf_design_follows_the_half_wave(spec, low, high, tmp_path):
+    """The paper's one-crossing h_f design (Table 3, j = 2) reaches the default h_f (one reversal)
+    to <= 3 % at its best winding; a full wave (two reversals) is out of reach of one crossing."""
+    out = tmp_path / "sweep.json"
+    assert main(["simulate", str(DESIGNS / "table3_hf.json"), "--sweep", "1:75:1", "--target", spec,
+                 "--points", "9", "--json", str(out)]) == 0
+    best = min(e["E_percent"] for e in json.loads(out.read_text())["errors"])
+    assert low < best <= high
+
+
 def test_pose_selects_the_winding(write_json, tmp_path):
     path = write_json({"schema_version": 1, "segments_mm": [35, 15, 45, 35, 20], "crossings": [2, 4],
                        "poses": [{"target": "inchworm:b=0.912", "winding_mm": 24},

@@ -128,13 +128,15 @@ def test_two_crossing_designs_place_two_crossings(quick_run):
     _, out = quick_run
     t = _table(out, "two_crossings")
     col = {c: i for i, c in enumerate(t["columns"])}
-    assert [r[0] for r in t["rows"]] == list(TABLE_TARGETS[3])
-    assert [r[col["inflections"]] for r in t["rows"]] == [1, 1, 2]
+    assert [r[0] for r in t["rows"]] == [*TABLE_TARGETS[3], "hf:waves=1"]
+    assert [r[col["inflections"]] for r in t["rows"]] == [1, 1, 1, 2]
     for r in t["rows"]:
         j = r[col["j"]]
         assert len(j) == 2 and 1 <= j[0] < j[1] <= 6, r
-        assert all(math.isfinite(r[col[c]]) for c in ("E reduced (%)", "E Exudyn (%)", "one crossing: E reduced (%)"))
+        assert all(math.isfinite(r[col[c]]) for c in ("E reduced (%)", "E Exudyn (%)"))
         assert abs(r[col["E reduced (%)"]] - r[col["E Exudyn (%)"]]) < 0.5, r[0]
+    assert all(math.isfinite(r[col["one crossing: E reduced (%)"]]) for r in t["rows"][:3])
+    assert t["rows"][3][col["one crossing: E reduced (%)"]] is None  # not one of the paper's targets
     design = load_design(out / "designs" / "table3_hf_two_crossings.json")
     assert len(design.crossings) == 2
     e, _ = score(simulate(design), "hf", 9)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from cr_design import InputError
-from cr_design.targets import FAMILIES, inchworm_amplitude_rad, make_target, points_target, curvature_target
+from cr_design.targets import FAMILIES, curvature_target, inchworm_amplitude_rad, make_target, parse_spec, points_target
 
 L = 180.0
 TOL = 5e-4 * L  # the issue's 0.05 % of L
@@ -121,12 +121,41 @@ def test_sine_on_its_graph(ratio):
     assert t.inflection_arclengths()[0] == pytest.approx(L / 2, abs=0.01 * L)
 
 
-def test_hf_on_its_graph():
-    t = make_target("hf", L)
+@pytest.mark.parametrize("spec,waves", [("hf", 0.5), ("hf:waves=1", 1.0), ("hf:c1=0.2,c2=0.1,waves=0.75", 0.75)])
+def test_hf_on_its_graph(spec, waves):
+    _, params = parse_spec(spec)
+    t = make_target(spec, L)
     s, xy = t.samples(80)
     lam = xy[-1, 0]
     xi = xy[:, 0] / lam
-    assert np.max(np.abs(xy[:, 1] - lam * (0.1 * xi + 0.3 * xi**2) * np.sin(2 * math.pi * xi))) < TOL
+    y = lam * (params["c1"] * xi + params["c2"] * xi**2) * np.sin(2 * math.pi * waves * xi)
+    assert np.max(np.abs(xy[:, 1] - y)) < TOL
+
+
+def _hf_inflections_closed_form(c1: float, c2: float, waves: float) -> list[float]:
+    """Arc lengths (mm, curve scaled to L) where y''(xi) of Eq. 7 changes sign, from the formula."""
+    xi = np.linspace(0.0, 1.0, 400001)
+    k = 2 * math.pi * waves
+    p, dp, ddp = c1 * xi + c2 * xi**2, c1 + 2 * c2 * xi, 2 * c2
+    ypp = ddp * np.sin(k * xi) + 2 * dp * k * np.cos(k * xi) - p * k**2 * np.sin(k * xi)
+    yp = dp * np.sin(k * xi) + p * k * np.cos(k * xi)
+    s = np.concatenate([[0.0], np.cumsum(0.5 * (np.hypot(1, yp[1:]) + np.hypot(1, yp[:-1])) * np.diff(xi))])
+    roots = np.nonzero(np.sign(ypp[1:-1]) * np.sign(ypp[2:]) < 0)[0] + 1
+    return [float(s[i] / s[-1] * L) for i in roots]
+
+
+@pytest.mark.parametrize("spec,count", [("hf", 1), ("hf:waves=1", 2)])
+def test_hf_reverses_curvature(spec, count):
+    """The default h_f (half a wavelength) reverses once, at s = 0.42 L; waves = 1 reverses twice."""
+    _, params = parse_spec(spec)
+    t = make_target(spec, L)
+    infl = t.inflection_arclengths()
+    ref = _hf_inflections_closed_form(params["c1"], params["c2"], params["waves"])
+    assert len(infl) == len(ref) == count
+    assert infl == pytest.approx(ref, abs=0.005 * L)
+    assert t.tangent_angle(0.05 * L) > 0  # bends toward +y first
+    if count == 1:
+        assert infl[0] / L == pytest.approx(0.42, abs=0.005)
 
 
 def test_two_half_circles_inflection():
@@ -176,6 +205,7 @@ def test_representative_points():
         ("circle:radius=3", "unknown parameter 'radius'"),
         ("inchworm:b=2", r"b must be in \[0.3, 0.912\]"),
         ("inchworm:b=abc", "b must be a number"),
+        ("hf:waves=3", r"waves must be in \[0.05, 2\]"),
         ("sine:ratio", "expected key=value"),
         ("", "expected a spec"),
         ("csv:/nonexistent/file.csv", "no such file"),

@@ -134,6 +134,22 @@ def load_design(path: str | os.PathLike) -> Design:
         raise InputError(f"{Path(path).name}: {exc}") from None
 
 
+def load_setup(path: str | os.PathLike) -> Any:
+    """Read and validate a setup file (:mod:`cr_design.setups`); errors name the file and the field."""
+    from cr_design.setups import setup_from_dict
+
+    obj = read_json(path, "--setup")
+    try:
+        return setup_from_dict(obj)
+    except InputError as exc:
+        raise InputError(f"--setup: {Path(path).name}: {exc}") from None
+
+
+def save_setup(path: str | os.PathLike, setup: Any) -> None:
+    """Write a :class:`cr_design.setups.Setup` as JSON (atomic)."""
+    write_json(path, setup.to_dict())
+
+
 def _default(o: Any) -> Any:
     if isinstance(o, np.ndarray):
         return o.tolist()

@@ -10,6 +10,7 @@ progress bar that names the running study, and writes into ``out_dir``::
     designs/*.json             our optimized designs (``cr-design simulate`` reads them)
     results/*.json             optimizer results (history, report) shared by the studies
     studies/*.json             one summary per study
+    setups/paper_inferred.json the setup that the paper_setup study inferred
 
 A study that fails is reported (its section says why) and the others still run.
 """
@@ -30,7 +31,8 @@ from cr_design.studies import STUDY_NAMES, StudyOutput, Table, run_study
 from cr_design.studies._common import write_output
 
 #: Files and folders that a reproduction writes; ``force`` replaces only these.
-OUTPUTS = ("report.md", "report.html", "reproduce.json", "figures", "tables", "designs", "results", "studies")
+OUTPUTS = ("report.md", "report.html", "reproduce.json", "figures", "tables", "designs", "results", "studies",
+           "setups")
 
 
 @dataclass(frozen=True)
@@ -86,18 +88,20 @@ def summary_table(outputs: dict[str, StudyOutput]) -> Table | None:
         col = {c: i for i, c in enumerate(t.columns)}
         for r in t.rows:
             ours, paper, bound = r[col["E reduced (%)"]], r[col["paper design E reduced (%)"]], r[col["paper bound (%)"]]
-            rows.append((r[0], int(name[-1]), ours, r[col["E Exudyn (%)"]], paper, bound,
-                         "yes" if bound is not None and ours is not None and ours <= bound else "no"))
+            rows.append((r[0], int(name[-1]), ours, r[col["E Exudyn (%)"]], paper, r[col["constant curvature E (%)"]],
+                         bound, "yes" if bound is not None and ours is not None and ours <= bound else "no"))
     if not rows:
         return None
     return Table("summary", "All nine targets: shape error E",
                  ("target", "table", "ours, reduced (%)", "ours, Exudyn (%)", "paper's design, our model (%)",
-                  "paper's bound (%)", "ours within bound"),
-                 tuple(rows), ("s", "d", ".2f", ".2f", ".2f", "g", "s"))
+                  "constant curvature (%)", "paper's bound (%)", "ours within bound"),
+                 tuple(rows), ("s", "d", ".2f", ".2f", ".2f", ".2f", "g", "s"),
+                 note="Constant curvature: the best single circular arc of length L for the target (its curvature "
+                      "optimized), the baseline the paper's conclusion compares with.")
 
 
 def reproduce(out_dir: str | Path, quick: bool = False, workers: int | None = None, force: bool = False,
-              studies: tuple[str, ...] | None = None, progress: bool = True) -> ReproduceResult:
+              studies: tuple[str, ...] | None = None, progress: bool = True, setup=None) -> ReproduceResult:
     """Run the studies and write the report.
 
     Args:
@@ -107,6 +111,8 @@ def reproduce(out_dir: str | Path, quick: bool = False, workers: int | None = No
         force: overwrite a previous reproduction in ``out_dir``.
         studies: run only these (names of :data:`cr_design.studies.STUDY_NAMES`); default all.
         progress: draw a progress bar on stderr.
+        setup: a :class:`cr_design.setups.Setup` (R and target parameters) for every study; None:
+            the defaults of NOTES.md. The ``paper_setup`` study infers its own.
     """
     names = STUDY_NAMES if studies is None else tuple(studies)
     for n in names:
@@ -126,7 +132,7 @@ def reproduce(out_dir: str | Path, quick: bool = False, workers: int | None = No
             bar.update(0, f"running {name}")
             ts = time.perf_counter()
             try:
-                outputs[name] = run_study(name, root, quick=quick, workers=workers)
+                outputs[name] = run_study(name, root, quick=quick, workers=workers, setup=setup)
             except InputError:
                 raise
             except Exception as exc:  # a failed study is reported; the others still run
@@ -147,7 +153,9 @@ def reproduce(out_dir: str | Path, quick: bool = False, workers: int | None = No
         "and Figures 7-12 recomputed with this project's reduced and Exudyn models and optimizer, plus model "
         "agreement, optimizer convergence, timing and a single-body inchworm gait.",
         f"cr-design {__version__}, {mode}, {datetime.now(timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}, "
-        f"Python {platform.python_version()}; total {wall:.0f} s."
+        f"Python {platform.python_version()}; total {wall:.0f} s. Setup: "
+        + (f"{setup.name} ({setup.describe()})" if setup is not None else "the defaults of NOTES.md (R = 10 mm, "
+           "the library's target constants)") + "."
         + (f" Failed studies: {', '.join(failed)}." if failed else ""),
     ]
     from cr_design.studies.report import write_report
@@ -155,6 +163,7 @@ def reproduce(out_dir: str | Path, quick: bool = False, workers: int | None = No
     md, page = write_report(root, "cr_design: reproduction of the paper", intro, ordered)
     io.write_json(root / "reproduce.json", {
         "schema_version": 1, "version": __version__, "quick": quick, "workers": workers, "wall_s": wall,
+        "setup": setup.to_dict() if setup is not None else None,
         "studies": {o.name: {"wall_s": o.wall_s, "data": o.data} for o in ordered},
         "failed": failed,
         "failed_solves": failed_solves,
@@ -169,10 +178,11 @@ def format_summary(result: ReproduceResult) -> str:
     for o in result.outputs:
         if o.name == "summary":
             t = o.tables[0]
-            lines.append(f"{'target':<22s} {'ours %':>8s} {'Exudyn %':>9s} {'paper %':>8s} {'bound %':>8s}")
+            lines.append(f"{'target':<22s} {'ours %':>8s} {'Exudyn %':>9s} {'paper %':>8s} {'arc %':>8s} "
+                         f"{'bound %':>8s}")
             for i, r in enumerate(t.rows):
                 lines.append(f"{r[0]:<22s} {t.cell_text(i, 2):>8s} {t.cell_text(i, 3):>9s} {t.cell_text(i, 4):>8s} "
-                             f"{t.cell_text(i, 5):>8s}")
+                             f"{t.cell_text(i, 5):>8s} {t.cell_text(i, 6):>8s}")
     if result.failed:
         lines.append(f"failed studies: {', '.join(result.failed)}")
     for f in result.failed_solves:

@@ -161,3 +161,23 @@ def test_up_to_two_crossings(tmp_path):
     rep = json.loads((out / "report.json").read_text())
     assert _simulated_E(tmp_path, out / "design.json", "two-half-circles", 9) == pytest.approx(
         rep["E_percent"], rel=1e-6, abs=1e-9)
+
+
+def test_setup_gives_r_and_target_parameters(tmp_path):
+    """--setup FILE: the problem gets the setup's R and the target its parameters; --radius still wins."""
+    from cr_design.io import save_setup
+    from cr_design.setups import Setup
+
+    path = tmp_path / "setup.json"
+    save_setup(path, Setup.create("t", 12.0, {"circle": {"turn_deg": 150.0}}))
+    tiny = ["--generations", "1", "--population", "4", "--variant", "w-gene", "--workers", "1", "--no-progress"]
+    out = tmp_path / "run"
+    assert main(["optimize", "--target", "circle", "--setup", str(path), "--out", str(out)] + tiny) == 0
+    rep = json.loads((out / "report.json").read_text())
+    d = load_design(out / "design.json")
+    assert d.discs.radius_mm == 12.0 and rep["problem"]["radius_mm"] == 12.0
+    assert "circle:turn_deg=150" in json.dumps(rep["problem"])
+    out2 = tmp_path / "run2"
+    assert main(["optimize", "--target", "circle", "--setup", str(path), "--radius", "9", "--out", str(out2)]
+                + tiny) == 0
+    assert load_design(out2 / "design.json").discs.radius_mm == 9.0

@@ -19,7 +19,7 @@ TARGETS = ("circle", "clothoid", "lemniscate", "two-half-circles", "sine", "hf",
 TABLE_TARGETS = {2: TARGETS[:3], 3: TARGETS[3:6], 4: TARGETS[6:]}
 E_COLUMNS = ("E reduced (%)", "E Exudyn (%)", "paper design E reduced (%)", "paper design E Exudyn (%)")
 FIGURES = ("fig7", "fig8", "fig9", "fig10", "fig11", "fig12", "model_agreement", "convergence", "gait_poses",
-           "shape_family", "fig_two_crossings")
+           "shape_family", "fig_two_crossings", "paper_setup_profile", "paper_setup_errors")
 
 
 @pytest.fixture(scope="module")
@@ -89,7 +89,42 @@ def test_summary_lists_all_nine_targets(quick_run):
     rows = _table(out, "summary")["rows"]
     assert [r[0] for r in rows] == list(TARGETS)
     for r in rows:
-        assert all(isinstance(v, float) and math.isfinite(v) for v in r[2:5]), r
+        assert all(isinstance(v, float) and math.isfinite(v) for v in r[2:6]), r
+
+
+def test_summary_has_the_constant_curvature_baseline(quick_run):
+    """The best single arc: exact for the half circle, worse than the paper's design on the S-curves."""
+    _, out = quick_run
+    t = _table(out, "summary")
+    col = {c: i for i, c in enumerate(t["columns"])}
+    arc = {r[0]: r[col["constant curvature (%)"]] for r in t["rows"]}
+    assert arc["circle"] < 1e-4
+    assert all(arc[k] > 5.0 for k in ("two-half-circles", "sine", "inchworm b=0.606"))
+
+
+def test_paper_setup_table_has_the_nine_published_designs(quick_run):
+    """tables/paper_setup.csv: one row per published design; the inferred setup fits them better overall,
+    and its file is written and loads."""
+    import csv
+
+    from cr_design.io import load_setup
+
+    _, out = quick_run
+    with open(out / "tables" / "paper_setup.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert [r["design"] for r in rows] == [
+        "table2_circle", "table2_clothoid", "table2_lemniscate", "table3_two_half_circles", "table3_sine",
+        "table3_hf", "table4_b0912", "table4_b0606", "table4_b03"]
+    e_def = [float(r["E defaults, paper w (%)"]) for r in rows]
+    e_inf = [float(r["E inferred, paper w (%)"]) for r in rows]
+    e_best = [float(r["E inferred, best w (%)"]) for r in rows]
+    assert all(math.isfinite(v) for v in e_def + e_inf + e_best)
+    assert sum(v * v for v in e_inf) < 0.5 * sum(v * v for v in e_def)
+    assert all(b <= i + 1e-3 for b, i in zip(e_best, e_inf))  # the paper's winding is on the grid (to 1e-3 mm)
+    setup = load_setup(out / "setups" / "paper_inferred.json")
+    assert float(rows[0]["R (mm)"]) == pytest.approx(setup.radius_mm)
+    ours = _table(out, "paper_setup_ours")["rows"]
+    assert len(ours) == 9 and all(math.isfinite(r[4]) for r in ours)
 
 
 @pytest.mark.parametrize("key", FIGURES)

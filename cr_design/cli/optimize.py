@@ -87,6 +87,9 @@ def register(subparsers) -> None:
     p.add_argument("--calibration", metavar="FILE",
                    help="model calibration file (cr-design calibrate): optimize under its friction coefficient "
                         "(instead of --friction); its rigid discs, E and disc mass are not part of the problem")
+    p.add_argument("--setup", metavar="FILE",
+                   help="setup file (e.g. data/setups/paper_inferred.json): its R (unless --radius) and its "
+                        "target parameters (where a target spec leaves them out)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--workers", type=positive_int("--workers"), metavar="K", help="local processes (default: all CPUs)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (tcp://host:8786)")
@@ -124,6 +127,13 @@ def _build(args):
 
     if not args.target:
         raise InputError("--target: required (give a target spec, e.g. --target circle)")
+    targets, radius = list(args.target), args.radius
+    if args.setup:
+        from cr_design.io import load_setup
+
+        setup = load_setup(args.setup)
+        targets = [setup.target_spec(t) for t in targets]
+        radius = setup.radius_mm if radius is None else radius
     crossings = None if args.crossings == "auto" else args.crossings
     free = {}
     if isinstance(crossings, tuple) and crossings and crossings[0] in ("free", "upto"):
@@ -134,11 +144,11 @@ def _build(args):
 
         base = load_design(args.base_design)
         hardware = {"rod": base.rod, "disc_template": base.discs, "tendon": base.tendon,
-                    "radius_mm": args.radius if args.radius is not None else base.discs.radius_mm}
+                    "radius_mm": radius if radius is not None else base.discs.radius_mm}
     problem = study_problem(
-        args.study, args.target if len(args.target) > 1 else args.target[0],
+        args.study, targets if len(targets) > 1 else targets[0],
         n_segments=args.segments, points=args.points, length_mm=args.length, crossings=crossings, **free,
-        d_grid=args.d_grid, w_grid=args.w_grid, **({"radius_mm": args.radius} | hardware),
+        d_grid=args.d_grid, w_grid=args.w_grid, **({"radius_mm": radius} | hardware),
         gravity=True if args.gravity else None, friction_coefficient=_friction(args), direction=args.direction,
         monotone=True if args.monotone else None, objective=args.objective if len(args.target) > 1 else None,
     )
@@ -182,6 +192,8 @@ def run(args) -> int:
 
         if args.target:
             raise InputError("--resume: the run's targets come from its checkpoint; do not give --target")
+        if args.setup:
+            raise InputError("--resume: the run's setup comes from its checkpoint; do not give --setup")
         problem, config, seed = load_run(args.resume)
         more = {k: v for k, v in _config_overrides(args).items() if k in ("generations", "budget_s", "workers")}
         config = replace(config, **more)

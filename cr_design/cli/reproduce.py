@@ -19,6 +19,9 @@ def register(sub) -> None:
     p.add_argument("--force", action="store_true", help="overwrite a previous reproduction in DIR")
     p.add_argument("--only", metavar="STUDY[,STUDY]",
                    help=f"run only these studies (comma-separated): {', '.join(STUDY_NAMES)}")
+    p.add_argument("--setup", metavar="FILE",
+                   help="setup file with R and target parameters, e.g. data/setups/paper_inferred.json "
+                        "(default: the defaults of NOTES.md)")
     p.set_defaults(func=run)
 
 
@@ -32,6 +35,9 @@ def run(args) -> int:
         only = tuple(s.strip() for s in args.only.split(",") if s.strip())
         if not only:
             raise InputError("--only: expected one or more study names separated by commas")
-    result = reproduce(args.out, quick=args.quick, workers=args.workers, force=args.force, studies=only)
+    from cr_design.io import load_setup
+
+    setup = load_setup(args.setup) if args.setup else None
+    result = reproduce(args.out, quick=args.quick, workers=args.workers, force=args.force, studies=only, setup=setup)
     print(format_summary(result))
     return 1 if result.failed or result.failed_solves else 0

@@ -111,6 +111,10 @@ def register(sub) -> None:
                         "pose's target is the default")
     p.add_argument("--points", type=positive_int("--points"), default=6, metavar="M",
                    help="representative points M for --target (default 6; the studies use 6, 9 or 6)")
+    p.add_argument("--setup", metavar="FILE",
+                   help="setup file (e.g. data/setups/paper_inferred.json): its R replaces the design's, the "
+                        "design's winding keeps its paper-convention value w L / l0, and the target gets the "
+                        "setup's parameters")
     p.add_argument("--json", metavar="PATH", help="write the shape(s) as JSON ('-' = stdout)")
     p.add_argument("--plot", metavar="PNG", help="plot rod, discs, tendon and tension (and the target)")
     add_calibration_argument(p)
@@ -125,10 +129,19 @@ def run(args) -> int:
     from cr_design.design import check_direction
 
     direction = check_direction(args.direction, "--direction")
+    setup = None
+    if args.setup:
+        from cr_design.io import load_setup
+
+        setup = load_setup(args.setup)
     design = load_run_design(args)
     spec = args.target
     if spec is None and args.pose is not None:
         spec = design.poses[args.pose - 1].target
+    if setup is not None:
+        # the design's own winding keeps the paper's convention; an explicit --winding is a tendon length
+        design = setup.apply(design) if args.winding is None else setup.apply(design).with_winding(args.winding)
+        spec = setup.target_spec(spec) if spec is not None else None
     if spec is not None:
         from cr_design.targets import make_target
 

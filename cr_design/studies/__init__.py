@@ -22,6 +22,7 @@ _REGISTRY: dict[str, tuple[str, str, tuple]] = {
     "fig7_9_11": ("figures", "run_shapes", ()),
     "fig8_10_12": ("figures", "run_bars", ()),
     "two_crossings": ("crossings", "run", ()),
+    "paper_setup": ("paper_setup", "run", ()),
     "model_agreement": ("agreement", "run", ()),
     "convergence": ("convergence", "run", ()),
     "timing": ("timing", "run", ()),
@@ -34,7 +35,7 @@ STUDY_NAMES: tuple[str, ...] = tuple(_REGISTRY)
 
 
 def study_function(name: str) -> Callable[..., StudyOutput]:
-    """The function of study ``name``: ``f(out_dir, quick=False, workers=None) -> StudyOutput``."""
+    """The function of study ``name``: ``f(out_dir, quick=False, workers=None, setup=None) -> StudyOutput``."""
     from cr_design.errors import InputError
 
     if name not in _REGISTRY:
@@ -42,21 +43,22 @@ def study_function(name: str) -> Callable[..., StudyOutput]:
     module, func, pre = _REGISTRY[name]
     fn = getattr(importlib.import_module(f"cr_design.studies.{module}"), func)
 
-    def run(out_dir: str | Path, quick: bool = False, workers: int | None = None) -> StudyOutput:
-        return fn(*pre, out_dir, quick=quick, workers=workers)
+    def run(out_dir: str | Path, quick: bool = False, workers: int | None = None, setup=None) -> StudyOutput:
+        return fn(*pre, out_dir, quick=quick, workers=workers, setup=setup)
 
     run.__name__ = name
     run.__doc__ = fn.__doc__
     return run
 
 
-def run_study(name: str, out_dir: str | Path, quick: bool = False, workers: int | None = None) -> StudyOutput:
-    """Run one study into ``out_dir``."""
-    return study_function(name)(out_dir, quick=quick, workers=workers)
+def run_study(name: str, out_dir: str | Path, quick: bool = False, workers: int | None = None,
+              setup=None) -> StudyOutput:
+    """Run one study into ``out_dir`` (under ``setup``, a :class:`cr_design.setups.Setup`, if given)."""
+    return study_function(name)(out_dir, quick=quick, workers=workers, setup=setup)
 
 
 def script_main(name: str, argv: list[str] | None = None) -> int:
-    """Command line of the thin script ``studies/<name>.py``: ``OUT_DIR [--quick] [--workers K]``.
+    """Command line of the thin script ``studies/<name>.py``: ``OUT_DIR [--quick] [--workers K] [--setup FILE]``.
 
     Bad input is one line on stderr and exit code 2, as on ``cr-design``.
     """
@@ -69,11 +71,15 @@ def script_main(name: str, argv: list[str] | None = None) -> int:
     ap.add_argument("out_dir", metavar="OUT_DIR", help="output folder (results already there are reused)")
     ap.add_argument("--quick", action="store_true", help="the quick settings of `cr-design reproduce --quick`")
     ap.add_argument("--workers", type=int, default=None, metavar="K", help="worker processes (default: all cores)")
+    ap.add_argument("--setup", metavar="FILE", help="setup file: R and target parameters (default: NOTES.md's)")
     args = ap.parse_args(argv)
     if args.workers is not None and args.workers < 1:
         ap.error(f"--workers must be >= 1, got {args.workers}")
     try:
-        out = run_study(name, args.out_dir, quick=args.quick, workers=args.workers)
+        from cr_design.io import load_setup
+
+        setup = load_setup(args.setup) if args.setup else None
+        out = run_study(name, args.out_dir, quick=args.quick, workers=args.workers, setup=setup)
     except InputError as exc:
         print(f"{ap.prog}: error: {exc}", file=sys.stderr)
         return 2

@@ -19,6 +19,7 @@ from cr_design import io
 from cr_design.design import Design
 from cr_design.metrics import target_error
 from cr_design.optimize.studies import STUDIES
+from cr_design.setups import Setup
 
 #: The paper's three studies (NOTES.md, :data:`cr_design.optimize.STUDIES`): M, the number of
 #: representative points, and the largest w of the grid.
@@ -62,21 +63,25 @@ class Published:
         return self.target.replace("inchworm:", "inchworm ")
 
 
-@lru_cache(maxsize=1)
-def published() -> tuple[Published, ...]:
-    """The nine published designs in the paper's order."""
+@lru_cache(maxsize=8)
+def published(setup: Setup | None = None) -> tuple[Published, ...]:
+    """The nine published designs in the paper's order (under ``setup``: its R and target parameters,
+    each design at the paper's winding in the paper's convention)."""
     obj = io.read_json(io.data_path("published.json"), "published.json")
     out = []
     for rec in obj["designs"]:
         design = io.load_design(io.data_path("designs", f"{rec['design']}.json"))
-        out.append(Published(rec["design"], rec["target"], rec["study"], int(rec["table"]), design,
+        target = rec["target"]
+        if setup is not None:
+            design, target = setup.apply(design), setup.target_spec(target)
+        out.append(Published(rec["design"], target, rec["study"], int(rec["table"]), design,
                              rec.get("sim_bound_E_percent"), rec.get("prototype_bound_E_percent")))
     return tuple(out)
 
 
-def published_for_table(table: int) -> tuple[Published, ...]:
-    """The published designs of one of the paper's tables (2, 3 or 4)."""
-    return tuple(p for p in published() if p.table == table)
+def published_for_table(table: int, setup: Setup | None = None) -> tuple[Published, ...]:
+    """The published designs of one of the paper's tables (2, 3 or 4), under ``setup`` if given."""
+    return tuple(p for p in published(setup) if p.table == table)
 
 
 @dataclass(frozen=True)
@@ -95,6 +100,8 @@ class Settings:
     """Worker processes for the optimizer's fitness evaluations (None: its default)."""
     seed: int = 0
     """First seed of every optimization; the full run also uses the next two (best of three)."""
+    setup: Setup | None = None
+    """R and target parameters of every design and target (None: the defaults of NOTES.md)."""
 
     @property
     def seeds(self) -> tuple[int, ...]:
@@ -105,17 +112,22 @@ class Settings:
         """An :class:`cr_design.optimize.OptimizerConfig` for ``purpose`` (table, convergence, gait)."""
         from cr_design.optimize import OptimizerConfig
 
-        if self.quick:
+        if self.quick and purpose == "setup":
+            # the paper_setup study's rerun of nine targets: a smaller smoke run still
+            kw: dict[str, Any] = {"population": 8, "generations": 3, "budget_s": 1.5, "workers": 1,
+                                  "variant": "w-gene"}
+        elif self.quick:
             # a smoke run: a small population for a few generations, in this process (no pool start-up)
-            kw: dict[str, Any] = {"population": 16, "generations": 12, "budget_s": 5.0, "workers": 1}
+            kw = {"population": 16, "generations": 12, "budget_s": 5.0, "workers": 1}
         else:
-            kw = {"budget_s": {"table": 75.0, "convergence": 75.0, "gait": 120.0}[purpose]}
+            kw = {"budget_s": {"table": 75.0, "convergence": 75.0, "gait": 120.0, "setup": 75.0}[purpose]}
         if self.workers is not None:
             kw["workers"] = self.workers
         return OptimizerConfig(**kw)
 
     def to_dict(self) -> dict[str, Any]:
-        return {"quick": self.quick, "seed": self.seed}
+        return {"quick": self.quick, "seed": self.seed,
+                "setup": None if self.setup is None else self.setup.to_dict()}
 
 
 @dataclass(frozen=True)
@@ -150,13 +162,15 @@ def _result_path(out_dir: str | Path, key: str) -> Path:
     return Path(out_dir) / "results" / f"{key}.json"
 
 
-def _load_cached(path: Path, settings: Settings, seed: int, targets: tuple[str, ...]) -> Optimized | None:
+def _load_cached(path: Path, settings: Settings, seed: int, targets: tuple[str, ...],
+                 radius_mm: float) -> Optimized | None:
     if not path.is_file():
         return None
     try:
         obj = io.read_json(path, "result")
         if (obj.get("schema_version") != RESULTS_SCHEMA or obj.get("quick") != settings.quick
-                or obj.get("seed") != seed or tuple(obj.get("targets", ())) != targets):
+                or obj.get("seed") != seed or tuple(obj.get("targets", ())) != targets
+                or obj.get("radius_mm", 10.0) != radius_mm):
             return None
         return Optimized(obj["key"], tuple(obj["targets"]), obj["study"], int(obj["seed"]),
                          io.design_from_dict(obj["design"]), float(obj["E_percent"]), float(obj["z_mm2"]),
@@ -180,19 +194,26 @@ def optimized(key: str, targets: str | tuple[str, ...], study: str, settings: Se
         purpose: which budget of :meth:`Settings.optimizer_config` applies.
         overrides: passed to :func:`cr_design.optimize.study_problem` (``monotone=True``, ...).
 
+    Under ``settings.setup`` the targets get its parameters and the problem its R (an explicit
+    ``radius_mm`` override wins).
+
     The cache key of a seed other than ``settings.seed`` is ``<key>_seed<seed>``.
     """
     from cr_design.optimize import optimize, study_problem
 
     targets = (targets,) if isinstance(targets, str) else tuple(targets)
+    if settings.setup is not None:
+        targets = tuple(settings.setup.target_spec(t) for t in targets)
+        if overrides.get("radius_mm") is None:
+            overrides["radius_mm"] = settings.setup.radius_mm
     seed = settings.seed if seed is None else seed
     key = key if seed == settings.seed else f"{key}_seed{seed}"
     path = _result_path(out_dir, key)
-    cached = _load_cached(path, settings, seed, targets)
-    if cached is not None:
-        return cached
     spec: str | list[str] = targets[0] if len(targets) == 1 else list(targets)
     problem = study_problem(study, spec, **overrides)
+    cached = _load_cached(path, settings, seed, targets, problem.radius_mm)
+    if cached is not None:
+        return cached
     t0 = time.perf_counter()
     result = optimize(problem, settings.optimizer_config(purpose), seed=seed, progress=False)
     wall = time.perf_counter() - t0
@@ -202,7 +223,7 @@ def optimized(key: str, targets: str | tuple[str, ...], study: str, settings: Se
                     tuple(float(v) for v in result.history), pose_e, wall, report)
     io.write_json(path, {
         "schema_version": RESULTS_SCHEMA, "key": key, "targets": list(targets), "study": study,
-        "seed": seed, "quick": settings.quick, "design": io.design_to_dict(out.design),
+        "seed": seed, "quick": settings.quick, "radius_mm": problem.radius_mm, "design": io.design_to_dict(out.design),
         "E_percent": out.E_percent, "z_mm2": out.z_mm2, "history": list(out.history),
         "pose_E_percent": list(pose_e), "wall_s": wall, "report": report,
     })

@@ -7,6 +7,7 @@ import math
 import time
 from pathlib import Path
 
+from cr_design.setups import Setup
 from cr_design.studies._common import StudyOutput, Table, save_figure, write_output
 from cr_design.studies._results import Settings, evaluate
 from cr_design.studies.tables import target_results
@@ -38,12 +39,13 @@ def _solve_ms(ev) -> float:
     return float(ev.shape.solve_ms) if ev.shape is not None else math.nan
 
 
-def run(out_dir: str | Path, quick: bool = False, workers: int | None = None) -> StudyOutput:
+def run(out_dir: str | Path, quick: bool = False, workers: int | None = None,
+        setup: Setup | None = None) -> StudyOutput:
     """Compare both models on the nine published designs and on our nine optimized designs."""
     from cr_design.plotting.report import plot_agreement
 
     t0 = time.perf_counter()
-    settings = Settings(quick=quick, workers=workers)
+    settings = Settings(quick=quick, workers=workers, setup=setup)
     rows, labels, md, td = [], [], [], []
     for table in (2, 3, 4):
         for r in target_results(table, settings, out_dir):

@@ -6,6 +6,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+from cr_design.setups import Setup
 from cr_design.studies._common import StudyOutput, Table, save_figure, write_output
 from cr_design.studies._results import STUDY_LABEL, Settings, optimized_runs, published
 
@@ -15,17 +16,18 @@ QUICK_SEED_TARGETS = ("table3_sine", "table4_b0606")
 QUICK_SEEDS = (0, 1)
 
 
-def run(out_dir: str | Path, quick: bool = False, workers: int | None = None) -> StudyOutput:
+def run(out_dir: str | Path, quick: bool = False, workers: int | None = None,
+        setup: Setup | None = None) -> StudyOutput:
     """Best E per generation over seeds; a table of final E, generations and evaluations per run."""
     from cr_design.plotting.report import plot_convergence
 
     t0 = time.perf_counter()
-    settings = Settings(quick=quick, workers=workers)
+    settings = Settings(quick=quick, workers=workers, setup=setup)
     histories: dict[str, dict[str, list[float]]] = {}
     bounds: dict[str, float | None] = {}
     rows = []
     first: dict[str, list[float]] = {}
-    for pub in published():
+    for pub in published(settings.setup):
         multi = not quick or pub.key in QUICK_SEED_TARGETS
         seeds = (tuple(settings.seed + s for s in QUICK_SEEDS) if quick else settings.seeds) if multi else None
         runs = optimized_runs(pub.key, pub.target, pub.study, settings, out_dir, seeds=seeds)

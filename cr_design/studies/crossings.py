@@ -13,6 +13,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+from cr_design.setups import Setup
 from cr_design.studies._common import StudyOutput, Table, save_figure, write_output
 from cr_design.studies._results import Settings, best_run, evaluate, optimized_runs, published_for_table
 from cr_design.studies.tables import paper_winding_mm, target_results
@@ -27,19 +28,21 @@ FORMATS = ("s", "d", "d", "g", ".4g", ".4g", "g", ".2f", ".2f", "g", ".2f", "g")
 FULL_WAVE = ("table3_hf_full_wave", "hf:waves=1")
 
 
-def run(out_dir: str | Path, quick: bool = False, workers: int | None = None) -> StudyOutput:
+def run(out_dir: str | Path, quick: bool = False, workers: int | None = None,
+        setup: Setup | None = None) -> StudyOutput:
     """Optimize the penetration (i) targets with two free crossings; table and shape figure."""
     from cr_design.plotting.report import ShapePanel, plot_shape_panels
     from cr_design.studies.figures import design_text, fmt_E
     from cr_design.targets import make_target
 
     t0 = time.perf_counter()
-    settings = Settings(quick=quick, workers=workers)
+    settings = Settings(quick=quick, workers=workers, setup=setup)
     one = {r.published.key: r for r in target_results(3, settings, out_dir)}
     rows, panels, data, walls = [], [], {}, []
-    pubs = published_for_table(3)
+    pubs = published_for_table(3, settings.setup)
     cases = [(p.key, p.target, p.label, p.sim_bound_E_percent) for p in pubs]
-    cases.append((FULL_WAVE[0], FULL_WAVE[1], FULL_WAVE[1], None))
+    full = settings.setup.target_spec(FULL_WAVE[1]) if settings.setup is not None else FULL_WAVE[1]
+    cases.append((FULL_WAVE[0], full, full, None))
     study, m = pubs[0].study, pubs[0].points
     for name, spec, label, bound in cases:
         key = f"{name}_two_crossings"

@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+from cr_design.setups import Setup
 from cr_design.studies._common import Figure, StudyOutput, save_figure, write_output
 from cr_design.studies._results import STUDY_LABEL, TABLE_FIGURES, TABLE_STUDY, Settings
 from cr_design.studies.tables import TargetResult, target_results
@@ -66,19 +67,21 @@ def bar_figure(table: int, results: list[TargetResult], out_dir: str | Path) -> 
     return save_figure(fig, out_dir, f"fig{fig_no}", caption)
 
 
-def run_shapes(out_dir: str | Path, quick: bool = False, workers: int | None = None) -> StudyOutput:
+def run_shapes(out_dir: str | Path, quick: bool = False, workers: int | None = None,
+        setup: Setup | None = None) -> StudyOutput:
     """Figures 7, 9 and 11."""
     t0 = time.perf_counter()
-    settings = Settings(quick=quick, workers=workers)
+    settings = Settings(quick=quick, workers=workers, setup=setup)
     figs = tuple(shape_figure(t, target_results(t, settings, out_dir), out_dir) for t in (2, 3, 4))
     out = StudyOutput("fig7_9_11", "Figures 7, 9, 11: simulated shapes", (), figs, (), time.perf_counter() - t0)
     return write_output(out, out_dir)
 
 
-def run_bars(out_dir: str | Path, quick: bool = False, workers: int | None = None) -> StudyOutput:
+def run_bars(out_dir: str | Path, quick: bool = False, workers: int | None = None,
+        setup: Setup | None = None) -> StudyOutput:
     """Figures 8, 10 and 12."""
     t0 = time.perf_counter()
-    settings = Settings(quick=quick, workers=workers)
+    settings = Settings(quick=quick, workers=workers, setup=setup)
     figs = tuple(bar_figure(t, target_results(t, settings, out_dir), out_dir) for t in (2, 3, 4))
     out = StudyOutput("fig8_10_12", "Figures 8, 10, 12: shape error per target", (), figs, (), time.perf_counter() - t0)
     return write_output(out, out_dir)

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cr_design.setups import Setup
 from cr_design.studies._common import Figure, StudyOutput, Table, save_figure, write_output
 from cr_design.studies._results import (
     STUDY_POINTS,
@@ -35,7 +36,8 @@ def _sweep(design, windings):
     return ReducedModel().sweep(design, np.asarray(windings, dtype=float))
 
 
-def run(out_dir: str | Path, quick: bool = False, workers: int | None = None) -> StudyOutput:
+def run(out_dir: str | Path, quick: bool = False, workers: int | None = None,
+        setup: Setup | None = None) -> StudyOutput:
     """Optimize the single-body inchworm, compare it pose by pose, animate it, plot its family."""
     from cr_design.plotting.animation import animate_sweep, sweep_windings
     from cr_design.plotting.family import plot_family
@@ -43,7 +45,7 @@ def run(out_dir: str | Path, quick: bool = False, workers: int | None = None) ->
     from cr_design.targets import make_target
 
     t0 = time.perf_counter()
-    settings = Settings(quick=quick, workers=workers)
+    settings = Settings(quick=quick, workers=workers, setup=setup)
     m = STUDY_POINTS[STUDY]
     runs = optimized_runs("gait", POSES, STUDY, settings, out_dir, purpose="gait", monotone=True)
     single = best_run(runs, out_dir, "gait")
@@ -88,7 +90,7 @@ def run(out_dir: str | Path, quick: bool = False, workers: int | None = None) ->
     # shape family over the whole w range of the study: the gait body and the paper's lemniscate design
     step = 5.0 if quick else 2.5
     fam_gait = _sweep(design, np.arange(0.0, STUDY_W_MAX_MM[STUDY] + 0.5 * step, step))
-    lem = next(p for p in published() if p.key == "table2_lemniscate")
+    lem = next(p for p in published(settings.setup) if p.key == "table2_lemniscate")
     fam_lem = _sweep(lem.design, np.arange(0.0, STUDY_W_MAX_MM["plain"] + 0.5 * step, step))
     fig = plot_family([("single-body inchworm, w = 0..75 mm", fam_gait, targets),
                        ("paper's lemniscate design, w = 0..125 mm", fam_lem,

@@ -10,6 +10,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from cr_design.baseline import baseline_error_percent
+from cr_design.setups import Setup
 from cr_design.studies._common import StudyOutput, Table, write_output
 from cr_design.studies._results import (
     STUDY_LABEL,
@@ -41,12 +43,14 @@ class TargetResult:
     """The paper's design under our reduced model."""
     paper_exudyn: Evaluation
     """The paper's design under the Exudyn model."""
+    baseline_E_percent: float
+    """E of the best constant-curvature arc of length L (:mod:`cr_design.baseline`), %."""
 
 
 def target_results(table: int, settings: Settings, out_dir: str | Path) -> list[TargetResult]:
     """Optimize (or read from the cache) and evaluate every target of one of the paper's tables."""
     out = []
-    for pub in published_for_table(table):
+    for pub in published_for_table(table, settings.setup):
         runs = optimized_runs(pub.key, pub.target, pub.study, settings, out_dir)
         ours = best_run(runs, out_dir, pub.key)
         m = pub.points
@@ -54,6 +58,7 @@ def target_results(table: int, settings: Settings, out_dir: str | Path) -> list[
             pub, ours, tuple(runs),
             evaluate(ours.design, pub.target, m, "reduced"), evaluate(ours.design, pub.target, m, "exudyn"),
             evaluate(pub.design, pub.target, m, "reduced"), evaluate(pub.design, pub.target, m, "exudyn"),
+            baseline_error_percent(pub.target, pub.design.length_mm, m),
         ))
     return out
 
@@ -61,9 +66,9 @@ def target_results(table: int, settings: Settings, out_dir: str | Path) -> list[
 COLUMNS = (
     "target", "seed", "j", "w (mm)", "w, paper's convention (mm)", "d_1..d_N (mm)", "E reduced (%)", "E Exudyn (%)",
     "paper j", "paper w (mm)", "paper w, paper's convention (mm)", "paper d_1..d_N (mm)",
-    "paper design E reduced (%)", "paper design E Exudyn (%)", "paper bound (%)",
+    "paper design E reduced (%)", "paper design E Exudyn (%)", "constant curvature E (%)", "paper bound (%)",
 )
-FORMATS = ("s", "d", "g", ".4g", ".4g", "g", ".2f", ".2f", "g", ".4g", ".4g", "g", ".2f", ".2f", "g")
+FORMATS = ("s", "d", "g", ".4g", ".4g", "g", ".2f", ".2f", "g", ".4g", ".4g", "g", ".2f", ".2f", ".2f", "g")
 
 
 def paper_winding_mm(design) -> float:
@@ -77,14 +82,15 @@ def _row(r: TargetResult) -> tuple:
         r.published.label, r.ours.seed, list(d.crossings), d.winding_mm, paper_winding_mm(d), list(d.segments_mm),
         r.ours_reduced.E_percent, r.ours_exudyn.E_percent,
         list(p.crossings), p.winding_mm, paper_winding_mm(p), list(p.segments_mm),
-        r.paper_reduced.E_percent, r.paper_exudyn.E_percent, r.published.sim_bound_E_percent,
+        r.paper_reduced.E_percent, r.paper_exudyn.E_percent, r.baseline_E_percent, r.published.sim_bound_E_percent,
     )
 
 
-def run(table: int, out_dir: str | Path, quick: bool = False, workers: int | None = None) -> StudyOutput:
+def run(table: int, out_dir: str | Path, quick: bool = False, workers: int | None = None,
+        setup: Setup | None = None) -> StudyOutput:
     """Compute and write the paper's Table ``table`` (2, 3 or 4) as our results."""
     t0 = time.perf_counter()
-    settings = Settings(quick=quick, workers=workers)
+    settings = Settings(quick=quick, workers=workers, setup=setup)
     results = target_results(table, settings, out_dir)
     study = TABLE_STUDY[table]
     tab = Table(
@@ -93,7 +99,8 @@ def run(table: int, out_dir: str | Path, quick: bool = False, workers: int | Non
         COLUMNS, tuple(_row(r) for r in results), FORMATS,
         note="w: this project's convention (tendon path l0 - w, NOTES.md), what design files hold; the paper's "
              "convention scales natural lengths by 1 - w/L (w L / l0); j is 1-based. "
-             "E (Eq. 6) with the study's M; the paper's bound is its reported simulation bound.",
+             "E (Eq. 6) with the study's M; the paper's bound is its reported simulation bound. Constant curvature: "
+             "the best single circular arc of length L (its curvature optimized, |turn| <= 360 deg).",
     )
     beat = sum(1 for r in results if r.ours_reduced.E_percent <= r.paper_reduced.E_percent + 1e-9)
     within = sum(1 for r in results if r.published.sim_bound_E_percent is not None
@@ -117,6 +124,7 @@ def run(table: int, out_dir: str | Path, quick: bool = False, workers: int | Non
         "E_reduced_percent": r.ours_reduced.E_percent, "E_exudyn_percent": r.ours_exudyn.E_percent,
         "paper_E_reduced_percent": r.paper_reduced.E_percent, "paper_E_exudyn_percent": r.paper_exudyn.E_percent,
         "bound_percent": r.published.sim_bound_E_percent, "seed": r.ours.seed,
+        "constant_curvature_E_percent": r.baseline_E_percent,
         "optimizer_wall_s": sum(x.wall_s for x in r.runs), "E_per_seed_percent": [x.E_percent for x in r.runs],
     } for r in results}
     out = StudyOutput(f"table{table}", f"Table {table}: {STUDY_LABEL[study]} study", (tab,), (), notes,

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cr_design.setups import Setup
 from cr_design.studies._common import StudyOutput, Table, write_output
 from cr_design.studies._results import STUDY_W_MAX_MM, Settings, optimized_runs, published
 
@@ -67,13 +68,14 @@ def measure_exudyn(quick: bool) -> dict[str, float]:
     return {"solve_ms": statistics.median(finite) if finite else math.nan, "designs": len(times)}
 
 
-def run(out_dir: str | Path, quick: bool = False, workers: int | None = None) -> StudyOutput:
+def run(out_dir: str | Path, quick: bool = False, workers: int | None = None,
+        setup: Setup | None = None) -> StudyOutput:
     """Measure and tabulate the speed figures (figure, measured, target, verdict)."""
     t0 = time.perf_counter()
-    settings = Settings(quick=quick, workers=workers)
+    settings = Settings(quick=quick, workers=workers, setup=setup)
     red = measure_reduced(3 if quick else 20)
     exu = measure_exudyn(quick)
-    plain = [r for p in published() if p.study == "plain"
+    plain = [r for p in published(settings.setup) if p.study == "plain"
              for r in optimized_runs(p.key, p.target, p.study, settings, out_dir)]
     evals = [(o.report.get("evaluations") or 0) / o.wall_s for o in plain if o.wall_s > 0]
     rows = [

@@ -16,7 +16,7 @@ one would be. The study:
    the study's grid with the calibrated model (rigid discs, wind branch from the straight rod);
 4. measures the friction-aware designs on their prototypes.
 
-Goals (issue 15): mu within +-0.02 of mu_true; each friction-aware design measures within 1.5 x
+Goals of the friction-aware design loop: mu within +-0.02 of mu_true; each friction-aware design measures within 1.5 x
 its simulated E and at most half of the frictionless design's measured E. Quick mode runs the
 circle only, with coarser sweeps.
 """

@@ -162,8 +162,9 @@ def hysteresis(prototype, model_design, w_max: float, step_mm: float) -> dict[st
                                                          for s in nominal])}
 
 
-def run(out_dir: str | Path, quick: bool = False, workers: int | None = None) -> StudyOutput:
-    """The sim-to-real study (module docstring); quick: the circle only, coarser sweeps."""
+def run(out_dir: str | Path, quick: bool = False, workers: int | None = None, setup=None) -> StudyOutput:
+    """The sim-to-real study (module docstring); quick: the circle only, coarser sweeps. ``setup`` is not
+    used: this study runs on its emulated prototype's own truth model."""
     return run_targets(out_dir, quick, workers, keys=(CALIBRATION_DESIGN,) if quick else None)
 
 

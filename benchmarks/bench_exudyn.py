@@ -6,11 +6,15 @@ default stations, and at 2.5 mm for comparison), then the Exudyn solve warm-star
 default reduced shape, ``--repeat`` times (median). Printed per design: the Exudyn static solve
 (Newton with load steps; the target is <= 100 ms), building the multibody system, the whole
 ``solve`` call, Newton iterations, load steps, the largest centreline distance to the reduced
-shape (default stations and 2.5 mm) in % of L, and the tension difference. Then the cold solve
-(ramp from the straight rod) for comparison.
+shape (default stations and 2.5 mm) in % of L, and the tension difference. Then the straight
+start (``start="straight"``: load steps from the straight rod, nothing taken from the reduced
+model): its Exudyn time, the CPU time of the whole call (``time.process_time``, fair under load),
+its load steps and its largest centreline distance to the reduced shape (target <= 0.1 % of L),
+next to the warm start's CPU time.
 
     python benchmarks/bench_exudyn.py                 # all nine, gravity off and on, 5 repeats
     python benchmarks/bench_exudyn.py --designs table2_circle table4_b03 --repeat 11 --no-gravity
+    python benchmarks/bench_exudyn.py --repeat 1      # one solve each: the 18 straight starts, quickly
     python benchmarks/bench_exudyn.py --friction 0.1 0.3 --repeat 3   # friction table only (no gravity)
 
 ``--friction MU ...``: for each design, each MU and both directions, the reduced model's friction
@@ -46,7 +50,9 @@ def run(names: list[str], gravity: bool, repeat: int, cold: bool) -> list[dict]:
         reduced_ms = 1e3 * (time.perf_counter() - t0)
         coarse = get_model("reduced", gravity=gravity, resolution_mm=2.5).solve(d)
         model = ExudynModel(gravity=gravity)
+        cpu0 = time.process_time()
         shapes = [model.solve(d, initial=reduced) for _ in range(repeat)]
+        warm_cpu = (time.process_time() - cpu0) / repeat
         e = shapes[-1]
         row = dict(design=name, gravity=gravity, converged=all(s.converged for s in shapes), message=e.message,
                    reduced_ms=reduced_ms,
@@ -56,10 +62,13 @@ def run(names: list[str], gravity: bool, repeat: int, cold: bool) -> list[dict]:
                    iterations=e.iterations, steps=e.info["load_steps"], elements=e.info["elements"],
                    d_default=compare_shapes(reduced, e).max_distance_percent,
                    d25=compare_shapes(coarse, e).max_distance_percent,
-                   dT=e.tension_N - reduced.tension_N, T=e.tension_N)
+                   dT=e.tension_N - reduced.tension_N, T=e.tension_N, warm_cpu=warm_cpu)
         if cold:
-            c = ExudynModel(gravity=gravity, warm_start=False).solve(d, initial=reduced)
-            row.update(cold_ms=c.info["exudyn_ms"], cold_steps=c.info["load_steps"], cold_ok=c.converged)
+            cpu0 = time.process_time()
+            c = ExudynModel(gravity=gravity, start="straight").solve(d)
+            row.update(cold_ms=c.info["exudyn_ms"], cold_steps=c.info["load_steps"], cold_ok=c.converged,
+                       cold_cpu=time.process_time() - cpu0, cold_d=compare_shapes(reduced, c).max_distance_percent,
+                       cold_message=c.message)
         rows.append(row)
     return rows
 
@@ -111,7 +120,7 @@ def main() -> None:
     ap.add_argument("--designs", nargs="+", default=NAMES, choices=NAMES, metavar="NAME")
     ap.add_argument("--repeat", type=int, default=5, help="Exudyn solves per design (median), default 5")
     ap.add_argument("--no-gravity", action="store_true", help="only gravity off")
-    ap.add_argument("--no-cold", action="store_true", help="skip the cold solves")
+    ap.add_argument("--no-cold", action="store_true", help="skip the straight starts")
     ap.add_argument("--friction", nargs="+", type=float, metavar="MU",
                     help="only the friction table at these friction coefficients (both directions)")
     args = ap.parse_args()
@@ -130,7 +139,7 @@ def main() -> None:
           f"stations, its default); median of {args.repeat} solves")
     head = (f"{'design':24s} {'g':>1s} {'ok':>3s} {'exudyn ms':>9s} {'build ms':>8s} {'call ms':>7s} {'it':>3s} "
             f"{'steps':>5s} {'E':>3s} {'d(dflt) %L':>10s} {'d(2.5) %L':>9s} {'dT N':>9s} {'T N':>7s} {'reduced ms':>10s}"
-            f" {'cold ms':>8s} {'cold steps':>10s}")
+            f" {'warm cpu s':>10s} | {'straight: ms':>12s} {'cpu s':>6s} {'steps':>5s} {'d %L':>7s}")
     print(head)
     print("-" * len(head))
     all_rows = []
@@ -138,7 +147,9 @@ def main() -> None:
         rows = run(args.designs, gravity, args.repeat, not args.no_cold)
         all_rows += rows
         for r in rows:
-            cold = (f" {r['cold_ms']:8.1f} {r['cold_steps']:10d}" + ("" if r["cold_ok"] else " (failed)")) if "cold_ms" in r else ""
+            cold = (f" {r['warm_cpu']:10.3f} | {r['cold_ms']:12.1f} {r['cold_cpu']:6.2f} {r['cold_steps']:5d} "
+                    f"{r['cold_d']:7.4f}" + ("" if r["cold_ok"] else f" (failed: {r['cold_message']})")
+                    ) if "cold_ms" in r else ""
             print(f"{r['design']:24s} {int(r['gravity']):1d} {'yes' if r['converged'] else 'NO':>3s} {r['exudyn_ms']:9.1f} "
                   f"{r['build_ms']:8.1f} {r['call_ms']:7.1f} {r['iterations']:3d} {r['steps']:5d} {r['elements']:3d} "
                   f"{r['d_default']:10.4f} {r['d25']:9.4f} {r['dT']:+9.5f} {r['T']:7.4f} {r['reduced_ms']:10.2f}{cold}")
@@ -153,6 +164,14 @@ def main() -> None:
           f"{max(r['call_ms'] for r in all_rows):.1f} ms")
     print(f"largest distance to the reduced shape: {max(r['d_default'] for r in all_rows):.4f} % of L at its default "
           f"{res:g} mm stations, {max(r['d25'] for r in all_rows):.4f} % of L at 2.5 mm (agreement target 0.1 %)")
+    cold = [r for r in all_rows if "cold_ms" in r]
+    if cold:
+        worst = max(r["cold_d"] for r in cold)
+        print(f"straight starts: converged {sum(r['cold_ok'] for r in cold)}/{len(cold)}, largest distance to the "
+              f"reduced shape {worst:.4f} % of L (target <= 0.1 %: {'met' if worst <= 0.1 else 'NOT met'}); CPU per "
+              f"solve call median {statistics.median(r['cold_cpu'] for r in cold):.2f} s, worst "
+              f"{max(r['cold_cpu'] for r in cold):.2f} s (warm start median "
+              f"{statistics.median(r['warm_cpu'] for r in cold):.3f} s)")
 
 
 if __name__ == "__main__":

@@ -133,7 +133,7 @@ def target_error(shape: Shape, target: Target, points: int = 6) -> ShapeError | 
 
 
 def verify_design(design: Design, tolerance_percent: float = 0.5, *, gravity: bool = False,
-                  direction: str = "wind") -> Comparison:
+                  direction: str = "wind", start: str = "reduced") -> Comparison:
     """Solve ``design`` with the reduced model and with Exudyn; compare the two shapes.
 
     Args:
@@ -141,6 +141,8 @@ def verify_design(design: Design, tolerance_percent: float = 0.5, *, gravity: bo
         tolerance_percent: the verdict's tolerance on the largest centreline distance, % of L.
         gravity: whether the weight of the rod and the discs acts (in both models).
         direction: with friction, the slip branch of both models: ``"wind"`` or ``"release"``.
+        start: where the Exudyn solve starts: ``"reduced"`` (warm from the reduced shape) or
+            ``"straight"`` (load steps from the straight rod, independent of the reduced model).
 
     Examples:
         >>> import cr_design as cr
@@ -151,7 +153,7 @@ def verify_design(design: Design, tolerance_percent: float = 0.5, *, gravity: bo
     """
     from cr_design.verify import verify as _verify
 
-    return _verify(design, tolerance_percent, gravity=gravity, direction=direction)
+    return _verify(design, tolerance_percent, gravity=gravity, direction=direction, start=start)
 
 
 def optimize_design(target: str | list[str], study: str = "plain", *, seed: int = 0, generations: int | None = None,

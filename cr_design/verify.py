@@ -3,7 +3,10 @@
 :func:`compare_shapes` is pure arithmetic on two Shapes; :func:`verify` runs both models on one
 design and compares them. The measures: the largest centreline distance at equal (undeformed) arc
 length, in mm and % of L, and where it occurs; the tip distance; the tension difference; the
-verdict against a tolerance in % of L (default 0.5 %).
+verdict against a tolerance in % of L (default 0.5 %): ``agree``, ``disagree`` (both models
+converged, on equilibria farther apart than the tolerance: the line names the distance, the limit
+and which equilibrium has the lower potential energy) or ``failed`` (a model did not converge).
+The Exudyn model judges no distance itself: the verdict is made here.
 """
 
 from __future__ import annotations
@@ -99,7 +102,9 @@ def compare_shapes(reference: Shape, other: Shape, tolerance_percent: float = DE
         agree = pct <= tolerance_percent
         word = "agree" if agree else "disagree"
         verdict = (f"{word}: largest centreline distance {pct:.4f} % of L "
-                   f"({'<=' if agree else '>'} {tolerance_percent:g} %)")
+                   f"({'<=' if agree else '>'} the limit {tolerance_percent:g} %)")
+        if not agree:
+            verdict += _energies(reference, other)
     dpiece = np.asarray(other.piece_tensions_N, dtype=float) - np.asarray(reference.piece_tensions_N, dtype=float)
     scale = float(np.max(np.abs(reference.piece_tensions_N), initial=0.0))
     dpiece_pct = 100.0 * float(np.max(np.abs(dpiece), initial=0.0)) / scale if scale > 0 else 0.0
@@ -107,10 +112,21 @@ def compare_shapes(reference: Shape, other: Shape, tolerance_percent: float = DE
                       agree, verdict, piece_tension_difference_N=dpiece, piece_tension_difference_percent=dpiece_pct)
 
 
+def _energies(reference: Shape, other: Shape) -> str:
+    """``; potential energy ...: ... is lower`` of two disagreeing shapes: the energies the Exudyn
+    model noted against this reference (with its gravity), else both without gravity."""
+    mine, theirs = other.info.get("energy_Nmm"), other.info.get("reference_energy_Nmm")
+    if mine is None or theirs is None:
+        mine, theirs = potential_energy_Nmm(other), potential_energy_Nmm(reference)
+    lower = f"the {other.model} one" if mine < theirs else f"the {reference.model} one"
+    return (f"; potential energy {theirs:.4g} N mm ({reference.model}), {mine:.4g} N mm ({other.model}): "
+            f"{lower} is lower")
+
+
 def verify(design: Design, tolerance_percent: float = DEFAULT_TOLERANCE_PERCENT, *, gravity: bool = False,
            gravity_direction_deg: float = -90.0, reduced_options: dict[str, Any] | None = None,
-           exudyn_options: dict[str, Any] | None = None, direction: str = "wind") -> Comparison:
-    """Solve ``design`` with the reduced model and with Exudyn (warm-started from it); compare.
+           exudyn_options: dict[str, Any] | None = None, direction: str = "wind", start: str = "reduced") -> Comparison:
+    """Solve ``design`` with the reduced model and with Exudyn; compare.
 
     Args:
         design: the robot at its winding.
@@ -121,22 +137,28 @@ def verify(design: Design, tolerance_percent: float = DEFAULT_TOLERANCE_PERCENT,
         exudyn_options: further ExudynConfig fields (for example ``element_length_mm``).
         direction: ``"wind"`` or ``"release"``, the slip branch of both models (with friction,
             ``design.tendon.friction_coefficient`` > 0; each model solves its own friction).
+        start: where the Exudyn solve starts: ``"reduced"`` (warm from the reduced shape) or
+            ``"straight"`` (load steps from the straight rod; the Exudyn solve then takes nothing
+            from the reduced model).
     """
     from cr_design.design import check_direction
     from cr_design.models import get_model
+    from cr_design.models.exudyn_config import STARTS
     from cr_design.models.exudyn_friction import friction_reference
+    from cr_design.validate import choice
 
     check_direction(direction, "--direction")
+    choice("--start", start, STARTS)
     physics = dict(gravity=gravity, gravity_direction_deg=gravity_direction_deg)
     reduced_model = get_model("reduced", **physics, **(reduced_options or {}))
     if design.tendon.friction_coefficient > 0:
         reduced = friction_reference(reduced_model, design, direction)
     else:
         reduced = reduced_model.solve(design)
-    exudyn = get_model("exudyn", **physics, **(exudyn_options or {})).solve(design, initial=reduced,
-                                                                           direction=direction)
+    model = get_model("exudyn", **physics, **{"start": start, **(exudyn_options or {})})
+    exudyn = model.solve(design, initial=reduced, direction=direction)
     comparison = compare_shapes(reduced, exudyn, tolerance_percent)
-    return replace(comparison, info={**comparison.info, "direction": direction, "reduced_ms": float(reduced.solve_ms),
+    return replace(comparison, info={**comparison.info, "direction": direction, "start": start, "reduced_ms": float(reduced.solve_ms),
                                      "exudyn_ms": float(exudyn.solve_ms),
                                      "exudyn_solver_ms": float(exudyn.info.get("exudyn_ms", float("nan")))})
 

@@ -1,5 +1,6 @@
-"""The Exudyn model reports failures and wrong equilibria instead of returning them as success;
-its options are validated; the slack/taut logic of the tendons; ``simulate --model exudyn``."""
+"""The Exudyn model reports failures instead of returning them as success, each message beginning
+with its kind; it judges no distance to the reduced shape (``verify`` does); its options are
+validated; the slack/taut logic of the tendons; ``simulate --model exudyn``."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ from cr_design.errors import InputError
 from cr_design.io import load_design
 from cr_design.models import get_model
 from cr_design.models.exudyn_model import ExudynConfig, ExudynModel
+from cr_design.models.outcome import failure_kind
 from cr_design.verify import compare_shapes
 from tests.conftest import DESIGNS
 
@@ -21,27 +23,28 @@ from tests.conftest import DESIGNS
 @pytest.mark.parametrize("name", ["table2_circle", "table3_sine", "table4_b0606"])
 def test_a_blind_single_load_step_is_reported_as_not_converged(name):
     d = load_design(DESIGNS / f"{name}.json")
-    shape = ExudynModel(warm_start=False, first_load_step=1.0, load_steps=1).solve(d)
+    shape = ExudynModel(start="straight", first_load_step=1.0, load_steps=1).solve(d)
     assert not shape.converged
-    assert shape.message.startswith("not converged")
+    assert shape.message.startswith("solver failure: not converged")
+    assert failure_kind(shape) == "solver failure"
     assert shape.tension_N == 0.0 and shape.iterations > 0
     assert shape.x_mm.shape == shape.s_mm.shape and np.all(np.isfinite(shape.xy_mm))
 
 
-def test_an_equilibrium_far_from_the_reference_is_reported_as_wrong():
-    """Given the shape of another winding as the reference, the (correct) Exudyn equilibrium lies
-    far from it: that is reported, never returned as success."""
+def test_an_equilibrium_far_from_the_given_shape_is_reported_with_its_distance_not_rejected():
+    """Given the shape of another winding, the Exudyn model still finds the equilibrium at this
+    winding and reports it as converged; the distance to the given shape and both potential
+    energies are noted in info (the verdict on them is verify's)."""
     d = load_design(DESIGNS / "table2_lemniscate.json")
     model = ExudynModel()
     wrong = model.reduced_shape(d.with_winding(d.winding_mm / 3))
     shape = model.solve(d, initial=wrong)
-    assert not shape.converged
-    assert shape.message.startswith("wrong equilibrium") and shape.info["check"] == "shape"
+    assert shape.converged, shape.message
     assert shape.info["distance_to_reference_percent"] > 10.0
-    assert "potential energy" in shape.message and shape.info["energy_Nmm"] > shape.info["reference_energy_Nmm"]
-    # the same solve checked against the right reference passes
+    assert shape.info["energy_Nmm"] > shape.info["reference_energy_Nmm"]  # the wound rod stores more energy
     right = model.solve(d)
     assert right.converged and compare_shapes(right, shape).max_distance_percent < 0.01
+    assert right.info["distance_to_reference_percent"] < 0.1
 
 
 def test_without_a_reference_it_ramps_from_the_straight_rod():
@@ -79,7 +82,7 @@ def test_straight_at_zero_winding_and_gravity_makes_the_upper_tendon_taut():
     ({"first_load_step": 2.0}, "first_load_step"),
     ({"load_steps": 0}, "load_steps"),
     ({"reduced_integration": 3}, "reduced_integration"),
-    ({"check_tolerance_percent": float("nan")}, "check_tolerance_percent"),
+    ({"start": "bent"}, "start"),
     ({"elemnt_length_mm": 5.0}, "elemnt_length_mm"),
 ])
 def test_bad_options_are_refused_naming_the_field(kwargs, field):

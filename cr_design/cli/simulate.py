@@ -105,6 +105,9 @@ def register(sub) -> None:
     g.add_argument("--pose", type=positive_int("--pose"), metavar="K", help="use the winding of pose K (1-based)")
     p.add_argument("--resolution", type=positive_float("--resolution"), metavar="MM",
                    help="station spacing of the model, mm (default: the model's)")
+    p.add_argument("--start", metavar="FROM",
+                   help="with --model exudyn: reduced (warm start from the reduced shape, default) or straight "
+                        "(load steps from the straight rod, nothing taken from the reduced model)")
     p.add_argument("--gravity", action="store_true", help="include the weight of the rod and the discs (-y)")
     p.add_argument("--target", metavar="SPEC",
                    help="score the shape(s) against this target (E of Eq. 6, z of Eq. 5); with --pose the "
@@ -151,6 +154,8 @@ def run(args) -> int:
         kwargs["resolution_mm"] = args.resolution
     if args.gravity:
         kwargs["gravity"] = True
+    if args.start is not None:
+        kwargs["start"] = _start(args)
     model = get_model(args.model, **kwargs)
     if args.sweep is not None:
         ws = sweeps_values(args.sweep)
@@ -194,6 +199,16 @@ def run(args) -> int:
     if args.json != "-":
         _summary(shapes, sys.stdout, errors)
     return 0 if all(s.converged for s in shapes) else 1
+
+
+def _start(args) -> str:
+    """The ``--start`` of an Exudyn run (refused with another model)."""
+    from cr_design.models.exudyn_config import STARTS
+    from cr_design.validate import choice
+
+    if args.model != "exudyn":
+        raise InputError(f"--start: only with --model exudyn (got --model {args.model})")
+    return choice("--start", args.start, STARTS)
 
 
 def _takes_direction(model) -> bool:

@@ -8,15 +8,17 @@ import sys
 from cr_design.cli._common import (add_calibration_argument, finite_float, load_run_design, positive_float,
                                    positive_int)
 from cr_design.design import DIRECTIONS
+from cr_design.models.exudyn_config import STARTS
 
 
 def register(sub) -> None:
     p = sub.add_parser(
         "verify", help="compare the reduced model with the high-fidelity Exudyn model",
         description="Solve DESIGN.json with the reduced model and with the Exudyn ANCF model (warm-started "
-                    "from it); print the largest centreline distance at equal arc length (% of L), the tip "
-                    "distance, the tension difference and the verdict. Exit code 1 when they disagree beyond "
-                    "the tolerance or a model fails.")
+                    "from it, or with --start straight from the straight rod, independently of it); print the "
+                    "largest centreline distance at equal arc length (% of L), the tip distance, the tension "
+                    "difference and the verdict. Exit code 1 when they disagree beyond the tolerance or a "
+                    "model fails.")
     p.add_argument("design", help="design file (JSON)")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--winding", type=finite_float("--winding"), metavar="MM", help="winding w in mm (default: the design's)")
@@ -31,6 +33,9 @@ def register(sub) -> None:
                    help="station spacing of the reduced model, mm (default: the model's)")
     p.add_argument("--element-length", type=positive_float("--element-length"), metavar="MM",
                    help="largest ANCF element length of the Exudyn model, mm (default 5)")
+    p.add_argument("--start", choices=STARTS, default="reduced",
+                   help="where the Exudyn solve starts: reduced (warm from the reduced shape, default) or "
+                        "straight (load steps from the straight rod, nothing taken from the reduced model)")
     p.add_argument("--plot", metavar="PNG", help="overlay both shapes with discs and tendon, and the distance along s")
     p.add_argument("--json", metavar="PATH", help="write the comparison and both shapes as JSON ('-' = stdout)")
     add_calibration_argument(p)
@@ -45,7 +50,7 @@ def run(args) -> int:
     reduced = {"resolution_mm": args.resolution} if args.resolution is not None else {}
     exudyn = {"element_length_mm": args.element_length} if args.element_length is not None else {}
     c = verify(design, args.tolerance, gravity=args.gravity, reduced_options=reduced, exudyn_options=exudyn,
-               direction=args.direction)
+               direction=args.direction, start=args.start)
     if args.json:
         doc = comparison_to_dict(c)
         doc["design"] = args.design

@@ -10,6 +10,9 @@ from cr_design.errors import InputError
 from cr_design.models.exudyn_build import GRAVITY_MM_S2
 from cr_design.validate import choice, flag, integer, number, positive
 
+#: Where an Exudyn solve starts (:attr:`ExudynConfig.start`).
+STARTS = ("reduced", "straight")
+
 
 @dataclass(frozen=True)
 class ExudynConfig:
@@ -50,11 +53,10 @@ class ExudynConfig:
     """Relative step of Exudyn's finite-difference Jacobian of the ropes."""
     max_iter: int = 25
     """Newton iterations per load step."""
-    warm_start: bool = True
-    """Start from the reduced (or the given) shape; False ramps from the straight rod."""
-    check_tolerance_percent: float = 2.0
-    """Largest centreline distance to the reduced shape, % of L, before the equilibrium is
-    reported as a wrong one."""
+    start: str = "reduced"
+    """``"reduced"``: warm start from the reduced model's (or the given) shape, falling back to
+    the load steps from the straight rod; ``"straight"``: load steps from the straight rod, and
+    nothing taken from the reduced model (an independent solve)."""
     length_tolerance_mm: float = 1e-3
     """Largest mismatch of a taut tendon's path against its length, mm."""
     output_per_element: int = 4
@@ -62,18 +64,19 @@ class ExudynConfig:
     reduced_integration: int = 0
     """Exudyn's ``useReducedOrderIntegration`` of the cable elements (0, 1 or 2)."""
     reduced_resolution_mm: float | None = None
-    """Resolution of the reduced model run for the warm start and the check (None: its default)."""
+    """Resolution of the reduced model run for the warm start (None: its default)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "element_length_mm", positive("element_length_mm", self.element_length_mm))
         if self.elements_per_segment is not None:
             object.__setattr__(self, "elements_per_segment",
                                integer("elements_per_segment", self.elements_per_segment, 1))
-        for name in ("gravity", "axial", "antagonist", "warm_start"):
+        for name in ("gravity", "axial", "antagonist"):
             flag(name, getattr(self, name))
         object.__setattr__(self, "gravity_direction_deg", number("gravity_direction_deg", self.gravity_direction_deg))
         choice("tendon", self.tendon, TENDON_KINDS)
-        for name in ("abs_tol", "jacobian_epsilon", "tendon_stiffness_N_mm", "rope_stiffness_N", "check_tolerance_percent", "length_tolerance_mm",
+        choice("start", self.start, STARTS)
+        for name in ("abs_tol", "jacobian_epsilon", "tendon_stiffness_N_mm", "rope_stiffness_N", "length_tolerance_mm",
                      "min_load_step"):
             object.__setattr__(self, name, positive(name, getattr(self, name)))
         step = positive("first_load_step", self.first_load_step)

@@ -12,12 +12,17 @@ l0 - w exactly; ``tendon="spring"`` is the paper's spring, EA = k (l0 - w). A ro
 an active-set loop drops a rope in compression and picks up a slack one that would be stretched.
 
 Solution: Newton (Exudyn's static solver) with adaptive load steps over a homotopy of the rope
-lengths and gravity. Warm start: from the reduced model's shape (a few Newton steps); without it,
-from the straight rod. Every result is checked: Newton converged, each taut tendon's path (from
-the node coordinates, independent of Exudyn's rope) matches its length, no tendon pushes, and the
-centreline lies within ``check_tolerance_percent`` of L of the reduced shape (an Exudyn solve that
-is ramped blindly can converge on another equilibrium). A failed check gives a Shape with
-``converged=False`` and a message naming the check; :meth:`ExudynModel.solve` never raises.
+lengths and gravity (:mod:`cr_design.models.exudyn_ramp`). ``start="reduced"`` (the default):
+warm start from the reduced model's shape (or a given one; a few Newton steps), falling back to
+the ramp from the straight rod; ``start="straight"``: the ramp from the straight rod, and nothing
+at all from the reduced model (no warm start, no frictionless start of a friction solve). Every
+result is checked: Newton converged, each taut tendon's path (from the node coordinates,
+independent of Exudyn's rope) matches its length, and no tendon pushes. A failed check gives a
+Shape with ``converged=False`` and a message that begins with its kind (``solver failure``,
+``slack tendon``: :mod:`cr_design.models.outcome`) and names the check;
+:meth:`ExudynModel.solve` never raises. How far the equilibrium lies from another model's shape
+is no check here: given one (``initial``), the distance and both potential energies go into
+``Shape.info``; :func:`cr_design.verify.verify` judges them.
 """
 
 from __future__ import annotations
@@ -33,7 +38,9 @@ from cr_design.errors import InputError
 from cr_design.models.exudyn_build import Mesh, RobotSystem, hermite_points, make_mesh, static_settings
 from cr_design.models.exudyn_config import ExudynConfig
 from cr_design.models.exudyn_friction import PieceForces, friction_pieces, friction_reference
+from cr_design.models.exudyn_ramp import Homotopy, correct_lengths, ramp, tension_only, warm_coordinates
 from cr_design.models.exudyn_rigid import check_rigid, hold_rigid, layout
+from cr_design.models.outcome import failure_message
 from cr_design.shape import Shape
 from cr_design.shape_measures import centreline_distance, potential_energy_Nmm
 
@@ -42,30 +49,6 @@ __all__ = ["ExudynConfig", "ExudynModel", "warm_coordinates"]
 #: Keyword arguments of the reduced model that mean the same here (or nothing) and are accepted.
 _ALIASES = {"resolution_mm": "element_length_mm"}
 _IGNORED = ("solver",)
-#: A warm-start tension above this counts as a taut tendon, N.
-_TAUT_N = 1e-6
-
-
-def warm_coordinates(s_nodes: NDArray[np.float64], shape: Shape) -> NDArray[np.float64]:
-    """ANCF node coordinates [x, y, x', y'] that follow another model's centreline, shape (E + 1, 4).
-
-    Positions are interpolated along the shape's stations; the slope is the chord direction times
-    the chord stretch, interpolated at the nodes. The clamp is imposed exactly.
-    """
-    s = np.asarray(shape.s_mm, dtype=float)
-    xy = shape.xy_mm
-    d = np.diff(xy, axis=0)
-    ds = np.diff(s)
-    keep = ds > 1e-12
-    s_mid = (s[:-1] + 0.5 * ds)[keep]
-    theta = np.unwrap(np.arctan2(d[keep, 1], d[keep, 0]))
-    stretch = (np.linalg.norm(d, axis=1) / np.where(keep, ds, 1.0))[keep]
-    th = np.interp(s_nodes, np.concatenate([[0.0], s_mid]), np.concatenate([[0.0], theta]))
-    st = np.interp(s_nodes, s_mid, stretch)
-    q = np.column_stack([np.interp(s_nodes, s, xy[:, 0]), np.interp(s_nodes, s, xy[:, 1]),
-                         st * np.cos(th), st * np.sin(th)])
-    q[0, [0, 1, 3]] = 0.0
-    return q
 
 
 class ExudynModel:
@@ -117,23 +100,27 @@ class ExudynModel:
 
         Args:
             design: the robot and its winding.
-            initial: a shape of the same design (normally the reduced model's) for the warm start
-                and the wrong-equilibrium check; None computes the reduced shape here. With
-                friction the check is made only against a shape with friction (its
-                ``segment_tensions_N`` set); a frictionless one is only a warm start.
+            initial: a shape of the same design (normally the reduced model's). With
+                ``start="reduced"`` the warm start (None: the reduced shape is computed here; with
+                friction a shape with friction, its ``segment_tensions_N`` set, is compared, a
+                frictionless one is only a warm start). With ``start="straight"`` it is not used to
+                solve, only compared with. The comparison goes into ``info``
+                (``distance_to_reference_percent``, ``energy_Nmm``, ``reference_energy_Nmm``);
+                it never fails the solve.
             direction: ``"wind"`` or ``"release"``: which way the tendon slides through its guides
                 (matters only with ``design.tendon.friction_coefficient`` > 0).
 
         Returns:
-            A Shape with ``model="exudyn"``; ``converged=False`` and a message when Newton failed
-            or a check failed. Never raises on solver failure.
+            A Shape with ``model="exudyn"``; ``converged=False`` and a message (beginning with its
+            kind) when Newton failed or a check failed. Never raises on solver failure.
         """
         check_direction(direction)
         if design.discs.rigid:
             check_rigid(design)
         t_start = time.perf_counter()
         info: dict[str, object] = {}
-        if initial is None:
+        warm = self.config.start == "reduced"
+        if initial is None and warm:
             t0 = time.perf_counter()
             try:
                 initial = self.reduced_shape(design, direction)
@@ -141,17 +128,18 @@ class ExudynModel:
                 initial, info["reference_error"] = None, f"{type(exc).__name__}: {exc}"
             info["reference_ms"] = 1e3 * (time.perf_counter() - t0)
         reference = initial if initial is not None and initial.converged else None
-        start = reference
-        if reference is not None and reference.segment_tensions_N is not None and self.config.warm_start:
-            start = self._frictionless_start(design, info) or reference
+        start = reference if warm else None
+        if start is not None and start.segment_tensions_N is not None:
+            start = self._frictionless_start(design, info) or start
         try:
             return self._solve(design, reference, info, t_start, direction, start)
         except Exception as exc:  # pragma: no cover - a bug, reported rather than raised
-            return _straight_failure(design, f"exudyn model error: {type(exc).__name__}: {exc}", info, t_start)
+            return _straight_failure(design, f"solver failure: exudyn model error: {type(exc).__name__}: {exc}", info,
+                                     t_start)
 
     def _frictionless_start(self, design: Design, info: dict) -> Shape | None:
         """The reduced model's frictionless shape: the start of the frictionless stage of a friction
-        solve (a friction shape is a poor start for the frictionless rope)."""
+        solve (a friction shape is a poor start for the frictionless rope); ``start="reduced"`` only."""
         t0 = time.perf_counter()
         try:
             shape = self.reduced_shape(replace(design, tendon=Tendon()))
@@ -182,13 +170,13 @@ class ExudynModel:
         settings = static_settings(c.tol, c.abs_tol, c.max_iter, c.jacobian_epsilon)
         info.update(elements=mesh.n_elements, build_ms=1e3 * (time.perf_counter() - t0))
         t_solve = time.perf_counter()
-        state = _Homotopy(system, settings, c)
-        ok, msg, active = _ramp(design, system, state, start_shape or reference, avail, rope_ea, c, info)
+        state = Homotopy(system, settings, c)
+        ok, msg, active = ramp(design, system, state, start_shape, avail, rope_ea, c, info)
         swaps = 0
         if ok:
-            ok, msg, swaps = _tension_only(design, system, state, active, avail, c)
+            ok, msg, swaps = tension_only(design, system, state, active, avail, c)
         if ok and c.tendon == "inextensible":
-            ok, msg = _correct_lengths(design, system, state, settings, active, avail, rope_ea)
+            ok, msg = correct_lengths(design, system, state, settings, active, avail, rope_ea)
         if ok and forces is not None and active[driven]:
             ok, msg = forces.solve(settings, state, design, direction, avail[driven], rope_ea[driven], c, info)
         exudyn_ms = 1e3 * (time.perf_counter() - t_solve)
@@ -197,128 +185,11 @@ class ExudynModel:
             system.restore()  # report the last accepted state, not the failed iterate
         q = system.coordinates()
         segs, reference = friction_pieces(design, system, forces, driven, reference, info)
-        shape = _shape(design, system, mesh, q, ok, msg if not ok else "ok", active, state.iterations, info, t_start, c,
-                       segs)
+        shape = _shape(design, system, mesh, q, ok, failure_message(msg) if not ok else "ok", active, state.iterations,
+                       info, t_start, c, segs)
         if not ok:
             return shape
-        return _checked(shape, system, q, avail, active, rope_ea, reference, c, info)
-
-
-def _ramp(design: Design, system: RobotSystem, state: _Homotopy, reference: Shape | None,
-          avail: tuple[float, float], rope_ea: tuple[float, float], c: ExudynConfig, info: dict
-          ) -> tuple[bool, str, list[bool]]:
-    """The homotopy to the winding: one step from the reference shape (warm), else (or when that
-    fails) load steps from the straight rod; returns (ok, message, which ropes are active)."""
-    w, l0 = design.winding_mm, 0.5 * (avail[0] + avail[1])
-    warm = c.warm_start and reference is not None
-    info["start"] = "reduced" if warm else "straight"
-    if warm:
-        q0 = warm_coordinates(system.mesh.s_mm, reference)
-        system.set_initial(q0)
-        tensions = (reference.tension_N, reference.antagonist_tension_N)
-        taut = [t > _TAUT_N for t in tensions]
-        active = [taut[0] or (w > 0 and not taut[1]), c.antagonist and taut[1]]
-        start = [system.routes[k].length(q0) / (1.0 + max(tensions[k], 0.0) / rope_ea[k]) for k in (0, 1)]
-        start_g, first = 1.0, 1.0
-    else:
-        active = [w > 0.0, c.antagonist and w < 0.0]
-        start, start_g, first = [l0, l0], 0.0, c.first_load_step
-    for k in (0, 1):
-        system.set_rope(k, start[k] if active[k] else None)
-    system.set_gravity_scale(start_g)
-    target = list(avail)
-    ok, msg = state.run(start, target, start_g, 1.0, active, first)
-    if not ok and warm:  # fall back to the ramp from the straight rod
-        info["warm_start_failed"] = msg
-        system.set_initial(system.reference)
-        active = [w > 0.0, c.antagonist and w < 0.0]
-        for k in (0, 1):
-            system.set_rope(k, l0 if active[k] else None)
-        system.set_gravity_scale(0.0)
-        info["start"] = "straight"
-        ok, msg = state.run([l0, l0], target, 0.0, 1.0, active, c.first_load_step)
-    return ok, msg, active
-
-
-def _tension_only(design: Design, system: RobotSystem, state: _Homotopy, active: list[bool],
-                  avail: tuple[float, float], c: ExudynConfig) -> tuple[bool, str, int]:
-    """Tension only: drop a rope that pushes, pick up a slack one that would be stretched (changes
-    ``active``); returns (ok, message, active-set changes)."""
-    ok, msg, swaps = True, "ok", 0
-    target = list(avail)
-    while ok and swaps < 4:
-        q = system.coordinates()
-        changed = False
-        now = [system.reference_lengths[k] or system.routes[k].length(q) for k in (0, 1)]
-        for k in (0, 1):
-            if system.ropes[k] is None:
-                continue
-            if active[k] and system.rope_force(k) < 0.0:
-                active[k], changed = False, True
-                system.set_rope(k, None)
-            elif not active[k] and system.routes[k].length(q) > avail[k] + 1e-9 * design.length_mm:
-                active[k], changed = True, True
-                now[k] = system.routes[k].length(q)
-        if not changed:
-            break
-        swaps += 1
-        ok, msg = state.run(now, target, 1.0, 1.0, active, c.first_load_step)
-    return ok, msg, swaps
-
-
-def _correct_lengths(design: Design, system: RobotSystem, state: _Homotopy, settings: object, active: list[bool],
-                     avail: tuple[float, float], rope_ea: tuple[float, float]) -> tuple[bool, str]:
-    """Inextensible tendon: shorten each stiff rope by its stretch so that its path is l0 -/+ w."""
-    ok, msg = True, "ok"
-    for _ in range(3):
-        q = system.coordinates()
-        err = max((abs(system.routes[k].length(q) - avail[k]) for k in (0, 1) if active[k]), default=0.0)
-        if err < 1e-9 * design.length_mm:
-            break
-        for k in (0, 1):
-            if active[k]:
-                system.set_rope(k, avail[k] / (1.0 + system.rope_force(k) / rope_ea[k]))
-        ok, n, msg = system.solve_static(settings)
-        state.iterations += n
-        state.steps += 1
-        if not ok:
-            return False, f"not converged: {msg} in the tendon-length correction"
-        system.accept()
-    return ok, msg
-
-
-class _Homotopy:
-    """Adaptive load steps from (rope lengths, gravity) = start to target (counts solves and Newton steps)."""
-
-    def __init__(self, system: RobotSystem, settings, config: ExudynConfig) -> None:
-        self.system, self.settings, self.config = system, settings, config
-        self.steps = 0
-        self.iterations = 0
-
-    def run(self, start: list[float], target: list[float], g0: float, g1: float, active: list[bool],
-            first: float) -> tuple[bool, str]:
-        lam, step = 0.0, first
-        while lam < 1.0:
-            if self.steps >= self.config.load_steps:
-                return False, f"not converged: {self.steps} load steps used, reached {lam:.4g} of the load"
-            nxt = min(1.0, lam + step)
-            for k in (0, 1):
-                if active[k]:
-                    self.system.set_rope(k, start[k] + nxt * (target[k] - start[k]))
-                else:
-                    self.system.set_rope(k, None)
-            self.system.set_gravity_scale(g0 + nxt * (g1 - g0))
-            ok, n, msg = self.system.solve_static(self.settings)
-            self.steps += 1
-            self.iterations += n
-            if ok:
-                self.system.accept()
-                lam, step = nxt, min(1.0, 2.0 * step)
-            else:
-                step *= 0.25
-                if step < self.config.min_load_step:
-                    return False, f"not converged: {msg} at {nxt:.4g} of the load (load step below {self.config.min_load_step:g})"
-        return True, "ok"
+        return _compared(_checked(shape, system, q, avail, active, rope_ea, c), reference, c)
 
 
 def _shape(design: Design, system: RobotSystem, mesh: Mesh, q: NDArray[np.float64], ok: bool, msg: str,
@@ -338,12 +209,11 @@ def _shape(design: Design, system: RobotSystem, mesh: Mesh, q: NDArray[np.float6
 
 
 def _failed(shape: Shape, message: str, **extra: object) -> Shape:
-    return replace(shape, converged=False, message=message, info={**shape.info, **extra})
+    return replace(shape, converged=False, message=failure_message(message), info={**shape.info, **extra})
 
 
 def _checked(shape: Shape, system: RobotSystem, q: NDArray[np.float64], avail: tuple[float, float],
-             active: list[bool], rope_ea: tuple[float, float], reference: Shape | None, c: ExudynConfig,
-             info: dict) -> Shape:
+             active: list[bool], rope_ea: tuple[float, float], c: ExudynConfig) -> Shape:
     """Apply the checks of the module docstring to a converged shape."""
     names = ("tendon", "antagonist")
     lengths = [system.routes[k].length(q) for k in (0, 1)]
@@ -364,20 +234,19 @@ def _checked(shape: Shape, system: RobotSystem, q: NDArray[np.float64], avail: t
         elif lengths[k] > avail[k] + c.length_tolerance_mm:
             return _failed(shape, f"tendon length off: slack {names[k]} path {lengths[k]:.4f} mm exceeds its "
                                   f"length {avail[k]:.4f} mm", check="length")
+    return shape
+
+
+def _compared(shape: Shape, reference: Shape | None, c: ExudynConfig) -> Shape:
+    """Note in ``info`` how far ``shape`` lies from ``reference`` (% of L) and both potential
+    energies (N mm); a record for the verdict of :func:`cr_design.verify.verify`, never a failure."""
     if reference is None:
         return replace(shape, info={"reference": "none", **shape.info})
     _, dist = centreline_distance(shape, reference)
-    pct = 100.0 * float(dist.max()) / shape.length_mm
-    shape = replace(shape, info={**shape.info, "distance_to_reference_percent": pct})
-    if pct > c.check_tolerance_percent:
-        g = c.gravity_direction_deg if c.gravity else None
-        mine, theirs = potential_energy_Nmm(shape, g), potential_energy_Nmm(reference, g)
-        lower = "this one" if mine < theirs else f"the {reference.model} one"
-        return _failed(shape, f"wrong equilibrium: centreline {pct:.3g} % of L from the {reference.model} shape "
-                              f"(limit {c.check_tolerance_percent:g} %); potential energy {mine:.4g} N mm here, "
-                              f"{theirs:.4g} N mm there: {lower} is lower", check="shape",
-                       energy_Nmm=mine, reference_energy_Nmm=theirs)
-    return shape
+    g = c.gravity_direction_deg if c.gravity else None
+    return replace(shape, info={**shape.info, "distance_to_reference_percent": 100.0 * float(dist.max()) / shape.length_mm,
+                                "energy_Nmm": potential_energy_Nmm(shape, g),
+                                "reference_energy_Nmm": potential_energy_Nmm(reference, g)})
 
 
 def _straight_failure(design: Design, message: str, info: dict, t_start: float) -> Shape:

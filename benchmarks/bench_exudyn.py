@@ -16,6 +16,7 @@ next to the warm start's CPU time.
     python benchmarks/bench_exudyn.py --designs table2_circle table4_b03 --repeat 11 --no-gravity
     python benchmarks/bench_exudyn.py --repeat 1      # one solve each: the 18 straight starts, quickly
     python benchmarks/bench_exudyn.py --friction 0.1 0.3 --repeat 3   # friction table only (no gravity)
+    python benchmarks/bench_exudyn.py --friction 0 0.1 0.3 --rigid --repeat 1   # the same with rigid discs
 
 ``--friction MU ...``: for each design, each MU and both directions, the reduced model's friction
 shape (1.25 mm stations), then the Exudyn solve warm-started from it (its own friction, median of
@@ -73,8 +74,8 @@ def run(names: list[str], gravity: bool, repeat: int, cold: bool) -> list[dict]:
     return rows
 
 
-def run_friction(names: list[str], mus: list[float], repeat: int) -> None:
-    """Print the friction table of the module docstring."""
+def run_friction(names: list[str], mus: list[float], repeat: int, rigid: bool = False) -> None:
+    """Print the friction table of the module docstring (``rigid``: with 3 mm rigid discs in both models)."""
     from dataclasses import replace
 
     from cr_design.design import Tendon
@@ -90,6 +91,8 @@ def run_friction(names: list[str], mus: list[float], repeat: int) -> None:
     rows = []
     for name in names:
         d = load_design(data_path("designs", f"{name}.json"))
+        if rigid:
+            d = replace(d, discs=replace(d.discs, rigid=True))
         free_ref = model.reduced_shape(d)
         free = statistics.median(model.solve(d, initial=free_ref).info["exudyn_ms"] for _ in range(repeat))
         for mu in mus:
@@ -123,13 +126,14 @@ def main() -> None:
     ap.add_argument("--no-cold", action="store_true", help="skip the straight starts")
     ap.add_argument("--friction", nargs="+", type=float, metavar="MU",
                     help="only the friction table at these friction coefficients (both directions)")
+    ap.add_argument("--rigid", action="store_true", help="the friction table with rigid discs (3 mm) in both models")
     args = ap.parse_args()
     import exudyn
 
     if args.friction:
         print(f"Exudyn {exudyn.__version__}; element length 5 mm; friction: warm start from the reduced friction "
-              f"shape (1.25 mm stations); median of {args.repeat} solves")
-        run_friction(args.designs, args.friction, args.repeat)
+              f"shape (1.25 mm stations); median of {args.repeat} solves" + ("; rigid discs" if args.rigid else ""))
+        run_friction(args.designs, args.friction, args.repeat, args.rigid)
         return
 
     from cr_design.models import ReducedConfig

@@ -85,7 +85,7 @@ def test_thin_rigid_discs_approach_the_thin_disc_model():
     for t in (0.5, 1.5):
         shape = model.solve(rigid(design, t))
         assert shape.converged, shape.message
-        assert shape.info["reference"] == "without rigid discs (warm start only)"
+        assert shape.info["distance_to_reference_percent"] < 0.1  # checked against the reduced model's rigid discs
         dists.append(float(np.max(np.linalg.norm(shape.point_at(base.s_mm) - base.xy_mm, axis=1))))
     assert dists[0] < 0.5e-2 * design.length_mm
     assert dists[1] / dists[0] == pytest.approx(3.0, rel=0.1)

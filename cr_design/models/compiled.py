@@ -115,8 +115,13 @@ class Compiled:
 
         The plain alternative to the shooting fast path (:mod:`cr_design.models.shooting`): the
         same equations with 2K + 1 unknowns and a structurally dense Jacobian; kept for the
-        benchmark and as a cross-check. Returns (z, success, iterations).
+        benchmark and as a cross-check (thin discs only: it has no rows for rigid discs). Returns
+        (z, success, iterations).
         """
+        if self.topology.rigid:
+            from cr_design.errors import InputError
+
+            raise InputError("discs.rigid: the plain KKT Newton solver models thin discs only; use the shooting or IPOPT")
         if self._kkt_newton is None:
             self._kkt_newton = self._build_kkt_newton()
         z = np.asarray(self._kkt_newton(z0, p)).ravel()

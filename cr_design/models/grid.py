@@ -10,12 +10,19 @@ The chain (see :mod:`cr_design.models.kinematics`): station k carries a rigid li
 theta_k made of two half links, g_{k-1}/2 before and g_k/2 after the station (half links at both
 ends); a torsion spring EI/g_k joins links k and k + 1 in the middle of interval k. A disc at
 station k is perpendicular to link k.
+
+Rigid discs (``design.discs.rigid``; NOTES.md, "Friction and rigid discs"): disc n holds the rod
+rigid over [s_n - t/2, s_n + t/2] (clipped to [0, L]); each disc face is a station, and the span
+from a face to the disc's station is one rigid interval (its spring infinitely stiff, so no
+resolution applies to it). The free part of segment n, d_n - t, is divided like a thin-disc
+segment (m_n = ceil((d_n - t) / h), even in a crossing segment, whose midpoint is the middle of
+its free part). The guide holes sit at the faces (:mod:`cr_design.models.topology`).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -43,7 +50,17 @@ class StationGrid:
     crossing_index: NDArray[np.int64]
     """Station index of each crossing midpoint, shape (C,)."""
     per_segment: tuple[int, ...]
-    """Intervals m_n in each segment, length N."""
+    """Intervals m_n in each segment (with rigid discs: in its free part), length N."""
+    guide_index: NDArray[np.int64] | None = None
+    """Station index of each guide (:mod:`cr_design.models.topology`), shape (n_guides,); None:
+    the discs' stations (thin discs)."""
+    rigid_intervals: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    """The rigid intervals inside the discs' spans, shape (2 N,) with rigid discs, else (0,)."""
+
+    @property
+    def guides(self) -> NDArray[np.int64]:
+        """Station index of each guide point, base to tip."""
+        return self.disc_index if self.guide_index is None else self.guide_index
 
     @property
     def n_intervals(self) -> int:
@@ -79,14 +96,15 @@ def intervals_per_segment(segments_mm: tuple[float, ...], crossings: tuple[int, 
 
 
 def station_grid(design: Design, resolution_mm: float) -> StationGrid:
-    """The stations of ``design`` with a spacing of at most ``resolution_mm``."""
+    """The stations of ``design`` with a spacing of at most ``resolution_mm`` (outside rigid discs).
+
+    Raises:
+        InputError: too many stations; with rigid discs, a segment not longer than the disc thickness.
+    """
+    if design.discs.rigid:
+        return _rigid_grid(design, resolution_mm)
     m = intervals_per_segment(design.segments_mm, design.crossings, resolution_mm)
-    if sum(m) + 1 > MAX_STATIONS:
-        coarser = design.length_mm / (MAX_STATIONS - 1 - design.n_segments - len(design.crossings))
-        raise InputError(
-            f"resolution_mm (--resolution): this design (L = {design.length_mm:g} mm) needs {sum(m) + 1} stations"
-            f" at a spacing of {resolution_mm:g} mm; at most {MAX_STATIONS} are solved in bounded time"
-            f" (a spacing of {max(coarser, resolution_mm):.3g} mm or more would do)")
+    _check_count(design, sum(m) + 1, resolution_mm)
     pieces = [np.zeros(1)]
     disc_index = [0]
     crossing_index = []
@@ -103,9 +121,69 @@ def station_grid(design: Design, resolution_mm: float) -> StationGrid:
     return StationGrid(s, np.array(disc_index, dtype=np.int64), np.array(crossing_index, dtype=np.int64), m)
 
 
+def _rigid_grid(design: Design, resolution_mm: float) -> StationGrid:
+    """The stations with rigid discs (see the module docstring)."""
+    t = design.discs.thickness_mm
+    for n, d in enumerate(design.segments_mm, start=1):
+        if d - t <= 1e-9:
+            raise InputError(f"segments_mm: with discs.rigid every segment must be longer than the disc thickness "
+                             f"{t:g} mm, segment {n} is {d:g} mm")
+    free = tuple(d - t for d in design.segments_mm)
+    m = intervals_per_segment(free, design.crossings, resolution_mm)
+    _check_count(design, sum(m) + 2 * design.n_segments + 1, resolution_mm)
+    s, discs, guides, rigid, crossings = [0.0, 0.5 * t], [0], [1], [0], []
+    edge = 0.0
+    for n, (f, mn) in enumerate(zip(free, m), start=1):
+        a = s[-1]
+        s.extend(a + f * np.arange(1, mn + 1) / mn)
+        if n in design.crossings:
+            crossings.append(len(s) - 1 - mn + mn // 2)
+        guides.append(len(s) - 1)  # the disc's base-side face
+        rigid.append(len(s) - 1)
+        edge += design.segments_mm[n - 1]
+        s.append(edge)  # the disc's station
+        discs.append(len(s) - 1)
+        if n < design.n_segments:
+            rigid.append(len(s) - 1)
+            s.append(edge + 0.5 * t)  # its tip-side face
+            guides.append(len(s) - 1)
+    s_arr = np.array(s)
+    s_arr[-1] = design.length_mm
+    as_int = lambda v: np.array(v, dtype=np.int64)  # noqa: E731
+    return StationGrid(s_arr, as_int(discs), as_int(crossings), m, as_int(guides), as_int(rigid))
+
+
+def _check_count(design: Design, stations: int, resolution_mm: float) -> None:
+    if stations > MAX_STATIONS:
+        coarser = design.length_mm / (MAX_STATIONS - 1 - design.n_segments - len(design.crossings))
+        raise InputError(
+            f"resolution_mm (--resolution): this design (L = {design.length_mm:g} mm) needs {stations} stations"
+            f" at a spacing of {resolution_mm:g} mm; at most {MAX_STATIONS} are solved in bounded time"
+            f" (a spacing of {max(coarser, resolution_mm):.3g} mm or more would do)")
+
+
 def station_loads_N(design: Design, grid: StationGrid, direction_deg: float) -> NDArray[np.float64]:
     """Lumped weights at the stations (rod by link length, discs at their stations), shape (K + 1, 2), N."""
     w = design.rod.weight_per_length_N_mm * grid.link_length_mm
     w[grid.disc_index] += design.discs.weight_N
     a = math.radians(direction_deg)
     return np.column_stack([w * math.cos(a), w * math.sin(a)])
+
+
+def straight_tendon_mm(design: Design, grid: StationGrid) -> float:
+    """l0 of the grid's guide layout: the tendon's path from guide 0 to the anchor on the straight rod, mm.
+
+    Thin discs: :attr:`Design.tendon_length_mm`. Rigid discs: through the disc faces (the runs
+    inside the holes included), L - t without crossings.
+    """
+    if grid.guide_index is None:
+        return design.tendon_length_mm
+    from cr_design.design import tendon_sides
+
+    side = tendon_sides(design.n_segments, design.crossings)
+    disc_of = (np.arange(len(grid.guide_index)) + 1) // 2
+    pts = [(grid.s_mm[g], side[disc_of[i]] * design.discs.radius_mm) for i, g in enumerate(grid.guide_index)]
+    for j, k in zip(design.crossings, grid.crossing_index):
+        pts.insert(2 * j - 1 + list(design.crossings).index(j), (grid.s_mm[k], 0.0))
+    xy = np.array(pts)
+    return float(np.hypot(*np.diff(xy, axis=0).T).sum())

@@ -30,6 +30,7 @@ from cr_design.design import Design, check_direction
 from cr_design.models import friction
 from cr_design.models.assemble import shape_of
 from cr_design.models.problem import Prepared, SolverState
+from cr_design.models.topology import hole_runs
 from cr_design.shape import Shape
 
 #: A stuck guide slips once its tension ratio passes a bound by more than this (in log ratio).
@@ -205,25 +206,33 @@ def _z_from_shape(prob: Prepared, shape: Shape | None) -> NDArray | None:
     theta = shape.warm_start.theta_rad if shape.warm_start is not None else []
     verts = shape.tendon_xy_mm if prob.active > 0 else shape.antagonist_xy_mm
     tensions = shape.segment_tensions_N if prob.active > 0 else shape.info.get("antagonist_segment_tensions_N")
+    if prob.topology.rigid:
+        tensions = shape.info.get("run_tensions_N")
     nv = prob.topology.n_vertices - 1
     if len(theta) != prob.topology.n_intervals + 1 or verts is None or len(verts) != nv + 1 or tensions is None:
         return None
     d = np.diff(np.asarray(verts, dtype=float), axis=0)
     tau = np.asarray(tensions, dtype=float) / prob.force_scale * prob.radius
-    return np.concatenate([[theta[1]], tau, np.unwrap(np.arctan2(d[:, 1], d[:, 0]))])
+    return np.concatenate([[prob.first_unknown(theta)], tau, np.unwrap(np.arctan2(d[:, 1], d[:, 0]))])
 
 
 def _straight(model: Any, prob: Prepared, start: SolverState | None) -> Shape:
     """The straight rod (w = 0, no loads): frictionless and exact; every piece at zero tension."""
     shape = model._solve(prob, start)
-    return replace(shape, segment_tensions_N=np.zeros(prob.topology.n_vertices - 1))
+    return replace(shape, segment_tensions_N=np.zeros(_n_pieces(prob.topology)))
+
+
+def _n_pieces(topo: Any) -> int:
+    """Tendon pieces (the runs inside rigid discs' holes are none)."""
+    return int(np.count_nonzero(~hole_runs(topo)))
 
 
 def to_shape(model: Any, prob: Prepared, state: friction.FrictionState | None, iters: int, ms: float, method: str,
              why: str, direction: str, guides: Guides, build_ms: float) -> Shape:
     """The Shape of a friction state (or a failed Shape when ``state`` is None)."""
     topo = prob.topology
-    nv = topo.n_vertices - 1
+    piece = ~hole_runs(topo)  # the runs that are tendon pieces
+    nv = int(np.count_nonzero(piece))
     extra = {"direction": direction, "friction_coefficient": prob.design.tendon.friction_coefficient,
              "stuck_guides": [int(g) + 1 for g in np.flatnonzero(guides.stuck)]}
     if state is None:
@@ -231,8 +240,11 @@ def to_shape(model: Any, prob: Prepared, state: friction.FrictionState | None, i
         shape = shape_of(prob, failed, iters, False, why or "no solution", ms, method, build_ms,
                          model.config.resolution_mm, extra=extra)
         return replace(shape, segment_tensions_N=np.zeros(nv))
-    tensions = state.tensions_scaled(prob.radius)
-    lam = float(tensions[0])
+    runs = state.tensions_scaled(prob.radius)
+    if topo.rigid:
+        extra["run_tensions_N"] = (runs * prob.force_scale).tolist()
+    tensions = runs[piece]
+    lam = float(runs[0])
     lam_m, lam_a = (lam, 0.0) if prob.active > 0 else (0.0, lam)
     st = SolverState(state.core, lam_m, lam_a, prob.design.winding_mm, None, prob.active)
     prob.readout_cache = (st, state.out)

@@ -9,8 +9,9 @@ plus small blocks) instead of dense in all 2K variables, and IPOPT's iterations 
 resolutions.
 
 Variables: ``[core (theta_1..theta_K, u_0..u_{K-1}), delta (spring), X_1..X_K, Y_1..Y_K,
-(x, y, angle) of discs 0..N, (x, y) of the crossing points]``. Constraints: 2K chain equations,
-3 (N + 1) + 2 C selections (all = 0), then the main and antagonist tendon (<= l0 -/+ w).
+(x, y, angle) of the guides, (x, y) of the crossing points]``. Constraints: 2K chain equations,
+3 n_guides + 2 C selections, with rigid discs one row theta_{k+1} - theta_k per rigid interval
+(selected by its one-hot parameters; all = 0), then the main and antagonist tendon (<= l0 -/+ w).
 """
 
 from __future__ import annotations
@@ -18,13 +19,13 @@ from __future__ import annotations
 from typing import Any
 
 from cr_design.models import kinematics as kin
-from cr_design.models.symbols import Symbols
-from cr_design.models.topology import Topology, sides
+from cr_design.models.symbols import Symbols, base_guide
+from cr_design.models.topology import Topology, crossing_guides, guide_sides
 
 
 def n_equalities(topology: Topology) -> int:
     """Number of equality constraints before the tendon constraints."""
-    return 2 * topology.n_intervals + 3 * (topology.n_segments + 1) + 2 * len(topology.crossings)
+    return 2 * topology.n_intervals + 3 * topology.n_guides + 2 * len(topology.crossings) + topology.n_rigid
 
 
 def build(topology: Topology, sym: Symbols) -> tuple[dict[str, Any], Any]:
@@ -37,7 +38,7 @@ def build(topology: Topology, sym: Symbols) -> tuple[dict[str, Any], Any]:
     """
     import casadi as cs
 
-    k, n, c = topology.n_intervals, topology.n_segments, len(topology.crossings)
+    k, n, c = topology.n_intervals, topology.n_guides - 1, len(topology.crossings)
     p = sym.p
     base = sym.x  # core + delta
     pos = cs.SX.sym("pos", 2 * k)
@@ -64,12 +65,18 @@ def build(topology: Topology, sym: Symbols) -> tuple[dict[str, Any], Any]:
     for i in range(c):
         w = sel[n + 1 + i, :].T
         links += [cross[2 * i] - cs.dot(w, Xv), cross[2 * i + 1] - cs.dot(w, Yv)]
+    rs = sym.params.rigid_sel
+    for r in range(topology.n_rigid):  # the rod does not bend inside a rigid disc
+        links.append(sum(rs[r, i] * (theta[i + 1] - theta[i]) for i in range(k)))
     discs = [(disc[3 * r], disc[3 * r + 1], disc[3 * r + 2]) for r in range(n + 1)]
+    if topology.rigid:
+        discs[0] = base_guide(topology, sym.params)
     points = [(cross[2 * i], cross[2 * i + 1]) for i in range(c)]
-    side = sides(topology)
+    side = guide_sides(topology)
     radius = sym.params.radius
-    l_main = kin.path_length(kin.tendon_vertices(discs, side, radius, topology.crossings, points, cs), cs)
-    l_ant = kin.path_length(kin.tendon_vertices(discs, -side, radius, topology.crossings, points, cs), cs)
+    at = crossing_guides(topology)
+    l_main = kin.path_length(kin.tendon_vertices(discs, side, radius, at, points, cs), cs)
+    l_ant = kin.path_length(kin.tendon_vertices(discs, -side, radius, at, points, cs), cs)
     energy = kin.bending_energy(theta, g_sp, 1.0) - cs.dot(sym.params.fx, Xv) - cs.dot(sym.params.fy, Yv)
     if topology.axial:
         energy = energy + kin.axial_energy(u, g_sp, 1.0)

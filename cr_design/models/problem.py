@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 
 from cr_design.design import Design
 from cr_design.models.config import ReducedConfig
-from cr_design.models.grid import StationGrid, station_grid, station_loads_N
+from cr_design.models.grid import StationGrid, station_grid, station_loads_N, straight_tendon_mm
 from cr_design.models.compiled import Compiled, Readout, compiled
 from cr_design.models.topology import N_WINDING_PARAMS, Topology, parameter_vector, scale_alpha
 
@@ -32,13 +32,13 @@ class Prepared:
         self.design = design
         self.grid: StationGrid = station_grid(design, config.resolution_mm)
         self.topology = Topology(design.n_segments, design.crossings, self.grid.n_intervals, config.axial,
-                                 config.tendon == "spring", config.antagonist)
+                                 config.tendon == "spring", config.antagonist, design.discs.rigid)
         self.comp: Compiled = compiled(self.topology, config.tol, config.max_iter)
         L = design.length_mm
         ei, ea = design.rod.bending_stiffness_Nmm2, design.rod.axial_stiffness_N
         self.L, self.ei = L, ei
         self.force_scale = ei / L**2
-        l0, w = design.tendon_length_mm, design.winding_mm
+        l0, w = straight_tendon_mm(design, self.grid), design.winding_mm
         self.l0 = l0
         if config.gravity:
             loads = station_loads_N(design, self.grid, config.gravity_direction_deg) * (L**2 / ei)
@@ -50,9 +50,9 @@ class Prepared:
         self.alpha = scale_alpha(ei, ea, L)
         self.radius = design.discs.radius_mm / L
         self.active = (1.0 if w >= 0 else -1.0) if active is None else active
-        self.p = parameter_vector(self.topology, self.grid.spacing_mm / L, self.grid.disc_index,
+        self.p = parameter_vector(self.topology, self.grid.spacing_mm / L, self.grid.guides,
                                   self.grid.crossing_index, design.discs.radius_mm / L, self.alpha,
-                                  (l0 - w) / L, (l0 + w) / L, loads, inv_k, self.active)
+                                  (l0 - w) / L, (l0 + w) / L, loads, inv_k, self.active, self.grid.rigid_intervals)
         self.targets = ((l0 - w) / L, (l0 + w) / L)
         self.pd = np.ascontiguousarray(self.p[: -N_WINDING_PARAMS])  # the design's part, shared by all windings
         self.pw = self.p[-N_WINDING_PARAMS:].copy()
@@ -71,13 +71,22 @@ class Prepared:
 
     @property
     def vertex_stations(self) -> NDArray[np.int64]:
-        """Station of each tendon vertex (its disc or crossing), in path order, shape (N + C + 1,)."""
+        """Station of each tendon vertex (its guide or crossing), in path order, shape (n_vertices,)."""
         if self._vertex_stations is None:
-            from cr_design.models.shooting import vertex_rows
+            from cr_design.models.topology import vertex_rows
 
-            stations = np.concatenate([self.grid.disc_index, self.grid.crossing_index])
+            stations = np.concatenate([self.grid.guides, self.grid.crossing_index])
             self._vertex_stations = stations[vertex_rows(self.topology)]
         return self._vertex_stations
+
+    def first_unknown(self, theta: NDArray[np.float64]) -> float:
+        """The shooting system's first unknown of a chain with station angles ``theta`` (K + 1,):
+        theta_1, or with rigid discs (theta_1 = 0 there) g_0 M_1/2 / EI, estimated by the bend of
+        the first free interval (:mod:`cr_design.models.shooting`)."""
+        if not self.topology.rigid:
+            return float(theta[1])
+        g = self.grid.spacing_mm
+        return float((theta[2] - theta[1]) * g[0] / g[1])
 
     def loads_scaled(self, factor: float) -> NDArray[np.float64]:
         """The design's parameters ``pd`` with the station loads (gravity) multiplied by ``factor``."""

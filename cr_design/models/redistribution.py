@@ -118,6 +118,8 @@ def redistribute(design: Design, stiffness_N_mm: float = 20.0, step_mm_N: float 
 
     if design.winding_mm <= 0:
         raise InputError(f"winding_mm: the redistribution check needs w > 0, got {design.winding_mm:g}")
+    if design.discs.rigid:
+        raise InputError("discs.rigid: the redistribution check models the paper's thin discs only (rigid: false)")
     ei = design.rod.bending_stiffness_Nmm2
     tau = 0.08 * design.discs.radius_mm**2 * design.length_mm / ei if step_mm_N is None else float(step_mm_N)
     cfg = ReducedConfig(resolution_mm=resolution_mm, antagonist=False)

@@ -4,7 +4,9 @@ Physics (NOTES.md): a planar rod clamped at the origin along +x, bending stiffne
 stiffness EA, discretized as a Hencky bar chain (:mod:`cr_design.models.grid`,
 :mod:`cr_design.models.kinematics`); rigid discs perpendicular to the rod at the segment
 boundaries; a frictionless tendon made of straight chords between the guide holes at offset R,
-through the centreline at the midpoint of each crossing segment, anchored at the tip disc. The
+through the centreline at the midpoint of each crossing segment, anchored at the tip disc
+(``discs.rigid``: the rod rigid over each disc's thickness, the guide holes at the disc faces;
+:mod:`cr_design.models.topology`, :mod:`cr_design.models.grid`). The
 equilibrium minimizes the rod's potential energy subject to "tendon path <= l0 - w": the tension
 is the constraint's multiplier, and a slack tendon has zero tension. The mirrored antagonistic
 tendon obeys "path <= l0 + w". Optional: gravity, a spring tendon (tension k (path - (l0 - w))).
@@ -51,7 +53,7 @@ from cr_design.models.config import ReducedConfig
 from cr_design.models.outcome import solve_explained
 from cr_design.models.problem import Prepared, SolverState
 from cr_design.models.reach import past_pinch
-from cr_design.models.topology import Topology
+from cr_design.models.topology import Topology, hole_runs
 from cr_design.shape import Shape
 
 
@@ -136,6 +138,7 @@ class ReducedModel:
         history: list[SolverState] = []
         base = Prepared(design, self.config)
         small = 0.1 * design.discs.radius_mm
+        holes = hole_runs(base.topology)
         failures = 0
         pinch: list[tuple[float, float, int]] = []  # (w, shortest piece mm, its index) of converged steps
         reach: tuple[float, float, float, int] | None = None  # (sign, w of the failed step, w at the reach, piece)
@@ -164,6 +167,7 @@ class ReducedModel:
                 history = [*history[-2:], self._last[prob.topology]]
                 verts = shape.tendon_xy_mm if prob.active > 0 else shape.antagonist_xy_mm
                 pieces = np.linalg.norm(np.diff(verts, axis=0), axis=1)
+                pieces[holes] = np.inf  # a run inside a rigid disc's hole keeps its length
                 i = int(np.argmin(pieces))
                 pinch = [*pinch[-1:], (w, float(pieces[i]), i)]
         return shapes
@@ -211,7 +215,7 @@ class ReducedModel:
         verts = shape.tendon_xy_mm if active > 0 else shape.antagonist_xy_mm
         z = None
         if verts is not None and len(verts) == topo.n_vertices:
-            z = shooting.start_from_vertices(theta[1], lam_m if active > 0 else lam_a, prob.radius, verts)
+            z = shooting.start_from_vertices(prob.first_unknown(theta), lam_m if active > 0 else lam_a, prob.radius, verts)
         return SolverState(np.concatenate(core), lam_m, lam_a, shape.winding_mm, z, active)
 
     def _solve(self, prob: Prepared, start: SolverState | None, fallback: bool = True, retry_cold: bool = True) -> Shape:

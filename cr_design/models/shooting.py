@@ -16,6 +16,11 @@ condition M_{K+1/2} = 0, u_i x (actual piece i) = 0 and the path length (or the 
 solves exactly the discrete conditions that IPOPT solves, with V + 2 unknowns instead of 2K + 1.
 eps_j depends weakly on theta_{j+1} (a factor ~ g^2 T / EA); two fixed-point passes resolve it
 to rounding error.
+
+Rigid discs (:mod:`cr_design.models.topology`): inside a disc's span the rod does not bend,
+theta_{j+1} = theta_j (the interval's compliance is 0), while the moment marches on. The first
+interval is rigid then (theta_1 = 0), so the first unknown is g_0 M_{1/2} / EI instead (which is
+theta_1 on a thin-disc rod); the tendon's vertices are the guides at the disc faces.
 """
 
 from __future__ import annotations
@@ -27,6 +32,7 @@ from numpy.typing import NDArray
 
 from cr_design.models import kinematics as kin
 from cr_design.models import topology as _topo
+from cr_design.models.symbols import base_guide
 
 _FIXED_POINT = 2
 REFRESH = 0.5
@@ -36,15 +42,7 @@ REFRESH = 0.5
 SYMBOLIC_JACOBIAN_WORK = 1_500_000
 
 
-def vertex_rows(topology: _topo.Topology) -> list[int]:
-    """Row of the selection matrix (discs 0..N, then crossings) of each tendon vertex, in path order."""
-    rows = []
-    cross = {j: i for i, j in enumerate(topology.crossings)}
-    for n in range(topology.n_segments + 1):
-        if n in cross:
-            rows.append(topology.n_segments + 1 + cross[n])
-        rows.append(n)
-    return rows
+vertex_rows = _topo.vertex_rows
 
 
 def build(topology: _topo.Topology, readout: Any, friction: bool = False) -> tuple[Any, Any, Any]:
@@ -136,7 +134,8 @@ def _station_forces(topology: _topo.Topology, q: _topo.Parameters, rows: list[in
     vertex 0 is the base hole on the clamp (no effect). The inner discs and the crossings reach
     their stations through the one-hot selection; disc N is the tip station K.
     """
-    k, n, nv = topology.n_intervals, topology.n_segments, len(rows) - 1
+    k, nv = topology.n_intervals, len(rows) - 1
+    n = -1 if topology.rigid else topology.n_segments  # thin discs: the tip disc N is station K
     fvx, fvy = [cs.SX(0.0)] * (nv + 1), [cs.SX(0.0)] * (nv + 1)
     for i in range(1, nv + 1):
         nxt_x = ux[i] if i < nv else 0.0
@@ -154,9 +153,10 @@ def _station_forces(topology: _topo.Topology, q: _topo.Parameters, rows: list[in
     sub = cs.horzcat(*[sel_t[:, c] for c in cols]) if cols else cs.SX.zeros(k + 1, 0)
     tx = cs.mtimes(sub, cs.vertcat(*[fvx[r] for r in inner])) if cols else cs.SX.zeros(k + 1)
     ty = cs.mtimes(sub, cs.vertcat(*[fvy[r] for r in inner])) if cols else cs.SX.zeros(k + 1)
-    tip = rows.index(n)
-    tx[k] = tx[k] + fvx[tip]
-    ty[k] = ty[k] + fvy[tip]
+    if n >= 0:
+        tip = rows.index(n)
+        tx[k] = tx[k] + fvx[tip]
+        ty[k] = ty[k] + fvy[tip]
     return tx, ty
 
 
@@ -175,11 +175,12 @@ def _march(topology: _topo.Topology, q: _topo.Parameters, theta1: Any, tx: Any, 
         Qx[i], Qy[i] = Qx[i + 1] + Fx[i + 1], Qy[i + 1] + Fy[i + 1]
     a2 = q.alpha ** 2
     g = q.g
-    theta = [cs.SX(0.0), theta1]
+    comp = q.compliance if topology.rigid else None
+    theta = [cs.SX(0.0), comp[0] * theta1 if comp else theta1]
     eps = []
     moment = (theta1 - 0.0) / g[0]
     if topology.axial:
-        eps.append(a2 * (0.5 * (1.0 + cs.cos(theta1)) * Qx[0] + 0.5 * cs.sin(theta1) * Qy[0]))
+        eps.append(a2 * (0.5 * (1.0 + cs.cos(theta[1])) * Qx[0] + 0.5 * cs.sin(theta[1]) * Qy[0]))
     for j in range(1, k + 1):
         th = theta[j]
         c, s = cs.cos(th), cs.sin(th)
@@ -200,7 +201,7 @@ def _march(topology: _topo.Topology, q: _topo.Parameters, theta1: Any, tx: Any, 
         else:
             a = 0.5 * g[j]
         moment = base - (-s * a * Qx[j] + c * a * Qy[j])
-        theta.append(th + g[j] * moment)
+        theta.append(th + (comp[j] * g[j] if comp else g[j]) * moment)
     return theta, eps, moment
 
 
@@ -212,21 +213,22 @@ def _tendon_residuals(topology: _topo.Topology, q: _topo.Parameters, rows: list[
     With ``piece_t`` (friction) a spring tendon stretches by its length-weighted mean tension / k;
     ``pieces`` (a list) receives the pieces' lengths."""
     pieces = [] if pieces is None else pieces
-    n = topology.n_segments
+    ng = topology.n_guides
+    tip = -1 if topology.rigid else topology.n_segments  # thin discs: the tip disc N is station K
     nv = len(rows) - 1
-    side = _topo.sides(topology) * 1.0
+    side = _topo.guide_sides(topology) * 1.0
     sel_t = q.sel.T
     xs, ys = kin.chain_positions(theta, q.g, eps if topology.axial else None, cs)
     X, Y, TH = cs.vertcat(*xs), cs.vertcat(*ys), cs.vertcat(*theta)
     vert = []
     for r in rows:
         if r == 0:
-            px, py, a = 0.0, 0.0, 0.0
-        elif r == n:
+            px, py, a = base_guide(topology, q)
+        elif r == tip:
             px, py, a = xs[-1], ys[-1], theta[-1]
         else:
             px, py, a = cs.dot(sel_t[:, r], X), cs.dot(sel_t[:, r], Y), cs.dot(sel_t[:, r], TH)
-        if r <= n:
+        if r < ng:
             off = q.active * side[r] * q.radius
             vert.append((px - off * cs.sin(a), py + off * cs.cos(a)))
         else:

@@ -135,7 +135,8 @@ def ipopt(prob: Prepared, start: SolverState | None) -> Outcome:
     active = 1.0 if lam_m >= lam_a else -1.0
     out = prob.readout_cache[1]
     verts = (out.v_main if active > 0 else out.v_ant).T
-    z = shooting.start_from_vertices(float(core[0]), lam_m if active > 0 else lam_a, prob.radius, verts)
+    theta = np.concatenate([[0.0], core[:topo.n_theta]])
+    z = shooting.start_from_vertices(prob.first_unknown(theta), lam_m if active > 0 else lam_a, prob.radius, verts)
     state = SolverState(core, lam_m, lam_a, prob.design.winding_mm, z, active)
     prob.readout_cache = (state, out)
     return state, iters, ""

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from cr_design.models import kinematics as kin
-from cr_design.models.topology import Parameters, Topology, sides, unpack
+from cr_design.models.topology import Parameters, Topology, crossing_guides, guide_sides, unpack
 
 
 @dataclass(frozen=True)
@@ -49,6 +49,12 @@ class Symbols:
     """The antagonist's path length / L."""
 
 
+def base_guide(topology: Topology, q: Parameters) -> tuple[Any, Any, Any]:
+    """(x, y, angle) / L of guide 0, held by the clamp: the clamp itself, or with rigid discs the
+    base disc's tip-side face (s = t/2, the end of the rigid interval 0)."""
+    return (q.g[0], 0.0, 0.0) if topology.rigid else (0.0, 0.0, 0.0)
+
+
 def symbols(topology: Topology, cs: Any) -> Symbols:
     """Symbolic variables, parameters and every derived expression of one topology."""
     k, n = topology.n_intervals, topology.n_segments
@@ -62,14 +68,16 @@ def symbols(topology: Topology, cs: Any) -> Symbols:
     xs, ys = kin.chain_positions(theta, q.g, strain, cs)
     X, Y, TH = cs.vertcat(*xs), cs.vertcat(*ys), cs.vertcat(*theta)
     sel = q.sel
-    # Discs 0 and N sit on stations 0 and K by construction; the others are selected.
-    disc = [(xs[0], ys[0], theta[0])]
-    disc += [(cs.dot(sel[i, :].T, X), cs.dot(sel[i, :].T, Y), cs.dot(sel[i, :].T, TH)) for i in range(1, n)]
-    disc += [(xs[-1], ys[-1], theta[-1])]
-    cross = [(cs.dot(sel[n + 1 + i, :].T, X), cs.dot(sel[n + 1 + i, :].T, Y)) for i in range(len(topology.crossings))]
-    side = sides(topology)
-    v_main = kin.tendon_vertices(disc, side, q.radius, topology.crossings, cross, cs)
-    v_ant = kin.tendon_vertices(disc, -side, q.radius, topology.crossings, cross, cs)
+    ng = topology.n_guides
+    guide = [(cs.dot(sel[i, :].T, X), cs.dot(sel[i, :].T, Y), cs.dot(sel[i, :].T, TH)) for i in range(ng)]
+    guide[0] = base_guide(topology, q) if topology.rigid else (xs[0], ys[0], theta[0])
+    if not topology.rigid:  # disc N sits on station K by construction
+        guide[n] = (xs[-1], ys[-1], theta[-1])
+    cross = [(cs.dot(sel[ng + i, :].T, X), cs.dot(sel[ng + i, :].T, Y)) for i in range(len(topology.crossings))]
+    side = guide_sides(topology)
+    at = crossing_guides(topology)
+    v_main = kin.tendon_vertices(guide, side, q.radius, at, cross, cs)
+    v_ant = kin.tendon_vertices(guide, -side, q.radius, at, cross, cs)
     energy = kin.bending_energy(theta, q.g, 1.0) - cs.dot(q.fx, X) - cs.dot(q.fy, Y)
     if topology.axial:
         energy = energy + kin.axial_energy(u, q.g, 1.0)

@@ -9,10 +9,19 @@ strain eps_k = alpha u_k, alpha = sqrt(EI / (EA L^2)); only with ``axial``), and
 tendon the elongations delta (main, antagonist) >= 0.
 
 Parameters p (one vector, see :func:`parameter_vector`): the interval lengths, the one-hot
-selection of the disc and crossing stations (so that one NLP serves every design with the same
-number of stations), R, alpha, the station loads, the tendon's side at the disc stations, 1/k,
-and last the winding's part: the two target path lengths l0 -/+ w and the active tendon of the
-Newton system.
+selection of the guide and crossing stations (so that one NLP serves every design with the same
+number of stations), R, alpha, the station loads, the tendon's side at the guide stations, with
+rigid discs the one-hot selection of the rigid intervals, 1/k, and last the winding's part: the
+two target path lengths l0 -/+ w and the active tendon of the Newton system.
+
+Guides: the points where the tendon meets a disc, base to tip. Thin discs (the paper's model):
+one per disc, at its station (guide 0 the base hole on the clamp, guide N the tip anchor). Rigid
+discs (``rigid``; NOTES.md, "Friction and rigid discs"): the rod is rigid over each disc's span
+s_n +- t/2 (one rigid interval on each side of an inner disc's station, one beside the base and
+one beside the tip disc: 2 N rigid intervals) and the guide holes sit at the disc faces: guide 0
+the base disc's tip-side face (held by the clamp), then the base-side and the tip-side face of
+every inner disc, last the tip disc's base-side face (the anchor): 2 N guides. Between the two
+faces of a disc the tendon runs inside the hole (a run that is no tendon piece of its own).
 
     minimize   E_bend + E_axial - sum_k f_k . p_k (+ k/2 delta^2)
     subject to path_main(x) - delta_main <= l0 - w,   path_antagonist(x) - delta_ant <= l0 + w
@@ -43,6 +52,18 @@ class Topology:
     axial: bool
     spring: bool
     antagonist: bool
+    rigid: bool = False
+    """Rigid discs: guides at the disc faces, the rod rigid over each disc's span."""
+
+    @property
+    def n_guides(self) -> int:
+        """Guide points of one tendon (see the module docstring): N + 1, or 2 N with rigid discs."""
+        return 2 * self.n_segments if self.rigid else self.n_segments + 1
+
+    @property
+    def n_rigid(self) -> int:
+        """Rigid intervals: 2 N with rigid discs, else 0."""
+        return 2 * self.n_segments if self.rigid else 0
 
     @property
     def n_theta(self) -> int:
@@ -67,18 +88,19 @@ class Topology:
 
     @property
     def n_vertices(self) -> int:
-        return self.n_segments + 1 + len(self.crossings)
+        """Vertices of one tendon's polyline: the guides and the crossing points."""
+        return self.n_guides + len(self.crossings)
 
     @property
     def n_params(self) -> int:
-        k, nd, nc = self.n_intervals, self.n_segments + 1, len(self.crossings)
-        return k + (nd + nc) * (k + 1) + 2 + 3 * (k + 1) + 1 + N_WINDING_PARAMS
+        k, nd, nc = self.n_intervals, self.n_guides, len(self.crossings)
+        return k + (nd + nc) * (k + 1) + 2 + 3 * (k + 1) + self.n_rigid * k + 1 + N_WINDING_PARAMS
 
     @property
     def loads_at(self) -> int:
         """Index in p of the first station load (fx follow g, sel, R and alpha; then fy)."""
         k = self.n_intervals
-        return k + (self.n_segments + 1 + len(self.crossings)) * (k + 1) + 2
+        return k + (self.n_guides + len(self.crossings)) * (k + 1) + 2
 
 
 #: The last parameters, the only ones that change with the winding: (l0 - w) / L, (l0 + w) / L, active.
@@ -90,28 +112,71 @@ def sides(topology: Topology) -> NDArray[np.float64]:
     return tendon_sides(topology.n_segments, topology.crossings)
 
 
-def parameter_vector(topology: Topology, spacing: NDArray, disc_index: NDArray, crossing_index: NDArray,
+def guide_discs(topology: Topology) -> NDArray[np.int64]:
+    """The disc (0..N) of each guide, base to tip, shape (n_guides,)."""
+    if not topology.rigid:
+        return np.arange(topology.n_segments + 1)
+    return (np.arange(topology.n_guides) + 1) // 2
+
+
+def guide_sides(topology: Topology) -> NDArray[np.float64]:
+    """Side (+1 / -1) of the main tendon at each guide, shape (n_guides,)."""
+    return sides(topology)[guide_discs(topology)]
+
+
+def crossing_guides(topology: Topology) -> tuple[int, ...]:
+    """The guide before which each crossing point lies on the tendon's path (the disc j, or with
+    rigid discs disc j's base-side face)."""
+    return tuple(2 * j - 1 for j in topology.crossings) if topology.rigid else topology.crossings
+
+
+def vertex_rows(topology: Topology) -> list[int]:
+    """Row of the selection matrix (guides, then crossings) of each tendon vertex, in path order."""
+    rows = []
+    cross = {g: i for i, g in enumerate(crossing_guides(topology))}
+    for g in range(topology.n_guides):
+        if g in cross:
+            rows.append(topology.n_guides + cross[g])
+        rows.append(g)
+    return rows
+
+
+def hole_runs(topology: Topology) -> NDArray[np.bool_]:
+    """True for each straight run of the tendon (base to tip) inside a rigid disc's guide hole,
+    from an inner disc's base-side face to its tip-side face; shape (n_vertices - 1,)."""
+    rows = vertex_rows(topology)
+    if not topology.rigid:
+        return np.zeros(len(rows) - 1, dtype=bool)
+    return np.array([a < topology.n_guides and b == a + 1 and a % 2 == 1 for a, b in zip(rows[:-1], rows[1:])])
+
+
+def parameter_vector(topology: Topology, spacing: NDArray, guide_index: NDArray, crossing_index: NDArray,
                      radius: float, alpha: float, target_main: float, target_antagonist: float,
-                     loads: NDArray, inv_stiffness: float, active: float) -> NDArray[np.float64]:
+                     loads: NDArray, inv_stiffness: float, active: float,
+                     rigid_intervals: NDArray | None = None) -> NDArray[np.float64]:
     """The NLP parameters (all scaled by L and EI) in the order :func:`unpack` reads them.
 
     Args:
         spacing: g_k / L, shape (K,).
-        disc_index, crossing_index: station indices, shapes (N + 1,) and (C,).
+        guide_index, crossing_index: station indices, shapes (n_guides,) and (C,).
         radius: R / L. alpha: sqrt(EI / (EA L^2)).
         target_main, target_antagonist: (l0 - w) / L and (l0 + w) / L.
         loads: station forces F_k L^2 / EI, shape (K + 1, 2).
         inv_stiffness: EI / (k L^3) for a spring tendon (0 for an inextensible one).
         active: +1 when the main tendon is taut in the Newton system, -1 for the antagonist.
+        rigid_intervals: with rigid discs, the 2 N rigid intervals, shape (n_rigid,).
     """
     k = topology.n_intervals
-    sel = np.zeros((len(disc_index) + len(crossing_index), k + 1))
-    sel[np.arange(len(disc_index)), disc_index] = 1.0
-    sel[len(disc_index) + np.arange(len(crossing_index)), crossing_index] = 1.0
+    sel = np.zeros((len(guide_index) + len(crossing_index), k + 1))
+    sel[np.arange(len(guide_index)), guide_index] = 1.0
+    sel[len(guide_index) + np.arange(len(crossing_index)), crossing_index] = 1.0
     station_side = np.zeros(k + 1)
-    station_side[disc_index] = sides(topology)
+    station_side[guide_index] = guide_sides(topology)
+    rigid = np.zeros((topology.n_rigid, k))
+    if topology.n_rigid:
+        rigid[np.arange(topology.n_rigid), np.asarray(rigid_intervals)] = 1.0
     return np.concatenate([spacing, sel.ravel(), [radius, alpha], loads[:, 0], loads[:, 1], station_side,
-                           [inv_stiffness, target_main, target_antagonist, active]])
+                           rigid.ravel(), [inv_stiffness, target_main, target_antagonist, active]])
 
 
 @dataclass(frozen=True)
@@ -121,7 +186,7 @@ class Parameters:
     g: list[Any]
     """Interval lengths g_k / L, K scalars."""
     sel: Any
-    """The (N + 1 + C) x (K + 1) one-hot selection of the disc and crossing stations."""
+    """The (n_guides + C) x (K + 1) one-hot selection of the guide and crossing stations."""
     radius: Any
     """R / L."""
     alpha: Any
@@ -131,7 +196,11 @@ class Parameters:
     fy: Any
     """Station forces along y, (K + 1,), scaled."""
     station_side: Any
-    """The main tendon's side at each disc station (0 elsewhere), (K + 1,)."""
+    """The main tendon's side at each guide station (0 elsewhere), (K + 1,)."""
+    compliance: list[Any]
+    """Per interval, 1 where the rod bends and 0 where a rigid disc holds it, K scalars."""
+    rigid_sel: Any
+    """The n_rigid x K one-hot selection of the rigid intervals (None without rigid discs)."""
     inv_k: Any
     """EI / (k L^3) (0 for an inextensible tendon)."""
     t_main: Any
@@ -144,8 +213,8 @@ class Parameters:
 
 def unpack(topology: Topology, p: Any, cs: Any) -> Parameters:
     """The named parts of the symbolic parameter vector ``p`` (see :func:`parameter_vector`)."""
-    k, n = topology.n_intervals, topology.n_segments
-    nsel = n + 1 + len(topology.crossings)
+    k = topology.n_intervals
+    nsel = topology.n_guides + len(topology.crossings)
     at = 0
     g = [p[at + i] for i in range(k)]
     at += k
@@ -155,8 +224,16 @@ def unpack(topology: Topology, p: Any, cs: Any) -> Parameters:
     at += 2
     fx, fy, station_side = p[at:at + k + 1], p[at + k + 1:at + 2 * (k + 1)], p[at + 2 * (k + 1):at + 3 * (k + 1)]
     at += 3 * (k + 1)
+    nr = topology.n_rigid
+    rigid = None
+    if nr:
+        rigid = cs.reshape(p[at:at + nr * k], k, nr).T
+        compliance = [1.0 - cs.sum1(rigid[:, i]) for i in range(k)]
+    else:
+        compliance = [1.0] * k
+    at += nr * k
     return Parameters(g=g, sel=sel, radius=radius, alpha=alpha, fx=fx, fy=fy, station_side=station_side,
-                      inv_k=p[at], t_main=p[at + 1], t_ant=p[at + 2], active=p[at + 3])
+                      compliance=compliance, rigid_sel=rigid, inv_k=p[at], t_main=p[at + 1], t_ant=p[at + 2], active=p[at + 3])
 
 
 def scale_alpha(ei: float, ea: float, length: float) -> float:

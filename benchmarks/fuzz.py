@@ -106,8 +106,12 @@ def main(argv: list[str] | None = None) -> int:
         runs = ex.map(run_case, cases, [args.resolution] * len(cases), chunksize=4)
         for i, res in enumerate(runs, start=1):
             results.append(res)
+            if res[0] in ("solver failure", "crash"):  # at once, so that a run cut short still tells
+                print(f"  case {i - 1} {res[0]}: {_describe(cases[i - 1])}: {res[2]}", file=sys.stderr, flush=True)
             if i % max(1, args.n // 20) == 0 or i == args.n:
-                print(f"  {i}/{args.n} designs, {time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
+                so_far = Counter(r[0] for r in results)
+                print(f"  {i}/{args.n} designs, {time.perf_counter() - t0:.0f} s: "
+                      + ", ".join(f"{k} {so_far[k]}" for k in OUTCOMES if so_far[k]), file=sys.stderr, flush=True)
     counts = Counter(r[0] for r in results)
     print(f"fuzz: {args.n} random designs, seed {args.seed}, resolution {args.resolution:g} mm,"
           f" {time.perf_counter() - t0:.0f} s")

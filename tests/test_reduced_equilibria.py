@@ -15,6 +15,7 @@ import pytest
 from cr_design.design import Design, Discs
 from cr_design.io import data_path, load_design
 from cr_design.models import ReducedConfig, ReducedModel, get_model
+from cr_design.models.outcome import failure_kind
 from cr_design.verify import compare_shapes, potential_energy_Nmm
 
 HEAVY = Design(segments_mm=(25.0, 30.0, 55.0, 25.0, 20.0, 20.0, 50.0), discs=Discs(radius_mm=13.06),
@@ -120,3 +121,5 @@ def test_a_crossed_state_past_the_pinch_is_not_an_answer(solver):
     """b0912 at 103 mm: Newton can converge to a state whose guide holes have passed each other."""
     sh = ReducedModel(ReducedConfig(resolution_mm=2.5, solver=solver)).solve(_design("table4_b0912").with_winding(103.0))
     assert not sh.converged and sh.message != "ok"
+    if solver != "ipopt":  # Newton lands on the crossed state: a reach, told first in the message, not a solver failure
+        assert failure_kind(sh) == "beyond reach" and sh.message.startswith("beyond the reach of this design"), sh.message

@@ -31,6 +31,7 @@ from numpy.typing import NDArray
 from cr_design.design import check_direction
 from cr_design.models import shooting
 from cr_design.models.compiled import Readout
+from cr_design.models.outcome import solver_reason
 from cr_design.models.reach import reversed_piece
 
 _CACHE: dict[Any, tuple[Any, Any, Any]] = {}
@@ -128,7 +129,7 @@ def newton(prob: Any, z0: NDArray, pf: NDArray, tol: float, jac0: NDArray | None
     state = FrictionState(z, prob.design.winding_mm, prob.active, np.array(pf), np.asarray(out[0]).ravel(),
                           Readout.of(out[1:]), J)
     why = accept(prob, state, tol)
-    return (None, iters, "friction: " + why) if why else (state, iters, "")
+    return (None, iters, solver_reason("friction", why)) if why else (state, iters, "")
 
 
 def accept(prob: Any, state: FrictionState, tol: float) -> str:

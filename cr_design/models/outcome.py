@@ -24,6 +24,14 @@ _PREFIX = {"beyond reach": "beyond the reach of this design", "slack": "slack te
 _SLACK_WORDS = ("negative tension", "longer than l0", "pushing tendon")
 
 
+def solver_reason(solver: str, why: str) -> str:
+    """A solver's reason for rejecting its answer, naming the solver: ``"solver: why"``, or
+    ``"why (solver)"`` when ``why`` already begins with a kind (so that the kind stays first)."""
+    if any(why.startswith(p) for p in _PREFIX.values()):
+        return f"{why} ({solver})"
+    return f"{solver}: {why}"
+
+
 def classify(message: str, reach_hint: bool = False) -> str:
     """The kind of a failure from the solver's reason (``reach_hint``: the tendon piece vanished)."""
     if message.startswith(_PREFIX["beyond reach"]) or reach_hint:

@@ -41,7 +41,8 @@ def reversed_piece(prob: Any, out: Any) -> str:
     A straight tendon piece runs from its vertex on one disc (or crossing point) to the next one;
     it points the way the centreline goes between them (positive dot product of the two chords)
     until the two holes meet. Past that point the discs would pass through each other: the
-    equilibrium is beyond the design's reach, not a shape the robot can take.
+    equilibrium is beyond the design's reach, not a shape the robot can take. The reason begins
+    with the kind ``beyond the reach of this design`` (:mod:`cr_design.models.outcome`).
     """
     st = prob.vertex_stations
     X, Y = out.X, out.Y
@@ -51,5 +52,6 @@ def reversed_piece(prob: Any, out: Any) -> str:
         dots = np.diff(v[0]) * cx + np.diff(v[1]) * cy
         i = int(np.argmin(dots))
         if dots[i] <= 0.0:
-            return f"{name} piece {i + 1} reversed: two guide holes have passed each other, past the design's reach"
+            return (f"beyond the reach of this design: {name} piece {i + 1} reversed (two guide holes have passed "
+                    "each other)")
     return ""

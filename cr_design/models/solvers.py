@@ -16,6 +16,7 @@ from cr_design.models import continuation, shooting
 from cr_design.models.compiled import Readout
 from cr_design.models.config import ReducedConfig
 from cr_design.models.problem import Prepared, SolverState
+from cr_design.models.outcome import solver_reason
 from cr_design.models.reach import reversed_piece
 
 _INF = float("inf")
@@ -89,7 +90,7 @@ def from_z(prob: Prepared, z: NDArray, iters: int, J: NDArray | None, codegen: b
     state = SolverState(core, lam_m, lam_a, prob.design.winding_mm, z, prob.active, J)
     why = accept(prob, state, Readout.of(out[1:]))
     if why:
-        return None, iters, "newton: " + why
+        return None, iters, solver_reason("newton", why)
     return state, iters, ""
 
 
@@ -130,7 +131,7 @@ def ipopt(prob: Prepared, start: SolverState | None) -> Outcome:
     raw = SolverState(core, lam_m, lam_a, prob.design.winding_mm, None, 1.0)
     why = accept(prob, raw)
     if why:
-        return None, iters, "ipopt: " + why
+        return None, iters, solver_reason("ipopt", why)
     lam_m, lam_a = max(lam_m, 0.0), max(lam_a, 0.0)
     active = 1.0 if lam_m >= lam_a else -1.0
     out = prob.readout_cache[1]

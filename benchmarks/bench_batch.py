@@ -11,7 +11,8 @@ topology class) is wound through the study's whole w grid:
 Printed per study: equilibria, seconds, equilibria per second (one process, one core), residual
 and Jacobian evaluations per equilibrium, failed points, and the largest deviation between the two
 solvers' centrelines on the segmentations both solved. The machine's load average is printed too:
-this project's machine has two cores shared by several users, so figures vary with the load.
+this project's machine has two cores shared by several users, so figures vary with the load; the
+totals also give equilibria per CPU second of this process (what one core does while it runs).
 
     python benchmarks/bench_batch.py                 # 400 segmentations per study, 3 single sweeps
     python benchmarks/bench_batch.py --batch 2000 --single 5
@@ -42,7 +43,7 @@ def main() -> None:
     print(f"{'study / target':34s} {'solver':8s} {'equilibria':>10s} {'s':>7s} {'eq/s':>8s} {'res/eq':>6s} "
           f"{'jac/eq':>6s} {'failed':>6s} {'max dev mm':>10s}")
     seen = set()
-    totals = {"single": [0, 0.0], "batched": [0, 0.0]}
+    totals = {"single": [0, 0.0, 0.0], "batched": [0, 0.0, 0.0]}
     for entry in _designs(published):
         study, target, seg, crossings = entry
         key = (study, crossings)
@@ -60,14 +61,14 @@ def main() -> None:
         ws = np.array([[problem.winding_mm(d, v) for v in problem.w_grid.values] for d in designs])
         s = np.linspace(0.0, problem.length_mm, 13)
         sweep(designs[:1], ws[:1], s)  # compile / load the kernel
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         res = sweep(designs, ws, s)
-        tb = time.perf_counter() - t0
+        tb, cb = time.perf_counter() - t0, time.process_time() - c0
         model = ReducedModel(ReducedConfig())
         model.sweep(designs[-1], ws[-1][:3])  # build the topology's CasADi functions (not timed)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         singles = [model.sweep(d, ws[b]) for b, d in enumerate(designs[:args.single])]
-        ts = time.perf_counter() - t0
+        ts, cs_ = time.perf_counter() - t0, time.process_time() - c0
         dev = 0.0
         failed_single = 0
         for b, shapes in enumerate(singles):
@@ -78,15 +79,18 @@ def main() -> None:
         n_s, n_b = args.single * ws.shape[1], ws.size
         totals["single"][0] += n_s
         totals["single"][1] += ts
+        totals["single"][2] += cs_
         totals["batched"][0] += n_b
         totals["batched"][1] += tb
+        totals["batched"][2] += cb
         label = f"{study} {','.join(map(str, crossings)) or '-'} ({target})"
         ev = res.evaluations.sum(axis=0) / n_b
         print(f"{label:34s} {'single':8s} {n_s:10d} {ts:7.2f} {n_s / ts:8.0f} {'':>6s} {'':>6s} {failed_single:6d}")
         print(f"{'':34s} {'batched':8s} {n_b:10d} {tb:7.2f} {n_b / tb:8.0f} {ev[0]:6.2f} {ev[1]:6.2f} "
               f"{int((~res.converged).sum()):6d} {dev:10.2e}", flush=True)
-    for name, (n, t) in totals.items():
-        print(f"all studies, {name}: {n} equilibria in {t:.1f} s = {n / t:.0f} equilibria/s/core")
+    for name, (n, t, c) in totals.items():
+        print(f"all studies, {name}: {n} equilibria in {t:.1f} s wall = {n / t:.0f} equilibria/s/core; "
+              f"{c:.1f} s of CPU = {n / c:.0f} equilibria per CPU second")
     print(f"speed-up {totals['batched'][0] / totals['batched'][1] / (totals['single'][0] / totals['single'][1]):.1f}x; "
           f"load average now {os.getloadavg()[0]:.2f}")
 

@@ -49,7 +49,7 @@ def _grid(text: str):
 def main() -> None:
     from cr_design.metrics import error_percent_from_z
     from cr_design.optimize import OptimizerConfig, optimize, study_problem
-    from cr_design.optimize.fitness import evaluate_batch
+    from cr_design.optimize.batch_fitness import evaluate_batch
     from cr_design.optimize.parallel import chunks, local_executor
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])

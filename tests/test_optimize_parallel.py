@@ -70,15 +70,21 @@ def test_ga_finds_the_exhaustive_optimum_of_a_small_real_problem(variant, seed):
     import itertools
 
     from cr_design.optimize import Grid
-    from cr_design.optimize.fitness import evaluate_batch
+    from cr_design.optimize.batch_fitness import evaluate_batch
 
     problem = study_problem("plain", "circle", n_segments=3, d_grid=Grid(30, 90, 30), w_grid=Grid(20, 50, 2))
     grid = [k + (w,) for k in itertools.product(range(3), repeat=3) if sum(k) == problem.d_index_sum
             for w in range(problem.w_grid.size)]
     assert len(grid) == 7 * 16
-    best = min(e.z_mm2 for e in evaluate_batch(problem, OptimizerConfig(variant="w-gene"), grid))
+    evals = evaluate_batch(problem, OptimizerConfig(variant="w-gene"), grid)
+    i = min(range(len(grid)), key=lambda n: evals[n].z_mm2)
+    best, g = evals[i].z_mm2, grid[i]
     r = optimize(problem, OptimizerConfig(population=8, generations=10, min_generations=10, variant=variant,
                                           workers=1), seed=seed, progress=False)
-    assert r.z_mm2 == pytest.approx(best, rel=1e-9)
+    # the optimum itself: the same grid point (the fitness runs on the batched solver, the result is
+    # recomputed by a cold single-design solve; the two agree to < 1e-6 mm, z to ~1e-8 relative)
+    assert r.design.segments_mm == problem.segments_mm(g[:3])
+    assert r.poses[0].w_grid_value == problem.w_grid.value(g[3])
+    assert r.z_mm2 == pytest.approx(best, rel=1e-6)
     if variant == "w-gene":
         assert r.evaluations < len(grid) / 2

@@ -126,10 +126,11 @@ def test_segments_and_design_from_genes():
     assert d.length_mm == 180.0 and d.discs.radius_mm == 10.0
 
 
-@pytest.mark.parametrize("n,variant", [(1, "w-gene"), (3, "w-sweep")])
-def test_auto_variant(n, variant):
-    assert OptimizerConfig().resolved(n).variant == variant
-    assert OptimizerConfig(variant="w-sweep").resolved(1).variant == "w-sweep"
+@pytest.mark.parametrize("n,batched,variant", [(1, True, "w-sweep"), (3, True, "w-sweep"), (1, False, "w-gene"),
+                                               (3, False, "w-sweep")])
+def test_auto_variant(n, batched, variant):
+    assert OptimizerConfig().resolved(n, batched).variant == variant
+    assert OptimizerConfig(variant="w-gene").resolved(1).variant == "w-gene"
 
 
 def test_upto_crossings_decode_unused_genes():

@@ -98,8 +98,9 @@ def register(subparsers) -> None:
     p.add_argument("--population", type=positive_int("--population"), metavar="P", help="population size (default 24)")
     p.add_argument("--min-generations", type=int, metavar="G", help="generations before the z stop rule (default 100)")
     p.add_argument("--variant", choices=("auto", "w-sweep", "w-gene"),
-                   help="w as a gene, or by a sweep per candidate; auto (default): w-gene for one target, "
-                        "w-sweep for several")
+                   help="w as a gene, or by a sweep per candidate over the whole w grid; auto (default): w-sweep, "
+                        "except w-gene for one target where the batched solver does not apply (friction, "
+                        "rigid discs, gravity)")
     p.add_argument("--monotone", action="store_true", help="several targets: windings increase from pose to pose")
     p.add_argument("--objective", choices=("sum", "max"), default="sum", help="several targets: sum or max of z")
     p.add_argument("--out", metavar="DIR", help="output folder (default optimize-out)")

@@ -34,9 +34,12 @@ class OptimizerConfig:
     variant: str = "auto"
     """``"w-gene"``: w is a gene; one equilibrium solve per individual and pose. ``"w-sweep"``:
     the GA searches d (and j) only; for each candidate the winding(s) come from a warm-started
-    sweep of the reduced model over the w grid, refined to the best grid value. ``"auto"``
-    (default): w-gene for one target, w-sweep for several (the faster in each case in
-    benchmarks/bench_optimizer.py: one sweep serves every pose)."""
+    sweep of the reduced model over the w grid, refined to the best grid value (on the batched
+    solver: the whole w grid, so the candidate's grid-best winding). ``"auto"`` (default): w-sweep
+    where the batched solver applies (frictionless, thin discs, no gravity) or for several targets,
+    else w-gene (one single-design solve per candidate is then the cheaper). With the batched solver a candidate's whole w grid costs little more than one cold solve, and
+    the GA then searches d (and j) only: on penetration (ii), b = 0.606, with a 60 s budget, seeds
+    0 and 1 reach the grid optimum (E 0.833 %), the w-gene variant ends at 1.21 %."""
     workers: int | None = None
     """Processes for the default local pool; None: all CPUs; 1: evaluate in this process."""
     stop_z_mm2: float = 1.0
@@ -61,6 +64,10 @@ class OptimizerConfig:
     """z given to a pose whose solve failed, mm^2. None (default): 4 M L^2, which no converged
     shape reaches (every point of the rod and of the target lies within s_m < L of the origin, so
     z < 4 M L^2); a value below that bound is raised to it (:func:`failed_solve_penalty_z`)."""
+    polish: bool = True
+    """After the GA, a steepest descent from its best genome over one-step moves of d (and of a free
+    crossing), every candidate at its grid-best winding, on the batched solver
+    (:func:`cr_design.optimize.batch_fitness.polish`; only where that solver applies)."""
 
     def __post_init__(self) -> None:
         for name, low in (("population", 2), ("generations", 1), ("min_generations", 0), ("elite", 0),
@@ -72,6 +79,8 @@ class OptimizerConfig:
         if self.population * self.generations > MAX_EVALUATIONS:
             raise InputError(f"population x generations: at most {MAX_EVALUATIONS} evaluations, got"
                              f" {self.population} x {self.generations} = {self.population * self.generations}")
+        if not isinstance(self.polish, bool):
+            raise InputError(f"polish: expected true or false, got {self.polish!r}")
         if self.elite >= self.population:
             raise InputError(f"elite: must be < population = {self.population}, got {self.elite}")
 
@@ -91,13 +100,14 @@ class OptimizerConfig:
                 continue
             non_negative(name, getattr(self, name))
 
-    def resolved(self, n_targets: int) -> OptimizerConfig:
-        """This config with ``variant="auto"`` replaced by the concrete variant for ``n_targets``."""
+    def resolved(self, n_targets: int, batched: bool = True) -> OptimizerConfig:
+        """This config with ``variant="auto"`` replaced by the concrete variant: w-sweep for several
+        targets or where the batched solver evaluates the candidates (``batched``), else w-gene."""
         from dataclasses import replace
 
         if self.variant != "auto":
             return self
-        return replace(self, variant="w-gene" if n_targets == 1 else "w-sweep")
+        return replace(self, variant="w-sweep" if batched or n_targets > 1 else "w-gene")
 
     def to_dict(self) -> dict:
         """JSON form (checkpoints and reports)."""

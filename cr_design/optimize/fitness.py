@@ -16,7 +16,7 @@ Two variants (``OptimizerConfig.variant``):
 
 A solve that does not converge is counted and given the penalty :func:`failed_solve_penalty_z`
 (4 M L^2, worse than any converged shape); it never raises.
-Evaluators are cached per process (:func:`evaluate_batch`), so each pool or Dask worker builds
+Evaluators are cached per process (:func:`evaluate_each`), so each pool or Dask worker builds
 its model (and its CasADi solvers) once.
 """
 
@@ -287,12 +287,8 @@ def evaluator_for(problem: Problem, config: OptimizerConfig) -> Evaluator:
     return ev
 
 
-def evaluate_batch(problem: Problem, config: OptimizerConfig, genomes: list[Genome]) -> list[Evaluation]:
-    """Evaluate genomes with this process's cached evaluator (the task sent to executors)."""
+def evaluate_each(problem: Problem, config: OptimizerConfig, genomes: list[Genome]) -> list[Evaluation]:
+    """Evaluate genomes one by one with this process's cached single-design evaluator (the fallback of
+    :func:`cr_design.optimize.batch_fitness.evaluate_batch`)."""
     ev = evaluator_for(problem, config)
     return [ev(tuple(g)) for g in genomes]
-
-
-def is_multi(problem: Problem) -> bool:
-    """True for a multi-target problem."""
-    return isinstance(problem, MultiTargetProblem)

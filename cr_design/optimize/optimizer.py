@@ -22,7 +22,8 @@ import numpy as np
 from cr_design.errors import InputError
 from cr_design.metrics import error_percent_from_z
 from cr_design.optimize.config import OptimizerConfig
-from cr_design.optimize.fitness import Evaluation, evaluate_batch, layout_for
+from cr_design.optimize.batch_fitness import applies as batched, evaluate_batch, polish
+from cr_design.optimize.fitness import Evaluation, layout_for
 from cr_design.optimize.ga import GeneticAlgorithm, Genome
 from cr_design.optimize.parallel import chunks, local_executor
 from cr_design.optimize.problem import Problem, design_with_poses
@@ -138,7 +139,7 @@ def minimize(problem: Problem, config: OptimizerConfig | None = None, seed: int 
         callbacks: observers called before the first generation and after each one.
         resume: go on from a completed generation of the same problem, config and seed.
     """
-    config = (config or OptimizerConfig()).resolved(len(problem.targets))
+    config = (config or OptimizerConfig()).resolved(len(problem.targets), batched(problem))
     seed = check_seed(seed)
     fitness = fitness or evaluate_batch
     ga = GeneticAlgorithm(layout_for(problem, config.variant), config, np.random.default_rng(seed))
@@ -163,7 +164,23 @@ def minimize(problem: Problem, config: OptimizerConfig | None = None, seed: int 
             stop = _stop_reason(ga, config, ga.best[1], state.elapsed_s)
             tell_all(started=False, rate_per_s=rate, stop_reason=stop)
     best_g, _ = ga.best
+    if fitness is evaluate_batch and config.polish:
+        best_g = _polish(problem, config, best_g, state)
     return _result(problem, config, seed, best_g, state.cache[best_g], ga.generation, state, stop)
+
+
+def _polish(problem: Problem, config: OptimizerConfig, genome: Genome, state: RunState) -> Genome:
+    """The GA's best genome after :func:`cr_design.optimize.batch_fitness.polish` (if that improves it)."""
+    out = polish(problem, config, genome)
+    if out is None or not out[1].z_mm2 < state.cache[genome].z_mm2:
+        return genome
+    g, ev, count = out
+    state.cache[g] = ev
+    state.evaluations += count
+    state.solves += count * problem.w_grid.size
+    if state.history:  # the last generation's best now includes the polish
+        state.history[-1] = _objective_E(problem, ev.z_mm2)
+    return g
 
 
 def check_seed(seed: object) -> int:

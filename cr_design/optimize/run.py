@@ -12,6 +12,7 @@ from concurrent.futures import Executor
 from pathlib import Path
 
 from cr_design.errors import InputError
+from cr_design.optimize.batch_fitness import applies as batched
 from cr_design.optimize.checkpoint import resume_point
 from cr_design.optimize.config import OptimizerConfig
 from cr_design.optimize.observers import Checkpointer, ProgressBar
@@ -47,7 +48,7 @@ def optimize(
             tests pass a cheap stand-in). Must be picklable for process pools.
         callbacks: further observers, called before the first generation and after each one.
     """
-    config = (config or OptimizerConfig()).resolved(len(problem.targets))
+    config = (config or OptimizerConfig()).resolved(len(problem.targets), batched(problem))
     seed = check_seed(seed)
     start = None
     if resume:

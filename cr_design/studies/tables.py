@@ -13,6 +13,7 @@ from pathlib import Path
 from cr_design.baseline import baseline_error_percent
 from cr_design.setups import Setup
 from cr_design.studies._common import StudyOutput, Table, write_output
+from cr_design.studies.grid_optima import gap_percent, optimum_E_percent
 from cr_design.studies._results import (
     STUDY_LABEL,
     TABLE_STUDY,
@@ -67,8 +68,9 @@ COLUMNS = (
     "target", "seed", "j", "w (mm)", "w, paper's convention (mm)", "d_1..d_N (mm)", "E reduced (%)", "E Exudyn (%)",
     "paper j", "paper w (mm)", "paper w, paper's convention (mm)", "paper d_1..d_N (mm)",
     "paper design E reduced (%)", "paper design E Exudyn (%)", "constant curvature E (%)", "paper bound (%)",
+    "grid optimum E reduced (%)", "gap to the optimum (% of it)",
 )
-FORMATS = ("s", "d", "g", ".4g", ".4g", "g", ".2f", ".2f", "g", ".4g", ".4g", "g", ".2f", ".2f", ".2f", "g")
+FORMATS = ("s", "d", "g", ".4g", ".4g", "g", ".2f", ".2f", "g", ".4g", ".4g", "g", ".2f", ".2f", ".2f", "g", ".3f", ".1f")
 
 
 def paper_winding_mm(design) -> float:
@@ -83,6 +85,7 @@ def _row(r: TargetResult) -> tuple:
         r.ours_reduced.E_percent, r.ours_exudyn.E_percent,
         list(p.crossings), p.winding_mm, paper_winding_mm(p), list(p.segments_mm),
         r.paper_reduced.E_percent, r.paper_exudyn.E_percent, r.baseline_E_percent, r.published.sim_bound_E_percent,
+        optimum_E_percent(r.published.key), gap_percent(r.ours_reduced.E_percent, r.published.key),
     )
 
 
@@ -100,7 +103,9 @@ def run(table: int, out_dir: str | Path, quick: bool = False, workers: int | Non
         note="w: this project's convention (tendon path l0 - w, NOTES.md), what design files hold; the paper's "
              "convention scales natural lengths by 1 - w/L (w L / l0); j is 1-based. "
              "E (Eq. 6) with the study's M; the paper's bound is its reported simulation bound. Constant curvature: "
-             "the best single circular arc of length L (its curvature optimized, |turn| <= 360 deg).",
+             "the best single circular arc of length L (its curvature optimized, |turn| <= 360 deg). "
+             "Grid optimum: the certified optimum of the study's whole grid (cr-design exhaustive, "
+             "data/grid_optima.json; '-' where not enumerated yet); gap: (E - E_opt) / E_opt.",
     )
     beat = sum(1 for r in results if r.ours_reduced.E_percent <= r.paper_reduced.E_percent + 1e-9)
     within = sum(1 for r in results if r.published.sim_bound_E_percent is not None
@@ -126,6 +131,8 @@ def run(table: int, out_dir: str | Path, quick: bool = False, workers: int | Non
         "bound_percent": r.published.sim_bound_E_percent, "seed": r.ours.seed,
         "constant_curvature_E_percent": r.baseline_E_percent,
         "optimizer_wall_s": sum(x.wall_s for x in r.runs), "E_per_seed_percent": [x.E_percent for x in r.runs],
+        "grid_optimum_E_percent": optimum_E_percent(r.published.key),
+        "gap_to_optimum_percent": gap_percent(r.ours_reduced.E_percent, r.published.key),
     } for r in results}
     out = StudyOutput(f"table{table}", f"Table {table}: {STUDY_LABEL[study]} study", (tab,), (), notes,
                       time.perf_counter() - t0, data, tuple(failures))

@@ -1,0 +1,66 @@
+"""The GA's fitness on the batched solver (cr_design.optimize.batch_fitness) and the final polish."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cr_design.optimize import OptimizerConfig, study_problem
+from cr_design.optimize import exhaustive as ex
+from cr_design.optimize.batch_fitness import evaluate_genomes, polish
+from cr_design.optimize.fitness import Evaluator
+from cr_design.optimize.problem import Grid
+
+
+@pytest.fixture(scope="module")
+def problem():
+    return study_problem("penetration-2", "inchworm:b=0.606", d_grid=Grid(10, 50, 10, "d_grid"),
+                         w_grid=Grid(5, 75, 10, "w_grid"))
+
+
+def _genomes(problem, n, seed):
+    ks = ex.compositions(problem.d_index_sum, problem.n_segments, problem.d_grid.size - 1)
+    rng = np.random.default_rng(seed)
+    return [ks[i] for i in rng.choice(len(ks), n, replace=False)]
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_w_gene_batch_equals_the_single_design_evaluator(problem, seed):
+    cfg = OptimizerConfig(variant="w-gene")
+    rng = np.random.default_rng(seed)
+    genomes = [k + (int(rng.integers(problem.w_grid.size)),) for k in _genomes(problem, 5, seed)]
+    single = Evaluator(problem, cfg)
+    for g, ev in zip(genomes, evaluate_genomes(problem, cfg, genomes)):
+        ref = single(g)
+        assert ev.z_mm2 == pytest.approx(ref.z_mm2, rel=1e-7, abs=1e-9)
+        assert ev.w_index == ref.w_index
+
+
+def test_w_sweep_batch_is_the_grid_best_winding(problem):
+    """The w-sweep fitness on the batch is z at the best winding of the whole w grid."""
+    k = _genomes(problem, 1, 3)[0]
+    ev = evaluate_genomes(problem, OptimizerConfig(variant="w-sweep"), [k])[0]
+    gene = OptimizerConfig(variant="w-gene")
+    every = evaluate_genomes(problem, gene, [k + (w,) for w in range(problem.w_grid.size)])
+    zs = [e.z_mm2 for e in every]
+    assert ev.z_mm2 == pytest.approx(min(zs), rel=1e-12)
+    assert ev.w_index == (int(np.argmin(zs)),)
+
+
+def test_polish_descends_to_a_local_optimum_no_worse_than_its_start(problem):
+    results = [ex.evaluate_unit(problem, u) for u in ex.units(problem, chunk=400)]
+    opt = ex.merge(results)[2][0]
+    cfg = OptimizerConfig(variant="w-gene")
+    start = _genomes(problem, 1, 5)[0] + (0,)
+    g, ev, count = polish(problem, cfg, start)
+    assert ev.z_mm2 <= evaluate_genomes(problem, cfg, [start])[0].z_mm2
+    assert ev.z_mm2 >= opt.z_mm2 * (1 - 1e-9)
+    assert count > 1 and len(g) == problem.n_segments + 1
+    # from the optimum's neighbour, the polish finds the optimum
+    k = list(opt.k)
+    a = next(i for i in range(len(k)) if k[i] > 0)
+    b = next(i for i in range(len(k)) if i != a and k[i] < problem.d_grid.size - 1)
+    k[a] -= 1
+    k[b] += 1
+    g, ev, _ = polish(problem, cfg, tuple(k) + (0,))
+    assert ev.z_mm2 == pytest.approx(opt.z_mm2, rel=1e-9)

@@ -63,7 +63,10 @@ def _tables(problem: Problem, bases: list, n_w: int) -> tuple[np.ndarray, np.nda
         ds = [bases[i] for i in idx]
         ws = np.array([[problem.winding_mm(d, v) for v in values] for d in ds])
         res = sweep(ds, ws, s)
-        zz = np.sum((res.points_mm[:, None] - targets[None, :, None]) ** 2, axis=(3, 4))  # (b, T, W)
+        # one contiguous row per (design, target, winding): the sum's order, and so its last bits,
+        # do not depend on how many designs share the batch (a process pool splits it differently)
+        diff = np.ascontiguousarray(res.points_mm[:, None] - targets[None, :, None]).reshape(-1, 2 * s.size)
+        zz = np.einsum("ij,ij->i", diff, diff).reshape(len(idx), len(targets), -1)  # (b, T, W)
         ok = res.converged[:, None, :] & np.isfinite(zz)
         z[idx] = np.where(ok, zz, np.inf)
         failed[idx] = (~res.converged).sum(axis=1)

@@ -64,3 +64,15 @@ def test_polish_descends_to_a_local_optimum_no_worse_than_its_start(problem):
     k[b] += 1
     g, ev, _ = polish(problem, cfg, tuple(k) + (0,))
     assert ev.z_mm2 == pytest.approx(opt.z_mm2, rel=1e-9)
+
+
+def test_polish_from_several_starts_is_no_worse_than_from_each(problem):
+    """Descents from several starts share their evaluations and return the best of their ends."""
+    cfg = OptimizerConfig(variant="w-sweep")
+    starts = _genomes(problem, 4, 11)
+    ends = [polish(problem, cfg, g) for g in starts]
+    g, ev, count = polish(problem, cfg, starts)
+    assert ev.z_mm2 == pytest.approx(min(e[1].z_mm2 for e in ends), rel=1e-12)
+    assert count <= sum(e[2] for e in ends)  # shared evaluations
+    one, _, _ = polish(problem, cfg, starts, max_starts=1)
+    assert one == ends[0][0]

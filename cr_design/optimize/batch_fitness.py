@@ -127,32 +127,52 @@ def _neighbours(problem: Problem, k: tuple[int, ...], j: tuple[int, ...]) -> lis
     return out
 
 
-def polish(problem: Problem, config: OptimizerConfig, genome: Genome, max_rounds: int = 50
-           ) -> tuple[Genome, Evaluation, int] | None:
-    """Steepest descent over :func:`_neighbours` from ``genome``, every candidate at its grid-best windings.
+def polish(problem: Problem, config: OptimizerConfig, starts: Genome | list[Genome], max_starts: int | None = None,
+           max_rounds: int = 50) -> tuple[Genome, Evaluation, int] | None:
+    """Steepest descent over :func:`_neighbours` from each start, every candidate at its grid-best
+    windings; the descents share their evaluations.
 
-    Returns (genome, its evaluation, candidates evaluated), or None where the batch does not apply
-    (or the problem has optional crossings, whose genes may be 0).
+    Args:
+        starts: one genome or several, best first (e.g. the run's genomes by fitness); a landscape
+            with several local optima is descended from each.
+        max_starts: descend from at most this many distinct designs (d and j; w genes aside).
+
+    Returns (the best genome found, its evaluation, candidates evaluated), or None where the batch
+    does not apply (or the problem has optional crossings, whose genes may be 0).
     """
     if not applies(problem) or problem.optional_crossings:
         return None
     sweep_cfg = OptimizerConfig(variant="w-sweep", penalty_z_mm2=config.penalty_z_mm2)
     layout = layout_for(problem, config.variant)
-    d, j, _ = layout.split(np.asarray(genome, dtype=np.int64))
-    k, jj = tuple(int(v) for v in d), tuple(int(v) for v in j)
-    best = evaluate_genomes(problem, sweep_cfg, [k + jj])[0]
-    seen = {(k, jj)}
-    count = 1
-    for _ in range(max_rounds):
-        cand = [c for c in _neighbours(problem, k, jj) if c not in seen]
-        if not cand:
+    memo: dict[tuple, Evaluation] = {}
+
+    def evaluate(cands: list[tuple]) -> list[Evaluation]:
+        todo = [c for c in dict.fromkeys(cands) if c not in memo]
+        for c, ev in zip(todo, evaluate_genomes(problem, sweep_cfg, [c[0] + c[1] for c in todo]) or []):
+            memo[c] = ev
+        return [memo[c] for c in cands]
+
+    firsts: list[tuple] = []
+    for start in [starts] if isinstance(starts, tuple) else starts:
+        d, j, _ = layout.split(np.asarray(start, dtype=np.int64))
+        here = (tuple(int(v) for v in d), tuple(int(v) for v in j))
+        if here not in firsts:
+            firsts.append(here)
+        if max_starts is not None and len(firsts) >= max_starts:
             break
-        seen.update(cand)
-        evs = evaluate_genomes(problem, sweep_cfg, [c[0] + c[1] for c in cand])
-        count += len(cand)
-        i = int(np.argmin([e.z_mm2 for e in evs]))
-        if not evs[i].z_mm2 < best.z_mm2:
-            break
-        (k, jj), best = cand[i], evs[i]
+    found = []
+    for here in firsts:
+        best = evaluate([here])[0]
+        for _ in range(max_rounds):
+            cand = _neighbours(problem, *here)
+            if not cand:
+                break
+            evs = evaluate(cand)
+            i = int(np.argmin([e.z_mm2 for e in evs]))
+            if not evs[i].z_mm2 < best.z_mm2:
+                break
+            here, best = cand[i], evs[i]
+        found.append((best.z_mm2, here, best))
+    _, (k, jj), best = min(found, key=lambda f: f[0])
     g = k + jj + (tuple(best.w_index) if config.variant == "w-gene" else ())
-    return g, best, count
+    return g, best, len(memo)

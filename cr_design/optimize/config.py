@@ -64,14 +64,16 @@ class OptimizerConfig:
     """z given to a pose whose solve failed, mm^2. None (default): 4 M L^2, which no converged
     shape reaches (every point of the rod and of the target lies within s_m < L of the origin, so
     z < 4 M L^2); a value below that bound is raised to it (:func:`failed_solve_penalty_z`)."""
-    polish: bool = True
-    """After the GA, a steepest descent from its best genome over one-step moves of d (and of a free
-    crossing), every candidate at its grid-best winding, on the batched solver
-    (:func:`cr_design.optimize.batch_fitness.polish`; only where that solver applies)."""
+    polish_starts: int = 24
+    """After the GA, a steepest descent over one-step moves of d (and of a free crossing), every
+    candidate at its grid-best winding, from each of the run's this many best distinct designs
+    (the descents share their evaluations); 0: none. On the batched solver only
+    (:func:`cr_design.optimize.batch_fitness.polish`). On penetration (ii), b = 0.606, the GA's
+    best alone descends to the grid optimum for 2 of 5 seeds, the best 24 for 5 of 5."""
 
     def __post_init__(self) -> None:
         for name, low in (("population", 2), ("generations", 1), ("min_generations", 0), ("elite", 0),
-                          ("local_search", 0), ("tournament", 1), ("sweep_stride", 1)):
+                          ("local_search", 0), ("tournament", 1), ("sweep_stride", 1), ("polish_starts", 0)):
             integer(name, getattr(self, name), low)
         for name, high in (("population", MAX_POPULATION), ("generations", MAX_GENERATIONS)):
             if getattr(self, name) > high:
@@ -79,8 +81,6 @@ class OptimizerConfig:
         if self.population * self.generations > MAX_EVALUATIONS:
             raise InputError(f"population x generations: at most {MAX_EVALUATIONS} evaluations, got"
                              f" {self.population} x {self.generations} = {self.population * self.generations}")
-        if not isinstance(self.polish, bool):
-            raise InputError(f"polish: expected true or false, got {self.polish!r}")
         if self.elite >= self.population:
             raise InputError(f"elite: must be < population = {self.population}, got {self.elite}")
 

@@ -164,14 +164,16 @@ def minimize(problem: Problem, config: OptimizerConfig | None = None, seed: int 
             stop = _stop_reason(ga, config, ga.best[1], state.elapsed_s)
             tell_all(started=False, rate_per_s=rate, stop_reason=stop)
     best_g, _ = ga.best
-    if fitness is evaluate_batch and config.polish:
+    if fitness is evaluate_batch and config.polish_starts:
         best_g = _polish(problem, config, best_g, state)
     return _result(problem, config, seed, best_g, state.cache[best_g], ga.generation, state, stop)
 
 
 def _polish(problem: Problem, config: OptimizerConfig, genome: Genome, state: RunState) -> Genome:
-    """The GA's best genome after :func:`cr_design.optimize.batch_fitness.polish` (if that improves it)."""
-    out = polish(problem, config, genome)
+    """The best genome after :func:`cr_design.optimize.batch_fitness.polish` from the run's
+    ``config.polish_starts`` best distinct genomes (``genome`` itself where that finds nothing better)."""
+    ranked = sorted(state.cache, key=lambda g: state.cache[g].z_mm2)
+    out = polish(problem, config, [genome] + ranked, max_starts=config.polish_starts)
     if out is None or not out[1].z_mm2 < state.cache[genome].z_mm2:
         return genome
     g, ev, count = out

@@ -8,11 +8,11 @@ topology class) is wound through the study's whole w grid:
   segmentations;
 * batched: :func:`cr_design.models.batch.solver.sweep` on ``--batch`` segmentations in one call.
 
-Printed per study: equilibria, seconds, equilibria per second (one process, one core), residual
+Printed per study: equilibria, CPU seconds (``time.process_time``) and wall seconds, equilibria per
+CPU second (one process, one core: the figure that the machine's load distorts least), residual
 and Jacobian evaluations per equilibrium, failed points, and the largest deviation between the two
 solvers' centrelines on the segmentations both solved. The machine's load average is printed too:
-this project's machine has two cores shared by several users, so figures vary with the load; the
-totals also give equilibria per CPU second of this process (what one core does while it runs).
+this project's machine has two cores shared by several users, so figures vary with the load.
 
     python benchmarks/bench_batch.py                 # 400 segmentations per study, 3 single sweeps
     python benchmarks/bench_batch.py --batch 2000 --single 5
@@ -40,8 +40,8 @@ def main() -> None:
     args = ap.parse_args()
     published = read_json(data_path("published.json"), "published.json")
     print(f"cpus {os.cpu_count()}, load average {os.getloadavg()[0]:.2f} (1 process)")
-    print(f"{'study / target':34s} {'solver':8s} {'equilibria':>10s} {'s':>7s} {'eq/s':>8s} {'res/eq':>6s} "
-          f"{'jac/eq':>6s} {'failed':>6s} {'max dev mm':>10s}")
+    print(f"{'study / target':34s} {'solver':8s} {'equilibria':>10s} {'cpu s':>7s} {'wall s':>7s} {'eq/cpu s':>8s} "
+          f"{'res/eq':>6s} {'jac/eq':>6s} {'failed':>6s} {'max dev mm':>10s}")
     seen = set()
     totals = {"single": [0, 0.0, 0.0], "batched": [0, 0.0, 0.0]}
     for entry in _designs(published):
@@ -68,7 +68,7 @@ def main() -> None:
         model.sweep(designs[-1], ws[-1][:3])  # build the topology's CasADi functions (not timed)
         t0, c0 = time.perf_counter(), time.process_time()
         singles = [model.sweep(d, ws[b]) for b, d in enumerate(designs[:args.single])]
-        ts, cs_ = time.perf_counter() - t0, time.process_time() - c0
+        ts, cs = time.perf_counter() - t0, time.process_time() - c0
         dev = 0.0
         failed_single = 0
         for b, shapes in enumerate(singles):
@@ -77,18 +77,16 @@ def main() -> None:
                 if sh.converged and res.converged[b, w]:
                     dev = max(dev, float(np.abs(sh.point_at(s) - res.points_mm[b, w]).max()))
         n_s, n_b = args.single * ws.shape[1], ws.size
-        totals["single"][0] += n_s
-        totals["single"][1] += ts
-        totals["single"][2] += cs_
-        totals["batched"][0] += n_b
-        totals["batched"][1] += tb
-        totals["batched"][2] += cb
+        for key, n, c, t in (("single", n_s, cs, ts), ("batched", n_b, cb, tb)):
+            totals[key][0] += n
+            totals[key][1] += c
+            totals[key][2] += t
         label = f"{study} {','.join(map(str, crossings)) or '-'} ({target})"
         ev = res.evaluations.sum(axis=0) / n_b
-        print(f"{label:34s} {'single':8s} {n_s:10d} {ts:7.2f} {n_s / ts:8.0f} {'':>6s} {'':>6s} {failed_single:6d}")
-        print(f"{'':34s} {'batched':8s} {n_b:10d} {tb:7.2f} {n_b / tb:8.0f} {ev[0]:6.2f} {ev[1]:6.2f} "
+        print(f"{label:34s} {'single':8s} {n_s:10d} {cs:7.2f} {ts:7.2f} {n_s / cs:8.0f} {'':>6s} {'':>6s} {failed_single:6d}")
+        print(f"{'':34s} {'batched':8s} {n_b:10d} {cb:7.2f} {tb:7.2f} {n_b / cb:8.0f} {ev[0]:6.2f} {ev[1]:6.2f} "
               f"{int((~res.converged).sum()):6d} {dev:10.2e}", flush=True)
-    for name, (n, t, c) in totals.items():
+    for name, (n, c, t) in totals.items():
         print(f"all studies, {name}: {n} equilibria in {t:.1f} s wall = {n / t:.0f} equilibria/s/core; "
               f"{c:.1f} s of CPU = {n / c:.0f} equilibria per CPU second")
     print(f"speed-up {totals['batched'][0] / totals['batched'][1] / (totals['single'][0] / totals['single'][1]):.1f}x; "

@@ -138,8 +138,11 @@ def evaluate_unit(problem: DesignProblem, unit: Unit) -> UnitResult:
 
     ks = compositions(problem.d_index_sum, problem.n_segments, problem.d_grid.size - 1)[unit.start:unit.stop]
     designs = [problem.base_design(k, unit.crossings if problem.crossings == "free" else ()) for k in ks]
-    values = problem.w_grid.values
-    ws = np.array([[problem.winding_mm(d, v) for v in values] for d in designs])
+    values = np.asarray(problem.w_grid.values, dtype=float)
+    if problem.winding_scale == "tendon":
+        ws = np.tile(values, (len(designs), 1))
+    else:  # problem.winding_mm: w-grid value x l0 / L
+        ws = values[None, :] * np.array([d.tendon_length_mm for d in designs])[:, None] / problem.length_mm
     L, M = problem.length_mm, problem.points
     s = representative_arclengths(L, M)
     target = make_target(problem.target, L).representative_points(M)[1]

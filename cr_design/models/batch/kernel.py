@@ -5,7 +5,12 @@ fast path :func:`cr_design.models.shooting.build`), written as scalar loops that
 the march carries the derivatives of every station quantity with respect to the n = V + 2
 shooting unknowns (forward mode), so that one pass gives the residual and the exact Jacobian.
 Plain NumPy needs ~50 array operations per station (about 90 us per design and residual on this
-project's machine); compiled, one residual of a 150 mm rod (120 stations) costs a few us.
+project's machine); compiled, one residual of a 150 mm rod (120 stations) costs about 10 us and
+the residual with the Jacobian about 30 us. The march is latency bound (each station's angle
+waits for the previous one's): the series of the rotations is evaluated in Estrin's form, the
+strain's second fixed-point pass and the station's final rotation are applied as tiny corrections
+of the first pass's rotation (:func:`_nudge`, exact to rounding), and the residual alone is
+compiled without the derivative code.
 
 Unknowns z: theta_1, T R L / EI, the directions phi_1..phi_V of the tendon's straight pieces.
 Residuals: the free-end moment, u_i x (chord i) for i = 1..V, path length - (l0 - w) / L.
@@ -23,13 +28,36 @@ _FAST = {"contract", "arcp", "nsz", "reassoc"}  # fastmath without nnan / ninf: 
 
 @njit(cache=True, inline="always", fastmath=_FAST)
 def _rotate(c, s, d):
-    """cos and sin of (theta + d) from c = cos theta, s = sin theta (series for |d| <= 0.25, error < 1e-17)."""
+    """cos and sin of (theta + d) from c = cos theta, s = sin theta (series for |d| <= 0.25, error < 1e-17).
+
+    The series is evaluated in Estrin's form (short dependency chains: the march is latency bound).
+    """
     if abs(d) > 0.25:
         return c * math.cos(d) - s * math.sin(d), s * math.cos(d) + c * math.sin(d)
-    d2 = d * d
-    sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0 * (1.0 - d2 / 110.0 * (1.0 - d2 / 156.0))))))
-    cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0 * (1.0 - d2 / 90.0 * (1.0 - d2 / 132.0 * (1.0 - d2 / 182.0))))))
+    u = d * d
+    u2 = u * u
+    u4 = u2 * u2
+    sd = d * ((1.0 - u / 6.0) + u2 * (1.0 / 120.0 - u / 5040.0)
+              + u4 * ((1.0 / 362880.0 - u / 39916800.0) + u2 * (1.0 / 6227020800.0)))
+    cd = ((1.0 - u / 2.0) + u2 * (1.0 / 24.0 - u / 720.0)
+          + u4 * ((1.0 / 40320.0 - u / 3628800.0) + u2 * (1.0 / 479001600.0 - u / 87178291200.0)))
     return c * cd - s * sd, s * cd + c * sd
+
+
+@njit(cache=True, inline="always", fastmath=_FAST)
+def _nudge(c, s, d):
+    """:func:`_rotate` for a tiny d (|d| <= 1e-3: error < 1e-17; else the full rotation)."""
+    if abs(d) > 1e-3:
+        return _rotate(c, s, d)
+    u = d * d
+    sd = d * (1.0 - u / 6.0)
+    cd = 1.0 - u * (0.5 - u / 24.0)
+    return c * cd - s * sd, s * cd + c * sd
+
+
+def scratch(n: int) -> np.ndarray:
+    """Work space of :func:`evaluate_into` for n unknowns."""
+    return np.zeros((6, n))
 
 
 @njit(cache=True, fastmath=_FAST)
@@ -42,16 +70,51 @@ def evaluate(z, t_main, g, vst, vside, R, a2, need_jac, r, J, W, D):
         a2: alpha^2 (0: inextensible rod). W: (6, K + 1) work space, filled with theta, cos,
             sin, strain, x, y of the stations. D: (6, K + 1, n) their derivatives.
     """
+    evaluate_into(z, t_main, g, vst, vside, R, a2, need_jac, r, J, W, D, np.zeros((6, z.shape[0])))
+
+
+@njit(cache=True, fastmath=_FAST)
+def evaluate_into(z, t_main, g, vst, vside, R, a2, need_jac, r, J, W, D, P):
+    """:func:`evaluate` with its work space P (:func:`scratch`) given: a residual alone allocates nothing."""
+    if need_jac:
+        _jacobian(z, t_main, g, vst, vside, R, a2, r, J, W, D, P)
+    else:
+        _residual(z, t_main, g, vst, vside, R, a2, r, J, W, D, P)
+
+
+@njit(cache=True, fastmath=_FAST)
+def _residual(z, t_main, g, vst, vside, R, a2, r, J, W, D, P):
+    """The residual alone (the march compiled without its derivative code)."""
+    _march(z, t_main, g, vst, vside, R, a2, False, r, J, W, D, P)
+
+
+@njit(cache=True, fastmath=_FAST)
+def _jacobian(z, t_main, g, vst, vside, R, a2, r, J, W, D, P):
+    """Residual and Jacobian."""
+    _march(z, t_main, g, vst, vside, R, a2, True, r, J, W, D, P)
+
+
+@njit(cache=True, inline="always", fastmath=_FAST)
+def _march(z, t_main, g, vst, vside, R, a2, need_jac, r, J, W, D, P):
+    """The body of :func:`evaluate` (inlined, so that a constant ``need_jac`` removes the unused branch)."""
     K = g.shape[0]
     nv = vst.shape[0] - 1
     n = nv + 2
     tau = z[1] / R
-    ux = np.cos(z[2:])
-    uy = np.sin(z[2:])
-    fx = np.zeros(nv + 1)
-    fy = np.zeros(nv + 1)
-    dfx = np.zeros((nv + 1, n))
-    dfy = np.zeros((nv + 1, n))
+    ux, uy, fx, fy, qsx, qsy = P[0], P[1], P[2], P[3], P[4], P[5]
+    m = n if need_jac else 0  # derivative work space: fresh arrays, which the compiler knows not to alias
+    dfx, dfy, dqsx, dqsy = np.empty((nv + 1, m)), np.empty((nv + 1, m)), np.empty((nv + 2, m)), np.empty((nv + 2, m))
+    dth, dc, ds, dmom, dbase = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+    dqx, dqy, de, dlev, dnxt = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+    for v in range(nv):
+        ux[v] = math.cos(z[2 + v])
+        uy[v] = math.sin(z[2 + v])
+    fx[0] = fy[0] = 0.0
+    if need_jac:
+        for v in range(nv + 1):
+            for i in range(n):
+                dfx[v, i] = 0.0
+                dfy[v, i] = 0.0
     for v in range(1, nv + 1):
         nx = ux[v] if v < nv else 0.0
         ny = uy[v] if v < nv else 0.0
@@ -65,10 +128,11 @@ def evaluate(z, t_main, g, vst, vside, R, a2, need_jac, r, J, W, D):
             if v < nv:
                 dfx[v, 2 + v] = -tau * uy[v]
                 dfy[v, 2 + v] = tau * ux[v]
-    qsx = np.zeros(nv + 2)
-    qsy = np.zeros(nv + 2)
-    dqsx = np.zeros((nv + 2, n))
-    dqsy = np.zeros((nv + 2, n))
+    qsx[nv + 1] = qsy[nv + 1] = 0.0
+    if need_jac:
+        for i in range(n):
+            dqsx[nv + 1, i] = 0.0
+            dqsy[nv + 1, i] = 0.0
     for v in range(nv, 0, -1):
         qsx[v] = qsx[v + 1] + fx[v]
         qsy[v] = qsy[v + 1] + fy[v]
@@ -81,21 +145,12 @@ def evaluate(z, t_main, g, vst, vside, R, a2, need_jac, r, J, W, D):
     TH[0], C[0], S[0] = 0.0, 1.0, 0.0
     th = z[0]
     c, s = math.cos(th), math.sin(th)
-    dth = np.zeros(n)
-    dc = np.zeros(n)
-    ds = np.zeros(n)
-    dmom = np.zeros(n)
-    dbase = np.zeros(n)
-    dqx = np.zeros(n)
-    dqy = np.zeros(n)
-    de = np.zeros(n)
-    dlev = np.zeros(n)
-    dnxt = np.zeros(n)
     if need_jac:
         for i in range(n):
             dTH[0, i] = 0.0
             dC[0, i] = 0.0
             dS[0, i] = 0.0
+            dth[i] = dc[i] = ds[i] = dmom[i] = 0.0
         dth[0] = 1.0
         dc[0] = -s
         ds[0] = c
@@ -147,10 +202,13 @@ def evaluate(z, t_main, g, vst, vside, R, a2, need_jac, r, J, W, D):
         if need_jac:
             for i in range(n):
                 de[i] = a2 * (dc[i] * qx + c * dqx[i] + ds[i] * qy + s * dqy[i])
-        if a2 > 0.0:
-            for _ in range(2):
+        cn, sn, prev = c, s, 0.0
+        if a2 > 0.0:  # two fixed-point passes; the second rotation differs from the first by ~1e-10
+            for p in range(2):
                 a = 0.5 * gj * (1.0 + e)
-                cn, sn = _rotate(c, s, gj * (base + a * lev))
+                step = gj * (base + a * lev)
+                cn, sn = _rotate(c, s, step) if p == 0 else _nudge(cn, sn, step - prev)
+                prev = step
                 if need_jac:
                     for i in range(n):
                         dnxt[i] = dth[i] + gj * (dbase[i] + 0.5 * gj * de[i] * lev + a * dlev[i])
@@ -160,8 +218,9 @@ def evaluate(z, t_main, g, vst, vside, R, a2, need_jac, r, J, W, D):
         EPS[j] = e
         a = 0.5 * gj * (1.0 + e)
         mom = base + a * lev
-        th = th + gj * mom
-        c, s = _rotate(c, s, gj * mom)
+        step = gj * mom
+        th = th + step
+        c, s = _nudge(cn, sn, step - prev) if a2 > 0.0 else _rotate(c, s, step)
         if need_jac:
             for i in range(n):
                 dEPS[j, i] = de[i]

@@ -3,9 +3,12 @@
 One design at a time inside the compiled loop (the loop over the batch is compiled too, so a
 batch costs one call): from the straight rod, each requested winding is reached by a predictor
 (the tangent dz/dt = J^-1 e_V+2 for the first steps, then Lagrange extrapolation through the
-last converged states) and Newton's method with the exact Jacobian of
-:func:`cr_design.models.batch.kernel.evaluate`, reused through Broyden updates exactly like the
-single-design :func:`cr_design.models.shooting.newton`. A step that fails is retried in 2, 4, 8
+last converged states, each stored after one further, unverified quasi-Newton step so that the
+extrapolation, which amplifies their errors about 2^degree times, starts from states well inside
+the tolerance) and Newton's method with the exact Jacobian of
+:func:`cr_design.models.batch.kernel.evaluate`, reused through Broyden updates like the
+single-design :func:`cr_design.models.shooting.newton` (but refreshed sooner: an exact Jacobian
+costs about three residuals, a slow Broyden iteration one residual per winding). A step that fails is retried in 2, 4, 8
 and 16 sub-steps. A converged state passes the single-design model's checks (tension >= 0, the
 antagonist no longer than l0 + w, no tendon piece reversed) or the design stops there: every
 larger winding is past its reach (status PAST).
@@ -18,7 +21,7 @@ import math
 import numpy as np
 from numba import njit
 
-from cr_design.models.batch.kernel import evaluate, solve_small
+from cr_design.models.batch.kernel import evaluate_into, solve_small
 
 OK, NO_CONVERGENCE, NEGATIVE_TENSION, ANTAGONIST_LONG, REVERSED, PAST = 0, 1, 2, 3, 4, 5
 #: Meaning of each status code.
@@ -26,10 +29,23 @@ STATUS = ("ok", "newton: no convergence", "negative tension", "antagonist longer
           "tendon piece reversed: two guide holes have passed each other, past the design's reach",
           "beyond the reach of this design (a smaller winding failed)")
 _ACCEPT_TOL = 1e-7
-REFRESH = 0.9
+REFRESH = 0.3
 """Default: a step that reduces max |r| by less than this factor makes the next one take the exact Jacobian."""
-_RING = 8  # converged states kept; the predictor extrapolates through up to _RING - 1 of them (degree 6:
-#            a residual of ~2e-8 after a 1 mm step, against 2e-5 with degree 3)
+_RING = 9  # converged states kept; the predictor extrapolates through up to _RING - 1 of them (degree 7:
+#            on refined states the residual after a 1 mm step is ~1e-9, against 2e-5 with degree 3)
+
+
+@njit(cache=True, inline="always")
+def _maxabs(v):
+    """max |v_i| (NaN if any v_i is NaN)."""
+    big = 0.0
+    for x in v:
+        a = abs(x)
+        if a > big:
+            big = a
+        elif not a <= big:
+            return a
+    return big
 
 
 @njit(cache=True)
@@ -51,21 +67,21 @@ def _broyden(J, step, rn, r):
 
 
 @njit(cache=True)
-def _newton(z, t, g, vst, vside, R, a2, tol, refresh, J, jok, r, rn, W, D, step, zn, Jn, cnt):
+def _newton(z, t, g, vst, vside, R, a2, tol, refresh, J, jok, r, rn, W, D, P, step, zn, Jn, cnt):
     """Newton from z (in place) at target t; J (valid if jok[0]) is reused and updated. Returns (ok, iters)."""
     n = z.shape[0]
     exact = not jok[0]
-    evaluate(z, t, g, vst, vside, R, a2, exact, r, J, W, D)
+    evaluate_into(z, t, g, vst, vside, R, a2, exact, r, J, W, D, P)
     cnt[1 if exact else 0] += 1
     jok[0] = True
-    norm = np.abs(r).max()
+    norm = _maxabs(r)
     for it in range(16):
         if not np.isfinite(norm):
             return False, it
         if norm <= tol:
             return True, it
         if not jok[0]:
-            evaluate(z, t, g, vst, vside, R, a2, True, r, Jn, W, D)
+            evaluate_into(z, t, g, vst, vside, R, a2, True, r, Jn, W, D, P)
             cnt[1] += 1
             J[:, :] = Jn
             jok[0], exact = True, True
@@ -85,10 +101,11 @@ def _newton(z, t, g, vst, vside, R, a2, tol, refresh, J, jok, r, rn, W, D, step,
         good = False
         nn = norm
         for _ in range(9 if exact else 1):
-            zn[:] = z + step
-            evaluate(zn, t, g, vst, vside, R, a2, False, rn, Jn, W, D)
+            for i in range(n):
+                zn[i] = z[i] + step[i]
+            evaluate_into(zn, t, g, vst, vside, R, a2, False, rn, Jn, W, D, P)
             cnt[0] += 1
-            nn = np.abs(rn).max()
+            nn = _maxabs(rn)
             if np.isfinite(nn) and (nn < norm or nn <= tol):
                 good = True
                 break
@@ -97,7 +114,7 @@ def _newton(z, t, g, vst, vside, R, a2, tol, refresh, J, jok, r, rn, W, D, step,
             if exact:
                 return False, it
             jok[0] = False
-            evaluate(z, t, g, vst, vside, R, a2, False, r, Jn, W, D)  # geometry back at z
+            evaluate_into(z, t, g, vst, vside, R, a2, False, r, Jn, W, D, P)  # geometry back at z
             cnt[0] += 1
             continue
         if nn > refresh * norm:
@@ -147,12 +164,13 @@ def sweep_design(z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, refres
     K = g.shape[0]
     W = np.zeros((6, K + 1))
     D = np.zeros((6, K + 1, n))
+    P = np.zeros((6, n))
     J = np.zeros((n, n))
     Jn = np.zeros((n, n))
     r, rn, step, zn, e, tang = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
     jok = np.zeros(1, dtype=np.bool_)  # whether J is a (possibly updated) Jacobian of the current state
     z = z0.copy()
-    evaluate(z, t0, g, vst, vside, R, a2, True, r, J, W, D)
+    evaluate_into(z, t0, g, vst, vside, R, a2, True, r, J, W, D, P)
     jok[0] = True
     ht = np.zeros(_RING)
     hz = np.zeros((_RING, n))
@@ -161,7 +179,7 @@ def sweep_design(z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, refres
     nh = 1
     e[n - 1] = 1.0
     stopped = False
-    zt = np.zeros(n)
+    z_last = np.zeros(n)
     Jsave = np.zeros((n, n))
     for w in range(targets.shape[0]):
         if stopped:
@@ -169,7 +187,7 @@ def sweep_design(z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, refres
             continue
         t_end = targets[w]
         t_last = ht[(nh - 1) % _RING]
-        z_last = hz[(nh - 1) % _RING].copy()
+        z_last[:] = hz[(nh - 1) % _RING]
         Jsave[:, :] = J
         jsave = jok[0]
         done = False
@@ -184,7 +202,7 @@ def sweep_design(z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, refres
                 t = t_last + (t_end - t_last) * p / parts
                 if nh >= 3 and level == 0:  # Lagrange extrapolation through the last states
                     m = min(nh, _RING - 1)
-                    zt[:] = 0.0
+                    z[:] = 0.0
                     for i in range(m):
                         ti = ht[(nh - 1 - i) % _RING]
                         c = 1.0
@@ -192,16 +210,16 @@ def sweep_design(z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, refres
                             if k != i:
                                 tk = ht[(nh - 1 - k) % _RING]
                                 c *= (t - tk) / (ti - tk)
-                        zt += c * hz[(nh - 1 - i) % _RING]
-                    z[:] = zt
+                        for q in range(n):
+                            z[q] += c * hz[(nh - 1 - i) % _RING, q]
                 else:  # tangent predictor with the current Jacobian
                     if not jok[0]:
-                        evaluate(z, t - (t_end - t_last) / parts, g, vst, vside, R, a2, True, r, J, W, D)
+                        evaluate_into(z, t - (t_end - t_last) / parts, g, vst, vside, R, a2, True, r, J, W, D, P)
                         cnt[1] += 1
                         jok[0] = True
                     if solve_small(J, e, tang):
                         z += (t - (t_last + (t_end - t_last) * (p - 1) / parts)) * tang
-                ok, it = _newton(z, t, g, vst, vside, R, a2, tol, refresh, J, jok, r, rn, W, D, step, zn, Jn, cnt)
+                ok, it = _newton(z, t, g, vst, vside, R, a2, tol, refresh, J, jok, r, rn, W, D, P, step, zn, Jn, cnt)
                 total += it
                 if not ok or z[1] < 0.0:
                     good = False
@@ -221,6 +239,12 @@ def sweep_design(z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, refres
             continue
         ht[nh % _RING] = t_end
         hz[nh % _RING] = z
+        if jok[0]:  # one more (unverified) step for the history: the predictor amplifies its errors
+            for i in range(n):
+                rn[i] = -r[i]
+            if solve_small(J, rn, step) and _maxabs(step) < 1e-6:
+                for i in range(n):
+                    hz[nh % _RING, i] += step[i]
         nh += 1
         tension[w] = z[1]
         X, Y = W[4], W[5]

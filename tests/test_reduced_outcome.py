@@ -8,7 +8,7 @@ import pytest
 
 from cr_design.design import Design, Discs
 from cr_design.models import ReducedConfig, ReducedModel
-from cr_design.models.outcome import FAILURE_KINDS, classify, failure_kind, failure_message
+from cr_design.models.outcome import FAILURE_KINDS, classify, failure_kind, failure_message, solver_reason
 
 
 def test_a_single_solve_past_the_reach_says_so():
@@ -47,3 +47,25 @@ def test_failure_kind_of_a_converged_shape_is_none():
     sh = ReducedModel().solve(Design(segments_mm=(50.0, 50.0), winding_mm=5.0))
     assert sh.converged and failure_kind(sh) is None
     assert failure_kind(replace(sh, converged=False, message="slack tendon: newton: negative tension")) == "slack"
+
+
+def test_solver_reason_keeps_the_kind_first():
+    assert solver_reason("ipopt", "negative tension") == "ipopt: negative tension"
+    reach = "beyond the reach of this design: tendon piece 1 reversed (two guide holes have passed each other)"
+    assert solver_reason("ipopt", reach) == reach + " (ipopt)"
+    assert classify(solver_reason("newton", reach)) == "beyond reach"
+
+
+def test_a_fold_under_gravity_is_solved_from_the_weightless_equilibrium():
+    """Ten segments, one crossing, wound to 0.58 l0 under gravity: the branch from the straight rod
+    ends at a fold near w = 60 mm (the rod snaps through), and IPOPT from the straight rod fails;
+    started from the weightless equilibrium at w, the solve with the weight converges, on a valid
+    tension-only equilibrium with the tendon's path at l0 - w."""
+    base = Design(segments_mm=(25.0, 60.0, 15.0, 25.0, 60.0, 60.0, 10.0, 10.0, 5.0, 60.0), crossings=(6,),
+                  discs=Discs(radius_mm=7.5))
+    d = base.with_winding(0.5815 * base.tendon_length_mm)
+    sh = ReducedModel(ReducedConfig(gravity=True, warm_start=False)).solve(d)
+    assert sh.converged, sh.message
+    assert sh.info["start"] == "weightless" and sh.info["first_try"].startswith("solver failure")
+    assert sh.tension_N > 0.0
+    assert sh.info["tendon_path_mm"] == pytest.approx(d.tendon_length_mm - d.winding_mm, abs=1e-6)

@@ -14,6 +14,8 @@ with its whole w grid, and the best improving move is taken until none improves.
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from cr_design.optimize.config import OptimizerConfig
@@ -128,7 +130,8 @@ def _neighbours(problem: Problem, k: tuple[int, ...], j: tuple[int, ...]) -> lis
 
 
 def polish(problem: Problem, config: OptimizerConfig, starts: Genome | list[Genome], max_starts: int | None = None,
-           max_rounds: int = 50) -> tuple[Genome, Evaluation, int] | None:
+           max_candidates: int | None = None, deadline: float | None = None, max_rounds: int = 50
+           ) -> tuple[Genome, Evaluation, int] | None:
     """Steepest descent over :func:`_neighbours` from each start, every candidate at its grid-best
     windings; the descents share their evaluations.
 
@@ -136,6 +139,8 @@ def polish(problem: Problem, config: OptimizerConfig, starts: Genome | list[Geno
         starts: one genome or several, best first (e.g. the run's genomes by fitness); a landscape
             with several local optima is descended from each.
         max_starts: descend from at most this many distinct designs (d and j; w genes aside).
+        max_candidates: stop once this many designs have been evaluated (each at its whole w grid).
+        deadline: stop at this ``time.perf_counter()`` value. Either stop takes the best so far.
 
     Returns (the best genome found, its evaluation, candidates evaluated), or None where the batch
     does not apply (or the problem has optional crossings, whose genes may be 0).
@@ -160,12 +165,18 @@ def polish(problem: Problem, config: OptimizerConfig, starts: Genome | list[Geno
             firsts.append(here)
         if max_starts is not None and len(firsts) >= max_starts:
             break
+    def spent() -> bool:
+        return ((max_candidates is not None and len(memo) >= max_candidates)
+                or (deadline is not None and time.perf_counter() >= deadline))
+
     found = []
     for here in firsts:
+        if found and spent():
+            break
         best = evaluate([here])[0]
         for _ in range(max_rounds):
             cand = _neighbours(problem, *here)
-            if not cand:
+            if not cand or spent():
                 break
             evs = evaluate(cand)
             i = int(np.argmin([e.z_mm2 for e in evs]))

@@ -67,7 +67,8 @@ class OptimizerConfig:
     polish_starts: int = 24
     """After the GA, a steepest descent over one-step moves of d (and of a free crossing), every
     candidate at its grid-best winding, from each of the run's this many best distinct designs
-    (the descents share their evaluations); 0: none. On the batched solver only
+    (the descents share their evaluations; at most as many solves as the GA made, and within
+    ``budget_s``); 0: none. On the batched solver only
     (:func:`cr_design.optimize.batch_fitness.polish`). On penetration (ii), b = 0.606, the GA's
     best alone descends to the grid optimum for 2 of 5 seeds, the best 24 for 5 of 5."""
 

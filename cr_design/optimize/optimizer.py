@@ -165,15 +165,20 @@ def minimize(problem: Problem, config: OptimizerConfig | None = None, seed: int 
             tell_all(started=False, rate_per_s=rate, stop_reason=stop)
     best_g, _ = ga.best
     if fitness is evaluate_batch and config.polish_starts:
-        best_g = _polish(problem, config, best_g, state)
+        deadline = None if config.budget_s is None else t_start + config.budget_s
+        best_g = _polish(problem, config, best_g, state, deadline)
     return _result(problem, config, seed, best_g, state.cache[best_g], ga.generation, state, stop)
 
 
-def _polish(problem: Problem, config: OptimizerConfig, genome: Genome, state: RunState) -> Genome:
+def _polish(problem: Problem, config: OptimizerConfig, genome: Genome, state: RunState,
+            deadline: float | None) -> Genome:
     """The best genome after :func:`cr_design.optimize.batch_fitness.polish` from the run's
-    ``config.polish_starts`` best distinct genomes (``genome`` itself where that finds nothing better)."""
+    ``config.polish_starts`` best distinct genomes (``genome`` itself where that finds nothing better).
+
+    The polish costs at most as many equilibrium solves as the GA did, and ends with the budget."""
     ranked = sorted(state.cache, key=lambda g: state.cache[g].z_mm2)
-    out = polish(problem, config, [genome] + ranked, max_starts=config.polish_starts)
+    out = polish(problem, config, [genome] + ranked, max_starts=config.polish_starts,
+                 max_candidates=max(1, state.solves // problem.w_grid.size), deadline=deadline)
     if out is None or not out[1].z_mm2 < state.cache[genome].z_mm2:
         return genome
     g, ev, count = out

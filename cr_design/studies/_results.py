@@ -114,11 +114,11 @@ class Settings:
 
         if self.quick and purpose == "setup":
             # the paper_setup study's rerun of nine targets: a smaller smoke run still
-            kw: dict[str, Any] = {"population": 8, "generations": 3, "budget_s": 1.5, "workers": 1,
+            kw: dict[str, Any] = {"population": 8, "generations": 3, "budget_s": 1.5, "workers": 1, "polish_starts": 0,
                                   "variant": "w-gene"}
         elif self.quick:
             # a smoke run: a small population for a few generations, in this process (no pool start-up)
-            kw = {"population": 16, "generations": 12, "budget_s": 5.0, "workers": 1}
+            kw = {"population": 16, "generations": 12, "budget_s": 5.0, "workers": 1, "polish_starts": 0}
         else:
             kw = {"budget_s": {"table": 75.0, "convergence": 75.0, "gait": 120.0, "setup": 75.0}[purpose]}
         if self.workers is not None:

@@ -303,3 +303,40 @@ def solve_small(A, b, out):
             acc -= M[k, j] * out[j]
         out[k] = acc / M[k, k]
     return bool(np.all(np.isfinite(out)))
+
+
+@njit(cache=True)
+def invert(A, H):
+    """H = A^-1 by Gauss-Jordan elimination with partial pivoting (A is overwritten); False if singular."""
+    n = A.shape[0]
+    for i in range(n):
+        for j in range(n):
+            H[i, j] = 1.0 if i == j else 0.0
+    for k in range(n):
+        p = k
+        big = abs(A[k, k])
+        for i in range(k + 1, n):
+            if abs(A[i, k]) > big:
+                big, p = abs(A[i, k]), i
+        if big == 0.0 or not np.isfinite(big):
+            return False
+        if p != k:
+            for j in range(n):
+                A[k, j], A[p, j] = A[p, j], A[k, j]
+                H[k, j], H[p, j] = H[p, j], H[k, j]
+        f = 1.0 / A[k, k]
+        for j in range(n):
+            A[k, j] *= f
+            H[k, j] *= f
+        for i in range(n):
+            if i != k:
+                m = A[i, k]
+                if m != 0.0:
+                    for j in range(n):
+                        A[i, j] -= m * A[k, j]
+                        H[i, j] -= m * H[k, j]
+    for i in range(n):
+        for j in range(n):
+            if not np.isfinite(H[i, j]):
+                return False
+    return True

@@ -23,7 +23,10 @@ import math
 import numpy as np
 from numba import njit
 
-_FAST = {"contract", "arcp", "nsz", "reassoc"}  # fastmath without nnan / ninf: non-finite values stay detectable
+# fastmath without nnan / ninf (non-finite values stay detectable) and without reassoc: a reassociated
+# sum depends on the arrays' alignment, so a design's result would differ in its last bits from one
+# process (or batch) to another, and a GA run with a process pool from one without
+_FAST = {"contract", "arcp", "nsz"}
 
 
 @njit(cache=True, inline="always", fastmath=_FAST)

@@ -110,3 +110,44 @@ def test_bad_input():
 
     with pytest.raises(InputError, match="friction"):
         sweep([replace(a, tendon=Tendon(friction_coefficient=0.1))], [[1.0]], [10.0])
+
+
+def test_lanes_march_several_designs_to_the_same_residual_as_one_at_a_time():
+    """The lockstep march of several designs (different disc and hole stations) gives each one the
+    residual of the single-design kernel, and marching a subset leaves the other lanes alone."""
+    from cr_design.models.batch.lanes import lane_scratch, residual_lanes
+    from cr_design.models.batch.solver import straight_start
+
+    designs = [_design(s, (2, 4)) for s in ((25.0, 25.0, 45.0, 35.0, 20.0), (15.0, 45.0, 25.0, 50.0, 15.0),
+                                             (35.0, 15.0, 45.0, 35.0, 20.0))]
+    c = ch.prepare(designs)
+    nb, n, k = c.size, c.n_unknowns, c.topology.n_intervals
+    rng = np.random.default_rng(3)
+    z = straight_start(c) + rng.normal(0.0, 0.05, (nb, n))
+    z[:, 1] = [0.3, 0.5, 0.1]
+    t = np.array([0.9, 0.85, 0.95])
+    g, vst = np.ascontiguousarray(c.spacing.T), np.ascontiguousarray(c.vertex_station.T)
+    res = np.full((nb, n), 7.0)
+    residual_lanes(z, t, g, vst, c.vertex_side, c.radius, c.alpha**2, np.array([2, 0]), res, np.zeros((nb, 6, k + 1)),
+                   np.zeros((nb, 6, n)), lane_scratch(2))
+    assert (res[1] == 7.0).all()
+    for b in (0, 2):
+        r = np.zeros(n)
+        kernel.evaluate(z[b], t[b], g[b], vst[b], c.vertex_side, float(c.radius[b]), float(c.alpha[b] ** 2), False, r,
+                        np.zeros((n, n)), np.zeros((6, k + 1)), np.zeros((6, k + 1, n)))
+        assert np.abs(res[b] - r).max() <= 1e-13 * max(1.0, float(np.abs(r).max()))
+
+
+def test_a_designs_equilibria_do_not_depend_on_its_batch_mates():
+    """Designs are wound in groups that share the march: the same design alone and as the fifth
+    of a batch (second group, a different place in its group) gets the same equilibria."""
+    mates = [_design(s, (2, 4)) for s in ((25.0, 25.0, 45.0, 35.0, 20.0), (35.0, 15.0, 45.0, 35.0, 20.0),
+                                          (20.0, 30.0, 40.0, 30.0, 30.0), (45.0, 20.0, 25.0, 30.0, 30.0),
+                                          (30.0, 40.0, 20.0, 20.0, 40.0))]
+    d = _design((15.0, 45.0, 25.0, 50.0, 15.0), (2, 4))
+    ws = np.linspace(2.0, 70.0, 35)
+    alone = sweep([d], [ws], [50.0, 150.0])
+    together = sweep(mates[:4] + [d] + mates[4:], np.tile(ws, (6, 1)), [50.0, 150.0])
+    assert alone.converged.all() and together.converged.all()
+    assert np.abs(alone.points_mm[0] - together.points_mm[4]).max() <= 1e-9
+    assert (alone.iterations[0] == together.iterations[4]).all()

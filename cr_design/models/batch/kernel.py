@@ -58,11 +58,6 @@ def _nudge(c, s, d):
     return c * cd - s * sd, s * cd + c * sd
 
 
-def scratch(n: int) -> np.ndarray:
-    """Work space of :func:`evaluate_into` for n unknowns."""
-    return np.zeros((6, n))
-
-
 @njit(cache=True, fastmath=_FAST)
 def evaluate(z, t_main, g, vst, vside, R, a2, need_jac, r, J, W, D):
     """Residual ``r`` (n,) at ``z`` and, with ``need_jac``, the Jacobian ``J`` (n, n).
@@ -78,7 +73,7 @@ def evaluate(z, t_main, g, vst, vside, R, a2, need_jac, r, J, W, D):
 
 @njit(cache=True, fastmath=_FAST)
 def evaluate_into(z, t_main, g, vst, vside, R, a2, need_jac, r, J, W, D, P):
-    """:func:`evaluate` with its work space P (:func:`scratch`) given: a residual alone allocates nothing."""
+    """:func:`evaluate` with its work space P (shape (6, n)) given: a residual alone allocates nothing."""
     if need_jac:
         _jacobian(z, t_main, g, vst, vside, R, a2, r, J, W, D, P)
     else:
@@ -274,38 +269,6 @@ def _march(z, t_main, g, vst, vside, R, a2, need_jac, r, J, W, D, P):
             J[v, 1 + v] += -uy[v - 1] * cy - ux[v - 1] * cx
         px, py, st, off = qxv, qyv, sv, offv
     r[nv + 1] = length - t_main
-
-
-@njit(cache=True)
-def solve_small(A, b, out):
-    """out = A^-1 b by Gaussian elimination with partial pivoting (A is copied); False if singular."""
-    n = b.shape[0]
-    M = A.copy()
-    x = b.copy()
-    for k in range(n):
-        p = k
-        big = abs(M[k, k])
-        for i in range(k + 1, n):
-            if abs(M[i, k]) > big:
-                big, p = abs(M[i, k]), i
-        if big == 0.0 or not np.isfinite(big):
-            return False
-        if p != k:
-            for j in range(n):
-                M[k, j], M[p, j] = M[p, j], M[k, j]
-            x[k], x[p] = x[p], x[k]
-        for i in range(k + 1, n):
-            f = M[i, k] / M[k, k]
-            if f != 0.0:
-                for j in range(k, n):
-                    M[i, j] -= f * M[k, j]
-                x[i] -= f * x[k]
-    for k in range(n - 1, -1, -1):
-        acc = x[k]
-        for j in range(k + 1, n):
-            acc -= M[k, j] * out[j]
-        out[k] = acc / M[k, k]
-    return bool(np.all(np.isfinite(out)))
 
 
 @njit(cache=True)

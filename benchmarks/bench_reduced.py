@@ -1,6 +1,7 @@
 """Benchmark of the reduced model on the nine published designs (prints a table; no files written).
 
     python benchmarks/bench_reduced.py [--resolution MM] [--repeats N] [--compare] [--no-refine] [--friction MU]
+                                       [--clock cpu|wall]
 
 Per design at the given resolution (default: the model's default):
 - build: first-use construction of the shooting (fast-path) functions, ms;
@@ -12,12 +13,15 @@ Per design at the given resolution (default: the model's default):
 - refine: max centreline distance to the same model at a quarter of the spacing, % of L.
 With ``--codegen`` the fast path runs compiled to C (first use compiles; the build column then
 includes it). With ``--compare``: IPOPT cold and warm (the robust path) and Newton on the uncondensed optimality
-conditions (CasADi rootfinder, 2K + 1 unknowns) from the same warm start, ms. Times are wall clock
-around the call, including the Python read-out and the Shape.
+conditions (CasADi rootfinder, 2K + 1 unknowns) from the same warm start, ms. Times are taken
+around the call, including the Python read-out and the Shape: CPU time of this process
+(``--clock cpu``, the default: the shared machine's load does not enter) or wall clock (``--clock wall``).
 
 With ``--friction MU``: the same cold and warm solves of each design with capstan friction mu on
 the wind and the release branch (:mod:`cr_design.models.hysteresis`), next to the frictionless
-ones of the same run, and their ratio (target: <= 2).
+ones of the same run, and their ratio (target: <= 2). A cold friction solve is the cold frictionless
+solve plus Newton on the friction system from it (one exact Jacobian, 6-11 iterations), so the ratio
+is 1 + that Newton's time / the cold frictionless time.
 
 Last, under gravity (``--no-gravity`` skips it): the heavy design of the wrong-equilibrium report
 (segments 25 30 55 25 20 20 50 mm, R = 13.06 mm, w = 23.46 mm): cold (load and winding
@@ -43,10 +47,14 @@ NAMES = ["table2_circle", "table2_clothoid", "table2_lemniscate", "table3_two_ha
          "table3_hf", "table4_b0912", "table4_b0606", "table4_b03"]
 
 
+CLOCK = {"cpu": time.process_time, "wall": time.perf_counter}
+_clock = time.process_time
+
+
 def _timed(fn):
-    t = time.perf_counter()
+    t = _clock()
     out = fn()
-    return out, (time.perf_counter() - t) * 1e3
+    return out, (_clock() - t) * 1e3
 
 
 def bench_design(name: str, res: float, repeats: int, compare: bool, refine: bool, codegen: bool = False) -> dict:
@@ -102,38 +110,47 @@ def bench_design(name: str, res: float, repeats: int, compare: bool, refine: boo
 
 
 def bench_friction(name: str, res: float, repeats: int, mu: float, direction: str) -> dict:
-    """Cold and warm solves (as in :func:`bench_design`) with friction mu on one slip branch, ms."""
-    d = replace(load_design(data_path("designs", f"{name}.json")), tendon=Tendon(mu))
+    """Cold and warm solves (as in :func:`bench_design`) with friction mu on one slip branch, ms,
+    each interleaved with the same frictionless solve (``cold0``, ``warm0``), so that both see the
+    same load of the machine."""
+    free = load_design(data_path("designs", f"{name}.json"))
+    d = replace(free, tendon=Tendon(mu))
     cfg = ReducedConfig(resolution_mm=res)
     first = ReducedModel(cfg).solve(d, direction=direction)  # builds the friction functions
     row = {"ok": first.converged}
-    row["cold"] = statistics.median(_timed(lambda: ReducedModel(cfg).solve(d, direction=direction))[1]
-                                    for _ in range(repeats))
-    model = ReducedModel(cfg)
-    warm = []
+    cold0, cold = [], []
     for _ in range(repeats):
+        cold0.append(_timed(lambda: ReducedModel(cfg).solve(free))[1])
+        cold.append(_timed(lambda: ReducedModel(cfg).solve(d, direction=direction))[1])
+    row["cold0"], row["cold"] = statistics.median(cold0), statistics.median(cold)
+    model, model0 = ReducedModel(cfg), ReducedModel(cfg)
+    warm0, warm = [], []
+    for _ in range(repeats):
+        model0.solve(free.with_winding(free.winding_mm - 1.0))
+        warm0.append(_timed(lambda: model0.solve(free))[1])
         model.solve(d.with_winding(d.winding_mm - 1.0), direction=direction)
         sh, ms = _timed(lambda: model.solve(d, direction=direction))
         warm.append(ms)
         row["ok"] = row["ok"] and sh.converged
-    row["warm"] = statistics.median(warm)
+    row["warm0"], row["warm"] = statistics.median(warm0), statistics.median(warm)
     row["warm_iter"] = sh.iterations
     return row
 
 
 def print_friction(rows: list[dict], args) -> None:
     """The friction table: cold and warm with friction next to the frictionless ones of ``rows``."""
-    print(f"friction mu = {args.friction:g} (cold and warm as above; ratio = friction / frictionless)")
+    print(f"friction mu = {args.friction:g} (cold and warm as above, each interleaved with the frictionless solve of "
+          "cold0 / warm0; ratio = friction / frictionless)")
     print(f"{'design':26s} {'branch':8s} {'cold0':>7s} {'cold':>7s} {'ratio':>5s} {'warm0':>6s} {'warm':>6s} "
           f"{'ratio':>5s} {'it':>3s} ok")
     ratios = {"cold": [], "warm": []}
     for r in rows:
         for direction in ("wind", "release"):
             f = bench_friction(r["name"], args.resolution, args.repeats, args.friction, direction)
-            rc, rw = f["cold"] / r["cold"], f["warm"] / r["warm"]
+            rc, rw = f["cold"] / f["cold0"], f["warm"] / f["warm0"]
             ratios["cold"].append(rc)
             ratios["warm"].append(rw)
-            print(f"{r['name']:26s} {direction:8s} {r['cold']:7.2f} {f['cold']:7.2f} {rc:5.2f} {r['warm']:6.2f} "
+            print(f"{r['name']:26s} {direction:8s} {f['cold0']:7.2f} {f['cold']:7.2f} {rc:5.2f} {f['warm0']:6.2f} "
                   f"{f['warm']:6.2f} {rw:5.2f} {f['warm_iter']:3d} {f['ok']}", flush=True)
     print(f"friction / frictionless: cold median {statistics.median(ratios['cold']):.2f} "
           f"(worst {max(ratios['cold']):.2f}), warm median {statistics.median(ratios['warm']):.2f} "
@@ -172,10 +189,14 @@ def main() -> None:
     ap.add_argument("--codegen", action="store_true", help="the fast path compiled to C (ReducedConfig.codegen)")
     ap.add_argument("--no-gravity", dest="gravity", action="store_false", help="skip the gravity case")
     ap.add_argument("--friction", type=float, metavar="MU", help="also time solves with capstan friction mu")
+    ap.add_argument("--clock", choices=tuple(CLOCK), default="cpu",
+                    help="cpu (default): CPU time of this process; wall: wall clock (distorted by the machine's load)")
     args = ap.parse_args()
+    global _clock
+    _clock = CLOCK[args.clock]
     load0 = os.getloadavg()
-    print(f"reduced model, resolution {args.resolution:g} mm, codegen {args.codegen}, {os.cpu_count()} cores, "
-          f"load average {load0[0]:.2f} {load0[1]:.2f} {load0[2]:.2f}")
+    print(f"reduced model, resolution {args.resolution:g} mm, codegen {args.codegen}, {args.clock} time, "
+          f"{os.cpu_count()} cores, load average {load0[0]:.2f} {load0[1]:.2f} {load0[2]:.2f}")
     head = (f"{'design':26s} {'K':>4s} {'build':>7s} {'cold':>7s} {'warm':>6s} {'it':>3s} {'sweep':>7s} {'fail':>9s}"
             f" {'reach':>7s}")
     if args.refine:

@@ -8,8 +8,9 @@ winding ``offset + scale * w``) is solved for every record on its direction's sl
 the residuals are the model's points minus the measured ones (2 M per record, mm).
 :func:`scipy.optimize.least_squares` (trust-region reflective, bounds, a forward-difference
 Jacobian with absolute steps) minimizes their sum of squares. The 95 % interval of each parameter comes from the
-Jacobian at the optimum: cov = s^2 (J^T J)^-1 with s^2 = SSR / (n - p), half-width t_{0.975, n-p}
-sqrt(cov_ii).
+Jacobian at the optimum: cov = s^2 (J^T J)^-1 with s^2 = SSR / (n - p) (the misfit counts as
+noise), widened to the cluster-robust covariance by record and by known build tolerances where
+that is larger (:mod:`cr_design.calibration.uncertainty`); ``fit.ci95_covers`` says which.
 
 Identifiability: without gravity the shape does not depend on E or the disc mass (NOTES.md), so
 they can be fitted only with ``gravity=True``; a parameter whose Jacobian column is (numerically)
@@ -28,6 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cr_design.calibration.file import PARAMETERS, ModelCalibration, apply_calibration
+from cr_design.calibration.uncertainty import half_widths
 from cr_design.design import DIRECTIONS, Design
 from cr_design.errors import InputError
 
@@ -120,12 +122,21 @@ class FitSettings:
     after a reversal is modelled); ``"branch"``: each record on its own direction's slip branch."""
     replay_step_mm: float = 2.0
     """Largest winding step of a replay, mm."""
+    segment_tolerance_mm: float = 0.0
+    """Known build tolerance of each d_n (+-, uniform), mm, added to the intervals (0: not covered;
+    :mod:`cr_design.calibration.uncertainty`)."""
+    radius_tolerance_mm: float = 0.0
+    """Known build tolerance of R (+-, uniform), mm, added to the intervals (0: not covered)."""
 
     def __post_init__(self) -> None:
         if self.history not in HISTORIES:
             raise InputError(f"--history: expected one of {', '.join(HISTORIES)}, got {self.history!r}")
         if not self.parameters:
             raise InputError("--fit: no parameters to fit")
+        for name in ("segment_tolerance_mm", "radius_tolerance_mm"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and 0 <= v < 5):
+                raise InputError(f"{name}: expected a tolerance in [0, 5) mm, got {v!r}")
         for p in self.parameters:
             if p not in PARAMETERS:
                 raise InputError(f"--fit: unknown parameter {p!r}")
@@ -221,6 +232,7 @@ class _Evaluator:
         self.last: list[Any] = [None] * len(observations)
         self.evaluations = 0
         self.failed = 0
+        self.perturb: tuple[set[int], Callable[[Design], Design]] | None = None  # (records, a build change)
 
     def design(self, ob: Observation, cal: ModelCalibration | None) -> Design:
         """The design the calibrated model solves for one observation."""
@@ -237,6 +249,8 @@ class _Evaluator:
         shapes: list[Any] = [None] * len(self.obs)
         for group in self.groups:
             designs = [self.design(self.obs[k], cal) for k in group]
+            if self.perturb is not None and group[0] in self.perturb[0]:
+                designs = [self.perturb[1](d) for d in designs]
             try:
                 for d in designs:
                     d.check_winding(d.winding_mm)
@@ -289,7 +303,6 @@ def fit_calibration(observations: list[Observation], settings: FitSettings = Fit
             offset and scale together), or a parameter the data cannot identify.
     """
     from scipy.optimize import least_squares
-    from scipy.stats import t as student_t
 
     names = settings.parameters
     if not observations:
@@ -344,8 +357,8 @@ def fit_calibration(observations: list[Observation], settings: FitSettings = Fit
     n, p = r.size, len(names)
     if n <= p:
         raise InputError(f"log: {n // 2} measured points for {p} parameters; need more points")
-    cov, std = _covariance(sol.jac, r, names)
-    half = student_t.ppf(0.975, n - p) * std
+    half, std, covers = half_widths(ev, _calibration(names, sol.x, settings), np.asarray(sol.jac), r, names,
+                                    {n: PARAMETERS[n][0] for n in names}, settings)
     for k, name in enumerate(names):
         width = _bounds(name, first)[1] - _bounds(name, first)[0]
         if not math.isfinite(half[k]) or half[k] > 0.5 * width:
@@ -357,28 +370,8 @@ def fit_calibration(observations: list[Observation], settings: FitSettings = Fit
              "evaluations": ev.evaluations, "gravity": settings.gravity,
              "directions": sorted({ob.direction for ob in observations}), "history": settings.history,
              "windings_mm": sorted(float(w) for w in windings), "solver": "scipy.optimize.least_squares (trf)",
-             "status": sol.message}
+             "status": sol.message, "ci95_covers": covers}
     cal = replace(_calibration(names, sol.x, settings), ci95=ci, fit=stats)
     return FitResult(cal, _rms(r0), _rms(r), np.hypot(r[0::2], r[1::2]), ev.evaluations,
                      {name: float(std[k]) for k, name in enumerate(names)})
 
-
-def _covariance(jac: NDArray[np.float64], r: NDArray[np.float64],
-                names: tuple[str, ...]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """cov = s^2 (J^T J)^-1 and the standard errors; InputError naming a parameter with no effect."""
-    J = np.asarray(jac, dtype=float)
-    scale = np.linalg.norm(J, axis=0)
-    for k, name in enumerate(names):
-        if not scale[k] > 1e-9:
-            raise InputError(f"calibrate: cannot identify {PARAMETERS[name][0]}: the measured points do not depend on "
-                             "it (e.g. mu with a frictionless model or straight rods, E without gravity)")
-    Js = J / scale
-    s2 = float(r @ r) / max(1, r.size - len(names))
-    u, sv, vt = np.linalg.svd(Js, full_matrices=False)
-    if sv[-1] < 1e-8 * sv[0]:
-        worst = names[int(np.argmax(np.abs(vt[-1])))]
-        raise InputError(f"calibrate: cannot identify {PARAMETERS[worst][0]} separately from the other parameters "
-                         "(the measurements constrain only a combination); fit fewer parameters")
-    inv = (vt.T / sv**2) @ vt
-    cov = s2 * inv / np.outer(scale, scale)
-    return cov, np.sqrt(np.diag(cov))

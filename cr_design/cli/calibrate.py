@@ -38,6 +38,9 @@ def register(sub) -> None:
                    help="sequence (default): replay each robot's records in log order from the straight rod, so that "
                         "a measurement right after a reversal is modelled with the tendon sticking; branch: each "
                         "record alone on the slip branch of its direction")
+    p.add_argument("--build-tolerance", metavar="D_MM,R_MM",
+                   help="known build tolerances (+-, uniform) of every segment length and of R, mm, added to the "
+                        "95 %% intervals (default: not covered; the file's fit.ci95_covers says what is)")
     p.add_argument("--resolution", type=positive_float("--resolution"), metavar="MM",
                    help="station spacing of the reduced model, mm (default: the model's)")
     p.add_argument("--json", metavar="PATH", help="write the calibration and fit statistics as JSON ('-' = stdout)")
@@ -61,8 +64,9 @@ def run(args) -> int:
         output_path("--json", args.json)
     names = parse_parameters(args.fit)
     rigid = None if args.rigid_discs is None else args.rigid_discs == "yes"
+    seg, rad = _tolerances(args.build_tolerance)
     settings = FitSettings(names, rigid_discs=rigid, gravity=args.gravity, resolution_mm=args.resolution,
-                           history=args.history)
+                           history=args.history, segment_tolerance_mm=seg, radius_tolerance_mm=rad)
     obs = observations_from_records(read_records(args.log))
     with Progress(None, "calibrate", enabled=sys.stderr.isatty()) as bar:
         result = fit_calibration(obs, settings, on_evaluation=lambda n, rms: bar.update(1, f"RMS {rms:.3f} mm"))
@@ -80,6 +84,20 @@ def run(args) -> int:
     return 0
 
 
+def _tolerances(text: str | None) -> tuple[float, float]:
+    """(segment, R) tolerance of ``--build-tolerance D_MM,R_MM``, mm."""
+    if text is None:
+        return 0.0, 0.0
+    parts = text.split(",")
+    try:
+        values = [float(v) for v in parts]
+    except ValueError:
+        values = []
+    if len(values) != 2 or not all(0.0 <= v < 5.0 for v in values):
+        raise InputError(f"--build-tolerance: expected D_MM,R_MM, two numbers in [0, 5) mm, got {text!r}")
+    return values[0], values[1]
+
+
 def _summary(log: str, result, cal, out) -> None:
     from cr_design.calibration import PARAMETERS
 
@@ -94,3 +112,4 @@ def _summary(log: str, result, cal, out) -> None:
         print(f"  {short:6s} = {getattr(cal, name):.4g}{u}   95 % interval [{lo:.4g}, {hi:.4g}]{u}", file=out)
     print(f"RMS point residual: {result.rms_before_mm:.3f} mm before, {result.rms_after_mm:.3f} mm after "
           f"({result.evaluations} model evaluations)", file=out)
+    print(f"the intervals cover: {st.get('ci95_covers', 'residual variance')}", file=out)

@@ -9,12 +9,17 @@ one would be. The study:
    the target from one photo each, wound up from the straight rod;
 2. calibrates mu from five photos of one calibration design (the circle; M = 9; windings 0.5, 0.8,
    1.0, 0.8, 0.5 of its own, so both directions and a reversal), with ``cr-design calibrate``'s fit
-   (:mod:`cr_design.calibration.fit`, rigid discs in the model, the records replayed in order);
-3. re-optimizes every design with the calibrated model: the full run optimizes d_n, j and w anew by
-   the GA under the calibrated mu (one seed; built as a new prototype with its own tolerances),
-   the quick run only re-winds the robot already built; either way the winding is then chosen on
-   the study's grid with the calibrated model (rigid discs, wind branch from the straight rod);
-4. measures the friction-aware designs on their prototypes.
+   (:mod:`cr_design.calibration.fit`; the build's rigid discs and its stated tolerances are known
+   facts the fit uses, the interval includes the tolerances; the records replayed in order);
+3. re-designs every target with the calibrated model (rigid discs): the robot already built is
+   re-wound, and where a re-optimization is run (``reoptimize``: d_n, j and w anew by the GA under
+   the calibrated mu, the build's discs, one seed) its design replaces the built one if it
+   simulates better (it is then built as a new prototype with its own tolerances). The winding
+   and the way to reach it are chosen on the study's grid (:func:`rewind`): wound up from the
+   straight rod (the wind branch), or wound past it and released to it (the tendon sticks, then
+   slides back: the release branch pulls the tip harder than the base, which the targets that
+   curl toward the tip need);
+4. measures the friction-aware designs on their prototypes, reached the same way.
 
 Goals of the friction-aware design loop: mu within +-0.02 of mu_true; each friction-aware design measures within 1.5 x
 its simulated E and at most half of the frictionless design's measured E. Quick mode runs the
@@ -43,6 +48,8 @@ CALIBRATION_DESIGN = "table2_circle"
 CALIBRATION_POINTS = 9
 #: Range of the hidden mu_true.
 MU_RANGE = (0.1, 0.3)
+#: Tops of the release approaches tried by :func:`rewind`.
+APPROACH_TOPS = 3
 #: Goals of the issue.
 MU_TOLERANCE = 0.02
 SIM_RATIO_GOAL = 1.5
@@ -60,6 +67,9 @@ class TargetRow:
     """The frictionless Design."""
     aware: Any
     """The friction-aware Design (calibrated mu, rigid discs, re-wound)."""
+    approach_mm: float | None
+    """How the friction-aware design reaches its winding: None winds up from the straight rod;
+    a value winds up to it first, then releases to the winding."""
     E_sim_frictionless: float
     E_meas_frictionless: float
     E_sim_aware: float
@@ -89,11 +99,15 @@ def measure(prototype, points: int) -> np.ndarray:
     return pts
 
 
-def measured_E(prototype, winding_mm: float, target, points: int) -> tuple[float, np.ndarray]:
-    """E (%) of the prototype wound up from the straight rod to ``winding_mm``, from one photo."""
+def measured_E(prototype, winding_mm: float, target, points: int, via_mm: float | None = None
+               ) -> tuple[float, np.ndarray]:
+    """E (%) of the prototype wound up from the straight rod to ``winding_mm`` (first to ``via_mm``
+    and released from there, when given), from one photo."""
     from cr_design.metrics import representative_arclengths, shape_error
 
     prototype.move_to(0.0)
+    if via_mm is not None:
+        prototype.move_to(via_mm)
     prototype.move_to(winding_mm)
     pts = measure(prototype, points)
     L = prototype.nominal.length_mm
@@ -116,26 +130,48 @@ def calibrate(prototype, design, winding_fractions=CALIBRATION_FRACTIONS, replay
         prototype.move_to(w)
         rec = score(design.with_winding(w), measure(prototype, CALIBRATION_POINTS)).to_record()
         records.append({**rec, "direction": prototype.direction})
-    settings = FitSettings(("friction_coefficient",), rigid_discs=True, replay_step_mm=replay_step_mm)
+    # the build's rigid discs and its stated tolerances are known facts; mu_true and the drawn errors are not
+    st = prototype.settings
+    settings = FitSettings(("friction_coefficient",), rigid_discs=st.rigid_discs, replay_step_mm=replay_step_mm,
+                           segment_tolerance_mm=st.segment_tolerance_mm, radius_tolerance_mm=st.radius_tolerance_mm)
     return fit_calibration(observations_from_records(records), settings), records
 
 
-def rewind(design, target, points: int, windings_mm: np.ndarray):
-    """The winding of ``design`` (calibrated) with the smallest simulated E on the wind branch.
+def rewind(design, target, points: int, windings_mm: np.ndarray, tops: int = APPROACH_TOPS):
+    """The winding of ``design`` (calibrated) and the way to reach it with the smallest simulated E.
+
+    Candidates: every winding of the grid wound up from the straight rod (the wind branch), and
+    every grid winding below a top reached by winding up to the top and releasing (the tendon
+    sticks after the reversal, then slides back: the release branch, which pulls the tip harder
+    than the base). ``tops`` tops: the largest converged grid winding and evenly spaced ones
+    between the wind branch's best winding and it. The calibrated model follows each path.
 
     Returns:
-        (design at that winding, its E %, its Shape).
+        (design at that winding, its E %, its Shape, the top or None for the wind branch).
     """
     from cr_design.metrics import target_error
     from cr_design.models import get_model
 
     ws = np.asarray([w for w in windings_mm if abs(w) < design.tendon_length_mm])
-    shapes = get_model("reduced").sweep(design.with_winding(0.0), ws, direction="wind")
-    scored = [(target_error(s, target, points).E_percent, k) for k, s in enumerate(shapes) if s.converged]
-    if not scored:
+    model = get_model("reduced")
+    start = design.with_winding(0.0)
+    shapes = model.sweep(start, ws, direction="wind")
+    ok = [k for k, s in enumerate(shapes) if s.converged]
+    if not ok:
         raise RuntimeError(f"sim_to_real: no winding of {ws[0]:g}..{ws[-1]:g} mm converged")
-    e, k = min(scored)
-    return design.with_winding(float(ws[k])), float(e), shapes[k]
+    best = min(((target_error(shapes[k], target, points).E_percent, float(ws[k]), None, shapes[k]) for k in ok),
+               key=lambda c: c[0])
+    last = ok[-1]
+    first = int(np.searchsorted(ws, best[1]))
+    for k_top in sorted({int(round(v)) for v in np.linspace(first, last, tops + 1)[1:]}):
+        path = np.concatenate([ws[:k_top + 1], ws[:k_top][::-1]])
+        down = model.sweep(start, path, direction="wind")[k_top + 1:]
+        for w, s in zip(path[k_top + 1:], down):
+            if s.converged:
+                best = min(best, (target_error(s, target, points).E_percent, float(w), float(ws[k_top]), s),
+                           key=lambda c: c[0])
+    e, w, top, shape = best
+    return design.with_winding(w), float(e), shape, top
 
 
 def _grid(design, study: str, quick: bool) -> np.ndarray:
@@ -168,10 +204,12 @@ def run(out_dir: str | Path, quick: bool = False, workers: int | None = None, se
     return run_targets(out_dir, quick, workers, keys=(CALIBRATION_DESIGN,) if quick else None)
 
 
-def reoptimized(pub, mu: float, settings: Settings, out_dir: str | Path):
-    """A new design for ``pub``'s target optimized by the GA under friction ``mu`` (wind branch), one seed."""
-    key = f"sim_to_real_{pub.key}_mu{mu:.4f}"
-    run = optimized(key, pub.target, pub.study, settings, out_dir, friction_coefficient=round(mu, 4))
+def reoptimized(pub, mu: float, discs, settings: Settings, out_dir: str | Path):
+    """A new design for ``pub``'s target optimized by the GA under friction ``mu`` (wind branch), one seed,
+    with the build's ``discs`` (thickness, rigidity: known build facts)."""
+    key = f"sim_to_real_{pub.key}_mu{mu:.4f}" + (f"_rigid{discs.thickness_mm:g}" if discs.rigid else "")
+    run = optimized(key, pub.target, pub.study, settings, out_dir, friction_coefficient=round(mu, 4),
+                    disc_template=discs)
     return run.design
 
 
@@ -204,18 +242,28 @@ def run_targets(out_dir: str | Path, quick: bool = False, workers: int | None = 
         e_sim0 = _sim_E(frictionless[p.key], target, p.points)
         e_meas0, pts0 = measured_E(protos[p.key], frictionless[p.key].winding_mm, target, p.points)
         robot, proto = frictionless[p.key], protos[p.key]
-        if reoptimize:
-            robot = reoptimized(p, cal.friction_coefficient, settings, out_dir)
-            proto = Prototype(robot, TruthSettings(friction_coefficient=mu_true, seed=100 + pubs.index(p)))
-        aware, e_sim1, shape1 = rewind(apply_calibration(robot, cal), target, p.points, _grid(robot, p.study, quick))
-        e_meas1, pts1 = measured_E(proto, aware.winding_mm, target, p.points)
+        grid = _grid(robot, p.study, quick)
+        aware, e_sim1, shape1, top = rewind(apply_calibration(robot, cal), target, p.points, grid)
+        if reoptimize:  # a new design under the calibrated model; kept only where it simulates better
+            new = reoptimized(p, cal.friction_coefficient, build_discs(robot, cal), settings, out_dir)
+            candidate = rewind(apply_calibration(new, cal), target, p.points, _grid(new, p.study, quick))
+            if candidate[1] < e_sim1:
+                robot, (aware, e_sim1, shape1, top) = new, candidate
+                proto = Prototype(robot, TruthSettings(friction_coefficient=mu_true, seed=100 + pubs.index(p)))
+        e_meas1, pts1 = measured_E(proto, aware.winding_mm, target, p.points, top)
         io.save_design(Path(out_dir) / "designs" / f"sim_to_real_{p.key}.json", aware)
-        rows.append(TargetRow(p.label, p.target, p.points, frictionless[p.key], aware, e_sim0, e_meas0, e_sim1, e_meas1,
+        rows.append(TargetRow(p.label, p.target, p.points, frictionless[p.key], aware, top, e_sim0, e_meas0, e_sim1, e_meas1,
                               pts0, pts1, shape1.xy_mm, simulate(frictionless[p.key]).xy_mm))
     loop = hysteresis(protos[cal_key], apply_calibration(frictionless[cal_key], cal), frictionless[cal_key].winding_mm * 1.2,
                       4.0 if quick else 2.0)
     return write_output(_output(rows, cal, fit, mu_true, loop, records, out_dir, len(rows) < len(published()),
                                 time.perf_counter() - t0, reoptimize), out_dir)
+
+
+def build_discs(design, cal):
+    """The discs the workshop builds (``design``'s thickness), rigid as the calibration models them."""
+    rigid = design.discs.rigid if cal.rigid_discs is None else cal.rigid_discs
+    return replace(design.discs, rigid=rigid)
 
 
 def _sim_E(design, target, points: int) -> float:
@@ -234,12 +282,13 @@ def _output(rows: list[TargetRow], cal, fit, mu_true: float, loop, records, out_
     mu_ok = abs(mu - mu_true) <= MU_TOLERANCE
     table = Table("sim_to_real", "Frictionless vs friction-aware designs on the synthetic prototype",
                   ("target", "M", "w frictionless (mm)", "E sim frictionless (%)", "E measured frictionless (%)",
-                   "w friction-aware (mm)", "E sim friction-aware (%)", "E measured friction-aware (%)",
+                   "w friction-aware (mm)", "reached by", "E sim friction-aware (%)", "E measured friction-aware (%)",
                    "measured / sim", "aware / frictionless measured", "goals met"),
                   tuple((r.label, r.points, r.frictionless.winding_mm, r.E_sim_frictionless, r.E_meas_frictionless,
-                         r.aware.winding_mm, r.E_sim_aware, r.E_meas_aware, r.sim_ratio, r.improvement,
+                         r.aware.winding_mm, "winding up" if r.approach_mm is None else f"release from {r.approach_mm:g}",
+                         r.E_sim_aware, r.E_meas_aware, r.sim_ratio, r.improvement,
                          r.sim_ratio <= SIM_RATIO_GOAL and r.improvement <= IMPROVEMENT_GOAL) for r in rows),
-                  ("s", "d", ".4g", ".2f", ".2f", ".4g", ".2f", ".2f", ".2f", ".2f", "s"),
+                  ("s", "d", ".4g", ".2f", ".2f", ".4g", "s", ".2f", ".2f", ".2f", ".2f", "s"),
                   note=f"Goals: measured <= {SIM_RATIO_GOAL:g} x simulated and <= {IMPROVEMENT_GOAL:g} x the frictionless "
                        "design's measured E. Friction-aware: " + ("re-optimized by the GA under the calibrated mu."
                                                                    if reoptimized_rows else
@@ -260,11 +309,12 @@ def _output(rows: list[TargetRow], cal, fit, mu_true: float, loop, records, out_
     met = sum(1 for r in rows if r.sim_ratio <= SIM_RATIO_GOAL and r.improvement <= IMPROVEMENT_GOAL)
     notes = (f"Hidden mu_true = {mu_true:.4f}; fitted mu = {mu:.4f} (95 % interval {lo:.4f}..{hi:.4f}); "
              f"RMS point residual {fit.rms_before_mm:.2f} mm frictionless, {fit.rms_after_mm:.2f} mm calibrated. "
-             "The interval reflects the photo noise only, not the build tolerances, so it can miss mu_true.",
+             f"The interval covers: {cal.fit.get('ci95_covers', 'the residual variance')}; it "
+             + ("contains" if lo <= mu_true <= hi else "misses") + " mu_true.",
              f"{met} of {len(rows)} targets meet both goals." + (f" Only {', '.join(r.label for r in rows)} (the quick run)." if subset else ""))
     data = {"mu_true": mu_true, "mu_fitted": mu, "mu_ci95": [lo, hi], "mu_goal_met": mu_ok, "targets_meeting_goals": met,
             "targets": {r.label: {"E_sim_frictionless": r.E_sim_frictionless, "E_meas_frictionless": r.E_meas_frictionless,
                                   "E_sim_aware": r.E_sim_aware, "E_meas_aware": r.E_meas_aware,
-                                  "w_aware_mm": r.aware.winding_mm} for r in rows}}
+                                  "w_aware_mm": r.aware.winding_mm, "approach_mm": r.approach_mm} for r in rows}}
     return StudyOutput("sim_to_real", "Sim-to-real: calibration and friction-aware designs on a synthetic prototype",
                        (table, ctab), figs, notes, wall_s, data)

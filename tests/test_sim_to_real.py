@@ -1,0 +1,35 @@
+"""The sim-to-real study's re-winding: wound up, or wound past the winding and released to it."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from cr_design.design import Tendon
+from cr_design.io import load_design
+from cr_design.models import ReducedModel
+from cr_design.shape_measures import centreline_distance
+from cr_design.studies.sim_to_real import rewind
+from cr_design.targets import make_target
+from tests.conftest import DESIGNS
+
+
+def test_release_approach_is_chosen_where_it_fits_better_and_the_path_reproduces_it():
+    """The lemniscate curls toward its tip: with friction its release branch (tension growing toward
+    the tip) fits better than winding up. Whatever rewind chose, winding 0 -> top -> w in other
+    steps (as the prototype does) reproduces its shape."""
+    design = replace(load_design(DESIGNS / "table2_lemniscate.json"), tendon=Tendon(friction_coefficient=0.25))
+    design = replace(design, discs=replace(design.discs, rigid=True))
+    target = make_target("lemniscate", design.length_mm)
+    grid = np.arange(40.0, 90.0, 2.0)
+    wound, e_wind, _, top_wind = rewind(design, target, 6, grid, tops=0)
+    chosen, e, shape, top = rewind(design, target, 6, grid)
+    assert top_wind is None and top is not None and top > chosen.winding_mm
+    assert e < e_wind - 1.0
+    path = np.concatenate([np.arange(0.0, top + 1e-9, 3.0), [top], np.arange(top, chosen.winding_mm - 1e-9, -2.5),
+                           [chosen.winding_mm]])
+    replay = ReducedModel().sweep(design.with_winding(0.0), path)[-1]
+    assert replay.converged and replay.info["direction"] == "release"
+    assert float(np.max(centreline_distance(replay, shape)[1])) < 1e-6 * design.length_mm

@@ -33,3 +33,19 @@ def test_release_approach_is_chosen_where_it_fits_better_and_the_path_reproduces
     replay = ReducedModel().sweep(design.with_winding(0.0), path)[-1]
     assert replay.converged and replay.info["direction"] == "release"
     assert float(np.max(centreline_distance(replay, shape)[1])) < 1e-6 * design.length_mm
+
+
+def test_a_path_that_fails_at_an_end_of_the_interval_is_not_chosen():
+    """Near its reach a design's best release path can fail at a slightly larger mu: scored over the
+    calibration's interval, rewind keeps away from it."""
+    design = load_design(DESIGNS / "table4_b03.json")
+    design = replace(design, segments_mm=(15.0, 50.0, 40.0, 30.0, 15.0), tendon=Tendon(friction_coefficient=0.2296),
+                     discs=replace(design.discs, rigid=True))
+    target = make_target("inchworm:b=0.3", design.length_mm)
+    grid = np.arange(56.0, 69.0, 1.0)
+    _, _, _, top = rewind(design, target, 6, grid)
+    _, e_robust, shape, top_robust = rewind(design, target, 6, grid, mus=(0.2167, 0.2425))
+    assert top == 68.0 and (top_robust is None or top_robust < 68.0)
+    hi = replace(design, tendon=Tendon(friction_coefficient=0.2425)).with_winding(0.0)
+    assert not ReducedModel().sweep(hi, np.arange(1.0, 69.0))[-1].converged  # 68 mm is past the reach at mu = 0.2425
+    assert shape.converged and np.isfinite(e_robust)

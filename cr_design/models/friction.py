@@ -148,14 +148,30 @@ def accept(prob: Any, state: FrictionState, tol: float) -> str:
     return reversed_piece(prob, out)
 
 
-def slip(prob: Any, mu: float, sign: float, starts: list[NDArray], frictionless: Any, tol: float
+def predicted(prob: Any, state: FrictionState) -> tuple[NDArray[np.float64], NDArray | None]:
+    """A warm start at ``prob``'s winding from a converged ``state`` of the same topology: its z
+    moved along the tangent dz/dw = -J^-1 dr/dw (r's path-length row depends on w by +-1 / L) when
+    it carries its Newton Jacobian, with that Jacobian to start from."""
+    dw = prob.design.winding_mm - state.winding_mm
+    if state.jac is None or dw == 0.0:
+        return state.z, state.jac
+    e = np.zeros(len(state.z))
+    e[1 + state.n_pieces] = prob.active / prob.L
+    try:
+        return state.z - dw * np.linalg.solve(state.jac, e), state.jac
+    except np.linalg.LinAlgError:
+        return state.z, None
+
+
+def slip(prob: Any, mu: float, sign: float, starts: list[NDArray | FrictionState], frictionless: Any, tol: float
          ) -> tuple[FrictionState | None, int, str, str]:
     """The slip branch (every guide slides one way) of ``prob``: Newton from each of ``starts`` in
     turn, then from the frictionless equilibrium, then continuation in mu from it.
 
     Args:
         prob: the design at its winding. mu: friction coefficient. sign: see :func:`direction_sign`.
-        starts: friction shooting states to try first (e.g. a previous solution).
+        starts: friction shooting states z, or converged FrictionStates (started from by
+            :func:`predicted`), to try first (e.g. a previous solution).
         frictionless: ``() -> frictionless z or None``, called only when needed.
         tol: Newton's tolerance.
 
@@ -165,8 +181,9 @@ def slip(prob: Any, mu: float, sign: float, starts: list[NDArray], frictionless:
     nv = prob.topology.n_vertices - 1
     pf = guide_parameters(np.full(nv - 1, sign), mu)
     total, why = 0, "no start"
-    for z0 in starts:
-        state, n, why = newton(prob, z0, pf, tol)
+    for start in starts:
+        z0, jac0 = predicted(prob, start) if isinstance(start, FrictionState) else (start, None)
+        state, n, why = newton(prob, z0, pf, tol, jac0)
         total += n
         if state is not None:
             return state, total, "", "newton"

@@ -81,7 +81,7 @@ def solve(model: Any, prob: Prepared, start: SolverState | None, direction: str,
     last = model._last_friction.get(key)
     if model.config.warm_start and last is not None and last.active == prob.active and (
             not prob.has_loads or model._last_friction_of.get(key) == model._identity(prob.design)):
-        starts.append(last.z)
+        starts.append(last)
     tb = time.perf_counter()
     friction.functions(prob)  # built on first use of the topology
     build = {"ms": (time.perf_counter() - tb) * 1e3}

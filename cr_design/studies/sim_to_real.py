@@ -18,7 +18,8 @@ one would be. The study:
    and the way to reach it are chosen on the study's grid (:func:`rewind`): wound up from the
    straight rod (the wind branch), or wound past it and released to it (the tendon sticks, then
    slides back: the release branch pulls the tip harder than the base, which the targets that
-   curl toward the tip need);
+   curl toward the tip need), scored by the worst E over the calibrated mu and the ends of its
+   95 % interval (a path that fails at one of them, e.g. past the reach, is out);
 4. measures the friction-aware designs on their prototypes, reached the same way.
 
 Goals of the friction-aware design loop: mu within +-0.02 of mu_true; each friction-aware design measures within 1.5 x
@@ -137,41 +138,62 @@ def calibrate(prototype, design, winding_fractions=CALIBRATION_FRACTIONS, replay
     return fit_calibration(observations_from_records(records), settings), records
 
 
-def rewind(design, target, points: int, windings_mm: np.ndarray, tops: int = APPROACH_TOPS):
+def rewind(design, target, points: int, windings_mm: np.ndarray, tops: int = APPROACH_TOPS,
+           mus: tuple[float, ...] = ()):
     """The winding of ``design`` (calibrated) and the way to reach it with the smallest simulated E.
 
     Candidates: every winding of the grid wound up from the straight rod (the wind branch), and
     every grid winding below a top reached by winding up to the top and releasing (the tendon
     sticks after the reversal, then slides back: the release branch, which pulls the tip harder
     than the base). ``tops`` tops: the largest converged grid winding and evenly spaced ones
-    between the wind branch's best winding and it. The calibrated model follows each path.
+    between the wind branch's best winding and it. The calibrated model follows each path. With
+    ``mus`` (e.g. the ends of the calibration's interval) every candidate is also simulated at
+    those friction coefficients and scored by its worst E (a path that fails at one of them, e.g.
+    past the design's reach, is out): a choice robust to what the calibration does not know.
 
     Returns:
-        (design at that winding, its E %, its Shape, the top or None for the wind branch).
+        (design at that winding, its E % at the design's mu, its Shape, the top or None for the wind branch).
     """
+    ws = np.asarray([w for w in windings_mm if abs(w) < design.tendon_length_mm])
+    nominal, k_tops = _candidates(design, target, points, ws, tops, None)
+    if not nominal:
+        raise RuntimeError(f"sim_to_real: no winding of {ws[0]:g}..{ws[-1]:g} mm converged")
+    worst = {key: c[0] for key, c in nominal.items()}
+    for mu in mus:
+        other, _ = _candidates(replace(design, tendon=replace(design.tendon, friction_coefficient=mu)), target,
+                               points, ws, tops, k_tops)
+        worst = {key: max(e, other[key][0]) if key in other else math.inf for key, e in worst.items()}
+    key = min(worst, key=lambda k: (worst[k], nominal[k][0]))
+    e, shape = nominal[key]
+    return design.with_winding(key[0]), float(e), shape, key[1]
+
+
+def _candidates(design, target, points: int, ws: np.ndarray, tops: int, k_tops: list[int] | None):
+    """{(w, top or None): (E %, Shape)} of :func:`rewind`'s candidates, and the grid indices of the tops
+    (``k_tops``: use these instead of choosing them)."""
     from cr_design.metrics import target_error
     from cr_design.models import get_model
 
-    ws = np.asarray([w for w in windings_mm if abs(w) < design.tendon_length_mm])
     model = get_model("reduced")
     start = design.with_winding(0.0)
     shapes = model.sweep(start, ws, direction="wind")
     ok = [k for k, s in enumerate(shapes) if s.converged]
-    if not ok:
-        raise RuntimeError(f"sim_to_real: no winding of {ws[0]:g}..{ws[-1]:g} mm converged")
-    best = min(((target_error(shapes[k], target, points).E_percent, float(ws[k]), None, shapes[k]) for k in ok),
-               key=lambda c: c[0])
-    last = ok[-1]
-    first = int(np.searchsorted(ws, best[1]))
-    for k_top in sorted({int(round(v)) for v in np.linspace(first, last, tops + 1)[1:]}):
+    out = {(float(ws[k]), None): (target_error(shapes[k], target, points).E_percent, shapes[k]) for k in ok}
+    if k_tops is None:
+        if not ok:
+            return out, []
+        best = min(out, key=lambda k: out[k][0])[0]
+        first = int(np.searchsorted(ws, best))
+        k_tops = sorted({int(round(v)) for v in np.linspace(first, ok[-1], tops + 1)[1:]})
+    for k_top in k_tops:
+        if k_top not in ok:
+            continue
         path = np.concatenate([ws[:k_top + 1], ws[:k_top][::-1]])
         down = model.sweep(start, path, direction="wind")[k_top + 1:]
-        for w, s in zip(path[k_top + 1:], down):
-            if s.converged:
-                best = min(best, (target_error(s, target, points).E_percent, float(w), float(ws[k_top]), s),
-                           key=lambda c: c[0])
-    e, w, top, shape = best
-    return design.with_winding(w), float(e), shape, top
+        for w, sh in zip(path[k_top + 1:], down):
+            if sh.converged:
+                out[(float(w), float(ws[k_top]))] = (target_error(sh, target, points).E_percent, sh)
+    return out, k_tops
 
 
 def _grid(design, study: str, quick: bool) -> np.ndarray:
@@ -236,6 +258,7 @@ def run_targets(out_dir: str | Path, quick: bool = False, workers: int | None = 
     cal_key = CALIBRATION_DESIGN
     fit, records = calibrate(protos[cal_key], frictionless[cal_key], replay_step_mm=4.0 if quick else 2.0)
     cal = fit.calibration
+    mus = tuple(max(0.0, v) for v in cal.ci95["friction_coefficient"])  # the interval's ends: choose robustly
     rows = []
     for p in pubs:
         target = make_target(p.target, frictionless[p.key].length_mm)
@@ -243,10 +266,10 @@ def run_targets(out_dir: str | Path, quick: bool = False, workers: int | None = 
         e_meas0, pts0 = measured_E(protos[p.key], frictionless[p.key].winding_mm, target, p.points)
         robot, proto = frictionless[p.key], protos[p.key]
         grid = _grid(robot, p.study, quick)
-        aware, e_sim1, shape1, top = rewind(apply_calibration(robot, cal), target, p.points, grid)
+        aware, e_sim1, shape1, top = rewind(apply_calibration(robot, cal), target, p.points, grid, mus=mus)
         if reoptimize:  # a new design under the calibrated model; kept only where it simulates better
             new = reoptimized(p, cal.friction_coefficient, build_discs(robot, cal), settings, out_dir)
-            candidate = rewind(apply_calibration(new, cal), target, p.points, _grid(new, p.study, quick))
+            candidate = rewind(apply_calibration(new, cal), target, p.points, _grid(new, p.study, quick), mus=mus)
             if candidate[1] < e_sim1:
                 robot, (aware, e_sim1, shape1, top) = new, candidate
                 proto = Prototype(robot, TruthSettings(friction_coefficient=mu_true, seed=100 + pubs.index(p)))

@@ -123,6 +123,7 @@ def bench_friction(name: str, res: float, repeats: int, mu: float, direction: st
         cold0.append(_timed(lambda: ReducedModel(cfg).solve(free))[1])
         cold.append(_timed(lambda: ReducedModel(cfg).solve(d, direction=direction))[1])
     row["cold0"], row["cold"] = statistics.median(cold0), statistics.median(cold)
+    row["cold_ratio"] = statistics.median(b / a for a, b in zip(cold0, cold))  # of adjacent pairs
     model, model0 = ReducedModel(cfg), ReducedModel(cfg)
     warm0, warm = [], []
     for _ in range(repeats):
@@ -133,6 +134,7 @@ def bench_friction(name: str, res: float, repeats: int, mu: float, direction: st
         warm.append(ms)
         row["ok"] = row["ok"] and sh.converged
     row["warm0"], row["warm"] = statistics.median(warm0), statistics.median(warm)
+    row["warm_ratio"] = statistics.median(b / a for a, b in zip(warm0, warm))
     row["warm_iter"] = sh.iterations
     return row
 
@@ -140,14 +142,14 @@ def bench_friction(name: str, res: float, repeats: int, mu: float, direction: st
 def print_friction(rows: list[dict], args) -> None:
     """The friction table: cold and warm with friction next to the frictionless ones of ``rows``."""
     print(f"friction mu = {args.friction:g} (cold and warm as above, each interleaved with the frictionless solve of "
-          "cold0 / warm0; ratio = friction / frictionless)")
+          "cold0 / warm0; ratio = median over the adjacent pairs of friction / frictionless)")
     print(f"{'design':26s} {'branch':8s} {'cold0':>7s} {'cold':>7s} {'ratio':>5s} {'warm0':>6s} {'warm':>6s} "
           f"{'ratio':>5s} {'it':>3s} ok")
     ratios = {"cold": [], "warm": []}
     for r in rows:
         for direction in ("wind", "release"):
             f = bench_friction(r["name"], args.resolution, args.repeats, args.friction, direction)
-            rc, rw = f["cold"] / f["cold0"], f["warm"] / f["warm0"]
+            rc, rw = f["cold_ratio"], f["warm_ratio"]
             ratios["cold"].append(rc)
             ratios["warm"].append(rw)
             print(f"{r['name']:26s} {direction:8s} {f['cold0']:7.2f} {f['cold']:7.2f} {rc:5.2f} {f['warm0']:6.2f} "

@@ -70,3 +70,16 @@ def test_bad_input_is_one_line_and_exit_2(friction_design, capsys, args, message
     assert code == 2
     err = capsys.readouterr().err.strip()
     assert message in err and len(err.splitlines()) == 1 and "Traceback" not in err
+
+
+def test_exudyn_sweep_takes_each_steps_direction_and_says_it_has_no_stick(friction_design, tmp_path, capsys):
+    out = tmp_path / "ex.json"
+    assert main(["simulate", str(friction_design), "--model", "exudyn", "--sweep", "10:20:10,20:10:-10",
+                 "--json", str(out)]) == 0
+    shapes = json.loads(out.read_text())["shapes"]
+    assert [s["info"].get("direction") for s in shapes] == ["wind", "wind", "release"]
+    assert all(s["converged"] for s in shapes) and all("not modelled" in s["info"]["stick"] for s in shapes)
+    t_wind, t_release = shapes[0]["segment_tensions_N"], shapes[2]["segment_tensions_N"]
+    assert t_wind[-1] < t_wind[0] and t_release[-1] > t_release[0]  # the two slip laws at the same winding
+    err = capsys.readouterr().err
+    assert "does not model the tendon sticking after a reversal" in err and err.count("\n") == 1

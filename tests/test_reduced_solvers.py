@@ -130,6 +130,24 @@ def test_sweep_is_a_continuation_in_the_given_order():
     assert tensions == sorted(tensions)
 
 
+def test_a_sweep_after_another_designs_sweep_past_its_reach_is_that_of_a_fresh_model():
+    """The topology's remembered state (another design's, wound to its reach) must not spoil the
+    next design's sweep: its first step goes on from the straight rod where that start fails."""
+    from cr_design.optimize import study_problem
+
+    p = study_problem("plain", "circle")
+    first, second = p.base_design([6, 2, 4, 2, 13, 3], []), p.base_design([4, 7, 0, 9, 9, 1], [])
+    model = ReducedModel(ReducedConfig())
+    ws1 = [p.winding_mm(first, v) for v in p.w_grid.values[::4]]
+    assert not model.sweep(first, ws1)[-1].converged  # past its reach
+    ws2 = [p.winding_mm(second, v) for v in p.w_grid.values[:40:8]]
+    after = model.sweep(second, ws2)
+    fresh = ReducedModel(ReducedConfig()).sweep(second, ws2)
+    assert all(s.converged for s in after) and all(s.converged for s in fresh)
+    for a, b in zip(after, fresh):
+        assert np.abs(a.xy_mm - b.xy_mm).max() < 1e-6
+
+
 def test_warm_start_from_a_shape_converges_to_the_same_answer_faster():
     d = _design("table2_clothoid")
     cold = ReducedModel(ReducedConfig(resolution_mm=RES, warm_start=False))

@@ -152,6 +152,13 @@ class ReducedModel:
             past = past_pinch(pinch, w) if failures == 0 else None
             if past is None:
                 shape = self._solve(prob, start, fallback=failures < 1, retry_cold=False)
+                if not shape.converged and not history and start is not None:
+                    # the first step started from another solve's state (the topology's last
+                    # solution, perhaps of another design far along its sweep): go on from the
+                    # straight rod instead, as a fresh model would
+                    spent = shape.solve_ms
+                    shape = self._solve(prob, None, fallback=True, retry_cold=False)
+                    shape = replace(shape, solve_ms=shape.solve_ms + spent)
             else:
                 shape = self._solve(prob, start, fallback=False, retry_cold=False)
                 if not shape.converged and pinch[-1][1] >= small:  # far from the pinch: the full solve decides

@@ -69,3 +69,18 @@ def test_a_fold_under_gravity_is_solved_from_the_weightless_equilibrium():
     assert sh.info["start"] == "weightless" and sh.info["first_try"].startswith("solver failure")
     assert sh.tension_N > 0.0
     assert sh.info["tendon_path_mm"] == pytest.approx(d.tendon_length_mm - d.winding_mm, abs=1e-6)
+
+
+def test_the_cache_of_built_topologies_is_bounded(monkeypatch):
+    """A process that solves designs of many topologies keeps only the last CACHE_SIZE built
+    (the least recently used go first), so it does not grow without bound; evicted ones rebuild."""
+    from cr_design.models import compiled
+
+    monkeypatch.setattr(compiled, "CACHE_SIZE", 2)
+    monkeypatch.setattr(compiled, "_CACHE", compiled.OrderedDict())
+    model = ReducedModel(ReducedConfig(resolution_mm=10.0))
+    designs = [Design(segments_mm=(40.0,) * n, winding_mm=5.0) for n in (1, 2, 3)]
+    first = [model.solve(d) for d in designs]
+    assert len(compiled._CACHE) == 2 and all(s.converged for s in first)
+    again = model.solve(designs[0])  # evicted: built again, same answer
+    assert again.converged and abs(again.tip_mm - first[0].tip_mm).max() < 1e-9

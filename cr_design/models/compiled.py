@@ -8,6 +8,7 @@ solution. :func:`compiled` caches one per (topology, tolerance, iteration limit)
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -171,12 +172,21 @@ class Compiled:
         return self._shoot[codegen]
 
 
-_CACHE: dict[tuple, Compiled] = {}
+#: Most topologies kept built in one process (least recently used go first): each holds its
+#: CasADi functions and solvers, about 10-50 MB; a process that solves many designs of different
+#: topologies (a fuzz of 1,000 random designs) otherwise grows without bound (11 GB at 450).
+CACHE_SIZE = 32
+_CACHE: OrderedDict[tuple, Compiled] = OrderedDict()
 
 
 def compiled(topology: Topology, tol: float, max_iter: int) -> Compiled:
-    """The cached :class:`Compiled` of a topology (built on first use in this process)."""
+    """The cached :class:`Compiled` of a topology (built on first use in this process; at most
+    :data:`CACHE_SIZE` are kept)."""
     key = (topology, tol, max_iter)
-    if key not in _CACHE:
-        _CACHE[key] = Compiled(topology, tol, max_iter)
-    return _CACHE[key]
+    if key in _CACHE:
+        _CACHE.move_to_end(key)
+        return _CACHE[key]
+    built = _CACHE[key] = Compiled(topology, tol, max_iter)
+    while len(_CACHE) > CACHE_SIZE:
+        _CACHE.popitem(last=False)
+    return built

@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 from cr_design.design import Design
 from cr_design.errors import InputError
 from cr_design.models.grid import station_grid
-from cr_design.models.nlp import Topology, scale_alpha, sides
+from cr_design.models.topology import Topology, scale_alpha, sides
 from cr_design.models.shooting import vertex_rows
 
 

@@ -104,55 +104,41 @@ def test_disconnect_mid_move():
         assert 0 < err.value.status.position_counts < 5000  # the last status before the loss
 
 
-def test_a_port_gone_while_the_timeout_is_set_is_a_disconnect():
-    """pyserial reconfigures the port (termios) when its timeout changes; on a vanished pty that
-    raises SerialException before any read. It must come out as a HardwareError, not a traceback."""
-    import serial
+class _GonePort:
+    """The controller's real serial port, except that one operation fails as on a vanished pty."""
 
-    class Gone:
-        def __init__(self, real):
-            object.__setattr__(self, "_real", real)
+    def __init__(self, real, fail: str):
+        object.__setattr__(self, "_real", real)
+        object.__setattr__(self, "_fail", fail)
 
-        def __getattr__(self, name):
-            return getattr(self._real, name)
+    def __getattr__(self, name):
+        if name == "flush" and self._fail == "flush":
+            return self._flush
+        return getattr(self._real, name)
 
-        def __setattr__(self, name, value):
-            if name == "timeout":
-                raise serial.SerialException("Could not configure port: (5, 'Input/output error')")
-            setattr(self._real, name, value)
+    def __setattr__(self, name, value):
+        if name == "timeout" and self._fail == "timeout":
+            import serial
 
+            raise serial.SerialException("Could not configure port: (5, 'Input/output error')")
+        setattr(self._real, name, value)
+
+    @staticmethod
+    def _flush():
+        import termios
+
+        raise termios.error(5, "Input/output error")
+
+
+@pytest.mark.parametrize("fail", ["timeout", "flush"])
+def test_a_port_gone_mid_call_is_a_disconnect(fail):
+    """On a vanished pty pyserial fails where it reconfigures the port (setting its timeout:
+    SerialException) or drains it (flush: termios.error, which is not an OSError; seen once in a
+    loaded full run). Either must come out as a disconnect HardwareError, not a traceback."""
     with Emulator() as emu:
         ctl = Controller(emu.port, stop_on_exit=False, **FAST).__enter__()
         real = ctl._serial
-        ctl._serial = Gone(real)
-        try:
-            with pytest.raises(HardwareError) as err:
-                ctl.status()
-            assert err.value.kind == "disconnect" and "Input/output error" in str(err.value)
-        finally:
-            ctl._serial = real
-            ctl.close()
-
-
-def test_a_port_gone_while_flushing_is_a_disconnect():
-    """termios.tcdrain (pyserial's flush) on a vanished pty raises termios.error, which is not an
-    OSError; seen once in a loaded full run. It must come out as a disconnect HardwareError."""
-    import termios
-
-    class Gone:
-        def __init__(self, real):
-            self._real = real
-
-        def __getattr__(self, name):
-            return getattr(self._real, name)
-
-        def flush(self):
-            raise termios.error(5, "Input/output error")
-
-    with Emulator() as emu:
-        ctl = Controller(emu.port, stop_on_exit=False, **FAST).__enter__()
-        real = ctl._serial
-        ctl._serial = Gone(real)
+        ctl._serial = _GonePort(real, fail)
         try:
             with pytest.raises(HardwareError) as err:
                 ctl.status()

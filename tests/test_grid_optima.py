@@ -1,0 +1,40 @@
+"""data/grid_optima.json: every certified grid optimum is a design of its study's grid, and its E
+recomputes with an independent cold solve of the single-design reduced model."""
+
+from __future__ import annotations
+
+import pytest
+
+from cr_design.io import data_path, read_json
+from cr_design.metrics import target_error
+from cr_design.models import ReducedConfig, ReducedModel
+from cr_design.optimize import study_problem
+from cr_design.targets import make_target
+
+OPTIMA = read_json(data_path("grid_optima.json"), "grid_optima.json")["optima"]
+PUBLISHED = {d["design"]: d for d in read_json(data_path("published.json"), "published.json")["designs"]}
+
+
+def test_every_entry_is_a_published_problem_with_its_command():
+    assert OPTIMA and set(OPTIMA) <= set(PUBLISHED)
+    for key, entry in OPTIMA.items():
+        assert (entry["target"], entry["study"]) == (PUBLISHED[key]["target"], PUBLISHED[key]["study"])
+        assert entry["command"].startswith(f"cr-design exhaustive --target {entry['target']} --study {entry['study']}")
+        assert entry["failed"] >= 0 and entry["evaluated"] > 100_000
+
+
+@pytest.mark.parametrize("key", sorted(OPTIMA))
+def test_the_optimum_is_on_the_grid_and_its_E_recomputes(key):
+    entry = OPTIMA[key]
+    problem = study_problem(entry["study"], entry["target"])
+    d = problem.base_design([problem.d_grid.index_of(v) for v in entry["segments_mm"]],
+                            [] if problem.crossings != "free" else entry["crossings"])
+    if problem.crossings != "free":
+        assert tuple(entry["crossings"]) == d.crossings
+    assert sum(entry["segments_mm"]) == pytest.approx(problem.length_mm)
+    assert problem.w_grid.minimum <= entry["w_grid_value"] <= problem.w_grid.maximum
+    assert entry["winding_mm"] == pytest.approx(problem.winding_mm(d, entry["w_grid_value"]), rel=1e-12)
+    shape = ReducedModel(ReducedConfig(warm_start=False)).solve(d.with_winding(entry["winding_mm"]))
+    assert shape.converged, shape.message
+    err = target_error(shape, make_target(entry["target"], problem.length_mm), problem.points)
+    assert err.E_percent == pytest.approx(entry["E_percent"], rel=5e-4)  # the issue's 0.05 %

@@ -105,6 +105,10 @@ def test_check_missing_file(capsys):
         (["target", "circle", "--length", "nan"], "--length must be a finite number > 0"),
         (["target", "circle", "--length", "180", "--points", "0"], "--points must be >= 1"),
         (["target", "circle"], "required: --length"),
+        (["target", "circle", "--length", "180", "--bogus"], "error: target: unrecognized arguments: --bogus"),
+        (["--bogus"], "cr-design: error: unrecognized arguments: --bogus"),
+        (["simulate", str(DESIGNS / "table2_circle.json"), "--calibration", str(DESIGNS / "table2_circle.json")],
+         "table2_circle.json is a design file; expected a model calibration"),
     ],
 )
 def test_target_bad_input(argv, match, capsys):

@@ -227,6 +227,10 @@ def load_calibration_files(paths: list[str] | str | None, *, pulley: bool = True
     for path in paths:
         obj = read_json(path, "calibration")
         kind = obj.get("kind", "pulley") if isinstance(obj, dict) else None
+        if kind == "pulley" and not {"pulley_radius_mm", "counts_per_output_rev"} & set(obj):
+            what = "a design file" if "segments_mm" in obj else "not a calibration file"
+            raise InputError(f"{option}: {path} is {what}; expected a model calibration (cr-design calibrate)"
+                             f"{' or a pulley calibration (cr-design hw calibrate)' if pulley else ''}")
         if kind == KIND:
             if not model:
                 raise InputError(f"{option}: {path} is a model calibration (cr-design calibrate); here only a pulley "

@@ -13,7 +13,8 @@ class Parser(argparse.ArgumentParser):
     """An ArgumentParser whose usage errors are one line (``cr-design: error: ...``), exit 2."""
 
     def error(self, message: str) -> None:  # noqa: D401 - argparse API
-        self.exit(2, f"cr-design: error: {self.prog.removeprefix('cr-design ')}: {message}\n")
+        where = self.prog.removeprefix("cr-design").strip()
+        self.exit(2, f"cr-design: error: {where + ': ' if where else ''}{message}\n")
 
 
 def _number(name: str, allowed: str, ok):

@@ -282,8 +282,10 @@ def _summary(shapes, out, errors=None) -> None:
         return
     ok = sum(s.converged for s in shapes)
     total_ms = sum(s.solve_ms for s in shapes)
-    print(f"model       {shapes[0].model}, {len(shapes)} windings "
-          f"{shapes[0].winding_mm:g}..{shapes[-1].winding_mm:g} mm, {ok} converged", file=out)
+    ws = [s.winding_mm for s in shapes]
+    turns = [b for a, b, c in zip(ws, ws[1:], ws[2:]) if (b - a) * (c - b) < 0]  # reversals of a sweep
+    path = "..".join(f"{w:g}" for w in [ws[0], *turns, ws[-1]])
+    print(f"model       {shapes[0].model}, {len(shapes)} windings {path} mm, {ok} converged", file=out)
     print(f"solver      {sum(s.iterations for s in shapes)} iterations, {total_ms:.1f} ms in total", file=out)
     print(" w (mm)   T (N)    tip x (mm)  tip y (mm)  ok" + ("   E (%)" if errors is not None else ""), file=out)
     step = max(1, len(shapes) // 10)

@@ -5,7 +5,7 @@ Attached to an :class:`~cr_design.hardware.emulator.Emulator` (``hw emulate --pr
 --camera DIR``), it watches the encoder; once the count has not changed for ``settle_ms`` of
 simulated time and differs from the last photo's, it moves the prototype to that winding (a sweep
 with friction and hysteresis) and writes, in a background thread so that the serial line stays
-responsive, ``DIR/photo_NNN.png`` and ``DIR/latest.png`` (atomic replace) and appends a line to
+responsive, ``DIR/latest.png`` and then ``DIR/photo_NNN.png`` (each an atomic replace: once the numbered photo exists, latest.png is that photo) and appends a line to
 ``DIR/photos.jsonl`` (photo, winding, direction). ``DIR/truth.json`` holds the hidden truth, for
 checking a calibration afterwards; the measurement path never reads it.
 """
@@ -70,10 +70,11 @@ class Camera:
             self.prototype.move_to(w)
             photo = self.prototype.photograph(self.points)
             name = f"photo_{len(self.photos) + 1:03d}.png"
-            photo.save(self.out / name)
-            tmp = self.out / ".latest.tmp.png"
-            photo.save(tmp)
-            os.replace(tmp, self.out / "latest.png")
+            # latest.png first: whoever waits for the new numbered photo then finds latest.png current
+            for final in ("latest.png", name):
+                tmp = self.out / f".{final}.tmp.png"
+                photo.save(tmp)
+                os.replace(tmp, self.out / final)
             rec = append_record(self.out / "photos.jsonl", {"type": "photo", "photo": name, "encoder_counts": counts,
                                                            "winding_mm": w, "direction": self.prototype.direction,
                                                            "points": self.points})

@@ -151,3 +151,19 @@ def test_a_designs_equilibria_do_not_depend_on_its_batch_mates():
     assert alone.converged.all() and together.converged.all()
     assert np.abs(alone.points_mm[0] - together.points_mm[4]).max() <= 1e-9
     assert (alone.iterations[0] == together.iterations[4]).all()
+
+
+def test_compiled_says_whether_numbas_cache_holds_the_kernel(tmp_path):
+    """An empty cache (a fresh installation): the command lines announce the one-time compile."""
+    import os
+    import subprocess
+    import sys
+
+    from cr_design.models.batch.solver import compiled
+
+    code = "from cr_design.models.batch.solver import compiled; print(compiled())"
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
+    assert out.stdout.strip() == "False"
+    sweep([_design((45.0, 45.0, 45.0, 45.0), ())], [[5.0]], [90.0])  # this process: compiled or loaded
+    assert compiled()

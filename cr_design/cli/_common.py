@@ -122,3 +122,14 @@ def save_figure(fig, path: str | Path) -> None:
         raise InputError(f"--plot: cannot write {str(p)!r}: {exc}") from None
     finally:
         plt.close(fig)
+
+
+def announce_first_compile() -> None:
+    """One line on stderr when the batched solver is about to be compiled (once per installation)."""
+    import sys
+
+    from cr_design.models.batch.solver import compiled
+
+    if not compiled():
+        print("cr-design: compiling the batched solver for this installation (once; about 1-2 min) ...",
+              file=sys.stderr, flush=True)

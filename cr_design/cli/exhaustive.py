@@ -12,7 +12,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from cr_design.cli._common import positive_int
+from cr_design.cli._common import announce_first_compile, positive_int
 from cr_design.cli.optimize import _check_out, _crossings, _grid
 from cr_design.errors import InputError
 
@@ -104,6 +104,7 @@ def run(args) -> int:
 
     t0 = time.perf_counter()
     problem, chunk, out = _start(args)
+    announce_first_compile()
     units = ex.units(problem, chunk)
     (out / "units").mkdir(parents=True, exist_ok=True)
     done = _done(out, units)

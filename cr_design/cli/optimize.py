@@ -12,7 +12,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from cr_design.cli._common import non_negative_float, positive_float, positive_int
+from cr_design.cli._common import announce_first_compile, non_negative_float, positive_float, positive_int
 from cr_design.errors import InputError
 
 OUTPUTS = ("design.json", "report.json", "shape.png", "convergence.png", "checkpoint.json")
@@ -208,6 +208,10 @@ def run(args) -> int:
         out = Path(args.out or "optimize-out")
         _check_out(out, args.force)
         resume = False
+    from cr_design.optimize.batch_fitness import applies
+
+    if applies(problem):
+        announce_first_compile()
     if args.scheduler:
         from cr_design.optimize.parallel import dask_executor
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from cr_design.cli._common import positive_int
+from cr_design.cli._common import announce_first_compile, positive_int
 
 
 def register(sub) -> None:
@@ -38,6 +38,7 @@ def run(args) -> int:
     from cr_design.io import load_setup
 
     setup = load_setup(args.setup) if args.setup else None
+    announce_first_compile()
     result = reproduce(args.out, quick=args.quick, workers=args.workers, force=args.force, studies=only, setup=setup)
     print(format_summary(result))
     return 1 if result.failed or result.failed_solves else 0

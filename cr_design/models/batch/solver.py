@@ -26,6 +26,17 @@ from cr_design.models.batch.sweep_kernel import OK, REFRESH, STATUS, sweep_many
 from cr_design.models.config import ReducedConfig
 
 
+def compiled() -> bool:
+    """Whether Numba's cache holds the compiled kernel; if not, the first sweep of this installation
+    compiles it (about 1-1.5 min of CPU), which a command line announces."""
+    import os
+
+    try:
+        return os.path.exists(sweep_many._cache._cache_file._index_path)
+    except AttributeError:  # another Numba's cache layout: say nothing
+        return True
+
+
 def applies(config: ReducedConfig) -> bool:
     """Whether the batched solver covers the reduced model with ``config`` (else: single-design solver)."""
     return (not config.gravity and config.tendon == "inextensible" and config.antagonist

@@ -165,11 +165,12 @@ def polish(problem: Problem, config: OptimizerConfig, starts: Genome | list[Geno
             firsts.append(here)
         if max_starts is not None and len(firsts) >= max_starts:
             break
+
     def spent() -> bool:
         return ((max_candidates is not None and len(memo) >= max_candidates)
                 or (deadline is not None and time.perf_counter() >= deadline))
 
-    found = []
+    found: list[tuple[tuple, Evaluation]] = []  # where each descent ended
     for here in firsts:
         if found and spent():
             break
@@ -183,7 +184,7 @@ def polish(problem: Problem, config: OptimizerConfig, starts: Genome | list[Geno
             if not evs[i].z_mm2 < best.z_mm2:
                 break
             here, best = cand[i], evs[i]
-        found.append((best.z_mm2, here, best))
-    _, (k, jj), best = min(found, key=lambda f: f[0])
+        found.append((here, best))
+    (k, jj), best = min(found, key=lambda f: f[1].z_mm2)
     g = k + jj + (tuple(best.w_index) if config.variant == "w-gene" else ())
     return g, best, len(memo)

@@ -106,6 +106,10 @@ def optimize_phases(argv: list[str]) -> None:
             gens.append(time.perf_counter() - w)
 
     optimizer._generation = generation
+    from cr_design.optimize import parallel
+
+    ph.wrap(parallel, "_warm_worker", "process pool: kernel loaded before the fork")
+    ph.wrap(optimizer._executor, "__exit__", "process pool: shut down")
     ph.wrap(optimizer, "_evaluate", "GA: fitness evaluations")
     ph.wrap(observers, "save_checkpoint", "GA: checkpoints")
     ph.wrap(optimizer, "_polish", "final polish")

@@ -82,7 +82,7 @@ def main() -> None:
           f"N = {problem.n_segments}, d grid {problem.d_grid}, w grid {problem.w_grid}, crossings "
           f"{problem.crossings}: {size}", flush=True)
     t0 = time.perf_counter()
-    with local_executor(args.workers) as (ex, workers):
+    with local_executor(args.workers, batched=True) as (ex, workers):
         futures = [ex.submit(evaluate_batch, problem, config, part) for part in chunks(genomes, 8 * workers)]
         evals = []
         for k, f in enumerate(futures, start=1):

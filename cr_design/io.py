@@ -175,13 +175,17 @@ def _clean(o: Any) -> Any:
     return o
 
 
-def dumps(obj: Any) -> str:
-    """Strict JSON text (NaN and inf become null)."""
-    return json.dumps(_clean(obj), indent=2, default=_default) + "\n"
+def dumps(obj: Any, indent: int | None = 2) -> str:
+    """Strict JSON text (NaN and inf become null); ``indent=None``: on one line."""
+    return json.dumps(_clean(obj), indent=indent, default=_default) + "\n"
 
 
-def write_text_atomic(path: str | os.PathLike, text: str) -> None:
-    """Write text to a file atomically (temporary file in the same folder, then rename)."""
+def write_text_atomic(path: str | os.PathLike, text: str, fsync: bool = True) -> None:
+    """Write text to a file atomically (temporary file in the same folder, then rename).
+
+    ``fsync=False`` leaves the flush to disk to the system: the file still survives the writing
+    process being killed at any point, not necessarily a power failure (for files rewritten often).
+    """
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=p.parent, prefix=f".{p.name}.", suffix=".tmp")
@@ -190,7 +194,8 @@ def write_text_atomic(path: str | os.PathLike, text: str) -> None:
         with os.fdopen(fd, "w") as fh:
             fh.write(text)
             fh.flush()
-            os.fsync(fh.fileno())
+            if fsync:
+                os.fsync(fh.fileno())
         os.replace(tmp, p)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

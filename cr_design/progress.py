@@ -12,6 +12,14 @@ import time
 from tqdm import tqdm
 
 
+class _Bar(tqdm):
+    """tqdm without its monitor thread: a thread in the process makes the optimizer's process pool
+    start its workers by forkserver instead of fork (:func:`cr_design.optimize.parallel.local_executor`),
+    which costs each run seconds; the monitor only shortens a stalled bar's redraw interval."""
+
+    monitor_interval = 0
+
+
 class Progress:
     """Progress of ``total`` steps, drawn on stderr by tqdm.
 
@@ -25,7 +33,7 @@ class Progress:
         self.stream = stream or sys.stderr
         self._count = 0
         tty = bool(getattr(self.stream, "isatty", lambda: False)())
-        self._bar = tqdm(total=total, desc=label, file=self.stream, disable=not enabled, leave=True,
+        self._bar = _Bar(total=total, desc=label, file=self.stream, disable=not enabled, leave=True,
                          mininterval=min_interval_s if tty else max(min_interval_s, 5.0),
                          dynamic_ncols=tty, ncols=None if tty else 100, ascii=not tty, unit="step")
 

@@ -98,3 +98,23 @@ def test_resume_refuses_other_ga_settings(tmp_path):
     longer = optimize(PROBLEM, replace(CONFIG, generations=11), seed=4, progress=False, checkpoint_dir=tmp_path,
                       resume=True, fitness=stand_in)
     assert longer.generations == 11
+
+
+def test_checkpoint_state_reads_back_as_written(tmp_path):
+    """The cache, encoded entry by entry across checkpoints, reads back as the state itself; a
+    replaced evaluation is written anew."""
+    from cr_design.io import dumps
+    from cr_design.optimize.checkpoint import CacheText, save_checkpoint
+    from cr_design.optimize.optimizer import RunState
+
+    state = RunState(history=[1.5], history_s=[0.25], evaluations=2, solves=9, failed_solves=1, elapsed_s=0.25)
+    state.cache[(1, 2, 3)] = Evaluation(0.5, (0.5,), (7,), 4, 0)
+    state.cache[(2, 2, 2)] = Evaluation(1.25, (1.25,), (9,), 5, 1)
+    text = CacheText()
+    for step in range(2):
+        save_checkpoint(tmp_path, {"p": "x"}, {"c": 1}, 4, {"generation": step}, state, cache_text=text)
+        ck = json.loads(checkpoint_path(tmp_path).read_text())
+        assert ck["state"] == json.loads(dumps(state.to_dict()))
+        assert RunState.from_dict(ck["state"]) == state and ck["ga"] == {"generation": step}
+        state.cache[(3, 1, 2)] = Evaluation(2.0, (2.0,), (1,), 3, 0)
+        state.cache[(1, 2, 3)] = Evaluation(0.25, (0.25,), (6,), 4, 0)

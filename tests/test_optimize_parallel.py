@@ -88,3 +88,20 @@ def test_ga_finds_the_exhaustive_optimum_of_a_small_real_problem(variant, seed):
     assert r.z_mm2 == pytest.approx(best, rel=1e-6)
     if variant == "w-gene":
         assert r.evaluations < len(grid) / 2
+
+
+def test_a_batched_pool_has_the_kernel_loaded_before_its_first_task():
+    """In a fresh process (no kernel loaded yet), a batched pool's worker finds it loaded."""
+    import subprocess
+    import sys
+
+    code = ("from cr_design.optimize.parallel import local_executor\n"
+            "from cr_design.models.batch.sweep_kernel import sweep_many\n"
+            "def loaded():\n"
+            "    return len(sweep_many.signatures)\n"
+            "if __name__ == '__main__':\n"
+            "    print(loaded())\n"
+            "    with local_executor(2, batched=True) as (ex, n):\n"
+            "        print(ex.submit(loaded).result())\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.split() == ["0", "1"]

@@ -141,3 +141,11 @@ def test_upto_crossings_decode_unused_genes():
     assert not study_problem("penetration-1", "hf").optional_crossings
     with pytest.raises(InputError, match="crossings: expected 'none', 'free', 'upto'"):
         study_problem("penetration-1", "hf", crossings="some")
+
+
+@pytest.mark.parametrize("study", ["plain", "penetration-1", "penetration-2"])
+def test_windings_of_a_whole_grid_are_the_single_windings(study):
+    p = study_problem(study, "circle")
+    for k in ([0] * p.n_segments, list(range(p.n_segments))):
+        d = p.base_design(k, list(range(1, p.n_free_crossings + 1)))
+        assert p.windings_mm(d, p.w_grid.values).tolist() == [p.winding_mm(d, v) for v in p.w_grid.values]

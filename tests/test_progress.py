@@ -38,3 +38,17 @@ def test_unknown_total():
     with Progress(None, "sweep", stream=out, min_interval_s=0.0) as bar:
         bar.update(4, "w = 12 mm")
     assert "sweep" in out.getvalue() and "4" in out.getvalue()
+
+
+def test_a_bar_starts_no_thread():
+    """A thread would make the optimizer's process pool fork-unsafe (it then starts by forkserver)."""
+    import subprocess
+    import sys
+
+    code = ("import io, threading\n"
+            "from cr_design.progress import Progress\n"
+            "with Progress(3, 'optimize', stream=io.StringIO()) as a, Progress(3, 'quiet', enabled=False) as b:\n"
+            "    a.update(1); b.update(1)\n"
+            "    print(threading.active_count())\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.split() == ["1"]

@@ -144,7 +144,7 @@ def run(args) -> int:
 def _executor(args):
     from cr_design.optimize.parallel import dask_executor, local_executor
 
-    return dask_executor(args.scheduler) if args.scheduler else local_executor(args.workers)
+    return dask_executor(args.scheduler) if args.scheduler else local_executor(args.workers, batched=True)
 
 
 def _point_design(problem, p):

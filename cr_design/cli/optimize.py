@@ -249,6 +249,8 @@ def _mkdir(out: Path) -> Path:
 
 def write_outputs(out: Path, result) -> None:
     """design.json, report.json, shape.png and convergence.png of a result."""
+    from dataclasses import replace
+
     from cr_design.cli._common import save_figure
     from cr_design.io import save_design, write_json
     from cr_design.models import simulate
@@ -260,7 +262,9 @@ def write_outputs(out: Path, result) -> None:
     L, M = result.design.length_mm, result.problem.points
     designs = [result.design.at_pose(k + 1) for k in range(len(result.design.poses))] or [result.design]
     options = result.problem.model_options
-    shapes = [simulate(d, direction=result.problem.direction, **options) for d in designs]
+    # the recompute's own shapes where they are of these designs (poses aside)
+    shapes = [p.shape if p.shape is not None and replace(p.shape.design, poses=()) == replace(d, poses=()) else
+              simulate(d, direction=result.problem.direction, **options) for p, d in zip(result.poses, designs)]
     targets = [make_target(p.target, L) for p in result.poses]
     title = f"{', '.join(p.target for p in result.poses)}: E = {result.E_percent:.2f} %"
     save_figure(plot_optimized(shapes, targets, M, [p.E_percent for p in result.poses], title), out / "shape.png")

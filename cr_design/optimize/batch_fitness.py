@@ -63,7 +63,7 @@ def _tables(problem: Problem, bases: list, n_w: int) -> tuple[np.ndarray, np.nda
         groups.setdefault(key, []).append(i)
     for idx in groups.values():
         ds = [bases[i] for i in idx]
-        ws = np.array([[problem.winding_mm(d, v) for v in values] for d in ds])
+        ws = np.array([problem.windings_mm(d, values) for d in ds])
         res = sweep(ds, ws, s)
         # one contiguous row per (design, target, winding): the sum's order, and so its last bits,
         # do not depend on how many designs share the batch (a process pool splits it differently)

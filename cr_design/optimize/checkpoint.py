@@ -14,10 +14,10 @@ from pathlib import Path
 
 from cr_design.errors import InputError
 from cr_design.optimize.config import OptimizerConfig
-from cr_design.optimize.optimizer import Resume, RunState
+from cr_design.optimize.optimizer import Resume, RunState, cache_entry
 from cr_design.optimize.problem import Problem
 
-__all__ = ["FILENAME", "KIND", "SCHEMA_VERSION", "RunState", "checkpoint_path", "load_checkpoint", "load_run",
+__all__ = ["FILENAME", "KIND", "SCHEMA_VERSION", "CacheText", "RunState", "checkpoint_path", "load_checkpoint", "load_run",
            "resume_point", "save_checkpoint"]
 
 FILENAME = "checkpoint.json"
@@ -30,12 +30,39 @@ def checkpoint_path(folder: str | Path) -> Path:
     return Path(folder) / FILENAME
 
 
-def save_checkpoint(folder: str | Path, problem: dict, config: dict, seed: int, ga_state: dict,
-                    state: RunState, finished: bool = False) -> None:
-    """Write the checkpoint atomically."""
-    from cr_design.io import write_json
+class CacheText:
+    """The JSON text of a run's fitness cache, one entry per line, each entry encoded once.
 
-    write_json(checkpoint_path(folder), {
+    A checkpoint after every generation then encodes only the generation's new genomes, not the
+    whole cache again: with the 2,047 genomes of a run on defaults, encoding the whole state took
+    70-90 ms per generation, several seconds of a 15 s run. An entry whose evaluation was replaced
+    (another object) is encoded afresh.
+    """
+
+    def __init__(self) -> None:
+        self._lines: dict[tuple, tuple[object, str]] = {}
+
+    def __call__(self, cache: dict) -> str:
+        from cr_design.io import dumps
+
+        lines = []
+        for g, ev in cache.items():
+            hit = self._lines.get(g)
+            if hit is None or hit[0] is not ev:
+                hit = self._lines[g] = (ev, dumps(cache_entry(g, ev), indent=None).strip())
+            lines.append(hit[1])
+        return "[\n" + ",\n".join(lines) + "\n]" if lines else "[]"
+
+
+_CACHE = "cr-design: the fitness cache"
+
+
+def save_checkpoint(folder: str | Path, problem: dict, config: dict, seed: int, ga_state: dict,
+                    state: RunState, finished: bool = False, cache_text: CacheText | None = None) -> None:
+    """Write the checkpoint atomically (``cache_text``: the encoder that a run's checkpoints share)."""
+    from cr_design.io import dumps, write_text_atomic
+
+    text = dumps({
         "kind": KIND,
         "schema_version": SCHEMA_VERSION,
         "problem": problem,
@@ -43,8 +70,13 @@ def save_checkpoint(folder: str | Path, problem: dict, config: dict, seed: int, 
         "seed": seed,
         "finished": finished,
         "ga": ga_state,
-        "state": state.to_dict(),
+        "state": {**state.to_dict(cache=False), "cache": _CACHE},
     })
+    # the cache is the text's last string: everything after it is numbers and brackets
+    head, _, tail = text.rpartition(json.dumps(_CACHE))
+    # rewritten every generation: not flushed to disk each time (a killed run still leaves it whole)
+    write_text_atomic(checkpoint_path(folder), head + (cache_text or CacheText())(state.cache) + tail,
+                      fsync=finished)
 
 
 def load_checkpoint(folder: str | Path, option: str = "--resume") -> dict:

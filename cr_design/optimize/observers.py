@@ -10,7 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TextIO
 
-from cr_design.optimize.checkpoint import save_checkpoint
+from cr_design.optimize.checkpoint import CacheText, save_checkpoint
 from cr_design.optimize.optimizer import Generation
 from cr_design.progress import Progress
 
@@ -41,6 +41,7 @@ class Checkpointer:
     def __init__(self, folder: str | Path) -> None:
         self.folder = Path(folder)
         self._problem: dict | None = None
+        self._cache = CacheText()
 
     def __call__(self, g: Generation) -> None:
         if g.started and g.resumed:
@@ -48,4 +49,4 @@ class Checkpointer:
         if self._problem is None:
             self._problem = g.problem.to_dict()
         save_checkpoint(self.folder, self._problem, g.config.to_dict(), g.seed, g.algorithm.state_dict(), g.state,
-                        finished=not g.started and g.stop_reason is not None)
+                        finished=not g.started and g.stop_reason is not None, cache_text=self._cache)

@@ -51,11 +51,10 @@ class RunState:
     elapsed_s: float = 0.0
     """Wall time of the completed generations, s."""
 
-    def to_dict(self) -> dict:
-        """JSON form (checkpoints)."""
-        return {
-            "cache": [[list(g), e.z_mm2, list(e.pose_z_mm2), list(e.w_index), e.solves, e.failed_solves]
-                      for g, e in self.cache.items()],
+    def to_dict(self, cache: bool = True) -> dict:
+        """JSON form (checkpoints); ``cache=False`` leaves the fitness cache out (a checkpoint writer
+        encodes it entry by entry, :func:`cache_entry`, and adds it as the last key)."""
+        out = {
             "history": list(self.history),
             "history_s": list(self.history_s),
             "evaluations": self.evaluations,
@@ -63,6 +62,9 @@ class RunState:
             "failed_solves": self.failed_solves,
             "elapsed_s": self.elapsed_s,
         }
+        if cache:
+            out["cache"] = [cache_entry(g, e) for g, e in self.cache.items()]
+        return out
 
     @classmethod
     def from_dict(cls, obj: dict) -> RunState:
@@ -72,6 +74,11 @@ class RunState:
                  for g, z, pz, wi, s, f in obj["cache"]}
         return cls(cache, [float(v) for v in obj["history"]], [float(v) for v in obj["history_s"]],
                    int(obj["evaluations"]), int(obj["solves"]), int(obj["failed_solves"]), float(obj["elapsed_s"]))
+
+
+def cache_entry(genome: Genome, ev: Evaluation) -> list:
+    """One entry of :attr:`RunState.cache` in JSON form (read back by :meth:`RunState.from_dict`)."""
+    return [list(genome), ev.z_mm2, list(ev.pose_z_mm2), list(ev.w_index), ev.solves, ev.failed_solves]
 
 
 @dataclass(frozen=True)
@@ -156,7 +163,7 @@ def minimize(problem: Problem, config: OptimizerConfig | None = None, seed: int 
     t_start = time.perf_counter() - state.elapsed_s
     stop = _stop_reason(ga, config, ga.best[1], state.elapsed_s) if ga.generation else None
     tell_all(started=True, stop_reason=stop)
-    with _executor(executor, config.workers) as (ex, workers):
+    with _executor(executor, config.workers, fitness is evaluate_batch and batched(problem)) as (ex, workers):
         while stop is None:
             rate = _generation(ga, state, fitness, problem, config, ex, workers)
             state.elapsed_s = time.perf_counter() - t_start
@@ -236,13 +243,13 @@ def _stop_reason(ga: GeneticAlgorithm, config: OptimizerConfig, best_z: float, e
 class _executor:
     """Context manager: the given executor (not shut down here) or a local one."""
 
-    def __init__(self, executor: Executor | None, workers: int | None):
-        self.executor, self.workers, self._cm = executor, workers, None
+    def __init__(self, executor: Executor | None, workers: int | None, batched: bool = False):
+        self.executor, self.workers, self.batched, self._cm = executor, workers, batched, None
 
     def __enter__(self) -> tuple[Executor, int]:
         if self.executor is not None:
             return self.executor, self.workers or 2
-        self._cm = local_executor(self.workers)
+        self._cm = local_executor(self.workers, self.batched)
         return self._cm.__enter__()
 
     def __exit__(self, *exc) -> None:
@@ -286,5 +293,5 @@ def _pose_result(problem: Problem, spec: str, design, winding_mm: float, w_value
     shape = simulate(design, direction=problem.direction, **problem.model_options)
     err = target_error(shape, make_target(spec, problem.length_mm), problem.points)
     if err is None:
-        return PoseResult(spec, winding_mm, w_value, math.inf, math.inf, False, shape.message)
-    return PoseResult(spec, winding_mm, w_value, err.z_mm2, err.E_percent, True)
+        return PoseResult(spec, winding_mm, w_value, math.inf, math.inf, False, shape.message, shape)
+    return PoseResult(spec, winding_mm, w_value, err.z_mm2, err.E_percent, True, shape=shape)

@@ -35,16 +35,34 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def _warm_worker() -> None:
-    """Pool initializer: import the heavy modules once per worker."""
-    import casadi  # noqa: F401
+def warm_batched_solver() -> None:
+    """Load the batched solver's compiled kernel into this process (Numba compiles it where its
+    cache is empty): one sweep of a two-segment rod at one winding."""
+    from cr_design.design import Design
+    from cr_design.models.batch.solver import sweep
 
+    sweep([Design((50.0, 50.0))], [[1.0]], [0.0])
+
+
+def _warm_worker(batched: bool = False) -> None:
+    """Pool initializer: import the heavy modules once per worker, the batched solver's kernel for a
+    ``batched`` run, else CasADi (the single-design model); a worker forked from a warmed parent
+    has them already."""
     import cr_design.optimize.fitness  # noqa: F401
+
+    if batched:
+        warm_batched_solver()
+    else:
+        import casadi  # noqa: F401
 
 
 @contextlib.contextmanager
-def local_executor(workers: int | None) -> Iterator[tuple[Executor, int]]:
-    """A process pool over ``workers`` CPUs (or this process for 1); yields (executor, workers)."""
+def local_executor(workers: int | None, batched: bool = False) -> Iterator[tuple[Executor, int]]:
+    """A process pool over ``workers`` CPUs (or this process for 1); yields (executor, workers).
+
+    ``batched``: the tasks run the batched solver. A forked pool's workers then inherit its kernel
+    from this process, loaded (or compiled) once here, not once per worker.
+    """
     n = workers or default_workers()
     if n <= 1:
         yield InlineExecutor(), 1
@@ -60,7 +78,9 @@ def local_executor(workers: int | None) -> Iterator[tuple[Executor, int]]:
     method = "fork" if "fork" in methods and threading.active_count() == 1 else (
         "forkserver" if "forkserver" in methods else "spawn")
     ctx = mp.get_context(method)
-    pool = ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=_warm_worker)
+    if method == "fork":
+        _warm_worker(batched)
+    pool = ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=_warm_worker, initargs=(batched,))
     try:
         yield pool, n
     finally:

@@ -245,6 +245,11 @@ class BaseProblem:
             return float(w_value)
         return float(w_value) * design.tendon_length_mm / self.length_mm
 
+    def windings_mm(self, design: Design, w_values: NDArray[np.float64]) -> NDArray[np.float64]:
+        """:meth:`winding_mm` of many w-grid values at once (the same numbers, l0 computed once)."""
+        w = np.array(w_values, dtype=np.float64)
+        return w if self.winding_scale == "tendon" else w * design.tendon_length_mm / self.length_mm
+
     def to_dict(self) -> dict:
         """JSON form of the problem (checkpoints and reports)."""
         from cr_design.io import design_to_dict

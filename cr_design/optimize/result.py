@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from cr_design.design import Design
 from cr_design.optimize.config import OptimizerConfig
 from cr_design.optimize.problem import Problem
+from cr_design.shape import Shape
 
 
 @dataclass(frozen=True)
@@ -28,6 +29,8 @@ class PoseResult:
     """Whether the fresh solve converged."""
     message: str = "ok"
     """The fresh solve's message (why it failed, when it did)."""
+    shape: Shape | None = field(default=None, compare=False, repr=False)
+    """The fresh solve's :class:`~cr_design.shape.Shape` (for plots; not part of the report)."""
 
 
 @dataclass(frozen=True)

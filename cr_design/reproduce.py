@@ -77,6 +77,84 @@ def _failed_output(name: str, exc: BaseException, wall_s: float) -> StudyOutput:
                        {"error": last})
 
 
+#: The paper's tables: every other study reads their optimized designs (cached under results/).
+TABLES = ("table2", "table3", "table4")
+#: Studies that a quick run on two or more CPUs runs in a second process once the tables are done,
+#: beside the others (each depends only on the tables' results): about half of the quick run's CPU
+#: time after the tables (benchmarks/bench_wall.py reproduce prints the studies' times).
+SECOND_STREAM = ("gait", "sim_to_real")
+
+
+def streams(names: tuple[str, ...], quick: bool, workers: int | None) -> tuple[list[str], list[str]]:
+    """(the studies this process runs, those a forked second process runs beside them).
+
+    Two streams only in a quick run (its optimizations run in the study's process; a full run's
+    use every CPU themselves) with two or more CPUs (``workers``; default all), all three tables
+    among ``names`` (they run first, in this process) and a process that may fork (no other threads).
+    """
+    import multiprocessing as mp
+    import threading
+
+    from cr_design.optimize.parallel import default_workers
+
+    second = [n for n in names if n in SECOND_STREAM]
+    first = [n for n in names if n not in SECOND_STREAM]
+    if (not quick or (workers or default_workers()) < 2 or set(TABLES) - set(first) or not second
+            or len(first) == len(TABLES) or "fork" not in mp.get_all_start_methods() or threading.active_count() > 1):
+        return list(names), []
+    return first, second
+
+
+def _run_one(name: str, root: Path, quick: bool, workers: int | None, setup) -> tuple[StudyOutput, bool]:
+    """(the study's output, whether it failed); a failed study is reported, the others still run."""
+    ts = time.perf_counter()
+    try:
+        return run_study(name, root, quick=quick, workers=workers, setup=setup), False
+    except InputError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - reported in its section of the report
+        return _failed_output(name, exc, time.perf_counter() - ts), True
+
+
+def _stream(conn, names: list[str], root: Path, quick: bool, workers: int | None, setup) -> None:
+    """The second process: run ``names`` in order, send {name: (output, failed)} (or the InputError)."""
+    try:
+        conn.send({n: _run_one(n, root, quick, workers, setup) for n in names})
+    except InputError as exc:
+        conn.send(exc)
+    finally:
+        conn.close()
+
+
+def _fork_stream(names: list[str], root: Path, quick: bool, workers: int | None, setup):
+    """Start :func:`_stream` in a forked process (it inherits this one's caches: the tables' designs,
+    their solved shapes, the models built); returns (process, receiving end)."""
+    import multiprocessing as mp
+
+    ctx = mp.get_context("fork")
+    recv, send = ctx.Pipe(duplex=False)
+    proc = ctx.Process(target=_stream, args=(send, names, root, quick, workers, setup), daemon=True)
+    proc.start()
+    send.close()
+    return proc, recv
+
+
+def _collect(child, names: list[str]) -> dict[str, tuple[StudyOutput, bool]]:
+    """The second process's outputs (its studies failed, where it ended without sending them)."""
+    proc, recv = child
+    try:
+        got = recv.recv()
+    except EOFError:
+        got = None
+    proc.join()
+    if isinstance(got, InputError):
+        raise got
+    if got is None:
+        err = RuntimeError(f"the process running {', '.join(names)} ended without results (exit code {proc.exitcode})")
+        return {n: (_failed_output(n, err, 0.0), True) for n in names}
+    return got
+
+
 def summary_table(outputs: dict[str, StudyOutput]) -> Table | None:
     """The nine targets in one table: our E (both models), the paper's design's E, the bound."""
     rows = []
@@ -107,7 +185,9 @@ def reproduce(out_dir: str | Path, quick: bool = False, workers: int | None = No
     Args:
         out_dir: output folder (created); must be empty unless ``force``.
         quick: smoke run (few generations, small populations), a few minutes.
-        workers: optimizer worker processes (None: the optimizer's default).
+        workers: optimizer worker processes (None: the optimizer's default); a quick run with two
+            or more (default: all CPUs) runs :data:`SECOND_STREAM` in a second process beside the
+            other studies once the tables are done (:func:`streams`).
         force: overwrite a previous reproduction in ``out_dir``.
         studies: run only these (names of :data:`cr_design.studies.STUDY_NAMES`); default all.
         progress: draw a progress bar on stderr.
@@ -125,20 +205,26 @@ def reproduce(out_dir: str | Path, quick: bool = False, workers: int | None = No
     if force:
         _clear_previous(root)
     t0 = time.perf_counter()
-    outputs: dict[str, StudyOutput] = {}
-    failed = []
+    runs: dict[str, tuple[StudyOutput, bool]] = {}
+    mine, second = streams(names, quick, workers)
+    child = None
     with Progress(len(names), "reproduce", enabled=progress) as bar:
-        for name in names:
+        for name in mine:
+            if second and child is None and not set(TABLES) - set(runs):
+                child = _fork_stream(second, root, quick, workers, setup)
             bar.update(0, f"running {name}")
-            ts = time.perf_counter()
-            try:
-                outputs[name] = run_study(name, root, quick=quick, workers=workers, setup=setup)
-            except InputError:
-                raise
-            except Exception as exc:  # a failed study is reported; the others still run
-                outputs[name] = _failed_output(name, exc, time.perf_counter() - ts)
-                failed.append(name)
-            bar.update(1, f"{name} done in {time.perf_counter() - ts:.0f} s")
+            runs[name] = _run_one(name, root, quick, workers, setup)
+            bar.update(1, f"{name} done in {runs[name][0].wall_s:.0f} s")
+        if child is not None:
+            bar.update(0, f"waiting for {', '.join(second)}")
+            runs.update(_collect(child, second))
+            bar.update(len(second), f"{', '.join(second)} done")
+        else:  # the tables came last: nothing to run beside them
+            for name in second:
+                runs[name] = _run_one(name, root, quick, workers, setup)
+                bar.update(1, f"{name} done in {runs[name][0].wall_s:.0f} s")
+    outputs = {n: runs[n][0] for n in names}
+    failed = [n for n in names if runs[n][1]]
     wall = time.perf_counter() - t0
     failed_solves = [f"{n}: {f}" for n in names for f in outputs[n].failed_solves]
     summary = summary_table(outputs)

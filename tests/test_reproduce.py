@@ -24,9 +24,10 @@ FIGURES = ("fig7", "fig8", "fig9", "fig10", "fig11", "fig12", "model_agreement",
 
 @pytest.fixture(scope="module")
 def quick_run(tmp_path_factory):
-    """One `cr-design reproduce --quick` into a fresh folder; returns (exit code, folder)."""
+    """One `cr-design reproduce --quick` into a fresh folder (two processes: gait and sim_to_real in
+    the second); returns (exit code, folder)."""
     out = tmp_path_factory.mktemp("reproduce") / "out"
-    code = main(["reproduce", "--quick", "--out", str(out), "--workers", "1"])
+    code = main(["reproduce", "--quick", "--out", str(out), "--workers", "2"])
     return code, out
 
 

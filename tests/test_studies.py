@@ -202,3 +202,59 @@ def test_thin_study_script_runs_as_a_script(tmp_path):
     r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, cwd=tmp_path)
     assert r.returncode == 2
     assert "usage: studies/table2.py" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_quick_run_streams_rule():
+    from cr_design.reproduce import streams
+    from cr_design.studies import STUDY_NAMES
+
+    first, second = streams(STUDY_NAMES, True, 2)
+    assert second == ["gait", "sim_to_real"] and first == [n for n in STUDY_NAMES if n not in second]
+    assert streams(STUDY_NAMES, False, 2)[1] == []  # a full run's optimizations use every CPU themselves
+    assert streams(STUDY_NAMES, True, 1)[1] == []
+    assert streams(("table2", "table3", "gait", "fig7_9_11"), True, 2)[1] == []  # a table missing
+    assert streams(("table2", "table3", "table4", "gait"), True, 2)[1] == []  # nothing to run beside it
+
+
+def _fake_study(fail: tuple[str, ...] = (), bad_input: tuple[str, ...] = ()):
+    """A stand-in for run_study: the study's process id in its data; raises for ``fail``."""
+    import os
+
+    from cr_design.errors import InputError
+    from cr_design.studies import StudyOutput
+
+    def run(name, out_dir, quick=False, workers=None, setup=None):
+        if name in bad_input:
+            raise InputError(f"{name}: bad input")
+        if name in fail:
+            raise RuntimeError(f"{name} broke")
+        return StudyOutput(name, name.upper(), (), (), (), 0.5, {"pid": os.getpid()})
+
+    return run
+
+
+def test_quick_run_on_two_cpus_runs_two_studies_in_a_second_process(tmp_path, monkeypatch):
+    import os
+
+    import cr_design.reproduce as rep
+
+    monkeypatch.setattr(rep, "run_study", _fake_study(fail=("sim_to_real", "timing")))
+    result = rep.reproduce(tmp_path / "a", quick=True, workers=2, progress=False)
+    pids = {o.name: o.data.get("pid") for o in result.outputs}
+    assert [o.name for o in result.outputs] == list(rep.STUDY_NAMES)  # the report's order
+    assert pids["gait"] != os.getpid() and all(pids[n] == os.getpid() for n in rep.STUDY_NAMES
+                                               if n not in ("gait", "sim_to_real", "timing"))
+    assert result.failed == ("timing", "sim_to_real")
+    meta = json.loads((tmp_path / "a" / "reproduce.json").read_text())
+    assert "sim_to_real broke" in meta["studies"]["sim_to_real"]["data"]["error"]
+    serial = rep.reproduce(tmp_path / "b", quick=True, workers=1, progress=False)
+    assert all(o.data.get("pid") in (None, os.getpid()) for o in serial.outputs)
+
+
+def test_bad_input_in_the_second_process_is_raised(tmp_path, monkeypatch):
+    import cr_design.reproduce as rep
+    from cr_design.errors import InputError
+
+    monkeypatch.setattr(rep, "run_study", _fake_study(bad_input=("gait",)))
+    with pytest.raises(InputError, match="gait: bad input"):
+        rep.reproduce(tmp_path / "a", quick=True, workers=2, progress=False)

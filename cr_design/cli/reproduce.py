@@ -15,7 +15,8 @@ def register(sub) -> None:
     p.add_argument("--quick", action="store_true", help="smoke run: few generations, small populations (minutes)")
     p.add_argument("--out", default="reproduce-out", metavar="DIR", help="output folder (default reproduce-out)")
     p.add_argument("--workers", type=positive_int("--workers"), metavar="K",
-                   help="optimizer worker processes (default: the optimizer's)")
+                   help="optimizer worker processes (default: the optimizer's); --quick with 2 or more "
+                        "(default: all CPUs) runs two studies in a second process")
     p.add_argument("--force", action="store_true", help="overwrite a previous reproduction in DIR")
     p.add_argument("--only", metavar="STUDY[,STUDY]",
                    help=f"run only these studies (comma-separated): {', '.join(STUDY_NAMES)}")

@@ -24,7 +24,8 @@ one would be. The study:
 
 Goals of the friction-aware design loop: mu within +-0.02 of mu_true; each friction-aware design measures within 1.5 x
 its simulated E and at most half of the frictionless design's measured E. Quick mode runs the
-circle only, with coarser sweeps.
+circle only, with coarser sweeps (the winding grid around its own winding in 2 mm steps, the
+calibration's and the hysteresis loop's replay in 4 mm steps).
 """
 
 from __future__ import annotations
@@ -198,8 +199,8 @@ def _candidates(design, target, points: int, ws: np.ndarray, tops: int, k_tops: 
 
 def _grid(design, study: str, quick: bool) -> np.ndarray:
     w_max = STUDY_W_MAX_MM[study]
-    if quick:
-        return np.arange(max(1.0, round(0.4 * design.winding_mm)), min(w_max, 1.6 * design.winding_mm) + 1e-9, 1.0)
+    if quick:  # a smoke run: 2 mm steps around the design's own winding
+        return np.arange(max(1.0, round(0.4 * design.winding_mm)), min(w_max, 1.6 * design.winding_mm) + 1e-9, 2.0)
     return np.arange(1.0, w_max + 1e-9, 1.0)
 
 

@@ -133,7 +133,8 @@ def _fork_stream(names: list[str], root: Path, quick: bool, workers: int | None,
 
     ctx = mp.get_context("fork")
     recv, send = ctx.Pipe(duplex=False)
-    proc = ctx.Process(target=_stream, args=(send, names, root, quick, workers, setup), daemon=True)
+    # not a daemon: its studies may start process pools of their own (--workers 2 and more)
+    proc = ctx.Process(target=_stream, args=(send, names, root, quick, workers, setup))
     proc.start()
     send.close()
     return proc, recv

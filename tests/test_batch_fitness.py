@@ -1,4 +1,5 @@
-"""The GA's fitness on the batched solver (cr_design.optimize.batch_fitness) and the final polish."""
+"""The GA's fitness on the batched solver (cr_design.optimize.batch_fitness) and the final polish
+(cr_design.optimize.polish)."""
 
 from __future__ import annotations
 
@@ -7,7 +8,8 @@ import pytest
 
 from cr_design.optimize import OptimizerConfig, study_problem
 from cr_design.optimize import exhaustive as ex
-from cr_design.optimize.batch_fitness import evaluate_genomes, polish
+from cr_design.optimize.batch_fitness import evaluate_genomes
+from cr_design.optimize.polish import kick, neighbours, polish
 from cr_design.optimize.fitness import Evaluator
 from cr_design.optimize.problem import Grid
 
@@ -76,3 +78,58 @@ def test_polish_from_several_starts_is_no_worse_than_from_each(problem):
     assert count <= sum(e[2] for e in ends)  # shared evaluations
     one, _, _ = polish(problem, cfg, starts, max_starts=1)
     assert one == ends[0][0]
+
+
+def test_a_kick_keeps_the_sum_the_bounds_and_distinct_crossings():
+    problem = study_problem("penetration-1", "sine")
+    top = problem.d_grid.size - 1
+    rng = np.random.default_rng(0)
+    k = (6, 6, 3, 7, 2, 6)
+    near = set(neighbours(problem, k, (4,)))
+    spread = []
+    for strength in (1, 2, 4):
+        dist, one_step = [], 0
+        for _ in range(300):
+            kk, jj = kick(problem, k, (4,), rng, strength)
+            assert sum(kk) == sum(k) and all(0 <= v <= top for v in kk)
+            assert len(jj) == 1 and 1 <= jj[0] <= problem.n_segments
+            dist.append(sum(abs(a - b) for a, b in zip(kk, k)))
+            one_step += (kk, jj) in near or (kk, jj) == (k, (4,))
+        assert one_step < 0.1 * 300  # a kick leaves the descent's neighbourhood
+        spread.append(np.mean(dist))
+    assert spread[0] < spread[1] < spread[2]  # stronger kicks go further
+    a = [kick(problem, k, (4,), np.random.default_rng(3), 2) for _ in range(5)]
+    assert a == [kick(problem, k, (4,), np.random.default_rng(3), 2) for _ in range(5)]
+
+
+def test_kicks_are_never_worse_than_the_descents_and_keep_the_budget(problem):
+    """Kicks replace the best only by a better design, are repeatable for one seed, and stop at the
+    candidate budget (the last descent's neighbourhood may go past it)."""
+    cfg = OptimizerConfig(variant="w-sweep")
+    starts = _genomes(problem, 2, 21)
+    _, plain, n0 = polish(problem, cfg, starts)
+    g1, ev1, n1 = polish(problem, cfg, starts, kicks=30, max_candidates=n0 + 60, rng=np.random.default_rng(1))
+    assert ev1.z_mm2 <= plain.z_mm2
+    assert n0 < n1 <= n0 + 60 + 2 * problem.n_segments**2
+    again = polish(problem, cfg, starts, kicks=30, max_candidates=n0 + 60, rng=np.random.default_rng(1))
+    assert again[0] == g1 and again[1].z_mm2 == ev1.z_mm2
+    with pytest.raises(ValueError, match="kicks need an rng"):
+        polish(problem, cfg, starts, kicks=1)
+
+
+def test_kicks_leave_a_local_optimum_that_the_descents_cannot(problem):
+    """From a local optimum that is not the grid's, descents stay; kicks reach a better design (on
+    this small grid, the grid optimum)."""
+    results = [ex.evaluate_unit(problem, u) for u in ex.units(problem, chunk=400)]
+    opt = ex.merge(results)[2][0]
+    cfg = OptimizerConfig(variant="w-sweep")
+    stuck = None
+    for g in _genomes(problem, 40, 7):
+        end = polish(problem, cfg, g)
+        if end[1].z_mm2 > opt.z_mm2 * (1 + 1e-6):
+            stuck = end
+            break
+    assert stuck is not None, "every descent reached the optimum: no local optimum to leave"
+    assert polish(problem, cfg, stuck[0])[1].z_mm2 == stuck[1].z_mm2  # a fixed point of the descent
+    g, ev, _ = polish(problem, cfg, stuck[0], kicks=200, max_candidates=400, rng=np.random.default_rng(0))
+    assert ev.z_mm2 == pytest.approx(opt.z_mm2, rel=1e-9)

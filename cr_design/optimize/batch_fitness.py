@@ -1,4 +1,4 @@
-"""The GA's fitness for a whole batch of genomes at once, on the batched solver, and a final polish.
+"""The GA's fitness for a whole batch of genomes at once, on the batched solver.
 
 :func:`evaluate_genomes` gives exactly the fitness of :class:`cr_design.optimize.fitness.Evaluator`
 (z of the reduced model's equilibrium, Eq. 5) for every genome of a generation in one call of
@@ -7,14 +7,10 @@ straight through the w grid (``w-gene``: up to its genes' windings; ``w-sweep``:
 so that the chosen windings are the grid's best, not a coarse sweep's). It returns None where the
 batched solver does not apply (then the single-design evaluator runs).
 
-:func:`polish` is the local search after the GA: from the best genome, every move of one d-grid
-step from one segment to another (and of a free crossing to a neighbouring segment) is evaluated
-with its whole w grid, and the best improving move is taken until none improves.
+The local search after the GA, on the same evaluations, is :mod:`cr_design.optimize.polish`.
 """
 
 from __future__ import annotations
-
-import time
 
 import numpy as np
 
@@ -107,84 +103,3 @@ def evaluate_batch(problem: Problem, config: OptimizerConfig, genomes: list[Geno
     evaluator (:func:`cr_design.optimize.fitness.evaluate_each`)."""
     out = evaluate_genomes(problem, config, [tuple(int(v) for v in g) for g in genomes])
     return out if out is not None else evaluate_each(problem, config, genomes)
-
-
-def _neighbours(problem: Problem, k: tuple[int, ...], j: tuple[int, ...]) -> list[tuple[tuple[int, ...], tuple[int, ...]]]:
-    """One d-grid step moved between two segments, or one free crossing moved to a neighbouring segment."""
-    top = problem.d_grid.size - 1
-    out = []
-    for a in range(len(k)):
-        for b in range(len(k)):
-            if a != b and k[a] > 0 and k[b] < top:
-                kk = list(k)
-                kk[a] -= 1
-                kk[b] += 1
-                out.append((tuple(kk), j))
-    for i in range(len(j)):
-        for step in (-1, 1):
-            jj = list(j)
-            jj[i] += step
-            if 1 <= jj[i] <= problem.n_segments and len(set(jj)) == len(jj) and (0 not in jj):
-                out.append((k, tuple(jj)))
-    return out
-
-
-def polish(problem: Problem, config: OptimizerConfig, starts: Genome | list[Genome], max_starts: int | None = None,
-           max_candidates: int | None = None, deadline: float | None = None, max_rounds: int = 50
-           ) -> tuple[Genome, Evaluation, int] | None:
-    """Steepest descent over :func:`_neighbours` from each start, every candidate at its grid-best
-    windings; the descents share their evaluations.
-
-    Args:
-        starts: one genome or several, best first (e.g. the run's genomes by fitness); a landscape
-            with several local optima is descended from each.
-        max_starts: descend from at most this many distinct designs (d and j; w genes aside).
-        max_candidates: stop once this many designs have been evaluated (each at its whole w grid).
-        deadline: stop at this ``time.perf_counter()`` value. Either stop takes the best so far.
-
-    Returns (the best genome found, its evaluation, candidates evaluated), or None where the batch
-    does not apply (or the problem has optional crossings, whose genes may be 0).
-    """
-    if not applies(problem) or problem.optional_crossings:
-        return None
-    sweep_cfg = OptimizerConfig(variant="w-sweep", penalty_z_mm2=config.penalty_z_mm2)
-    layout = layout_for(problem, config.variant)
-    memo: dict[tuple, Evaluation] = {}
-
-    def evaluate(cands: list[tuple]) -> list[Evaluation]:
-        todo = [c for c in dict.fromkeys(cands) if c not in memo]
-        for c, ev in zip(todo, evaluate_genomes(problem, sweep_cfg, [c[0] + c[1] for c in todo]) or []):
-            memo[c] = ev
-        return [memo[c] for c in cands]
-
-    firsts: list[tuple] = []
-    for start in [starts] if isinstance(starts, tuple) else starts:
-        d, j, _ = layout.split(np.asarray(start, dtype=np.int64))
-        here = (tuple(int(v) for v in d), tuple(int(v) for v in j))
-        if here not in firsts:
-            firsts.append(here)
-        if max_starts is not None and len(firsts) >= max_starts:
-            break
-
-    def spent() -> bool:
-        return ((max_candidates is not None and len(memo) >= max_candidates)
-                or (deadline is not None and time.perf_counter() >= deadline))
-
-    found: list[tuple[tuple, Evaluation]] = []  # where each descent ended
-    for here in firsts:
-        if found and spent():
-            break
-        best = evaluate([here])[0]
-        for _ in range(max_rounds):
-            cand = _neighbours(problem, *here)
-            if not cand or spent():
-                break
-            evs = evaluate(cand)
-            i = int(np.argmin([e.z_mm2 for e in evs]))
-            if not evs[i].z_mm2 < best.z_mm2:
-                break
-            here, best = cand[i], evs[i]
-        found.append((here, best))
-    (k, jj), best = min(found, key=lambda f: f[1].z_mm2)
-    g = k + jj + (tuple(best.w_index) if config.variant == "w-gene" else ())
-    return g, best, len(memo)

@@ -68,13 +68,17 @@ class OptimizerConfig:
     """After the GA, a steepest descent over one-step moves of d (and of a free crossing), every
     candidate at its grid-best winding, from each of the run's this many best distinct designs
     (the descents share their evaluations; at most as many solves as the GA made, and within
-    ``budget_s``); 0: none. On the batched solver only
-    (:func:`cr_design.optimize.batch_fitness.polish`). On penetration (ii), b = 0.606, the GA's
-    best alone descends to the grid optimum for 2 of 5 seeds, the best 24 for 5 of 5."""
+    ``budget_s``); 0: no polish. On the batched solver only (:mod:`cr_design.optimize.polish`). On
+    penetration (ii), b = 0.606, the GA's best alone descends to the grid optimum for 2 of 5 seeds,
+    the best 24 for 5 of 5."""
+    polish_kicks: int = 100
+    """After the descents, up to this many kicks (an iterated local search: two segments swapped and
+    a random step or two, then a descent; kept where better), within the polish's budget; 0: none."""
 
     def __post_init__(self) -> None:
         for name, low in (("population", 2), ("generations", 1), ("min_generations", 0), ("elite", 0),
-                          ("local_search", 0), ("tournament", 1), ("sweep_stride", 1), ("polish_starts", 0)):
+                          ("local_search", 0), ("tournament", 1), ("sweep_stride", 1), ("polish_starts", 0),
+                          ("polish_kicks", 0)):
             integer(name, getattr(self, name), low)
         for name, high in (("population", MAX_POPULATION), ("generations", MAX_GENERATIONS)):
             if getattr(self, name) > high:

@@ -22,10 +22,11 @@ import numpy as np
 from cr_design.errors import InputError
 from cr_design.metrics import error_percent_from_z
 from cr_design.optimize.config import OptimizerConfig
-from cr_design.optimize.batch_fitness import applies as batched, evaluate_batch, polish
+from cr_design.optimize.batch_fitness import applies as batched, evaluate_batch
 from cr_design.optimize.fitness import Evaluation, layout_for
 from cr_design.optimize.ga import GeneticAlgorithm, Genome
 from cr_design.optimize.parallel import chunks, local_executor
+from cr_design.optimize.polish import polish
 from cr_design.optimize.problem import Problem, design_with_poses
 from cr_design.optimize.result import OptimizationResult, PoseResult
 
@@ -173,25 +174,30 @@ def minimize(problem: Problem, config: OptimizerConfig | None = None, seed: int 
     best_g, _ = ga.best
     if fitness is evaluate_batch and config.polish_starts:
         deadline = None if config.budget_s is None else t_start + config.budget_s
-        best_g = _polish(problem, config, best_g, state, deadline)
+        best_g = _polish(problem, config, seed, best_g, state, deadline)
     return _result(problem, config, seed, best_g, state.cache[best_g], ga.generation, state, stop)
 
 
-def _polish(problem: Problem, config: OptimizerConfig, genome: Genome, state: RunState,
+def _polish(problem: Problem, config: OptimizerConfig, seed: int, genome: Genome, state: RunState,
             deadline: float | None) -> Genome:
-    """The best genome after :func:`cr_design.optimize.batch_fitness.polish` from the run's
-    ``config.polish_starts`` best distinct genomes (``genome`` itself where that finds nothing better).
+    """The best genome after :func:`cr_design.optimize.polish.polish`: descents from the run's
+    ``config.polish_starts`` best distinct genomes, then up to ``config.polish_kicks`` kicks
+    (``genome`` itself where that finds nothing better).
 
-    The polish costs at most as many equilibrium solves as the GA did, and ends with the budget."""
+    The polish costs at most as many equilibrium solves as the GA did, and ends with the budget; its
+    kicks draw from their own generator, seeded by ``seed``."""
     ranked = sorted(state.cache, key=lambda g: state.cache[g].z_mm2)
     out = polish(problem, config, [genome] + ranked, max_starts=config.polish_starts,
-                 max_candidates=max(1, state.solves // problem.w_grid.size), deadline=deadline)
-    if out is None or not out[1].z_mm2 < state.cache[genome].z_mm2:
+                 max_candidates=max(1, state.solves // problem.w_grid.size), deadline=deadline,
+                 kicks=config.polish_kicks, rng=np.random.default_rng([seed, 1]))
+    if out is None:
         return genome
     g, ev, count = out
-    state.cache[g] = ev
     state.evaluations += count
     state.solves += count * problem.w_grid.size
+    if not ev.z_mm2 < state.cache[genome].z_mm2:
+        return genome
+    state.cache[g] = ev
     if state.history:  # the last generation's best now includes the polish
         state.history[-1] = _objective_E(problem, ev.z_mm2)
     return g

@@ -1,0 +1,178 @@
+"""The local search after the GA: steepest descents on the grid, then an iterated local search.
+
+Every candidate is a segmentation (d, and the free crossings j) at its grid-best winding(s),
+evaluated on the batched solver (:func:`cr_design.optimize.batch_fitness.evaluate_genomes`,
+w-sweep), so a candidate costs one march through the whole w grid.
+
+1. **Descents.** From each start (the GA's best distinct designs), every move of one d-grid step
+   from one segment to another (and of a free crossing to a neighbouring segment) is evaluated and
+   the best improving move taken, until none improves: each start ends at a local optimum of that
+   neighbourhood.
+2. **Kicks** (an iterated local search, Lourenco, Martin and Stuetzle 2003). The grids' landscapes
+   are rugged (from 60 random starts on the plain circle the descents end at 44 different local
+   optima, none of them the grid's), and their good optima differ by a rearrangement of the
+   segments rather than by one step: a kick swaps two segments of different length and moves one or
+   two d-grid steps at random (and, with free crossings, may move one crossing anywhere), a descent
+   follows, and the result replaces the best design if it is better. After every eight kicks
+   without an improvement the kicks get stronger (more swaps and steps, up to four swaps), as in
+   variable neighbourhood search. Kicks go on until the budget is spent. On the plain circle,
+   from three local optima (E 0.094-0.128 %) and six seeds each, the kicks reach the grid optimum
+   (0.0844 %) in 17 of 18 runs within 2,000 candidates, against 15 of 18 with the first strength
+   only.
+
+All randomness comes from the ``numpy.random.Generator`` passed in, so a run is repeatable.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from cr_design.optimize.batch_fitness import applies, evaluate_genomes
+from cr_design.optimize.config import OptimizerConfig
+from cr_design.optimize.fitness import Evaluation, layout_for
+from cr_design.optimize.ga import Genome
+from cr_design.optimize.problem import Problem
+
+Point = tuple[tuple[int, ...], tuple[int, ...]]
+"""A candidate: (d-grid indices, free crossings)."""
+
+KICKS_PER_LEVEL = 8
+"""Kicks without an improvement before the kick gets stronger (one more swap, one more step)."""
+MAX_STRENGTH = 4
+"""The strongest kick: four swaps and up to five steps."""
+
+
+def neighbours(problem: Problem, k: tuple[int, ...], j: tuple[int, ...]) -> list[Point]:
+    """One d-grid step moved between two segments, or one free crossing moved to a neighbouring segment."""
+    top = problem.d_grid.size - 1
+    out = []
+    for a in range(len(k)):
+        for b in range(len(k)):
+            if a != b and k[a] > 0 and k[b] < top:
+                kk = list(k)
+                kk[a] -= 1
+                kk[b] += 1
+                out.append((tuple(kk), j))
+    for i in range(len(j)):
+        for step in (-1, 1):
+            jj = list(j)
+            jj[i] += step
+            if _crossings_ok(problem, jj):
+                out.append((k, tuple(jj)))
+    return out
+
+
+def _crossings_ok(problem: Problem, j: list[int]) -> bool:
+    return all(1 <= v <= problem.n_segments for v in j) and len(set(j)) == len(j)
+
+
+def kick(problem: Problem, k: tuple[int, ...], j: tuple[int, ...], rng: np.random.Generator,
+         strength: int = 1) -> Point:
+    """A random perturbation of (k, j) larger than one :func:`neighbours` step: ``strength`` times
+    two segments of different length swapped, then 1 to ``strength`` + 1 d-grid steps moved between
+    random segments; with free crossings, one crossing moved to a random free segment half of the
+    time. Keeps sum k and the grid bounds."""
+    top = problem.d_grid.size - 1
+    kk, jj = list(k), list(j)
+    n = len(kk)
+    if n > 1:
+        for _ in range(strength):
+            pairs = [(a, b) for a in range(n) for b in range(a + 1, n) if kk[a] != kk[b]]
+            if pairs:
+                a, b = pairs[int(rng.integers(len(pairs)))]
+                kk[a], kk[b] = kk[b], kk[a]
+        for _ in range(1 + int(rng.integers(strength + 1))):
+            a, b = (int(v) for v in rng.choice(n, size=2, replace=False))
+            if kk[a] > 0 and kk[b] < top:
+                kk[a] -= 1
+                kk[b] += 1
+    if jj and rng.random() < 0.5:
+        i = int(rng.integers(len(jj)))
+        free = [v for v in range(1, problem.n_segments + 1) if v not in jj]
+        if free:
+            jj[i] = free[int(rng.integers(len(free)))]
+            jj.sort()
+    return tuple(kk), tuple(jj)
+
+
+def polish(problem: Problem, config: OptimizerConfig, starts: Genome | list[Genome], max_starts: int | None = None,
+           max_candidates: int | None = None, deadline: float | None = None, max_rounds: int = 50,
+           kicks: int = 0, rng: np.random.Generator | None = None) -> tuple[Genome, Evaluation, int] | None:
+    """Descents from each start, then up to ``kicks`` kicks from the best design (module docstring).
+
+    Args:
+        starts: one genome or several, best first (e.g. the run's genomes by fitness).
+        max_starts: descend from at most this many distinct designs (d and j; w genes aside).
+        max_candidates: stop once this many designs have been evaluated (each at its whole w grid).
+        deadline: stop at this ``time.perf_counter()`` value. Either stop takes the best so far.
+        max_rounds: steps of one descent at most.
+        kicks: kicks after the descents (0: descents only); the budget ends them earlier.
+        rng: the kicks' randomness (required when ``kicks`` > 0).
+
+    Returns (the best genome found, its evaluation, candidates evaluated), or None where the batch
+    does not apply (or the problem has optional crossings, whose genes may be 0).
+    """
+    if not applies(problem) or problem.optional_crossings:
+        return None
+    if kicks and rng is None:
+        raise ValueError("polish: kicks need an rng")
+    sweep_cfg = OptimizerConfig(variant="w-sweep", penalty_z_mm2=config.penalty_z_mm2)
+    layout = layout_for(problem, config.variant)
+    memo: dict[Point, Evaluation] = {}
+
+    def evaluate(cands: list[Point]) -> list[Evaluation]:
+        todo = [c for c in dict.fromkeys(cands) if c not in memo]
+        for c, ev in zip(todo, evaluate_genomes(problem, sweep_cfg, [c[0] + c[1] for c in todo]) or []):
+            memo[c] = ev
+        return [memo[c] for c in cands]
+
+    firsts: list[Point] = []
+    for start in [starts] if isinstance(starts, tuple) else starts:
+        d, j, _ = layout.split(np.asarray(start, dtype=np.int64))
+        here = (tuple(int(v) for v in d), tuple(int(v) for v in j))
+        if here not in firsts:
+            firsts.append(here)
+        if max_starts is not None and len(firsts) >= max_starts:
+            break
+
+    def spent() -> bool:
+        return ((max_candidates is not None and len(memo) >= max_candidates)
+                or (deadline is not None and time.perf_counter() >= deadline))
+
+    found: list[tuple[Point, Evaluation]] = []  # where each descent ended
+    for here in firsts:
+        if found and spent():
+            break
+        found.append(_descend(problem, here, evaluate, spent, max_rounds))
+    best = min(found, key=lambda f: f[1].z_mm2)
+    failures = 0  # kicks since the last improvement: every KICKS_PER_LEVEL of them, a stronger kick
+    for _ in range(kicks):
+        if spent():
+            break
+        strength = 1 + min(failures // KICKS_PER_LEVEL, MAX_STRENGTH - 1)
+        end = _descend(problem, kick(problem, *best[0], rng, strength), evaluate, spent, max_rounds)
+        failures += 1
+        if end[1].z_mm2 < best[1].z_mm2:
+            best, failures = end, 0
+    (k, jj), ev = best
+    g = k + jj + (tuple(ev.w_index) if config.variant == "w-gene" else ())
+    return g, ev, len(memo)
+
+
+def _descend(problem: Problem, here: Point, evaluate: Callable[[list[Point]], list[Evaluation]],
+             spent: Callable[[], bool], max_rounds: int) -> tuple[Point, Evaluation]:
+    """Steepest descent over :func:`neighbours` from ``here``; where it ended and its evaluation."""
+    best = evaluate([here])[0]
+    for _ in range(max_rounds):
+        cand = neighbours(problem, *here)
+        if not cand or spent():
+            break
+        evs = evaluate(cand)
+        i = int(np.argmin([e.z_mm2 for e in evs]))
+        if not evs[i].z_mm2 < best.z_mm2:
+            break
+        here, best = cand[i], evs[i]
+    return here, best

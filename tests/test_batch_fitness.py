@@ -108,13 +108,13 @@ def test_kicks_are_never_worse_than_the_descents_and_keep_the_budget(problem):
     cfg = OptimizerConfig(variant="w-sweep")
     starts = _genomes(problem, 2, 21)
     _, plain, n0 = polish(problem, cfg, starts)
-    g1, ev1, n1 = polish(problem, cfg, starts, kicks=30, max_candidates=n0 + 60, rng=np.random.default_rng(1))
+    g1, ev1, n1 = polish(problem, cfg, starts, patience=30, max_candidates=n0 + 60, rng=np.random.default_rng(1))
     assert ev1.z_mm2 <= plain.z_mm2
     assert n0 < n1 <= n0 + 60 + 2 * problem.n_segments**2
-    again = polish(problem, cfg, starts, kicks=30, max_candidates=n0 + 60, rng=np.random.default_rng(1))
+    again = polish(problem, cfg, starts, patience=30, max_candidates=n0 + 60, rng=np.random.default_rng(1))
     assert again[0] == g1 and again[1].z_mm2 == ev1.z_mm2
     with pytest.raises(ValueError, match="kicks need an rng"):
-        polish(problem, cfg, starts, kicks=1)
+        polish(problem, cfg, starts, patience=1)
 
 
 def test_kicks_leave_a_local_optimum_that_the_descents_cannot(problem):
@@ -131,5 +131,5 @@ def test_kicks_leave_a_local_optimum_that_the_descents_cannot(problem):
             break
     assert stuck is not None, "every descent reached the optimum: no local optimum to leave"
     assert polish(problem, cfg, stuck[0])[1].z_mm2 == stuck[1].z_mm2  # a fixed point of the descent
-    g, ev, _ = polish(problem, cfg, stuck[0], kicks=200, max_candidates=400, rng=np.random.default_rng(0))
+    g, ev, _ = polish(problem, cfg, stuck[0], patience=200, max_candidates=400, rng=np.random.default_rng(0))
     assert ev.z_mm2 == pytest.approx(opt.z_mm2, rel=1e-9)

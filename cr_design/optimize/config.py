@@ -67,18 +67,20 @@ class OptimizerConfig:
     polish_starts: int = 24
     """After the GA, a steepest descent over one-step moves of d (and of a free crossing), every
     candidate at its grid-best winding, from each of the run's this many best distinct designs
-    (the descents share their evaluations; at most as many solves as the GA made, and within
-    ``budget_s``); 0: no polish. On the batched solver only (:mod:`cr_design.optimize.polish`). On
-    penetration (ii), b = 0.606, the GA's best alone descends to the grid optimum for 2 of 5 seeds,
-    the best 24 for 5 of 5."""
-    polish_kicks: int = 100
-    """After the descents, up to this many kicks (an iterated local search: two segments swapped and
-    a random step or two, then a descent; kept where better), within the polish's budget; 0: none."""
+    (the descents share their evaluations), then kicks (``polish_patience``); 0: no polish. The
+    polish evaluates at most twice as many designs as the GA did, within ``budget_s``. On the
+    batched solver only (:mod:`cr_design.optimize.polish`). On penetration (ii), b = 0.606, the
+    GA's best alone descends to the grid optimum for 2 of 5 seeds, the best 24 for 5 of 5."""
+    polish_patience: int = 40
+    """After the descents, kicks (an iterated local search: segments swapped and random steps, then
+    a descent; kept where better) until this many in a row find nothing better; 0: descents only.
+    On the plain circle (seed 0) the descents end 17 % above the grid optimum, the 37th kick
+    reaches it."""
 
     def __post_init__(self) -> None:
         for name, low in (("population", 2), ("generations", 1), ("min_generations", 0), ("elite", 0),
                           ("local_search", 0), ("tournament", 1), ("sweep_stride", 1), ("polish_starts", 0),
-                          ("polish_kicks", 0)):
+                          ("polish_patience", 0)):
             integer(name, getattr(self, name), low)
         for name, high in (("population", MAX_POPULATION), ("generations", MAX_GENERATIONS)):
             if getattr(self, name) > high:

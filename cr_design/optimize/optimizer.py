@@ -26,7 +26,7 @@ from cr_design.optimize.batch_fitness import applies as batched, evaluate_batch
 from cr_design.optimize.fitness import Evaluation, layout_for
 from cr_design.optimize.ga import GeneticAlgorithm, Genome
 from cr_design.optimize.parallel import chunks, local_executor
-from cr_design.optimize.polish import polish
+from cr_design.optimize.polish import polish, sweep_config
 from cr_design.optimize.problem import Problem, design_with_poses
 from cr_design.optimize.result import OptimizationResult, PoseResult
 
@@ -171,25 +171,28 @@ def minimize(problem: Problem, config: OptimizerConfig | None = None, seed: int 
             state.history_s.append(state.elapsed_s)
             stop = _stop_reason(ga, config, ga.best[1], state.elapsed_s)
             tell_all(started=False, rate_per_s=rate, stop_reason=stop)
-    best_g, _ = ga.best
-    if fitness is evaluate_batch and config.polish_starts:
-        deadline = None if config.budget_s is None else t_start + config.budget_s
-        best_g = _polish(problem, config, seed, best_g, state, deadline)
+        best_g, _ = ga.best
+        if fitness is evaluate_batch and config.polish_starts:  # on the same executor
+            deadline = None if config.budget_s is None else t_start + config.budget_s
+            cfg = sweep_config(config)
+            best_g = _polish(problem, config, seed, best_g, state, deadline,
+                             lambda genomes: _evaluate(fitness, problem, cfg, genomes, ex, workers))
     return _result(problem, config, seed, best_g, state.cache[best_g], ga.generation, state, stop)
 
 
 def _polish(problem: Problem, config: OptimizerConfig, seed: int, genome: Genome, state: RunState,
-            deadline: float | None) -> Genome:
+            deadline: float | None, evaluate_many: Callable[[list[Genome]], list[Evaluation]]) -> Genome:
     """The best genome after :func:`cr_design.optimize.polish.polish`: descents from the run's
-    ``config.polish_starts`` best distinct genomes, then up to ``config.polish_kicks`` kicks
-    (``genome`` itself where that finds nothing better).
+    ``config.polish_starts`` best distinct genomes, then kicks until ``config.polish_patience`` in a
+    row find nothing better (``genome`` itself where all that finds nothing better).
 
-    The polish costs at most as many equilibrium solves as the GA did, and ends with the budget; its
-    kicks draw from their own generator, seeded by ``seed``."""
+    The polish costs at most twice as many equilibrium solves as the GA did, and ends with the
+    budget; its kicks draw from their own generator, seeded by ``seed``."""
     ranked = sorted(state.cache, key=lambda g: state.cache[g].z_mm2)
     out = polish(problem, config, [genome] + ranked, max_starts=config.polish_starts,
-                 max_candidates=max(1, state.solves // problem.w_grid.size), deadline=deadline,
-                 kicks=config.polish_kicks, rng=np.random.default_rng([seed, 1]))
+                 max_candidates=max(1, 2 * state.solves // problem.w_grid.size), deadline=deadline,
+                 patience=config.polish_patience, rng=np.random.default_rng([seed, 1]),
+                 evaluate_many=evaluate_many)
     if out is None:
         return genome
     g, ev, count = out

@@ -15,7 +15,8 @@ w-sweep), so a candidate costs one march through the whole w grid.
    two d-grid steps at random (and, with free crossings, may move one crossing anywhere), a descent
    follows, and the result replaces the best design if it is better. After every eight kicks
    without an improvement the kicks get stronger (more swaps and steps, up to four swaps), as in
-   variable neighbourhood search. Kicks go on until the budget is spent. On the plain circle,
+   variable neighbourhood search. Kicks go on until ``patience`` of them in a row find nothing
+   better, or the budget is spent. On the plain circle,
    from three local optima (E 0.094-0.128 %) and six seeds each, the kicks reach the grid optimum
    (0.0844 %) in 17 of 18 runs within 2,000 candidates, against 15 of 18 with the first strength
    only.
@@ -98,10 +99,19 @@ def kick(problem: Problem, k: tuple[int, ...], j: tuple[int, ...], rng: np.rando
     return tuple(kk), tuple(jj)
 
 
+def sweep_config(config: OptimizerConfig) -> OptimizerConfig:
+    """The config the polish evaluates its candidates with: w-sweep (each at its grid-best winding),
+    ``config``'s failure penalty."""
+    return OptimizerConfig(variant="w-sweep", penalty_z_mm2=config.penalty_z_mm2)
+
+
 def polish(problem: Problem, config: OptimizerConfig, starts: Genome | list[Genome], max_starts: int | None = None,
            max_candidates: int | None = None, deadline: float | None = None, max_rounds: int = 50,
-           kicks: int = 0, rng: np.random.Generator | None = None) -> tuple[Genome, Evaluation, int] | None:
-    """Descents from each start, then up to ``kicks`` kicks from the best design (module docstring).
+           patience: int = 0, rng: np.random.Generator | None = None,
+           evaluate_many: Callable[[list[Genome]], list[Evaluation]] | None = None
+           ) -> tuple[Genome, Evaluation, int] | None:
+    """Descents from each start, then kicks from the best design (module docstring) until ``patience``
+    kicks in a row find nothing better or the budget is spent.
 
     Args:
         starts: one genome or several, best first (e.g. the run's genomes by fitness).
@@ -109,23 +119,29 @@ def polish(problem: Problem, config: OptimizerConfig, starts: Genome | list[Geno
         max_candidates: stop once this many designs have been evaluated (each at its whole w grid).
         deadline: stop at this ``time.perf_counter()`` value. Either stop takes the best so far.
         max_rounds: steps of one descent at most.
-        kicks: kicks after the descents (0: descents only); the budget ends them earlier.
-        rng: the kicks' randomness (required when ``kicks`` > 0).
+        patience: kicks in a row without an improvement that end the polish (0: descents only).
+        rng: the kicks' randomness (required when ``patience`` > 0).
+        evaluate_many: evaluates a list of w-sweep genomes (d genes, then crossings) with
+            :func:`sweep_config` (e.g. spread over a process pool); default
+            :func:`cr_design.optimize.batch_fitness.evaluate_genomes` in this process. The
+            result does not depend on how the list is split.
 
     Returns (the best genome found, its evaluation, candidates evaluated), or None where the batch
     does not apply (or the problem has optional crossings, whose genes may be 0).
     """
     if not applies(problem) or problem.optional_crossings:
         return None
-    if kicks and rng is None:
+    if patience and rng is None:
         raise ValueError("polish: kicks need an rng")
-    sweep_cfg = OptimizerConfig(variant="w-sweep", penalty_z_mm2=config.penalty_z_mm2)
+    if evaluate_many is None:
+        cfg = sweep_config(config)
+        evaluate_many = lambda genomes: evaluate_genomes(problem, cfg, genomes)  # noqa: E731
     layout = layout_for(problem, config.variant)
     memo: dict[Point, Evaluation] = {}
 
     def evaluate(cands: list[Point]) -> list[Evaluation]:
         todo = [c for c in dict.fromkeys(cands) if c not in memo]
-        for c, ev in zip(todo, evaluate_genomes(problem, sweep_cfg, [c[0] + c[1] for c in todo]) or []):
+        for c, ev in zip(todo, evaluate_many([c[0] + c[1] for c in todo]) if todo else []):
             memo[c] = ev
         return [memo[c] for c in cands]
 
@@ -149,9 +165,7 @@ def polish(problem: Problem, config: OptimizerConfig, starts: Genome | list[Geno
         found.append(_descend(problem, here, evaluate, spent, max_rounds))
     best = min(found, key=lambda f: f[1].z_mm2)
     failures = 0  # kicks since the last improvement: every KICKS_PER_LEVEL of them, a stronger kick
-    for _ in range(kicks):
-        if spent():
-            break
+    while failures < patience and not spent():
         strength = 1 + min(failures // KICKS_PER_LEVEL, MAX_STRENGTH - 1)
         end = _descend(problem, kick(problem, *best[0], rng, strength), evaluate, spent, max_rounds)
         failures += 1

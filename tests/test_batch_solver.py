@@ -113,9 +113,10 @@ def test_bad_input():
 
 
 def test_lanes_march_several_designs_to_the_same_residual_as_one_at_a_time():
-    """The lockstep march of several designs (different disc and hole stations) gives each one the
-    residual of the single-design kernel, and marching a subset leaves the other lanes alone."""
-    from cr_design.models.batch.lanes import lane_scratch, residual_lanes
+    """The lockstep march of a group (different disc and hole stations; one lane whose first
+    rotations are beyond the series' range, so redone exactly) gives each marched lane the residual
+    of the single-design kernel, and leaves the lanes not marched alone."""
+    from cr_design.models.batch.lanes import NL, group_setup, group_work, residual_group
     from cr_design.models.batch.solver import straight_start
 
     designs = [_design(s, (2, 4)) for s in ((25.0, 25.0, 45.0, 35.0, 20.0), (15.0, 45.0, 25.0, 50.0, 15.0),
@@ -125,12 +126,17 @@ def test_lanes_march_several_designs_to_the_same_residual_as_one_at_a_time():
     rng = np.random.default_rng(3)
     z = straight_start(c) + rng.normal(0.0, 0.05, (nb, n))
     z[:, 1] = [0.3, 0.5, 0.1]
+    z[2, 0] = 0.4  # theta_1 / g_0 ~ 40: the first rotation steps exceed 0.25
     t = np.array([0.9, 0.85, 0.95])
-    g, vst = np.ascontiguousarray(c.spacing.T), np.ascontiguousarray(c.vertex_station.T)
-    res = np.full((nb, n), 7.0)
-    residual_lanes(z, t, g, vst, c.vertex_side, c.radius, c.alpha**2, np.array([2, 0]), res, np.zeros((nb, 6, k + 1)),
-                   np.zeros((nb, 6, n)), lane_scratch(2))
-    assert (res[1] == 7.0).all()
+    lane = np.arange(NL) % nb  # the group: the three designs, repeated
+    g, vst = np.ascontiguousarray(c.spacing.T)[lane], np.ascontiguousarray(c.vertex_station.T)[lane]
+    M, IM = group_work(k)
+    group_setup(g, vst, c.vertex_side, c.radius[lane], (c.alpha**2)[lane], M, IM)
+    res = np.full((NL, n), 7.0)
+    active = np.zeros(NL, dtype=np.bool_)
+    active[[2, 0]] = True
+    residual_group(z[lane], t[lane], c.radius[lane], vst, c.vertex_side, active, M, IM, np.zeros((NL, 6, n)), res)
+    assert (res[~active] == 7.0).all()
     for b in (0, 2):
         r = np.zeros(n)
         kernel.evaluate(z[b], t[b], g[b], vst[b], c.vertex_side, float(c.radius[b]), float(c.alpha[b] ** 2), False, r,

@@ -31,12 +31,16 @@ _FAST = {"contract", "arcp", "nsz"}
 
 @njit(cache=True, inline="always", fastmath=_FAST)
 def _rotate(c, s, d):
-    """cos and sin of (theta + d) from c = cos theta, s = sin theta (series for |d| <= 0.25, error < 1e-17).
-
-    The series is evaluated in Estrin's form (short dependency chains: the march is latency bound).
-    """
+    """cos and sin of (theta + d) from c = cos theta, s = sin theta (series for |d| <= 0.25, error < 1e-17)."""
     if abs(d) > 0.25:
         return c * math.cos(d) - s * math.sin(d), s * math.cos(d) + c * math.sin(d)
+    return _rotate_series(c, s, d)
+
+
+@njit(cache=True, inline="always", fastmath=_FAST)
+def _rotate_series(c, s, d):
+    """The series of :func:`_rotate` (|d| <= 0.25), in Estrin's form (short dependency chains: the
+    march is latency bound)."""
     u = d * d
     u2 = u * u
     u4 = u2 * u2
@@ -52,6 +56,12 @@ def _nudge(c, s, d):
     """:func:`_rotate` for a tiny d (|d| <= 1e-3: error < 1e-17; else the full rotation)."""
     if abs(d) > 1e-3:
         return _rotate(c, s, d)
+    return _nudge_series(c, s, d)
+
+
+@njit(cache=True, inline="always", fastmath=_FAST)
+def _nudge_series(c, s, d):
+    """The short series of :func:`_nudge` (|d| <= 1e-3)."""
     u = d * d
     sd = d * (1.0 - u / 6.0)
     cd = 1.0 - u * (0.5 - u / 24.0)

@@ -1,11 +1,19 @@
-"""The residual of several designs marched together (lanes): the station loop interleaves them.
+"""The residual of a group of designs marched together (lanes), in SIMD form.
 
 One design's march is latency bound: each station's angle waits for the previous station's
-rotation, so a core runs one residual at a fraction of its arithmetic throughput. Marching a few
-designs in the same station loop (each lane its own unknowns, target, stations and holes)
-overlaps their dependency chains. The equations and the order of the operations are those of the
-residual of :func:`cr_design.models.batch.kernel.evaluate` (no Jacobian here: that one is
-evaluated one design at a time).
+rotation. A group of :data:`NL` designs (each lane its own unknowns, target, stations and holes)
+is marched in one station loop whose body runs over the lanes, which the compiler turns into
+vector instructions (two AVX2 vectors for eight lanes). For that the loop body has no branch and
+every lane's data sits next to the other lanes': one flat work array per group, laid out station
+by station, quantity by quantity, lane by lane (:func:`group_work`), so that every access of the
+body is at a compile-time offset from the station's row (no aliasing the compiler has to rule
+out). The tendon's force beyond a station changes only at the lane's vertices (a select in
+the loop); the rotation series of
+:func:`cr_design.models.batch.kernel._rotate` is evaluated without its large-angle branch, and a
+station where some lane's rotation is outside the series' range is recomputed for that lane with
+the exact scalar code. The equations and the order of the operations are those of the residual of
+:func:`cr_design.models.batch.kernel.evaluate` (the same results to rounding; the Jacobian is
+evaluated one design at a time by that kernel).
 """
 
 from __future__ import annotations
@@ -15,7 +23,46 @@ import math
 import numpy as np
 from numba import njit
 
-from cr_design.models.batch.kernel import _FAST, _nudge, _rotate
+from cr_design.models.batch.kernel import _FAST, _nudge, _nudge_series, _rotate, _rotate_series
+
+NL = 8
+"""Lanes of a group (two AVX2 vectors of four)."""
+# the quantities of a station row: state entering the station (theta, cos, sin, moment), the strain
+# of its interval, position; static inputs (spacing, vertex arm, alpha^2, 1 where a vertex); the
+# tendon's force beyond the station, the same at a vertex (input) and the vertex's force
+_TH, _C, _S, _MOM, _EPS, _X, _Y, _G, _ARM, _A2, _VM, _QX, _QY, _VQX, _VQY, _FX, _FY = range(17)
+NQ = 17
+ROW = NQ * NL
+
+
+def group_work(n_intervals: int) -> tuple[np.ndarray, np.ndarray]:
+    """The flat work array of a group ((K + 1) rows of NQ x NL) and its vertex map (NL, K + 1)."""
+    return np.zeros((n_intervals + 1) * ROW), np.zeros((NL, n_intervals + 1), dtype=np.int64)
+
+
+@njit(cache=True)
+def group_setup(g, vst, vside, R, a2, M, IM):
+    """The static part of the work of a group: lane l is the design of row l of g (NL, K),
+    vst (NL, V + 1), R (NL,), a2 (NL,). IM[l, j]: the vertex at station j (0: none), as the scalar
+    kernel's march meets them."""
+    K = g.shape[1]
+    nv = vst.shape[1] - 1
+    M[:] = 0.0
+    for l in range(NL):
+        for j in range(K + 1):
+            o = j * ROW + l
+            M[o + _G * NL] = g[l, j] if j < K else 0.0
+            M[o + _A2 * NL] = a2[l]
+        M[_C * NL + l] = 1.0
+        ptr = 1
+        IM[l, 0] = 0
+        for j in range(1, K + 1):
+            IM[l, j] = 0
+            if ptr <= nv and vst[l, ptr] == j:
+                IM[l, j] = ptr
+                M[j * ROW + _ARM * NL + l] = vside[ptr] * R[l]
+                M[j * ROW + _VM * NL + l] = 1.0
+                ptr += 1
 
 
 @njit(cache=True, inline="always", fastmath=_FAST)
@@ -41,100 +88,154 @@ def _forces(z, R, P):
 
 
 @njit(cache=True, inline="always", fastmath=_FAST)
-def _closure(t_main, g, vst, vside, R, r, W, P):
-    """Station positions (W[4], W[5]) from the march and the tendon residuals r[1..V+1]."""
-    K = g.shape[0]
-    nv = vst.shape[0] - 1
-    ux, uy = P[0], P[1]
-    C, S, EPS, X, Y = W[1], W[2], W[3], W[4], W[5]
-    X[0], Y[0] = 0.0, 0.0
-    for k in range(K):
-        h = 0.5 * g[k] * (1.0 + EPS[k])
-        X[k + 1] = X[k] + h * (C[k] + C[k + 1])
-        Y[k + 1] = Y[k] + h * (S[k] + S[k + 1])
-    length = 0.0
-    st = vst[0]
-    off = vside[0] * R
-    px, py = X[st] - off * S[st], Y[st] + off * C[st]
-    for v in range(1, nv + 1):
-        sv = vst[v]
-        offv = vside[v] * R
-        qxv, qyv = X[sv] - offv * S[sv], Y[sv] + offv * C[sv]
-        cx, cy = qxv - px, qyv - py
-        r[v] = ux[v - 1] * cy - uy[v - 1] * cx
-        length += math.sqrt(cx * cx + cy * cy)
-        px, py, st, off = qxv, qyv, sv, offv
-    r[nv + 1] = length - t_main
+def _station(M, jm, l, exact):
+    """Station j = jm + 1 of lane l: row j (and the strain of interval jm) to row j + 1 and the
+    strain of interval j. Without ``exact`` branch-free (series rotations; returns 1 where a
+    rotation is out of the series' range, and the row is then recomputed ``exact``, as the scalar
+    kernel does). Indexed from jm >= 0: an offset the compiler knows to be non-negative (no
+    wraparound), so that the lanes' accesses are consecutive."""
+    p = jm * ROW + l
+    o = p + ROW
+    th, c, s, mom = M[o + _TH * NL], M[o + _C * NL], M[o + _S * NL], M[o + _MOM * NL]
+    b = 0.5 * M[p + _G * NL] * (1.0 + M[p + _EPS * NL])
+    lev = s * M[p + _QX * NL] - c * M[p + _QY * NL]
+    base = mom + b * lev
+    base += M[o + _ARM * NL] * (s * M[o + _FY * NL] + c * M[o + _FX * NL])  # 0 where no vertex
+    vm = M[o + _VM * NL] > 0.0  # a vertex: the force beyond drops its force
+    qx = M[o + _VQX * NL] if vm else M[p + _QX * NL]
+    qy = M[o + _VQY * NL] if vm else M[p + _QY * NL]
+    M[o + _QX * NL] = qx
+    M[o + _QY * NL] = qy
+    gj, a2 = M[o + _G * NL], M[o + _A2 * NL]
+    lev = s * qx - c * qy
+    e = a2 * (c * qx + s * qy)
+    bad = False
+    if exact and not a2 > 0.0:
+        a = 0.5 * gj * (1.0 + e)
+        mom = base + a * lev
+        step = gj * mom
+        c2, s2 = _rotate(c, s, step)
+    else:
+        a = 0.5 * gj * (1.0 + e)
+        step = gj * (base + a * lev)
+        if exact:
+            cn, sn = _rotate(c, s, step)
+        else:
+            cn, sn = _rotate_series(c, s, step)
+            bad = bad | (abs(step) > 0.25)
+        prev = step
+        e = a2 * (0.5 * (c + cn) * qx + 0.5 * (s + sn) * qy)
+        a = 0.5 * gj * (1.0 + e)
+        step = gj * (base + a * lev)
+        if exact:
+            cn, sn = _nudge(cn, sn, step - prev)
+        else:
+            cn, sn = _nudge_series(cn, sn, step - prev)
+            bad = bad | (abs(step - prev) > 1e-3)
+        prev = step
+        e = a2 * (0.5 * (c + cn) * qx + 0.5 * (s + sn) * qy)
+        a = 0.5 * gj * (1.0 + e)
+        mom = base + a * lev
+        step = gj * mom
+        if exact:
+            c2, s2 = _nudge(cn, sn, step - prev)
+        else:
+            c2, s2 = _nudge_series(cn, sn, step - prev)
+            bad = bad | (abs(step - prev) > 1e-3)
+    n = o + ROW
+    M[o + _EPS * NL] = e
+    M[n + _TH * NL] = th + step
+    M[n + _C * NL] = c2
+    M[n + _S * NL] = s2
+    M[n + _MOM * NL] = mom
+    M[n + _X * NL] = M[o + _X * NL] + a * (c + c2)
+    M[n + _Y * NL] = M[o + _Y * NL] + a * (s + s2)
+    return bad
 
 
 @njit(cache=True, fastmath=_FAST)
-def residual_lanes(Z, T, G, VST, vside, R, A2, lanes, RES, W, P, ST):
-    """Residuals RES[b] (and geometry W[b]) of the designs b in ``lanes``, marched together.
+def residual_group(Z, T, R, vst, vside, active, M, IM, P, RES):
+    """Residuals RES[l] of the lanes l with ``active[l]`` (the others are marched too, on their
+    previous inputs, and left alone), the geometry in the group's work M.
 
     Args:
-        Z: unknowns, shape (B, n). T: (l0 - w) / L, (B,). G: g_k / L, (B, K). VST: vertex
-            stations, (B, V + 1). vside: sides (V + 1,). R: R / L, (B,). A2: alpha^2, (B,).
-        lanes: the designs to evaluate (int array). RES: (B, n). W: (B, 6, K + 1). P: (B, 6, n).
-        ST: (8, len(lanes)) work space for the lanes' station state.
+        Z: unknowns, shape (NL, n). T: (l0 - w) / L, (NL,). R: R / L, (NL,). vst: vertex
+            stations, (NL, V + 1). vside: sides (V + 1,). active: (NL,) bool. M, IM: the group's
+            work (:func:`group_setup`). P: (NL, 6, n) work space. RES: (NL, n).
     """
-    K = G.shape[1]
-    nl = lanes.shape[0]
-    TH_, C_, S_, MOM, QX, QY, EP, PTR = ST[0], ST[1], ST[2], ST[3], ST[4], ST[5], ST[6], ST[7]
-    for q in range(nl):
-        b = lanes[q]
-        _forces(Z[b], R[b], P[b])
-        Wb = W[b]
-        Wb[0, 0], Wb[1, 0], Wb[2, 0] = 0.0, 1.0, 0.0
-        th = Z[b, 0]
+    K = IM.shape[1] - 1
+    for l in range(NL):
+        if not active[l]:  # parked: theta = cos = sin = moment = 0 at every station (no rotation to redo)
+            o = ROW + l
+            M[o + _TH * NL] = M[o + _C * NL] = M[o + _S * NL] = M[o + _MOM * NL] = 0.0
+            continue
+        Pl = P[l]
+        _forces(Z[l], R[l], Pl)
+        M[_QX * NL + l] = Pl[4, 1]
+        M[_QY * NL + l] = Pl[5, 1]
+        for v in range(1, vst.shape[1]):
+            j = vst[l, v]
+            if IM[l, j] == v:
+                o = j * ROW + l
+                M[o + _FX * NL] = Pl[2, v]
+                M[o + _FY * NL] = Pl[3, v]
+                M[o + _VQX * NL] = Pl[4, v + 1]
+                M[o + _VQY * NL] = Pl[5, v + 1]
+        th = Z[l, 0]
         c, s = math.cos(th), math.sin(th)
-        qx, qy = P[b, 4, 1], P[b, 5, 1]
-        Wb[3, 0] = A2[b] * (0.5 * (1.0 + c) * qx + 0.5 * s * qy)
-        TH_[q], C_[q], S_[q], MOM[q], QX[q], QY[q], EP[q], PTR[q] = th, c, s, th / G[b, 0], qx, qy, Wb[3, 0], 1.0
-    for j in range(1, K + 1):
-        for q in range(nl):
-            b = lanes[q]
-            th, c, s, mom, qx, qy = TH_[q], C_[q], S_[q], MOM[q], QX[q], QY[q]
-            Wb = W[b]
-            Wb[0, j], Wb[1, j], Wb[2, j] = th, c, s
-            bb = 0.5 * G[b, j - 1] * (1.0 + EP[q])
-            lev = s * qx - c * qy
-            base = mom + bb * lev
-            ptr = int(PTR[q])
-            if VST[b, ptr] == j:
-                arm = vside[ptr] * R[b]
-                base += arm * (s * P[b, 3, ptr] + c * P[b, 2, ptr])
-                ptr += 1
-                qx, qy = P[b, 4, ptr], P[b, 5, ptr]
-                PTR[q], QX[q], QY[q] = ptr, qx, qy
-            if j == K:
-                MOM[q] = base
-                continue
-            gj = G[b, j]
-            a2 = A2[b]
-            lev = s * qx - c * qy
-            e = a2 * (c * qx + s * qy)
-            cn, sn, prev = c, s, 0.0
-            if a2 > 0.0:
-                for p in range(2):
-                    a = 0.5 * gj * (1.0 + e)
-                    step = gj * (base + a * lev)
-                    cn, sn = _rotate(c, s, step) if p == 0 else _nudge(cn, sn, step - prev)
-                    prev = step
-                    e = a2 * (0.5 * (c + cn) * qx + 0.5 * (s + sn) * qy)
-            Wb[3, j] = e
-            EP[q] = e
-            a = 0.5 * gj * (1.0 + e)
-            mom = base + a * lev
-            step = gj * mom
-            TH_[q] = th + step
-            C_[q], S_[q] = _nudge(cn, sn, step - prev) if a2 > 0.0 else _rotate(c, s, step)
-            MOM[q] = mom
-    for q in range(nl):
-        b = lanes[q]
-        RES[b, 0] = MOM[q]
-        _closure(T[b], G[b], VST[b], vside, R[b], RES[b], W[b], P[b])
+        g0, a2 = M[_G * NL + l], M[_A2 * NL + l]
+        e = a2 * (0.5 * (1.0 + c) * M[_QX * NL + l] + 0.5 * s * M[_QY * NL + l])
+        M[_EPS * NL + l] = e
+        h = 0.5 * g0 * (1.0 + e)
+        o = ROW + l
+        M[o + _TH * NL], M[o + _C * NL], M[o + _S * NL], M[o + _MOM * NL] = th, c, s, th / g0
+        M[o + _X * NL] = M[_X * NL + l] + h * (M[_C * NL + l] + c)
+        M[o + _Y * NL] = M[_Y * NL + l] + h * (M[_S * NL + l] + s)
+    nl = IM.shape[0]  # = NL, read at run time: a loop of constant length would be unrolled, not vectorized
+    for jm in range(K - 1):
+        nbad = 0
+        for l in range(nl):
+            nbad += _station(M, jm, l, False)
+        if nbad > 0:  # rare: redo the station of the lanes out of the series' range exactly
+            for l in range(NL):
+                if active[l] and _station(M, jm, l, False):
+                    _station(M, jm, l, True)
+    nv = vst.shape[1] - 1
+    for l in range(NL):
+        if not active[l]:
+            continue
+        o = K * ROW + l
+        p = o - ROW
+        c, s = M[o + _C * NL], M[o + _S * NL]
+        b = 0.5 * M[p + _G * NL] * (1.0 + M[p + _EPS * NL])
+        lev = s * M[p + _QX * NL] - c * M[p + _QY * NL]
+        base = M[o + _MOM * NL] + b * lev
+        base += M[o + _ARM * NL] * (s * M[o + _FY * NL] + c * M[o + _FX * NL])
+        r = RES[l]
+        r[0] = base
+        ux, uy = P[l, 0], P[l, 1]
+        length = 0.0
+        st = vst[l, 0]
+        off = vside[0] * R[l]
+        q = st * ROW + l
+        px, py = M[q + _X * NL] - off * M[q + _S * NL], M[q + _Y * NL] + off * M[q + _C * NL]
+        for v in range(1, nv + 1):
+            offv = vside[v] * R[l]
+            q = vst[l, v] * ROW + l
+            qxv, qyv = M[q + _X * NL] - offv * M[q + _S * NL], M[q + _Y * NL] + offv * M[q + _C * NL]
+            cx, cy = qxv - px, qyv - py
+            r[v] = ux[v - 1] * cy - uy[v - 1] * cx
+            length += math.sqrt(cx * cx + cy * cy)
+            px, py = qxv, qyv
+        r[nv + 1] = length - T[l]
 
 
-def lane_scratch(n_lanes: int) -> np.ndarray:
-    """ST of :func:`residual_lanes`."""
-    return np.zeros((8, n_lanes))
+@njit(cache=True)
+def export(M, l, W):
+    """Lane l's geometry of the last march into W (6, K + 1): cos, sin, x, y of the stations (rows 1, 2, 4, 5)."""
+    for j in range(W.shape[1]):
+        o = j * ROW + l
+        W[1, j] = M[o + _C * NL]
+        W[2, j] = M[o + _S * NL]
+        W[4, j] = M[o + _X * NL]
+        W[5, j] = M[o + _Y * NL]

@@ -90,11 +90,14 @@ def limit_step(z, step):
 
 @njit(cache=True)
 def newton(z, t, g, vst, vside, R, a2, tol, refresh, H, jok, r, rn, W, D, P, step, zn, Jn, V, cnt):
-    """Newton from z (in place) at target t; H = J^-1 (valid if jok[0]) is reused and updated. Returns (ok, iters)."""
+    """Newton from z (in place) at target t; H = J^-1 (valid if jok[0]) is reused and updated. Returns (ok, iters).
+
+    cnt: residuals, Jacobians, residuals (of those) evaluated here (one design alone), counted up."""
     n = z.shape[0]
     exact = not jok[0]
     evaluate_into(z, t, g, vst, vside, R, a2, exact, r, Jn, W, D, P)
     cnt[1 if exact else 0] += 1
+    cnt[2] += 0 if exact else 1
     if exact and not invert(Jn, H):
         return False, 0
     jok[0] = True
@@ -123,6 +126,7 @@ def newton(z, t, g, vst, vside, R, a2, tol, refresh, H, jok, r, rn, W, D, P, ste
                 zn[i] = z[i] + step[i]
             evaluate_into(zn, t, g, vst, vside, R, a2, False, rn, Jn, W, D, P)
             cnt[0] += 1
+            cnt[2] += 1
             nn = maxabs(rn)
             if np.isfinite(nn) and (nn < norm or nn <= tol):
                 good = True
@@ -134,6 +138,7 @@ def newton(z, t, g, vst, vside, R, a2, tol, refresh, H, jok, r, rn, W, D, P, ste
             jok[0] = False
             evaluate_into(z, t, g, vst, vside, R, a2, False, r, Jn, W, D, P)  # geometry back at z
             cnt[0] += 1
+            cnt[2] += 1
             continue
         if nn > refresh * norm or not broyden(H, step, rn, r, V):
             jok[0] = False

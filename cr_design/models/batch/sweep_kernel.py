@@ -25,7 +25,7 @@ import numpy as np
 from numba import njit
 
 from cr_design.models.batch.kernel import evaluate_into, invert
-from cr_design.models.batch.lanes import residual_lanes
+from cr_design.models.batch.lanes import NL, ROW, export, group_setup, residual_group
 from cr_design.models.batch.newton import (NO_CONVERGENCE, OK, PAST, STATUS, broyden, check, limit_step, maxabs,
                                            newton, newton_step)
 
@@ -33,8 +33,8 @@ __all__ = ["OK", "PAST", "REFRESH", "STATUS", "LANES", "sweep_many"]
 
 REFRESH = 0.3
 """Default: a step that reduces max |r| by less than this factor makes the next one take the exact Jacobian."""
-LANES = 4
-"""Designs wound together (more than 2 gain little: the march becomes throughput bound)."""
+LANES = NL
+"""Designs wound together (one group: the lanes of :func:`cr_design.models.batch.lanes.residual_group`)."""
 _RING = 9  # converged states kept; the predictor extrapolates through up to _RING - 1 of them (degree 7:
 #            on refined states the residual after a 1 mm step is ~1e-9, against 2e-5 with degree 3)
 _IDLE, _ITERATING, _CONVERGED, _ALONE = 0, 1, 2, 3
@@ -119,13 +119,15 @@ def _accept(w, z, r, H, jok, t_end, t_ant, vst, vside, R, W, ht, hz, nh, s_idx, 
 
 
 @njit(cache=True)
-def _lockstep(lanes, state, Z, ZN, R_, RN, STEP, H, jok, TT, g, vst, vside, R, a2, tol, refresh, W, P, ST, V, cnt,
-              idx, iters_w):
-    """Plain quasi-Newton steps for the lanes in state _ITERATING (their residuals at Z in R_), marched together."""
-    G = Z.shape[0]
+def _lockstep(G, state, Z, ZN, R_, RN, STEP, H, jok, TT, vst, vside, R, tol, refresh, M, IM, act, fresh, W, P, V,
+              cnt, idx, iters_w):
+    """Plain quasi-Newton steps for the lanes in state _ITERATING (their residuals at Z in R_; the
+    geometry in M where ``fresh``), marched together."""
     norms = np.zeros(G)
     for _ in range(16):
         nl = 0
+        for q in range(NL):
+            act[q] = False
         for q in range(G):
             if state[q] != _ITERATING:
                 continue
@@ -134,6 +136,9 @@ def _lockstep(lanes, state, Z, ZN, R_, RN, STEP, H, jok, TT, g, vst, vside, R, a
                 state[q] = _ALONE
             elif norm <= tol:
                 state[q] = _CONVERGED
+                if fresh[q]:  # the group's next march overwrites M
+                    export(M, q, W[q])
+                    fresh[q] = False
             elif not newton_step(H[q], R_[q], STEP[q]):
                 state[q] = _ALONE
             else:
@@ -142,13 +147,16 @@ def _lockstep(lanes, state, Z, ZN, R_, RN, STEP, H, jok, TT, g, vst, vside, R, a
                     ZN[q, i] = Z[q, i] + STEP[q, i]
                 norms[q] = norm
                 iters_w[q] += 1
-                lanes[nl] = q
+                act[q] = True
                 nl += 1
         if nl == 0:
             return
-        residual_lanes(ZN, TT, g, vst, vside, R, a2, lanes[:nl], RN, W, P, ST)
-        for m in range(nl):
-            q = lanes[m]
+        residual_group(ZN, TT, R, vst, vside, act, M, IM, P, RN)
+        for q in range(G):
+            cnt[idx[q], 3] += 1
+        for q in range(G):
+            if not act[q]:
+                continue
             cnt[idx[q], 0] += 1
             nn = maxabs(RN[q])
             if np.isfinite(nn) and (nn < norms[q] or nn <= tol):
@@ -156,6 +164,7 @@ def _lockstep(lanes, state, Z, ZN, R_, RN, STEP, H, jok, TT, g, vst, vside, R, a
                     jok[q, 0] = False
                 Z[q] = ZN[q]
                 R_[q] = RN[q]
+                fresh[q] = True
             else:
                 state[q] = _ALONE
     for q in range(G):
@@ -168,16 +177,22 @@ def _sweep_group(idx, z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, r
                  points, status, tension, iters, xy, cnt):
     """Wind the designs ``idx`` (at most LANES) from straight through their targets (decreasing)."""
     G, n, K, nw = idx.shape[0], z0.shape[1], g.shape[1], targets.shape[1]
-    gg, vv, RR, aa = g[idx], vst[idx], R[idx], a2[idx]
-    W, P, D = np.zeros((G, 6, K + 1)), np.zeros((G, 6, n)), np.zeros((6, K + 1, n))
-    H, Hsave, Jn, V = np.zeros((G, n, n)), np.zeros((G, n, n)), np.zeros((n, n)), np.zeros((2, n))
-    Z, ZN, ZL, R_, RN, STEP = (np.zeros((G, n)), np.zeros((G, n)), np.zeros((G, n)), np.zeros((G, n)),
-                               np.zeros((G, n)), np.zeros((G, n)))
-    jok = np.zeros((G, 1), dtype=np.bool_)  # whether H[q] is (an update of) the inverse Jacobian at lane q's state
-    jsave = np.zeros(G, dtype=np.bool_)
-    ht, hz, nh = np.zeros((G, _RING)), np.zeros((G, _RING, n)), np.ones(G, dtype=np.int64)
-    stopped, state = np.zeros(G, dtype=np.bool_), np.zeros(G, dtype=np.int64)
-    TT, lanes, ST, iters_w = np.zeros(G), np.zeros(G, dtype=np.int64), np.zeros((8, G)), np.zeros(G, dtype=np.int64)
+    pidx = np.empty(NL, dtype=np.int64)  # the group's lanes; those beyond G repeat the first design, never marched
+    pidx[:G] = idx
+    pidx[G:] = idx[0]
+    gg, vv, RR, aa = g[pidx], vst[pidx], R[pidx], a2[pidx]
+    M, IM = np.zeros((K + 1) * ROW), np.zeros((NL, 2, K + 1), dtype=np.int64)
+    group_setup(gg, vv, vside, RR, aa, M, IM)
+    act, fresh = np.zeros(NL, dtype=np.bool_), np.zeros(NL, dtype=np.bool_)
+    W, P, D = np.zeros((NL, 6, K + 1)), np.zeros((NL, 6, n)), np.zeros((6, K + 1, n))
+    H, Hsave, Jn, V = np.zeros((NL, n, n)), np.zeros((NL, n, n)), np.zeros((n, n)), np.zeros((2, n))
+    Z, ZN, ZL, R_, RN, STEP = (np.zeros((NL, n)), np.zeros((NL, n)), np.zeros((NL, n)), np.zeros((NL, n)),
+                               np.zeros((NL, n)), np.zeros((NL, n)))
+    jok = np.zeros((NL, 1), dtype=np.bool_)  # whether H[q] is (an update of) the inverse Jacobian at lane q's state
+    jsave = np.zeros(NL, dtype=np.bool_)
+    ht, hz, nh = np.zeros((NL, _RING)), np.zeros((NL, _RING, n)), np.ones(NL, dtype=np.int64)
+    stopped, state = np.zeros(NL, dtype=np.bool_), np.zeros(NL, dtype=np.int64)
+    TT, iters_w = np.zeros(NL), np.zeros(NL, dtype=np.int64)
     for q in range(G):
         b = idx[q]
         Z[q] = z0[b]
@@ -187,6 +202,8 @@ def _sweep_group(idx, z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, r
         hz[q, 0] = Z[q]
     for w in range(nw):
         nl = 0
+        for q in range(NL):
+            act[q] = False
         for q in range(G):
             b = idx[q]
             iters_w[q] = 0
@@ -207,16 +224,21 @@ def _sweep_group(idx, z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, r
                 evaluate_into(Z[q], TT[q], gg[q], vv[q], vside, RR[q], aa[q], True, R_[q], Jn, W[q], D, P[q])
                 cnt[b, 1] += 1
                 jok[q, 0] = invert(Jn, H[q])
+                fresh[q] = False
                 if not jok[q, 0]:
                     state[q] = _ALONE
             else:
-                lanes[nl] = q
+                act[q] = True
+                fresh[q] = True
                 nl += 1
         if nl > 0:
-            residual_lanes(Z, TT, gg, vv, vside, RR, aa, lanes[:nl], R_, W, P, ST)
-            for m in range(nl):
-                cnt[idx[lanes[m]], 0] += 1
-        _lockstep(lanes, state, Z, ZN, R_, RN, STEP, H, jok, TT, gg, vv, vside, RR, aa, tol, refresh, W, P, ST, V,
+            residual_group(Z, TT, RR, vv, vside, act, M, IM, P, R_)
+            for q in range(G):
+                cnt[idx[q], 3] += 1
+            for q in range(G):
+                if act[q]:
+                    cnt[idx[q], 0] += 1
+        _lockstep(G, state, Z, ZN, R_, RN, STEP, H, jok, TT, vv, vside, RR, tol, refresh, M, IM, act, fresh, W, P, V,
                   cnt, idx, iters_w)
         for q in range(G):
             b = idx[q]
@@ -249,10 +271,12 @@ def sweep_many(z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, refresh,
     """Every design b of a batch (batch on the first axis of every array) wound through targets[b].
 
     Fills points (B, W, M, 2) mm, status (B, W), tension T R L / EI... as z_1 (B, W), iterations
-    (B, W), evaluations without and with the Jacobian cnt (B, 2) and, if ``xy`` has W rows, the
+    (B, W), the work cnt (B, 4): residuals, Jacobians, residuals evaluated alone (of the first
+    count, those not marched with the group) and the group's lockstep marches, and, if ``xy`` has W rows, the
     station positions (B, W, K + 1, 2) mm.
     """
     nb = z0.shape[0]
+    lanes = max(1, min(lanes, NL))
     for start in range(0, nb, lanes):
         _sweep_group(np.arange(start, min(nb, start + lanes)), z0, t0, targets, ant_targets, g, vst, vside, R, a2,
                      tol, refresh, s_idx, s_wt, L, points, status, tension, iters, xy, cnt)

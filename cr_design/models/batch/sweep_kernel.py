@@ -119,39 +119,63 @@ def _accept(w, z, r, H, jok, t_end, t_ant, vst, vside, R, W, ht, hz, nh, s_idx, 
 
 
 @njit(cache=True)
-def _lockstep(G, state, Z, ZN, R_, RN, STEP, H, jok, TT, vst, vside, R, tol, refresh, M, IM, act, fresh, W, P, V,
-              cnt, idx, iters_w):
-    """Plain quasi-Newton steps for the lanes in state _ITERATING (their residuals at Z in R_; the
-    geometry in M where ``fresh``), marched together."""
-    norms = np.zeros(G)
-    for _ in range(16):
+def _lockstep(G, state, exact, Z, ZN, R_, RN, STEP, H, jok, TT, gg, vv, vside, RR, aa, tol, refresh, M, IM, act, fresh,
+              W, D, P, Jn, V, cnt, idx, iters_w):
+    """Newton for the lanes in state _ITERATING (their residuals at Z in R_, the geometry in M where
+    ``fresh``; ``exact``: H is the inverse of the exact Jacobian at Z), their trial points marched
+    together: :func:`cr_design.models.batch.newton.newton`'s steps (Broyden updates, an exact Jacobian,
+    evaluated for the lane alone, after a slow or failed step; a failed step with an exact Jacobian
+    halved up to 8 times). A lane whose Newton fails with an exact Jacobian is left _ALONE."""
+    norms, tries, its = np.zeros(G), np.zeros(G, dtype=np.int64), np.zeros(G, dtype=np.int64)
+    trial = np.zeros(G, dtype=np.bool_)  # the lane's next march is a halved step (no new step)
+    n = Z.shape[1]
+    for _ in range(64):
         nl = 0
         for q in range(NL):
             act[q] = False
         for q in range(G):
             if state[q] != _ITERATING:
                 continue
-            norm = maxabs(R_[q])
-            if not np.isfinite(norm):
-                state[q] = _ALONE
-            elif norm <= tol:
-                state[q] = _CONVERGED
-                if fresh[q]:  # the group's next march overwrites M
-                    export(M, q, W[q])
-                    fresh[q] = False
-            elif not newton_step(H[q], R_[q], STEP[q]):
-                state[q] = _ALONE
-            else:
+            if not trial[q]:
+                norm = maxabs(R_[q])
+                if not np.isfinite(norm) or its[q] >= 16:
+                    state[q] = _ALONE
+                    continue
+                if norm <= tol:
+                    state[q] = _CONVERGED
+                    if fresh[q]:  # the group's next march overwrites M
+                        export(M, q, W[q])
+                        fresh[q] = False
+                    continue
+                while state[q] == _ITERATING:
+                    if not jok[q, 0]:  # an exact Jacobian at Z (this lane alone)
+                        evaluate_into(Z[q], TT[q], gg[q], vv[q], vside, RR[q], aa[q], True, R_[q], Jn, W[q], D, P[q])
+                        cnt[idx[q], 1] += 1
+                        fresh[q] = False
+                        jok[q, 0] = exact[q] = invert(Jn, H[q])
+                        norm = maxabs(R_[q])
+                        if not jok[q, 0] or not np.isfinite(norm):
+                            state[q] = _ALONE
+                            break
+                    if newton_step(H[q], R_[q], STEP[q]):
+                        break
+                    if exact[q]:
+                        state[q] = _ALONE
+                    jok[q, 0] = False
+                if state[q] != _ITERATING:
+                    continue
                 limit_step(Z[q], STEP[q])
-                for i in range(Z.shape[1]):
-                    ZN[q, i] = Z[q, i] + STEP[q, i]
                 norms[q] = norm
+                tries[q] = 9 if exact[q] else 1
+                its[q] += 1
                 iters_w[q] += 1
-                act[q] = True
-                nl += 1
+            for i in range(n):
+                ZN[q, i] = Z[q, i] + STEP[q, i]
+            act[q] = True
+            nl += 1
         if nl == 0:
             return
-        residual_group(ZN, TT, R, vst, vside, act, M, IM, P, RN)
+        residual_group(ZN, TT, RR, vv, vside, act, M, IM, P, RN)
         for q in range(G):
             cnt[idx[q], 3] += 1
         for q in range(G):
@@ -159,14 +183,25 @@ def _lockstep(G, state, Z, ZN, R_, RN, STEP, H, jok, TT, vst, vside, R, tol, ref
                 continue
             cnt[idx[q], 0] += 1
             nn = maxabs(RN[q])
+            trial[q] = False
             if np.isfinite(nn) and (nn < norms[q] or nn <= tol):
                 if nn > refresh * norms[q] or not broyden(H[q], STEP[q], RN[q], R_[q], V):
                     jok[q, 0] = False
+                exact[q] = False
                 Z[q] = ZN[q]
                 R_[q] = RN[q]
                 fresh[q] = True
             else:
-                state[q] = _ALONE
+                fresh[q] = False
+                tries[q] -= 1
+                if tries[q] > 0:
+                    for i in range(n):
+                        STEP[q, i] *= 0.5
+                    trial[q] = True
+                elif exact[q]:
+                    state[q] = _ALONE
+                else:
+                    jok[q, 0] = False
     for q in range(G):
         if state[q] == _ITERATING:
             state[q] = _ALONE
@@ -181,7 +216,7 @@ def _sweep_group(idx, z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, r
     pidx[:G] = idx
     pidx[G:] = idx[0]
     gg, vv, RR, aa = g[pidx], vst[pidx], R[pidx], a2[pidx]
-    M, IM = np.zeros((K + 1) * ROW), np.zeros((NL, 2, K + 1), dtype=np.int64)
+    M, IM = np.zeros((K + 1) * ROW), np.zeros((NL, K + 1), dtype=np.int64)
     group_setup(gg, vv, vside, RR, aa, M, IM)
     act, fresh = np.zeros(NL, dtype=np.bool_), np.zeros(NL, dtype=np.bool_)
     W, P, D = np.zeros((NL, 6, K + 1)), np.zeros((NL, 6, n)), np.zeros((6, K + 1, n))
@@ -192,7 +227,7 @@ def _sweep_group(idx, z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, r
     jsave = np.zeros(NL, dtype=np.bool_)
     ht, hz, nh = np.zeros((NL, _RING)), np.zeros((NL, _RING, n)), np.ones(NL, dtype=np.int64)
     stopped, state = np.zeros(NL, dtype=np.bool_), np.zeros(NL, dtype=np.int64)
-    TT, iters_w = np.zeros(NL), np.zeros(NL, dtype=np.int64)
+    TT, iters_w, exact = np.zeros(NL), np.zeros(NL, dtype=np.int64), np.zeros(NL, dtype=np.bool_)
     for q in range(G):
         b = idx[q]
         Z[q] = z0[b]
@@ -216,14 +251,20 @@ def _sweep_group(idx, z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, r
             Hsave[q] = H[q]
             jsave[q] = jok[q, 0]
             state[q] = _ALONE
-            if nh[q] < 3:
-                continue
-            _lagrange(TT[q], ht[q], hz[q], nh[q], Z[q])
+            exact[q] = False
+            if nh[q] < 3:  # the tangent predictor dz/dt = J^-1 e_n (as the lane alone would take it)
+                if not jok[q, 0]:
+                    continue
+                dt = TT[q] - ht[q, (nh[q] - 1) % _RING]
+                for i in range(n):
+                    Z[q, i] = ZL[q, i] + dt * H[q, i, n - 1]
+            else:
+                _lagrange(TT[q], ht[q], hz[q], nh[q], Z[q])
             state[q] = _ITERATING
             if not jok[q, 0]:  # an exact Jacobian at the predictor (this lane alone)
                 evaluate_into(Z[q], TT[q], gg[q], vv[q], vside, RR[q], aa[q], True, R_[q], Jn, W[q], D, P[q])
                 cnt[b, 1] += 1
-                jok[q, 0] = invert(Jn, H[q])
+                jok[q, 0] = exact[q] = invert(Jn, H[q])
                 fresh[q] = False
                 if not jok[q, 0]:
                     state[q] = _ALONE
@@ -238,8 +279,8 @@ def _sweep_group(idx, z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, r
             for q in range(G):
                 if act[q]:
                     cnt[idx[q], 0] += 1
-        _lockstep(G, state, Z, ZN, R_, RN, STEP, H, jok, TT, vv, vside, RR, tol, refresh, M, IM, act, fresh, W, P, V,
-                  cnt, idx, iters_w)
+        _lockstep(G, state, exact, Z, ZN, R_, RN, STEP, H, jok, TT, gg, vv, vside, RR, aa, tol, refresh, M, IM, act,
+                  fresh, W, D, P, Jn, V, cnt, idx, iters_w)
         for q in range(G):
             b = idx[q]
             if state[q] == _CONVERGED and Z[q, 1] < 0.0:

@@ -37,7 +37,6 @@ LANES = NL
 """Designs wound together (one group: the lanes of :func:`cr_design.models.batch.lanes.residual_group`)."""
 _RING = 9  # converged states kept; the predictor extrapolates through up to _RING - 1 of them (degree 7:
 #            on refined states the residual after a 1 mm step is ~1e-9, against 2e-5 with degree 3)
-_IDLE, _ITERATING, _CONVERGED, _ALONE = 0, 1, 2, 3
 
 
 @njit(cache=True)
@@ -118,99 +117,20 @@ def _accept(w, z, r, H, jok, t_end, t_ant, vst, vside, R, W, ht, hz, nh, s_idx, 
     return OK
 
 
-@njit(cache=True)
-def _lockstep(G, state, exact, Z, ZN, R_, RN, STEP, H, jok, TT, gg, vv, vside, RR, aa, tol, refresh, M, IM, act, fresh,
-              W, D, P, Jn, V, cnt, idx, iters_w):
-    """Newton for the lanes in state _ITERATING (their residuals at Z in R_, the geometry in M where
-    ``fresh``; ``exact``: H is the inverse of the exact Jacobian at Z), their trial points marched
-    together: :func:`cr_design.models.batch.newton.newton`'s steps (Broyden updates, an exact Jacobian,
-    evaluated for the lane alone, after a slow or failed step; a failed step with an exact Jacobian
-    halved up to 8 times). A lane whose Newton fails with an exact Jacobian is left _ALONE."""
-    norms, tries, its = np.zeros(G), np.zeros(G, dtype=np.int64), np.zeros(G, dtype=np.int64)
-    trial = np.zeros(G, dtype=np.bool_)  # the lane's next march is a halved step (no new step)
-    n = Z.shape[1]
-    for _ in range(64):
-        nl = 0
-        for q in range(NL):
-            act[q] = False
-        for q in range(G):
-            if state[q] != _ITERATING:
-                continue
-            if not trial[q]:
-                norm = maxabs(R_[q])
-                if not np.isfinite(norm) or its[q] >= 16:
-                    state[q] = _ALONE
-                    continue
-                if norm <= tol:
-                    state[q] = _CONVERGED
-                    if fresh[q]:  # the group's next march overwrites M
-                        export(M, q, W[q])
-                        fresh[q] = False
-                    continue
-                while state[q] == _ITERATING:
-                    if not jok[q, 0]:  # an exact Jacobian at Z (this lane alone)
-                        evaluate_into(Z[q], TT[q], gg[q], vv[q], vside, RR[q], aa[q], True, R_[q], Jn, W[q], D, P[q])
-                        cnt[idx[q], 1] += 1
-                        fresh[q] = False
-                        jok[q, 0] = exact[q] = invert(Jn, H[q])
-                        norm = maxabs(R_[q])
-                        if not jok[q, 0] or not np.isfinite(norm):
-                            state[q] = _ALONE
-                            break
-                    if newton_step(H[q], R_[q], STEP[q]):
-                        break
-                    if exact[q]:
-                        state[q] = _ALONE
-                    jok[q, 0] = False
-                if state[q] != _ITERATING:
-                    continue
-                limit_step(Z[q], STEP[q])
-                norms[q] = norm
-                tries[q] = 9 if exact[q] else 1
-                its[q] += 1
-                iters_w[q] += 1
-            for i in range(n):
-                ZN[q, i] = Z[q, i] + STEP[q, i]
-            act[q] = True
-            nl += 1
-        if nl == 0:
-            return
-        residual_group(ZN, TT, RR, vv, vside, act, M, IM, P, RN)
-        for q in range(G):
-            cnt[idx[q], 3] += 1
-        for q in range(G):
-            if not act[q]:
-                continue
-            cnt[idx[q], 0] += 1
-            nn = maxabs(RN[q])
-            trial[q] = False
-            if np.isfinite(nn) and (nn < norms[q] or nn <= tol):
-                if nn > refresh * norms[q] or not broyden(H[q], STEP[q], RN[q], R_[q], V):
-                    jok[q, 0] = False
-                exact[q] = False
-                Z[q] = ZN[q]
-                R_[q] = RN[q]
-                fresh[q] = True
-            else:
-                fresh[q] = False
-                tries[q] -= 1
-                if tries[q] > 0:
-                    for i in range(n):
-                        STEP[q, i] *= 0.5
-                    trial[q] = True
-                elif exact[q]:
-                    state[q] = _ALONE
-                else:
-                    jok[q, 0] = False
-    for q in range(G):
-        if state[q] == _ITERATING:
-            state[q] = _ALONE
+# what a lane of a group does next: start its next winding, a Newton step from Z (R_ = r(Z)), march
+# Z + STEP (a new or a halved step), wind alone, or wait for the march of its predictor or of its trial point
+_BEGIN, _STEP, _MOVE, _ALONE, _PREDICTOR, _TRIAL, _DONE = 0, 1, 2, 3, 4, 5, 6
 
 
 @njit(cache=True)
 def _sweep_group(idx, z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, refresh, s_idx, s_wt, L,
                  points, status, tension, iters, xy, cnt):
-    """Wind the designs ``idx`` (at most LANES) from straight through their targets (decreasing)."""
+    """Wind the designs ``idx`` (at most LANES) from straight through their targets (decreasing).
+
+    Every lane goes through its windings at its own pace: each march of the group evaluates the
+    point that each lane waits for (the predictor of its next winding or the trial point of its
+    Newton step), so that a lane that needs more iterations at a winding holds up no other.
+    """
     G, n, K, nw = idx.shape[0], z0.shape[1], g.shape[1], targets.shape[1]
     pidx = np.empty(NL, dtype=np.int64)  # the group's lanes; those beyond G repeat the first design, never marched
     pidx[:G] = idx
@@ -218,16 +138,18 @@ def _sweep_group(idx, z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, r
     gg, vv, RR, aa = g[pidx], vst[pidx], R[pidx], a2[pidx]
     M, IM = np.zeros((K + 1) * ROW), np.zeros((NL, K + 1), dtype=np.int64)
     group_setup(gg, vv, vside, RR, aa, M, IM)
-    act, fresh = np.zeros(NL, dtype=np.bool_), np.zeros(NL, dtype=np.bool_)
+    act, fresh, exact = np.zeros(NL, dtype=np.bool_), np.zeros(NL, dtype=np.bool_), np.zeros(NL, dtype=np.bool_)
     W, P, D = np.zeros((NL, 6, K + 1)), np.zeros((NL, 6, n)), np.zeros((6, K + 1, n))
     H, Hsave, Jn, V = np.zeros((NL, n, n)), np.zeros((NL, n, n)), np.zeros((n, n)), np.zeros((2, n))
     Z, ZN, ZL, R_, RN, STEP = (np.zeros((NL, n)), np.zeros((NL, n)), np.zeros((NL, n)), np.zeros((NL, n)),
                                np.zeros((NL, n)), np.zeros((NL, n)))
     jok = np.zeros((NL, 1), dtype=np.bool_)  # whether H[q] is (an update of) the inverse Jacobian at lane q's state
-    jsave = np.zeros(NL, dtype=np.bool_)
+    jsave, stopped = np.zeros(NL, dtype=np.bool_), np.zeros(NL, dtype=np.bool_)
     ht, hz, nh = np.zeros((NL, _RING)), np.zeros((NL, _RING, n)), np.ones(NL, dtype=np.int64)
-    stopped, state = np.zeros(NL, dtype=np.bool_), np.zeros(NL, dtype=np.int64)
-    TT, iters_w, exact = np.zeros(NL), np.zeros(NL, dtype=np.int64), np.zeros(NL, dtype=np.bool_)
+    TT, norms = np.zeros(NL), np.zeros(NL)
+    phase, wq, its, tries, iters_w = (np.zeros(NL, dtype=np.int64), np.zeros(NL, dtype=np.int64),
+                                      np.zeros(NL, dtype=np.int64), np.zeros(NL, dtype=np.int64),
+                                      np.zeros(NL, dtype=np.int64))
     for q in range(G):
         b = idx[q]
         Z[q] = z0[b]
@@ -235,75 +157,150 @@ def _sweep_group(idx, z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, r
         jok[q, 0] = invert(Jn, H[q])
         ht[q, 0] = t0[b]
         hz[q, 0] = Z[q]
-    for w in range(nw):
+    while True:
         nl = 0
-        for q in range(NL):
+        for q in range(G):
             act[q] = False
-        for q in range(G):
             b = idx[q]
-            iters_w[q] = 0
-            state[q] = _IDLE
-            if stopped[q]:
-                status[b, w] = PAST
-                continue
-            TT[q] = targets[b, w]
-            ZL[q] = hz[q, (nh[q] - 1) % _RING]
-            Hsave[q] = H[q]
-            jsave[q] = jok[q, 0]
-            state[q] = _ALONE
-            exact[q] = False
-            if nh[q] < 3:  # the tangent predictor dz/dt = J^-1 e_n (as the lane alone would take it)
-                if not jok[q, 0]:
-                    continue
-                dt = TT[q] - ht[q, (nh[q] - 1) % _RING]
-                for i in range(n):
-                    Z[q, i] = ZL[q, i] + dt * H[q, i, n - 1]
-            else:
-                _lagrange(TT[q], ht[q], hz[q], nh[q], Z[q])
-            state[q] = _ITERATING
-            if not jok[q, 0]:  # an exact Jacobian at the predictor (this lane alone)
-                evaluate_into(Z[q], TT[q], gg[q], vv[q], vside, RR[q], aa[q], True, R_[q], Jn, W[q], D, P[q])
-                cnt[b, 1] += 1
-                jok[q, 0] = exact[q] = invert(Jn, H[q])
-                fresh[q] = False
-                if not jok[q, 0]:
-                    state[q] = _ALONE
-            else:
+            while phase[q] < _PREDICTOR:  # until the lane waits for a march or is done
+                w = wq[q]
+                if phase[q] == _BEGIN:
+                    if w == nw:
+                        phase[q] = _DONE
+                        break
+                    if stopped[q]:
+                        status[b, w:] = PAST
+                        phase[q] = _DONE
+                        break
+                    TT[q] = targets[b, w]
+                    ZL[q] = hz[q, (nh[q] - 1) % _RING]
+                    Hsave[q] = H[q]
+                    jsave[q] = jok[q, 0]
+                    exact[q] = False
+                    its[q] = iters_w[q] = 0
+                    phase[q] = _ALONE
+                    if nh[q] < 3:  # the tangent predictor dz/dt = J^-1 e_n (as the lane alone would take it)
+                        if not jok[q, 0]:
+                            continue
+                        dt = TT[q] - ht[q, (nh[q] - 1) % _RING]
+                        for i in range(n):
+                            ZN[q, i] = ZL[q, i] + dt * H[q, i, n - 1]
+                    else:
+                        _lagrange(TT[q], ht[q], hz[q], nh[q], ZN[q])
+                    phase[q] = _PREDICTOR
+                    if not jok[q, 0]:  # an exact Jacobian at the predictor (this lane alone)
+                        Z[q] = ZN[q]
+                        evaluate_into(Z[q], TT[q], gg[q], vv[q], vside, RR[q], aa[q], True, R_[q], Jn, W[q], D, P[q])
+                        cnt[b, 1] += 1
+                        jok[q, 0] = exact[q] = invert(Jn, H[q])
+                        fresh[q] = False
+                        phase[q] = _STEP if jok[q, 0] else _ALONE
+                elif phase[q] == _STEP:
+                    norm = maxabs(R_[q])
+                    if not np.isfinite(norm) or its[q] >= 16:
+                        phase[q] = _ALONE
+                        continue
+                    if norm <= tol:
+                        if fresh[q]:  # the group's next march overwrites M
+                            export(M, q, W[q])
+                            fresh[q] = False
+                        if Z[q, 1] < 0.0:
+                            phase[q] = _ALONE
+                            continue
+                        _finish(q, b, w, Z, R_, H, jok, TT, ant_targets, vv, vside, RR, W, ht, hz, nh, s_idx, s_wt, L,
+                                points, status, tension, xy, STEP, stopped, iters, iters_w)
+                        wq[q] += 1
+                        phase[q] = _BEGIN
+                        continue
+                    while phase[q] == _STEP:
+                        if not jok[q, 0]:  # an exact Jacobian at Z (this lane alone)
+                            evaluate_into(Z[q], TT[q], gg[q], vv[q], vside, RR[q], aa[q], True, R_[q], Jn, W[q], D,
+                                          P[q])
+                            cnt[b, 1] += 1
+                            fresh[q] = False
+                            jok[q, 0] = exact[q] = invert(Jn, H[q])
+                            norm = maxabs(R_[q])
+                            if not jok[q, 0] or not np.isfinite(norm):
+                                phase[q] = _ALONE
+                                break
+                        if newton_step(H[q], R_[q], STEP[q]):
+                            break
+                        if exact[q]:
+                            phase[q] = _ALONE
+                        jok[q, 0] = False
+                    if phase[q] != _STEP:
+                        continue
+                    limit_step(Z[q], STEP[q])
+                    norms[q] = norm
+                    tries[q] = 9 if exact[q] else 1
+                    its[q] += 1
+                    iters_w[q] += 1
+                    phase[q] = _MOVE
+                elif phase[q] == _MOVE:
+                    for i in range(n):
+                        ZN[q, i] = Z[q, i] + STEP[q, i]
+                    phase[q] = _TRIAL
+                else:  # _ALONE: Newton with line search from the last state, else 2, 4, 8 and 16 sub-steps
+                    ok, it = _alone(Z[q], ZL[q], ht[q, (nh[q] - 1) % _RING], TT[q], ht[q], hz[q], nh[q], gg[q], vv[q],
+                                    vside, RR[q], aa[q], tol, refresh, H[q], Hsave[q], jsave[q], jok[q], R_[q], RN[q],
+                                    W[q], D, P[q], STEP[q], ZN[q], Jn, V, cnt[b])
+                    iters_w[q] += it
+                    if ok:
+                        _finish(q, b, w, Z, R_, H, jok, TT, ant_targets, vv, vside, RR, W, ht, hz, nh, s_idx, s_wt, L,
+                                points, status, tension, xy, STEP, stopped, iters, iters_w)
+                    else:
+                        status[b, w] = NO_CONVERGENCE
+                        iters[b, w] = iters_w[q]
+                        stopped[q] = True
+                    wq[q] += 1
+                    phase[q] = _BEGIN
+            if phase[q] != _DONE:
                 act[q] = True
-                fresh[q] = True
                 nl += 1
-        if nl > 0:
-            residual_group(Z, TT, RR, vv, vside, act, M, IM, P, R_)
-            for q in range(G):
-                cnt[idx[q], 3] += 1
-            for q in range(G):
-                if act[q]:
-                    cnt[idx[q], 0] += 1
-        _lockstep(G, state, exact, Z, ZN, R_, RN, STEP, H, jok, TT, gg, vv, vside, RR, aa, tol, refresh, M, IM, act,
-                  fresh, W, D, P, Jn, V, cnt, idx, iters_w)
+        if nl == 0:
+            return
+        residual_group(ZN, TT, RR, vv, vside, act, M, IM, P, RN)
         for q in range(G):
             b = idx[q]
-            if state[q] == _CONVERGED and Z[q, 1] < 0.0:
-                state[q] = _ALONE
-            if state[q] == _ALONE:
-                ok, it = _alone(Z[q], ZL[q], ht[q, (nh[q] - 1) % _RING], TT[q], ht[q], hz[q], nh[q], gg[q], vv[q],
-                                vside, RR[q], aa[q], tol, refresh, H[q], Hsave[q], jsave[q], jok[q], R_[q], RN[q],
-                                W[q], D, P[q], STEP[q], ZN[q], Jn, V, cnt[b])
-                iters_w[q] += it
-                state[q] = _CONVERGED if ok else _IDLE
-                if not ok:
-                    status[b, w] = NO_CONVERGENCE
-                    stopped[q] = True
-            if state[q] == _CONVERGED:
-                code = _accept(w, Z[q], R_[q], H[q], jok[q], TT[q], ant_targets[b, w], vv[q], vside, RR[q], W[q],
-                               ht[q], hz[q], nh[q], s_idx[b], s_wt[b], L[b], points[b], tension[b], xy[b], STEP[q])
-                status[b, w] = code
-                if code == OK:
-                    nh[q] += 1
+            cnt[b, 3] += 1
+            if not act[q]:
+                continue
+            cnt[b, 0] += 1
+            nn = maxabs(RN[q])
+            if phase[q] == _PREDICTOR or np.isfinite(nn) and (nn < norms[q] or nn <= tol):
+                if phase[q] == _TRIAL and (nn > max(refresh * norms[q], tol) or not broyden(H[q], STEP[q], RN[q], R_[q], V)):
+                    jok[q, 0] = False
+                exact[q] = exact[q] and phase[q] == _PREDICTOR
+                Z[q] = ZN[q]
+                R_[q] = RN[q]
+                fresh[q] = True
+                phase[q] = _STEP
+            else:
+                fresh[q] = False
+                tries[q] -= 1
+                phase[q] = _STEP
+                if tries[q] > 0:
+                    for i in range(n):
+                        STEP[q, i] *= 0.5
+                    phase[q] = _MOVE
+                elif exact[q]:
+                    phase[q] = _ALONE
                 else:
-                    stopped[q] = True
-            if state[q] != _IDLE or status[b, w] == NO_CONVERGENCE:
-                iters[b, w] = iters_w[q]
+                    jok[q, 0] = False
+
+
+@njit(cache=True)
+def _finish(q, b, w, Z, R_, H, jok, TT, ant_targets, vv, vside, RR, W, ht, hz, nh, s_idx, s_wt, L, points, status,
+            tension, xy, STEP, stopped, iters, iters_w):
+    """Lane q has converged at winding w: the checks, its outputs and history (:func:`_accept`)."""
+    code = _accept(w, Z[q], R_[q], H[q], jok[q], TT[q], ant_targets[b, w], vv[q], vside, RR[q], W[q], ht[q], hz[q],
+                   nh[q], s_idx[b], s_wt[b], L[b], points[b], tension[b], xy[b], STEP[q])
+    status[b, w] = code
+    iters[b, w] = iters_w[q]
+    if code == OK:
+        nh[q] += 1
+    else:
+        stopped[q] = True
 
 
 @njit(cache=True)

@@ -9,7 +9,8 @@ rounding (tests/test_batch_solver.py: <= 1e-6 mm); :func:`applies` says whether 
 covered (otherwise use the single-design model).
 
 Cost: one compiled call per batch; in a w-sweep each further winding is one predictor and one or
-two Newton corrections (benchmarks/bench_batch.py prints equilibria per second).
+two Newton corrections, their residuals marched for a group of eight designs at once
+(benchmarks/bench_batch.py prints equilibria per second and the work per equilibrium).
 """
 
 from __future__ import annotations

@@ -5,20 +5,20 @@ batch costs one call): from the straight rod, each requested winding is reached 
 (the tangent dz/dt = J^-1 e_V+2 for the first steps, then Lagrange extrapolation through the
 last converged states, each stored after one further, unverified quasi-Newton step so that the
 extrapolation, which amplifies their errors about 2^degree times, starts from states well inside
-the tolerance) and Newton's method (:func:`cr_design.models.batch.newton.newton`), refreshing
-the exact Jacobian sooner than the single-design solver (an exact Jacobian costs about three
-residuals, a slow Broyden iteration one residual per winding).
+the tolerance) and Newton's method (the steps of :func:`cr_design.models.batch.newton.newton`:
+Broyden updates of the inverse Jacobian, an exact Jacobian after a slow or failed step, a failed
+step with an exact Jacobian halved up to 8 times).
 
-The common case, a predictor and plain quasi-Newton steps that each reduce the residual, runs in
-lockstep for the group: the residuals of its designs are marched together
-(:func:`cr_design.models.batch.lanes.residual_lanes`), which overlaps their dependency chains. A
-design that needs anything else at a winding (a short history, a step that does not reduce the
-residual, a negative tension) does that winding alone, exactly as before: Newton with line search
-and, if that fails, 2, 4, 8 and 16 sub-steps. A converged state passes the single-design model's
-checks (tension >= 0, the antagonist no longer than l0 + w, no tendon piece reversed) or the
-design stops there: every larger winding is past its reach (status PAST).
+Every residual of a group is evaluated by one march of all its lanes
+(:func:`cr_design.models.batch.lanes.residual_group`, vectorized over the lanes); the Jacobians
+one design at a time (:func:`cr_design.models.batch.kernel.evaluate`). The lanes do not wait for
+each other: each march evaluates the point that each lane needs next (the predictor of its next
+winding or the trial point of its Newton step). A design whose Newton fails with an exact
+Jacobian does that winding alone: Newton with line search from its last state and, if that
+fails, 2, 4, 8 and 16 sub-steps. A converged state passes the single-design model's checks
+(tension >= 0, the antagonist no longer than l0 + w, no tendon piece reversed) or the design
+stops there: every larger winding is past its reach (status PAST).
 """
-
 from __future__ import annotations
 
 import numpy as np
@@ -32,7 +32,8 @@ from cr_design.models.batch.newton import (NO_CONVERGENCE, OK, PAST, STATUS, bro
 __all__ = ["OK", "PAST", "REFRESH", "STATUS", "LANES", "sweep_many"]
 
 REFRESH = 0.3
-"""Default: a step that reduces max |r| by less than this factor makes the next one take the exact Jacobian."""
+"""Default: a step that reduces max |r| by less than this factor (and not below the tolerance) makes the
+next one take the exact Jacobian."""
 LANES = NL
 """Designs wound together (one group: the lanes of :func:`cr_design.models.batch.lanes.residual_group`)."""
 _RING = 9  # converged states kept; the predictor extrapolates through up to _RING - 1 of them (degree 7:

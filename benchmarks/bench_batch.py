@@ -10,8 +10,8 @@ topology class) is wound through the study's whole w grid:
 
 Printed per study: equilibria, CPU seconds (``time.process_time``) and wall seconds, equilibria per
 CPU second (one process, one core: the figure that the machine's load distorts least), the work
-per equilibrium (residuals, of which those evaluated for one design alone, Jacobians, and marches
-of a whole group of lanes, the batched solver's unit of residual work), failed points, and the
+per equilibrium (residuals, Jacobians, and marches of a whole group of lanes, the batched
+solver's unit of residual work), failed points, and the
 largest deviation between the two solvers' centrelines on the segmentations both solved. The machine's load average is printed too:
 this project's machine has two cores shared by several users, so figures vary with the load.
 
@@ -43,7 +43,7 @@ def main() -> None:
     published = read_json(data_path("published.json"), "published.json")
     print(f"cpus {os.cpu_count()}, load average {os.getloadavg()[0]:.2f} (1 process)")
     print(f"{'study / target':34s} {'solver':8s} {'equilibria':>10s} {'cpu s':>7s} {'wall s':>7s} {'eq/cpu s':>8s} "
-          f"{'res/eq':>6s} {'alone':>6s} {'jac/eq':>6s} {'march':>6s} {'failed':>6s} {'max dev mm':>10s}")
+          f"{'res/eq':>6s} {'jac/eq':>6s} {'march':>6s} {'failed':>6s} {'max dev mm':>10s}")
     seen = set()
     totals = {"single": [0, 0.0, 0.0], "batched": [0, 0.0, 0.0]}
     for entry in _designs(published):
@@ -85,10 +85,10 @@ def main() -> None:
             totals[key][2] += t
         label = f"{study} {','.join(map(str, crossings)) or '-'} ({target})"
         ev = res.evaluations.sum(axis=0) / n_b
-        alone, marches = res.alone.sum() / n_b, res.marches[::LANES].sum() / n_b  # a group's count on its first design
+        marches = res.marches[::LANES].sum() / n_b  # the count of a group, on its first design
         print(f"{label:34s} {'single':8s} {n_s:10d} {cs:7.2f} {ts:7.2f} {n_s / cs:8.0f} {'':>6s} {'':>6s} {'':>6s} "
-              f"{'':>6s} {failed_single:6d}")
-        print(f"{'':34s} {'batched':8s} {n_b:10d} {cb:7.2f} {tb:7.2f} {n_b / cb:8.0f} {ev[0]:6.2f} {alone:6.2f} "
+              f"{failed_single:6d}")
+        print(f"{'':34s} {'batched':8s} {n_b:10d} {cb:7.2f} {tb:7.2f} {n_b / cb:8.0f} {ev[0]:6.2f} "
               f"{ev[1]:6.2f} {marches:6.3f} {int((~res.converged).sum()):6d} {dev:10.2e}", flush=True)
     for name, (n, c, t) in totals.items():
         print(f"all studies, {name}: {n} equilibria in {t:.1f} s wall = {n / t:.0f} equilibria/s/core; "

@@ -1,12 +1,12 @@
-"""Newton's method of the batched solver for one design at one target, and its acceptance checks.
+"""Newton's steps of the batched solver on the inverse Jacobian, and its acceptance checks.
 
-Newton with the exact Jacobian of :func:`cr_design.models.batch.kernel.evaluate`, kept as its
-inverse H and reused through good Broyden updates (Sherman-Morrison, so that a step is a
-matrix-vector product), like the single-design :func:`cr_design.models.shooting.newton`: a step
-that fails with an exact Jacobian is halved up to 8 times; a converged state passes the
-single-design model's checks (:func:`check`).
+The exact Jacobian of :func:`cr_design.models.batch.kernel.evaluate` is kept as its inverse H
+and reused through good Broyden updates (Sherman-Morrison, so that a step is a matrix-vector
+product), like the single-design :func:`cr_design.models.shooting.newton`; the iteration itself
+(a failed step with an exact Jacobian halved up to 8 times) is run by the continuation
+(:mod:`cr_design.models.batch.sweep_kernel`). A converged state passes the single-design model's
+checks (:func:`check`).
 """
-
 from __future__ import annotations
 
 import math
@@ -14,7 +14,6 @@ import math
 import numpy as np
 from numba import njit
 
-from cr_design.models.batch.kernel import evaluate_into, invert
 
 OK, NO_CONVERGENCE, NEGATIVE_TENSION, ANTAGONIST_LONG, REVERSED, PAST = 0, 1, 2, 3, 4, 5
 #: Meaning of each status code.
@@ -86,67 +85,6 @@ def limit_step(z, step):
     if big > 1.0:
         for i in range(step.shape[0]):
             step[i] /= big
-
-
-@njit(cache=True)
-def newton(z, t, g, vst, vside, R, a2, tol, refresh, H, jok, r, rn, W, D, P, step, zn, Jn, V, cnt):
-    """Newton from z (in place) at target t; H = J^-1 (valid if jok[0]) is reused and updated. Returns (ok, iters).
-
-    cnt: residuals, Jacobians, residuals (of those) evaluated here (one design alone), counted up."""
-    n = z.shape[0]
-    exact = not jok[0]
-    evaluate_into(z, t, g, vst, vside, R, a2, exact, r, Jn, W, D, P)
-    cnt[1 if exact else 0] += 1
-    cnt[2] += 0 if exact else 1
-    if exact and not invert(Jn, H):
-        return False, 0
-    jok[0] = True
-    norm = maxabs(r)
-    for it in range(16):
-        if not np.isfinite(norm):
-            return False, it
-        if norm <= tol:
-            return True, it
-        if not jok[0]:
-            evaluate_into(z, t, g, vst, vside, R, a2, True, r, Jn, W, D, P)
-            cnt[1] += 1
-            if not invert(Jn, H):
-                return False, it
-            jok[0], exact = True, True
-        if not newton_step(H, r, step):
-            if exact:
-                return False, it
-            jok[0] = False
-            continue
-        limit_step(z, step)
-        good = False
-        nn = norm
-        for _ in range(9 if exact else 1):
-            for i in range(n):
-                zn[i] = z[i] + step[i]
-            evaluate_into(zn, t, g, vst, vside, R, a2, False, rn, Jn, W, D, P)
-            cnt[0] += 1
-            cnt[2] += 1
-            nn = maxabs(rn)
-            if np.isfinite(nn) and (nn < norm or nn <= tol):
-                good = True
-                break
-            step *= 0.5
-        if not good:
-            if exact:
-                return False, it
-            jok[0] = False
-            evaluate_into(z, t, g, vst, vside, R, a2, False, r, Jn, W, D, P)  # geometry back at z
-            cnt[0] += 1
-            cnt[2] += 1
-            continue
-        if nn > refresh * norm or not broyden(H, step, rn, r, V):
-            jok[0] = False
-        exact = False
-        z[:] = zn
-        r[:] = rn
-        norm = nn
-    return norm <= tol, 16
 
 
 @njit(cache=True)

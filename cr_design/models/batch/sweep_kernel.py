@@ -5,17 +5,17 @@ batch costs one call): from the straight rod, each requested winding is reached 
 (the tangent dz/dt = J^-1 e_V+2 for the first steps, then Lagrange extrapolation through the
 last converged states, each stored after one further, unverified quasi-Newton step so that the
 extrapolation, which amplifies their errors about 2^degree times, starts from states well inside
-the tolerance) and Newton's method (the steps of :func:`cr_design.models.batch.newton.newton`:
-Broyden updates of the inverse Jacobian, an exact Jacobian after a slow or failed step, a failed
-step with an exact Jacobian halved up to 8 times).
+the tolerance) and Newton's method (Broyden updates of the inverse Jacobian, :mod:`cr_design.models.batch.newton`;
+an exact Jacobian after a slow or failed step; a failed step with an exact Jacobian halved up to
+8 times).
 
 Every residual of a group is evaluated by one march of all its lanes
 (:func:`cr_design.models.batch.lanes.residual_group`, vectorized over the lanes); the Jacobians
 one design at a time (:func:`cr_design.models.batch.kernel.evaluate`). The lanes do not wait for
 each other: each march evaluates the point that each lane needs next (the predictor of its next
-winding or the trial point of its Newton step). A design whose Newton fails with an exact
-Jacobian does that winding alone: Newton with line search from its last state and, if that
-fails, 2, 4, 8 and 16 sub-steps. A converged state passes the single-design model's checks
+winding or the trial point of its Newton step). A design whose Newton fails takes that winding
+again from its last state in 2, 4, 8 and 16 sub-steps (their residuals marched with the group
+too). A converged state passes the single-design model's checks
 (tension >= 0, the antagonist no longer than l0 + w, no tendon piece reversed) or the design
 stops there: every larger winding is past its reach (status PAST).
 """
@@ -27,7 +27,7 @@ from numba import njit
 from cr_design.models.batch.kernel import evaluate_into, invert
 from cr_design.models.batch.lanes import NL, ROW, export, group_setup, residual_group
 from cr_design.models.batch.newton import (NO_CONVERGENCE, OK, PAST, STATUS, broyden, check, limit_step, maxabs,
-                                           newton, newton_step)
+                                           newton_step)
 
 __all__ = ["OK", "PAST", "REFRESH", "STATUS", "LANES", "sweep_many"]
 
@@ -58,41 +58,6 @@ def _lagrange(t, ht, hz, nh, z):
 
 
 @njit(cache=True)
-def _alone(z, z_last, t_last, t_end, ht, hz, nh, g, vst, vside, R, a2, tol, refresh, H, Hsave, jsave, jok, r, rn,
-           W, D, P, step, zn, Jn, V, cnt):
-    """One winding of one design by itself: predictor and Newton, else 2, 4, 8, 16 sub-steps. (done, iterations)."""
-    n = z.shape[0]
-    total = 0
-    for level in range(5):
-        parts = 1 << level
-        z[:] = z_last
-        H[:, :] = Hsave
-        jok[0] = jsave
-        good = True
-        for p in range(1, parts + 1):
-            t = t_last + (t_end - t_last) * p / parts
-            if nh >= 3 and level == 0:
-                _lagrange(t, ht, hz, nh, z)
-            else:  # tangent predictor with the current Jacobian: dz/dt = J^-1 e_n
-                if not jok[0]:
-                    evaluate_into(z, t - (t_end - t_last) / parts, g, vst, vside, R, a2, True, r, Jn, W, D, P)
-                    cnt[1] += 1
-                    jok[0] = invert(Jn, H)
-                if jok[0]:
-                    dt = t - (t_last + (t_end - t_last) * (p - 1) / parts)
-                    for q in range(n):
-                        z[q] += dt * H[q, n - 1]
-            ok, it = newton(z, t, g, vst, vside, R, a2, tol, refresh, H, jok, r, rn, W, D, P, step, zn, Jn, V, cnt)
-            total += it
-            if not ok or z[1] < 0.0:
-                good = False
-                break
-        if good:
-            return True, total
-    return False, total
-
-
-@njit(cache=True)
 def _accept(w, z, r, H, jok, t_end, t_ant, vst, vside, R, W, ht, hz, nh, s_idx, s_wt, L, points, tension, xy, step):
     """Checks of a converged winding w; if accepted, its outputs and the history. The status code."""
     code = check(z, t_ant, vst, vside, R, W)
@@ -118,9 +83,11 @@ def _accept(w, z, r, H, jok, t_end, t_ant, vst, vside, R, W, ht, hz, nh, s_idx, 
     return OK
 
 
-# what a lane of a group does next: start its next winding, a Newton step from Z (R_ = r(Z)), march
-# Z + STEP (a new or a halved step), wind alone, or wait for the march of its predictor or of its trial point
-_BEGIN, _STEP, _MOVE, _ALONE, _PREDICTOR, _TRIAL, _DONE = 0, 1, 2, 3, 4, 5, 6
+# what a lane of a group does next: start its next winding, start a part of it (a sub-step), a Newton
+# step from Z (R_ = r(Z)), march Z + STEP (a new or a halved step), give up the level (more sub-steps),
+# or wait for the march of its predictor or of its trial point
+_BEGIN, _PART, _STEP, _MOVE, _FAIL, _PREDICTOR, _TRIAL, _DONE = 0, 1, 2, 3, 4, 5, 6, 7
+_LEVELS = 5  # a winding in 1 step, else in 2, 4, 8 and 16 sub-steps from the last state
 
 
 @njit(cache=True)
@@ -129,8 +96,8 @@ def _sweep_group(idx, z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, r
     """Wind the designs ``idx`` (at most LANES) from straight through their targets (decreasing).
 
     Every lane goes through its windings at its own pace: each march of the group evaluates the
-    point that each lane waits for (the predictor of its next winding or the trial point of its
-    Newton step), so that a lane that needs more iterations at a winding holds up no other.
+    point that each lane waits for (the predictor of its next winding or sub-step, or the trial
+    point of its Newton step), so that a lane that needs more iterations holds up no other.
     """
     G, n, K, nw = idx.shape[0], z0.shape[1], g.shape[1], targets.shape[1]
     pidx = np.empty(NL, dtype=np.int64)  # the group's lanes; those beyond G repeat the first design, never marched
@@ -148,9 +115,8 @@ def _sweep_group(idx, z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, r
     jsave, stopped = np.zeros(NL, dtype=np.bool_), np.zeros(NL, dtype=np.bool_)
     ht, hz, nh = np.zeros((NL, _RING)), np.zeros((NL, _RING, n)), np.ones(NL, dtype=np.int64)
     TT, norms = np.zeros(NL), np.zeros(NL)
-    phase, wq, its, tries, iters_w = (np.zeros(NL, dtype=np.int64), np.zeros(NL, dtype=np.int64),
-                                      np.zeros(NL, dtype=np.int64), np.zeros(NL, dtype=np.int64),
-                                      np.zeros(NL, dtype=np.int64))
+    LS = np.zeros((7, NL), dtype=np.int64)  # per lane: phase, winding, iterations (of this Newton, of the winding),
+    phase, wq, its, iters_w, tries, level, part = LS[0], LS[1], LS[2], LS[3], LS[4], LS[5], LS[6]  # tries, level, part
     for q in range(G):
         b = idx[q]
         Z[q] = z0[b]
@@ -173,41 +139,53 @@ def _sweep_group(idx, z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, r
                         status[b, w:] = PAST
                         phase[q] = _DONE
                         break
-                    TT[q] = targets[b, w]
-                    ZL[q] = hz[q, (nh[q] - 1) % _RING]
+                    Z[q] = ZL[q] = hz[q, (nh[q] - 1) % _RING]
                     Hsave[q] = H[q]
                     jsave[q] = jok[q, 0]
+                    iters_w[q] = level[q] = 0
+                    part[q] = 1
+                    phase[q] = _PART
+                elif phase[q] == _PART:
+                    t_last, t_end = ht[q, (nh[q] - 1) % _RING], targets[b, w]
+                    parts = 1 << level[q]
+                    TT[q] = t_end if part[q] == parts else t_last + (t_end - t_last) * part[q] / parts
                     exact[q] = False
-                    its[q] = iters_w[q] = 0
-                    phase[q] = _ALONE
-                    if nh[q] < 3:  # the tangent predictor dz/dt = J^-1 e_n (as the lane alone would take it)
-                        if not jok[q, 0]:
-                            continue
-                        dt = TT[q] - ht[q, (nh[q] - 1) % _RING]
-                        for i in range(n):
-                            ZN[q, i] = ZL[q, i] + dt * H[q, i, n - 1]
-                    else:
-                        _lagrange(TT[q], ht[q], hz[q], nh[q], ZN[q])
+                    its[q] = 0
                     phase[q] = _PREDICTOR
+                    if nh[q] >= 3 and level[q] == 0:
+                        _lagrange(TT[q], ht[q], hz[q], nh[q], ZN[q])
+                    else:  # the tangent predictor dz/dt = J^-1 e_n, J at the last state
+                        if not jok[q, 0]:
+                            evaluate_into(Z[q], TT[q] - (t_end - t_last) / parts, gg[q], vv[q], vside, RR[q], aa[q],
+                                          True, R_[q], Jn, W[q], D, P[q])
+                            cnt[b, 1] += 1
+                            jok[q, 0] = invert(Jn, H[q])
+                        dt = (t_end - t_last) / parts if jok[q, 0] else 0.0
+                        for i in range(n):
+                            ZN[q, i] = Z[q, i] + dt * H[q, i, n - 1]
                     if not jok[q, 0]:  # an exact Jacobian at the predictor (this lane alone)
                         Z[q] = ZN[q]
                         evaluate_into(Z[q], TT[q], gg[q], vv[q], vside, RR[q], aa[q], True, R_[q], Jn, W[q], D, P[q])
                         cnt[b, 1] += 1
                         jok[q, 0] = exact[q] = invert(Jn, H[q])
                         fresh[q] = False
-                        phase[q] = _STEP if jok[q, 0] else _ALONE
+                        phase[q] = _STEP if jok[q, 0] else _FAIL
                 elif phase[q] == _STEP:
                     norm = maxabs(R_[q])
                     if not np.isfinite(norm) or its[q] >= 16:
-                        phase[q] = _ALONE
+                        phase[q] = _FAIL
                         continue
                     if norm <= tol:
+                        if Z[q, 1] < 0.0:
+                            phase[q] = _FAIL
+                            continue
+                        if part[q] < 1 << level[q]:
+                            part[q] += 1
+                            phase[q] = _PART
+                            continue
                         if fresh[q]:  # the group's next march overwrites M
                             export(M, q, W[q])
                             fresh[q] = False
-                        if Z[q, 1] < 0.0:
-                            phase[q] = _ALONE
-                            continue
                         _finish(q, b, w, Z, R_, H, jok, TT, ant_targets, vv, vside, RR, W, ht, hz, nh, s_idx, s_wt, L,
                                 points, status, tension, xy, STEP, stopped, iters, iters_w)
                         wq[q] += 1
@@ -222,12 +200,12 @@ def _sweep_group(idx, z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, r
                             jok[q, 0] = exact[q] = invert(Jn, H[q])
                             norm = maxabs(R_[q])
                             if not jok[q, 0] or not np.isfinite(norm):
-                                phase[q] = _ALONE
+                                phase[q] = _FAIL
                                 break
                         if newton_step(H[q], R_[q], STEP[q]):
                             break
                         if exact[q]:
-                            phase[q] = _ALONE
+                            phase[q] = _FAIL
                         jok[q, 0] = False
                     if phase[q] != _STEP:
                         continue
@@ -241,20 +219,20 @@ def _sweep_group(idx, z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, r
                     for i in range(n):
                         ZN[q, i] = Z[q, i] + STEP[q, i]
                     phase[q] = _TRIAL
-                else:  # _ALONE: Newton with line search from the last state, else 2, 4, 8 and 16 sub-steps
-                    ok, it = _alone(Z[q], ZL[q], ht[q, (nh[q] - 1) % _RING], TT[q], ht[q], hz[q], nh[q], gg[q], vv[q],
-                                    vside, RR[q], aa[q], tol, refresh, H[q], Hsave[q], jsave[q], jok[q], R_[q], RN[q],
-                                    W[q], D, P[q], STEP[q], ZN[q], Jn, V, cnt[b])
-                    iters_w[q] += it
-                    if ok:
-                        _finish(q, b, w, Z, R_, H, jok, TT, ant_targets, vv, vside, RR, W, ht, hz, nh, s_idx, s_wt, L,
-                                points, status, tension, xy, STEP, stopped, iters, iters_w)
-                    else:
+                else:  # _FAIL: the next level's sub-steps from the last state, else no convergence
+                    level[q] += 1
+                    if level[q] == _LEVELS:
                         status[b, w] = NO_CONVERGENCE
                         iters[b, w] = iters_w[q]
                         stopped[q] = True
-                    wq[q] += 1
-                    phase[q] = _BEGIN
+                        wq[q] += 1
+                        phase[q] = _BEGIN
+                        continue
+                    Z[q] = ZL[q]
+                    H[q] = Hsave[q]
+                    jok[q, 0] = jsave[q]
+                    part[q] = 1
+                    phase[q] = _PART
             if phase[q] != _DONE:
                 act[q] = True
                 nl += 1
@@ -263,13 +241,14 @@ def _sweep_group(idx, z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, r
         residual_group(ZN, TT, RR, vv, vside, act, M, IM, P, RN)
         for q in range(G):
             b = idx[q]
-            cnt[b, 3] += 1
+            cnt[b, 2] += 1
             if not act[q]:
                 continue
             cnt[b, 0] += 1
             nn = maxabs(RN[q])
             if phase[q] == _PREDICTOR or np.isfinite(nn) and (nn < norms[q] or nn <= tol):
-                if phase[q] == _TRIAL and (nn > max(refresh * norms[q], tol) or not broyden(H[q], STEP[q], RN[q], R_[q], V)):
+                if phase[q] == _TRIAL and (nn > max(refresh * norms[q], tol)
+                                           or not broyden(H[q], STEP[q], RN[q], R_[q], V)):
                     jok[q, 0] = False
                 exact[q] = exact[q] and phase[q] == _PREDICTOR
                 Z[q] = ZN[q]
@@ -285,7 +264,7 @@ def _sweep_group(idx, z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, r
                         STEP[q, i] *= 0.5
                     phase[q] = _MOVE
                 elif exact[q]:
-                    phase[q] = _ALONE
+                    phase[q] = _FAIL
                 else:
                     jok[q, 0] = False
 
@@ -310,8 +289,8 @@ def sweep_many(z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, refresh,
     """Every design b of a batch (batch on the first axis of every array) wound through targets[b].
 
     Fills points (B, W, M, 2) mm, status (B, W), tension T R L / EI... as z_1 (B, W), iterations
-    (B, W), the work cnt (B, 4): residuals, Jacobians, residuals evaluated alone (of the first
-    count, those not marched with the group) and the group's lockstep marches, and, if ``xy`` has W rows, the
+    (B, W), the work cnt (B, 3): residuals, Jacobians (evaluated for the design alone) and the
+    marches of its group, and, if ``xy`` has W rows, the
     station positions (B, W, K + 1, 2) mm.
     """
     nb = z0.shape[0]

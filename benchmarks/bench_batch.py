@@ -32,7 +32,6 @@ def main() -> None:
     from cr_design.io import data_path, read_json
     from cr_design.models import ReducedConfig, ReducedModel
     from cr_design.models.batch.solver import sweep
-    from cr_design.models.batch.sweep_kernel import LANES
     from cr_design.optimize import study_problem
     from cr_design.optimize.exhaustive import compositions
 
@@ -85,7 +84,7 @@ def main() -> None:
             totals[key][2] += t
         label = f"{study} {','.join(map(str, crossings)) or '-'} ({target})"
         ev = res.evaluations.sum(axis=0) / n_b
-        marches = res.marches[::LANES].sum() / n_b  # the count of a group, on its first design
+        marches = res.marches / n_b
         print(f"{label:34s} {'single':8s} {n_s:10d} {cs:7.2f} {ts:7.2f} {n_s / cs:8.0f} {'':>6s} {'':>6s} {'':>6s} "
               f"{failed_single:6d}")
         print(f"{'':34s} {'batched':8s} {n_b:10d} {cb:7.2f} {tb:7.2f} {n_b / cb:8.0f} {ev[0]:6.2f} "

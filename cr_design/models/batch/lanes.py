@@ -43,26 +43,33 @@ def group_work(n_intervals: int) -> tuple[np.ndarray, np.ndarray]:
 @njit(cache=True)
 def group_setup(g, vst, vside, R, a2, M, IM):
     """The static part of the work of a group: lane l is the design of row l of g (NL, K),
-    vst (NL, V + 1), R (NL,), a2 (NL,). IM[l, j]: the vertex at station j (0: none), as the scalar
-    kernel's march meets them."""
-    K = g.shape[1]
-    nv = vst.shape[1] - 1
-    M[:] = 0.0
+    vst (NL, V + 1), R (NL,), a2 (NL,) (:func:`lane_setup` of every lane)."""
     for l in range(NL):
-        for j in range(K + 1):
-            o = j * ROW + l
-            M[o + _G * NL] = g[l, j] if j < K else 0.0
-            M[o + _A2 * NL] = a2[l]
-        M[_C * NL + l] = 1.0
-        ptr = 1
-        IM[l, 0] = 0
-        for j in range(1, K + 1):
-            IM[l, j] = 0
-            if ptr <= nv and vst[l, ptr] == j:
-                IM[l, j] = ptr
-                M[j * ROW + _ARM * NL + l] = vside[ptr] * R[l]
-                M[j * ROW + _VM * NL + l] = 1.0
-                ptr += 1
+        lane_setup(l, g[l], vst[l], vside, R[l], a2[l], M, IM)
+
+
+@njit(cache=True)
+def lane_setup(l, g, vst, vside, R, a2, M, IM):
+    """Lane l's static part of the group's work for a design (g (K,), vst (V + 1,), R, a2); IM[l, j]:
+    the vertex at station j (0: none), as the scalar kernel's march meets them."""
+    K = g.shape[0]
+    nv = vst.shape[0] - 1
+    for j in range(K + 1):
+        o = j * ROW + l
+        for k in range(NQ):
+            M[o + k * NL] = 0.0
+        M[o + _G * NL] = g[j] if j < K else 0.0
+        M[o + _A2 * NL] = a2
+    M[_C * NL + l] = 1.0
+    ptr = 1
+    IM[l, 0] = 0
+    for j in range(1, K + 1):
+        IM[l, j] = 0
+        if ptr <= nv and vst[ptr] == j:
+            IM[l, j] = ptr
+            M[j * ROW + _ARM * NL + l] = vside[ptr] * R
+            M[j * ROW + _VM * NL + l] = 1.0
+            ptr += 1
 
 
 @njit(cache=True, inline="always", fastmath=_FAST)

@@ -62,9 +62,9 @@ class BatchSweep:
     """Station positions, shape (B, W, K + 1, 2), mm (only when asked for)."""
     evaluations: NDArray[np.int64]
     """Residual evaluations without and with the Jacobian spent on each design, shape (B, 2)."""
-    marches: NDArray[np.int64]
-    """Lockstep marches of the design's group (every lane of the group marched at once; the same
-    count for each design of a group of :data:`cr_design.models.batch.sweep_kernel.LANES`), shape (B,)."""
+    marches: int
+    """Marches of the group of lanes (each evaluates the residual of every lane at once,
+    :data:`cr_design.models.batch.sweep_kernel.LANES` of them)."""
 
     @property
     def converged(self) -> NDArray[np.bool_]:
@@ -134,10 +134,11 @@ def sweep(designs: list[Design], windings_mm: NDArray[np.float64] | list[list[fl
     tension = np.full(ws.shape, np.nan)
     iters = np.zeros(ws.shape, dtype=np.int32)
     xy = np.zeros((nb, ws.shape[1] if keep_xy else 0, k + 1, 2))
-    cnt = np.zeros((nb, 3), dtype=np.int64)
+    cnt = np.zeros((nb, 2), dtype=np.int64)
+    marches = np.zeros(1, dtype=np.int64)
     sweep_many(straight_start(chain), t0, targets, ant, np.ascontiguousarray(chain.spacing.T),
                np.ascontiguousarray(chain.vertex_station.T), chain.vertex_side, chain.radius,
-               chain.alpha**2, config.tol, float(refresh), idx, wt, L, points, status, tension, iters, xy, cnt)
+               chain.alpha**2, config.tol, float(refresh), idx, wt, L, points, status, tension, iters, xy, cnt, marches)
     ei = np.array([d.rod.bending_stiffness_Nmm2 for d in designs]) if designs else np.ones(nb)
     tension = tension / chain.radius[:, None] * (ei / L**2)[:, None]
-    return BatchSweep(ws, points, status, tension, iters, xy if keep_xy else None, cnt[:, :2].copy(), cnt[:, 2].copy())
+    return BatchSweep(ws, points, status, tension, iters, xy if keep_xy else None, cnt, int(marches[0]))

@@ -25,7 +25,7 @@ import numpy as np
 from numba import njit
 
 from cr_design.models.batch.kernel import evaluate_into, invert
-from cr_design.models.batch.lanes import NL, ROW, export, group_setup, residual_group
+from cr_design.models.batch.lanes import NL, ROW, export, lane_setup, residual_group
 from cr_design.models.batch.newton import (NO_CONVERGENCE, OK, PAST, STATUS, broyden, check, limit_step, maxabs,
                                            newton_step)
 
@@ -91,21 +91,26 @@ _LEVELS = 5  # a winding in 1 step, else in 2, 4, 8 and 16 sub-steps from the la
 
 
 @njit(cache=True)
-def _sweep_group(idx, z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, refresh, s_idx, s_wt, L,
-                 points, status, tension, iters, xy, cnt):
-    """Wind the designs ``idx`` (at most LANES) from straight through their targets (decreasing).
+def sweep_many(z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, refresh, s_idx, s_wt, L,
+               points, status, tension, iters, xy, cnt, marches, lanes=LANES):
+    """Every design b of a batch (batch on the first axis of every array) wound from straight
+    through targets[b] (decreasing).
 
-    Every lane goes through its windings at its own pace: each march of the group evaluates the
-    point that each lane waits for (the predictor of its next winding or sub-step, or the trial
-    point of its Newton step), so that a lane that needs more iterations holds up no other.
+    Fills points (B, W, M, 2) mm, status (B, W), tension T R L / EI... as z_1 (B, W), iterations
+    (B, W), the residuals and Jacobians (evaluated for the design alone) cnt (B, 2), the marches of
+    the group of lanes marches[0] and, if ``xy`` has W rows, the station positions (B, W, K + 1, 2)
+    mm. The designs take ``lanes`` (<= LANES) lanes in turn: a lane that is done with its design
+    takes the next one. Every lane goes through its windings at its own pace: each march of the
+    group evaluates the point that each lane waits for (the predictor of its next winding or
+    sub-step, or the trial point of its Newton step), so that a lane that needs more iterations
+    holds up no other.
     """
-    G, n, K, nw = idx.shape[0], z0.shape[1], g.shape[1], targets.shape[1]
-    pidx = np.empty(NL, dtype=np.int64)  # the group's lanes; those beyond G repeat the first design, never marched
-    pidx[:G] = idx
-    pidx[G:] = idx[0]
-    gg, vv, RR, aa = g[pidx], vst[pidx], R[pidx], a2[pidx]
+    nb, n, K, nw = z0.shape[0], z0.shape[1], g.shape[1], targets.shape[1]
+    G = max(1, min(lanes, NL))
+    gg, vv, RR, aa = np.zeros((NL, K)), np.zeros((NL, vst.shape[1]), dtype=np.int64), np.ones(NL), np.zeros(NL)
     M, IM = np.zeros((K + 1) * ROW), np.zeros((NL, K + 1), dtype=np.int64)
-    group_setup(gg, vv, vside, RR, aa, M, IM)
+    for q in range(NL):  # the lanes never marched: the first design's stations
+        lane_setup(q, g[0], vst[0], vside, R[0], a2[0], M, IM)
     act, fresh, exact = np.zeros(NL, dtype=np.bool_), np.zeros(NL, dtype=np.bool_), np.zeros(NL, dtype=np.bool_)
     W, P, D = np.zeros((NL, 6, K + 1)), np.zeros((NL, 6, n)), np.zeros((6, K + 1, n))
     H, Hsave, Jn, V = np.zeros((NL, n, n)), np.zeros((NL, n, n)), np.zeros((n, n)), np.zeros((2, n))
@@ -115,135 +120,149 @@ def _sweep_group(idx, z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, r
     jsave, stopped = np.zeros(NL, dtype=np.bool_), np.zeros(NL, dtype=np.bool_)
     ht, hz, nh = np.zeros((NL, _RING)), np.zeros((NL, _RING, n)), np.ones(NL, dtype=np.int64)
     TT, norms = np.zeros(NL), np.zeros(NL)
-    LS = np.zeros((7, NL), dtype=np.int64)  # per lane: phase, winding, iterations (of this Newton, of the winding),
-    phase, wq, its, iters_w, tries, level, part = LS[0], LS[1], LS[2], LS[3], LS[4], LS[5], LS[6]  # tries, level, part
-    for q in range(G):
-        b = idx[q]
-        Z[q] = z0[b]
-        evaluate_into(Z[q], t0[b], gg[q], vv[q], vside, RR[q], aa[q], True, R_[q], Jn, W[q], D, P[q])
-        jok[q, 0] = invert(Jn, H[q])
-        ht[q, 0] = t0[b]
-        hz[q, 0] = Z[q]
+    LS = np.zeros((8, NL), dtype=np.int64)  # per lane: design, phase, winding, iterations (of this Newton, of the
+    lane_b, phase, wq, its, iters_w, tries, level, part = LS[0], LS[1], LS[2], LS[3], LS[4], LS[5], LS[6], LS[7]
+    phase[:] = _DONE  # winding), tries, level, part
+    nxt = 0
     while True:
         nl = 0
         for q in range(G):
             act[q] = False
-            b = idx[q]
-            while phase[q] < _PREDICTOR:  # until the lane waits for a march or is done
-                w = wq[q]
-                if phase[q] == _BEGIN:
-                    if w == nw:
-                        phase[q] = _DONE
+            while True:
+                if phase[q] == _DONE:  # the lane takes the next design
+                    if nxt == nb:
                         break
-                    if stopped[q]:
-                        status[b, w:] = PAST
-                        phase[q] = _DONE
-                        break
-                    Z[q] = ZL[q] = hz[q, (nh[q] - 1) % _RING]
-                    Hsave[q] = H[q]
-                    jsave[q] = jok[q, 0]
-                    iters_w[q] = level[q] = 0
-                    part[q] = 1
-                    phase[q] = _PART
-                elif phase[q] == _PART:
-                    t_last, t_end = ht[q, (nh[q] - 1) % _RING], targets[b, w]
-                    parts = 1 << level[q]
-                    TT[q] = t_end if part[q] == parts else t_last + (t_end - t_last) * part[q] / parts
-                    exact[q] = False
-                    its[q] = 0
-                    phase[q] = _PREDICTOR
-                    if nh[q] >= 3 and level[q] == 0:
-                        _lagrange(TT[q], ht[q], hz[q], nh[q], ZN[q])
-                    else:  # the tangent predictor dz/dt = J^-1 e_n, J at the last state
-                        if not jok[q, 0]:
-                            evaluate_into(Z[q], TT[q] - (t_end - t_last) / parts, gg[q], vv[q], vside, RR[q], aa[q],
-                                          True, R_[q], Jn, W[q], D, P[q])
-                            cnt[b, 1] += 1
-                            jok[q, 0] = invert(Jn, H[q])
-                        dt = (t_end - t_last) / parts if jok[q, 0] else 0.0
-                        for i in range(n):
-                            ZN[q, i] = Z[q, i] + dt * H[q, i, n - 1]
-                    if not jok[q, 0]:  # an exact Jacobian at the predictor (this lane alone)
-                        Z[q] = ZN[q]
-                        evaluate_into(Z[q], TT[q], gg[q], vv[q], vside, RR[q], aa[q], True, R_[q], Jn, W[q], D, P[q])
-                        cnt[b, 1] += 1
-                        jok[q, 0] = exact[q] = invert(Jn, H[q])
-                        fresh[q] = False
-                        phase[q] = _STEP if jok[q, 0] else _FAIL
-                elif phase[q] == _STEP:
-                    norm = maxabs(R_[q])
-                    if not np.isfinite(norm) or its[q] >= 16:
-                        phase[q] = _FAIL
-                        continue
-                    if norm <= tol:
-                        if Z[q, 1] < 0.0:
-                            phase[q] = _FAIL
-                            continue
-                        if part[q] < 1 << level[q]:
-                            part[q] += 1
-                            phase[q] = _PART
-                            continue
-                        if fresh[q]:  # the group's next march overwrites M
-                            export(M, q, W[q])
-                            fresh[q] = False
-                        _finish(q, b, w, Z, R_, H, jok, TT, ant_targets, vv, vside, RR, W, ht, hz, nh, s_idx, s_wt, L,
-                                points, status, tension, xy, STEP, stopped, iters, iters_w)
-                        wq[q] += 1
-                        phase[q] = _BEGIN
-                        continue
-                    while phase[q] == _STEP:
-                        if not jok[q, 0]:  # an exact Jacobian at Z (this lane alone)
-                            evaluate_into(Z[q], TT[q], gg[q], vv[q], vside, RR[q], aa[q], True, R_[q], Jn, W[q], D,
-                                          P[q])
-                            cnt[b, 1] += 1
-                            fresh[q] = False
-                            jok[q, 0] = exact[q] = invert(Jn, H[q])
-                            norm = maxabs(R_[q])
-                            if not jok[q, 0] or not np.isfinite(norm):
-                                phase[q] = _FAIL
-                                break
-                        if newton_step(H[q], R_[q], STEP[q]):
+                    b = lane_b[q] = nxt
+                    nxt += 1
+                    gg[q], vv[q], RR[q], aa[q] = g[b], vst[b], R[b], a2[b]
+                    lane_setup(q, gg[q], vv[q], vside, RR[q], aa[q], M, IM)
+                    Z[q] = z0[b]
+                    evaluate_into(Z[q], t0[b], gg[q], vv[q], vside, RR[q], aa[q], True, R_[q], Jn, W[q], D, P[q])
+                    jok[q, 0] = invert(Jn, H[q])
+                    ht[q, 0] = t0[b]
+                    hz[q, 0] = Z[q]
+                    nh[q] = 1
+                    stopped[q] = fresh[q] = False
+                    wq[q] = 0
+                    phase[q] = _BEGIN
+                b = lane_b[q]
+                while phase[q] < _PREDICTOR:  # until the lane waits for a march or is done
+                    w = wq[q]
+                    if phase[q] == _BEGIN:
+                        if w == nw:
+                            phase[q] = _DONE
                             break
-                        if exact[q]:
+                        if stopped[q]:
+                            status[b, w:] = PAST
+                            phase[q] = _DONE
+                            break
+                        Z[q] = ZL[q] = hz[q, (nh[q] - 1) % _RING]
+                        Hsave[q] = H[q]
+                        jsave[q] = jok[q, 0]
+                        iters_w[q] = level[q] = 0
+                        part[q] = 1
+                        phase[q] = _PART
+                    elif phase[q] == _PART:
+                        t_last, t_end = ht[q, (nh[q] - 1) % _RING], targets[b, w]
+                        parts = 1 << level[q]
+                        TT[q] = t_end if part[q] == parts else t_last + (t_end - t_last) * part[q] / parts
+                        exact[q] = False
+                        its[q] = 0
+                        phase[q] = _PREDICTOR
+                        if nh[q] >= 3 and level[q] == 0:
+                            _lagrange(TT[q], ht[q], hz[q], nh[q], ZN[q])
+                        else:  # the tangent predictor dz/dt = J^-1 e_n, J at the last state
+                            if not jok[q, 0]:
+                                evaluate_into(Z[q], TT[q] - (t_end - t_last) / parts, gg[q], vv[q], vside, RR[q], aa[q],
+                                              True, R_[q], Jn, W[q], D, P[q])
+                                cnt[b, 1] += 1
+                                jok[q, 0] = invert(Jn, H[q])
+                            dt = (t_end - t_last) / parts if jok[q, 0] else 0.0
+                            for i in range(n):
+                                ZN[q, i] = Z[q, i] + dt * H[q, i, n - 1]
+                        if not jok[q, 0]:  # an exact Jacobian at the predictor (this lane alone)
+                            Z[q] = ZN[q]
+                            evaluate_into(Z[q], TT[q], gg[q], vv[q], vside, RR[q], aa[q], True, R_[q], Jn, W[q], D, P[q])
+                            cnt[b, 1] += 1
+                            jok[q, 0] = exact[q] = invert(Jn, H[q])
+                            fresh[q] = False
+                            phase[q] = _STEP if jok[q, 0] else _FAIL
+                    elif phase[q] == _STEP:
+                        norm = maxabs(R_[q])
+                        if not np.isfinite(norm) or its[q] >= 16:
                             phase[q] = _FAIL
-                        jok[q, 0] = False
-                    if phase[q] != _STEP:
-                        continue
-                    limit_step(Z[q], STEP[q])
-                    norms[q] = norm
-                    tries[q] = 9 if exact[q] else 1
-                    its[q] += 1
-                    iters_w[q] += 1
-                    phase[q] = _MOVE
-                elif phase[q] == _MOVE:
-                    for i in range(n):
-                        ZN[q, i] = Z[q, i] + STEP[q, i]
-                    phase[q] = _TRIAL
-                else:  # _FAIL: the next level's sub-steps from the last state, else no convergence
-                    level[q] += 1
-                    if level[q] == _LEVELS:
-                        status[b, w] = NO_CONVERGENCE
-                        iters[b, w] = iters_w[q]
-                        stopped[q] = True
-                        wq[q] += 1
-                        phase[q] = _BEGIN
-                        continue
-                    Z[q] = ZL[q]
-                    H[q] = Hsave[q]
-                    jok[q, 0] = jsave[q]
-                    part[q] = 1
-                    phase[q] = _PART
+                            continue
+                        if norm <= tol:
+                            if Z[q, 1] < 0.0:
+                                phase[q] = _FAIL
+                                continue
+                            if part[q] < 1 << level[q]:
+                                part[q] += 1
+                                phase[q] = _PART
+                                continue
+                            if fresh[q]:  # the group's next march overwrites M
+                                export(M, q, W[q])
+                                fresh[q] = False
+                            _finish(q, b, w, Z, R_, H, jok, TT, ant_targets, vv, vside, RR, W, ht, hz, nh, s_idx, s_wt, L,
+                                    points, status, tension, xy, STEP, stopped, iters, iters_w)
+                            wq[q] += 1
+                            phase[q] = _BEGIN
+                            continue
+                        while phase[q] == _STEP:
+                            if not jok[q, 0]:  # an exact Jacobian at Z (this lane alone)
+                                evaluate_into(Z[q], TT[q], gg[q], vv[q], vside, RR[q], aa[q], True, R_[q], Jn, W[q], D,
+                                              P[q])
+                                cnt[b, 1] += 1
+                                fresh[q] = False
+                                jok[q, 0] = exact[q] = invert(Jn, H[q])
+                                norm = maxabs(R_[q])
+                                if not jok[q, 0] or not np.isfinite(norm):
+                                    phase[q] = _FAIL
+                                    break
+                            if newton_step(H[q], R_[q], STEP[q]):
+                                break
+                            if exact[q]:
+                                phase[q] = _FAIL
+                            jok[q, 0] = False
+                        if phase[q] != _STEP:
+                            continue
+                        limit_step(Z[q], STEP[q])
+                        norms[q] = norm
+                        tries[q] = 9 if exact[q] else 1
+                        its[q] += 1
+                        iters_w[q] += 1
+                        phase[q] = _MOVE
+                    elif phase[q] == _MOVE:
+                        for i in range(n):
+                            ZN[q, i] = Z[q, i] + STEP[q, i]
+                        phase[q] = _TRIAL
+                    else:  # _FAIL: the next level's sub-steps from the last state, else no convergence
+                        level[q] += 1
+                        if level[q] == _LEVELS:
+                            status[b, w] = NO_CONVERGENCE
+                            iters[b, w] = iters_w[q]
+                            stopped[q] = True
+                            wq[q] += 1
+                            phase[q] = _BEGIN
+                            continue
+                        Z[q] = ZL[q]
+                        H[q] = Hsave[q]
+                        jok[q, 0] = jsave[q]
+                        part[q] = 1
+                        phase[q] = _PART
+                if phase[q] != _DONE:
+                    break
             if phase[q] != _DONE:
                 act[q] = True
                 nl += 1
         if nl == 0:
             return
         residual_group(ZN, TT, RR, vv, vside, act, M, IM, P, RN)
+        marches[0] += 1
         for q in range(G):
-            b = idx[q]
-            cnt[b, 2] += 1
             if not act[q]:
                 continue
+            b = lane_b[q]
             cnt[b, 0] += 1
             nn = maxabs(RN[q])
             if phase[q] == _PREDICTOR or np.isfinite(nn) and (nn < norms[q] or nn <= tol):
@@ -281,20 +300,3 @@ def _finish(q, b, w, Z, R_, H, jok, TT, ant_targets, vv, vside, RR, W, ht, hz, n
         nh[q] += 1
     else:
         stopped[q] = True
-
-
-@njit(cache=True)
-def sweep_many(z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, refresh, s_idx, s_wt, L,
-               points, status, tension, iters, xy, cnt, lanes=LANES):
-    """Every design b of a batch (batch on the first axis of every array) wound through targets[b].
-
-    Fills points (B, W, M, 2) mm, status (B, W), tension T R L / EI... as z_1 (B, W), iterations
-    (B, W), the work cnt (B, 3): residuals, Jacobians (evaluated for the design alone) and the
-    marches of its group, and, if ``xy`` has W rows, the
-    station positions (B, W, K + 1, 2) mm.
-    """
-    nb = z0.shape[0]
-    lanes = max(1, min(lanes, NL))
-    for start in range(0, nb, lanes):
-        _sweep_group(np.arange(start, min(nb, start + lanes)), z0, t0, targets, ant_targets, g, vst, vside, R, a2,
-                     tol, refresh, s_idx, s_wt, L, points, status, tension, iters, xy, cnt)

@@ -10,10 +10,10 @@ topology class) is wound through the study's whole w grid:
 
 Printed per study: equilibria, CPU seconds (``time.process_time``) and wall seconds, equilibria per
 CPU second (one process, one core: the figure that the machine's load distorts least), the work
-per equilibrium (residuals, Jacobians, and marches of a whole group of lanes, the batched
-solver's unit of residual work), failed points, and the
-largest deviation between the two solvers' centrelines on the segmentations both solved. The machine's load average is printed too:
-this project's machine has two cores shared by several users, so figures vary with the load.
+per equilibrium (residuals, Jacobians, and marches of the whole group of lanes, the batched
+solver's unit of residual work), failed points, and the largest deviation between the two
+solvers' centrelines on the segmentations both solved. The machine's load average is printed
+too: this project's machine has two cores shared by several users, so figures vary with the load.
 
     python benchmarks/bench_batch.py                 # 400 segmentations per study, 3 single sweeps
     python benchmarks/bench_batch.py --batch 2000 --single 5

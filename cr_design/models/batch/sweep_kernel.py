@@ -182,7 +182,8 @@ def sweep_many(z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, refresh,
                                 ZN[q, i] = Z[q, i] + dt * H[q, i, n - 1]
                         if not jok[q, 0]:  # an exact Jacobian at the predictor (this lane alone)
                             Z[q] = ZN[q]
-                            evaluate_into(Z[q], TT[q], gg[q], vv[q], vside, RR[q], aa[q], True, R_[q], Jn, W[q], D, P[q])
+                            evaluate_into(Z[q], TT[q], gg[q], vv[q], vside, RR[q], aa[q], True, R_[q], Jn, W[q], D,
+                                          P[q])
                             cnt[b, 1] += 1
                             jok[q, 0] = exact[q] = invert(Jn, H[q])
                             fresh[q] = False
@@ -203,8 +204,8 @@ def sweep_many(z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, refresh,
                             if fresh[q]:  # the group's next march overwrites M
                                 export(M, q, W[q])
                                 fresh[q] = False
-                            _finish(q, b, w, Z, R_, H, jok, TT, ant_targets, vv, vside, RR, W, ht, hz, nh, s_idx, s_wt, L,
-                                    points, status, tension, xy, STEP, stopped, iters, iters_w)
+                            _finish(q, b, w, Z, R_, H, jok, TT, ant_targets, vv, vside, RR, W, ht, hz, nh, s_idx, s_wt,
+                                    L, points, status, tension, xy, STEP, stopped, iters, iters_w)
                             wq[q] += 1
                             phase[q] = _BEGIN
                             continue

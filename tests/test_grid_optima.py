@@ -15,8 +15,8 @@ OPTIMA = read_json(data_path("grid_optima.json"), "grid_optima.json")["optima"]
 PUBLISHED = {d["design"]: d for d in read_json(data_path("published.json"), "published.json")["designs"]}
 
 
-def test_every_entry_is_a_published_problem_with_its_command():
-    assert OPTIMA and set(OPTIMA) <= set(PUBLISHED)
+def test_every_published_problem_has_its_certified_optimum_and_command():
+    assert set(OPTIMA) == set(PUBLISHED)  # all nine paper problems
     for key, entry in OPTIMA.items():
         assert (entry["target"], entry["study"]) == (PUBLISHED[key]["target"], PUBLISHED[key]["study"])
         assert entry["command"].startswith(f"cr-design exhaustive --target {entry['target']} --study {entry['study']}")

@@ -2,7 +2,7 @@
 
     python benchmarks/bench_sizes.py [--segments 10 20 30 40 50]
 
-For N segments of 4 mm (L = 4 N mm; 50 segments: 200 mm, 161 stations), with no crossing and with
+For N segments of 4 mm (L = 4 N mm; 50 segments: 200 mm, 201 stations), with no crossing and with
 crossings in segments N/5 and 3N/5, wound to 0.1 L; then the largest sizes the limits allow: 50
 segments of 10 mm (401 stations, L = 500 mm) and 6 segments of 80 mm with two crossings (385).
 Prints the wall time of the command (the issue's bound: 50 segments in <= 5 s), and the model's

@@ -264,3 +264,14 @@ def test_hw_wind_commands_the_winding_through_the_calibration(tmp_path, capsys):
     assert rec["calibration"]["pulley_radius_mm"] == 6.0 and rec["direction"] == "wind"
     assert rec["design"]["tendon"]["friction_coefficient"] == 0.1 and rec["design"]["winding_mm"] == 37
     assert "the calibrated model's winding is 37 mm" in capsys.readouterr().out
+
+
+def test_calibrate_names_a_bad_fit_list_before_an_existing_output(tmp_path, capsys):
+    """A wrong --fit is the error to fix first, even where --out exists (which stays as it was)."""
+    log = _log_with(tmp_path, [_straight_record(20.0)])
+    out = tmp_path / "cal.json"
+    out.write_text("keep")
+    assert main(["calibrate", str(log), "--out", str(out), "--fit", "mu,bogus"]) == 2
+    err = capsys.readouterr().err
+    assert "--fit" in err and "bogus" in err and "exists" not in err and err.count("\n") == 1
+    assert out.read_text() == "keep"

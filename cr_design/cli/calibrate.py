@@ -57,14 +57,14 @@ def run(args) -> int:
     from cr_design.explog import read_records
     from cr_design.progress import Progress
 
+    names = parse_parameters(args.fit)  # the arguments' values first, then the files
+    seg, rad = _tolerances(args.build_tolerance)
     out = output_path("--out", args.out)
     if out.exists() and not args.force:
         raise InputError(f"--out: {args.out!r} exists; pass --force to overwrite it")
     if args.json and args.json != "-":
         output_path("--json", args.json)
-    names = parse_parameters(args.fit)
     rigid = None if args.rigid_discs is None else args.rigid_discs == "yes"
-    seg, rad = _tolerances(args.build_tolerance)
     settings = FitSettings(names, rigid_discs=rigid, gravity=args.gravity, resolution_mm=args.resolution,
                            history=args.history, segment_tolerance_mm=seg, radius_tolerance_mm=rad)
     obs = observations_from_records(read_records(args.log))

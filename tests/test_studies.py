@@ -204,16 +204,22 @@ def test_thin_study_script_runs_as_a_script(tmp_path):
     assert "usage: studies/table2.py" in r.stderr and "Traceback" not in r.stderr
 
 
-def test_quick_run_streams_rule():
+def test_quick_run_streams_rule(monkeypatch):
+    import threading
+
     from cr_design.reproduce import streams
     from cr_design.studies import STUDY_NAMES
 
+    # a thread that an earlier test left running in this process would rule out the fork
+    monkeypatch.setattr(threading, "active_count", lambda: 1)
     first, second = streams(STUDY_NAMES, True, 2)
     assert second == ["gait", "sim_to_real"] and first == [n for n in STUDY_NAMES if n not in second]
     assert streams(STUDY_NAMES, False, 2)[1] == []  # a full run's optimizations use every CPU themselves
     assert streams(STUDY_NAMES, True, 1)[1] == []
     assert streams(("table2", "table3", "gait", "fig7_9_11"), True, 2)[1] == []  # a table missing
     assert streams(("table2", "table3", "table4", "gait"), True, 2)[1] == []  # nothing to run beside it
+    monkeypatch.setattr(threading, "active_count", lambda: 2)
+    assert streams(STUDY_NAMES, True, 2)[1] == []  # no fork beside another thread
 
 
 def _fake_study(fail: tuple[str, ...] = (), bad_input: tuple[str, ...] = ()):
@@ -235,9 +241,11 @@ def _fake_study(fail: tuple[str, ...] = (), bad_input: tuple[str, ...] = ()):
 
 def test_quick_run_on_two_cpus_runs_two_studies_in_a_second_process(tmp_path, monkeypatch):
     import os
+    import threading
 
     import cr_design.reproduce as rep
 
+    monkeypatch.setattr(threading, "active_count", lambda: 1)  # as in test_quick_run_streams_rule
     monkeypatch.setattr(rep, "run_study", _fake_study(fail=("sim_to_real", "timing")))
     result = rep.reproduce(tmp_path / "a", quick=True, workers=2, progress=False)
     pids = {o.name: o.data.get("pid") for o in result.outputs}

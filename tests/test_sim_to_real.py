@@ -49,3 +49,25 @@ def test_a_path_that_fails_at_an_end_of_the_interval_is_not_chosen():
     hi = replace(design, tendon=Tendon(friction_coefficient=0.2425)).with_winding(0.0)
     assert not ReducedModel().sweep(hi, np.arange(1.0, 69.0))[-1].converged  # 68 mm is past the reach at mu = 0.2425
     assert shape.converged and np.isfinite(e_robust)
+
+
+def test_a_design_the_prototype_cannot_reach_measures_inf_and_the_study_goes_on():
+    """The certified optimum of inchworm b = 0.3 (frictionless) wound to its 78 mm is past what its
+    prototype (friction, rigid 3 mm discs) reaches: its measured E is inf with no points, not an
+    error that ends the whole reproduction; a winding it reaches measures a finite E."""
+    import math
+
+    from cr_design.io import data_path, read_json
+    from cr_design.optimize import study_problem
+    from cr_design.studies.sim_to_real import MU_RANGE, measured_E
+    from cr_design.truth import Prototype, TruthSettings
+
+    o = read_json(data_path("grid_optima.json"), "grid_optima.json")["optima"]["table4_b03"]
+    problem = study_problem(o["study"], o["target"])
+    design = problem.base_design([problem.d_grid.index_of(v) for v in o["segments_mm"]]).with_winding(o["winding_mm"])
+    proto = Prototype(design, TruthSettings(friction_coefficient=float(np.mean(MU_RANGE)), seed=8))
+    target = make_target(o["target"], design.length_mm)
+    e, pts = measured_E(proto, design.winding_mm, target, 6)
+    assert e == math.inf and pts.shape == (0, 2)
+    e, pts = measured_E(proto, 0.5 * design.winding_mm, target, 6)
+    assert math.isfinite(e) and pts.shape == (6, 2)

@@ -104,13 +104,16 @@ def measure(prototype, points: int) -> np.ndarray:
 def measured_E(prototype, winding_mm: float, target, points: int, via_mm: float | None = None
                ) -> tuple[float, np.ndarray]:
     """E (%) of the prototype wound up from the straight rod to ``winding_mm`` (first to ``via_mm``
-    and released from there, when given), from one photo."""
+    and released from there, when given), from one photo; (inf, no points) where the prototype
+    cannot get there (a frictionless design wound past what the built robot, with its friction and
+    rigid discs, can reach)."""
     from cr_design.metrics import representative_arclengths, shape_error
 
     prototype.move_to(0.0)
-    if via_mm is not None:
-        prototype.move_to(via_mm)
-    prototype.move_to(winding_mm)
+    if via_mm is not None and not prototype.move_to(via_mm).converged:
+        return math.inf, np.empty((0, 2))
+    if not prototype.move_to(winding_mm).converged:
+        return math.inf, np.empty((0, 2))
     pts = measure(prototype, points)
     L = prototype.nominal.length_mm
     return shape_error(pts, target.points(representative_arclengths(L, points)), L).E_percent, pts
@@ -314,7 +317,7 @@ def _output(rows: list[TargetRow], cal, fit, mu_true: float, loop, records, out_
                          r.sim_ratio <= SIM_RATIO_GOAL and r.improvement <= IMPROVEMENT_GOAL) for r in rows),
                   ("s", "d", ".4g", ".2f", ".2f", ".4g", "s", ".2f", ".2f", ".2f", ".2f", "s"),
                   note=f"Goals: measured <= {SIM_RATIO_GOAL:g} x simulated and <= {IMPROVEMENT_GOAL:g} x the frictionless "
-                       "design's measured E. Friction-aware: " + ("re-optimized by the GA under the calibrated mu."
+                       "design's measured E (inf: the prototype cannot reach the design's winding). Friction-aware: " + ("re-optimized by the GA under the calibrated mu."
                                                                    if reoptimized_rows else
                                                                    "the same robot re-wound under the calibrated model."))
     ctab = Table("sim_to_real_calibration", "Calibration from five photos of the circle design",

@@ -133,3 +133,15 @@ def test_kicks_leave_a_local_optimum_that_the_descents_cannot(problem):
     assert polish(problem, cfg, stuck[0])[1].z_mm2 == stuck[1].z_mm2  # a fixed point of the descent
     g, ev, _ = polish(problem, cfg, stuck[0], patience=200, max_candidates=400, rng=np.random.default_rng(0))
     assert ev.z_mm2 == pytest.approx(opt.z_mm2, rel=1e-9)
+
+
+def test_a_run_reports_the_polish_in_its_wall_time_and_evaluations(problem):
+    from cr_design.optimize.optimizer import minimize
+
+    cfg = OptimizerConfig(population=8, generations=3, min_generations=3, workers=1, polish_starts=2,
+                          polish_patience=3)
+    polished = minimize(problem, cfg, seed=1)
+    plain = minimize(problem, OptimizerConfig(population=8, generations=3, min_generations=3, workers=1,
+                                              polish_starts=0), seed=1)
+    assert polished.wall_s > polished.history_s[-1] and plain.wall_s == plain.history_s[-1]
+    assert polished.evaluations > plain.evaluations and polished.z_mm2 <= plain.z_mm2

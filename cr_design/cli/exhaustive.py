@@ -137,7 +137,8 @@ def run(args) -> int:
     print(f"exhaustive: {evaluated} grid points ({failed} failed) in {wall:.1f} s; optimum E = {report['E_percent']:.4f} % "
           f"(z = {report['z_mm2']:.4g} mm^2), recomputed {report['E_recomputed_percent']:.4f} %: "
           f"d = {' '.join(f'{v:g}' for v in design.segments_mm)}, crossings {list(design.crossings)}, "
-          f"w = {report['w_grid_value']:g}\nwrote {out}/design.json, report.json, shape.png")
+          f"w = {report['w_grid_value']:g} (the paper's w; winding {design.winding_mm:.4g} mm)\n"
+          f"wrote {out}/design.json, report.json, shape.png")
     return 0
 
 

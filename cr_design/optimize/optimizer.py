@@ -177,6 +177,7 @@ def minimize(problem: Problem, config: OptimizerConfig | None = None, seed: int 
             cfg = sweep_config(config)
             best_g = _polish(problem, config, seed, best_g, state, deadline,
                              lambda genomes: _evaluate(fitness, problem, cfg, genomes, ex, workers))
+            state.elapsed_s = time.perf_counter() - t_start  # the run's wall time includes the polish
     return _result(problem, config, seed, best_g, state.cache[best_g], ga.generation, state, stop)
 
 

@@ -161,9 +161,15 @@ def test_calibrate_bad_input(emu, tmp_path, capsys, args, match):
     assert match in capsys.readouterr().err and emu.requests == [] and not (tmp_path / "c.json").exists()
 
 
+def _restore_sigint() -> None:
+    """In the child: Ctrl-C as in a terminal, also where this suite runs with SIGINT ignored (a
+    background job of a shell, which a child would inherit, so that the CLI never sees the signal)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _cli(*args, **kw):
     return subprocess.Popen([sys.executable, "-m", "cr_design", *args], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, **kw)
+                            stderr=subprocess.PIPE, text=True, preexec_fn=_restore_sigint, **kw)
 
 
 def test_emulate_command_prints_its_port_and_stops_on_sigterm(capsys):

@@ -135,3 +135,14 @@ def test_csv_with_one_point_is_a_clean_error(tmp_path, capsys):
     f.write_text("x,y\n3,4\n")
     assert main(["target", f"csv:{f}", "--length", "100"]) == 2
     assert "at least two distinct points" in capsys.readouterr().err
+
+
+def test_a_bad_option_value_names_its_option_once(capsys):
+    """argparse's 'argument --x:' prefix is dropped where the message names the option itself."""
+    for argv in (["optimize", "--budget-s", "-5"], ["optimize", "--variant", "x"]):
+        with pytest.raises(SystemExit) as exc:
+            main(argv)
+        assert exc.value.code == 2
+    first, second = capsys.readouterr().err.splitlines()
+    assert first == "cr-design: error: optimize: --budget-s must be a finite number > 0, got '-5'"
+    assert "optimize: argument --variant: invalid choice: 'x'" in second  # argparse's own message keeps it

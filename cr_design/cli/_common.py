@@ -14,7 +14,18 @@ class Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> None:  # noqa: D401 - argparse API
         where = self.prog.removeprefix("cr-design").strip()
-        self.exit(2, f"cr-design: error: {where + ': ' if where else ''}{message}\n")
+        self.exit(2, f"cr-design: error: {where + ': ' if where else ''}{_once(message)}\n")
+
+
+def _once(message: str) -> str:
+    """argparse's ``argument --x: --x must be ...`` as ``--x must be ...``: our argument types'
+    messages name their option already."""
+    head, sep, rest = message.partition(": ")
+    if sep and head.startswith("argument "):
+        option = head.removeprefix("argument ").split("/")[-1]
+        if rest.startswith(option):
+            return rest
+    return message
 
 
 def _number(name: str, allowed: str, ok):

@@ -90,7 +90,17 @@ def test_summary_lists_all_nine_targets(quick_run):
     rows = _table(out, "summary")["rows"]
     assert [r[0] for r in rows] == list(TARGETS)
     for r in rows:
-        assert all(isinstance(v, float) and math.isfinite(v) for v in r[2:6]), r
+        assert all(isinstance(v, float) and math.isfinite(v) for v in r[2:8]), r
+
+
+def test_summary_shows_the_grid_optimum_and_the_gap(quick_run):
+    """Each target's certified grid optimum and our E's gap to it, as in its table; no GA E is below it."""
+    _, out = quick_run
+    t = _table(out, "summary")
+    col = {c: i for i, c in enumerate(t["columns"])}
+    for r in t["rows"]:
+        ours, opt, gap = r[col["ours, reduced (%)"]], r[col["grid optimum, reduced (%)"]], r[col["gap to the optimum (% of it)"]]
+        assert ours >= opt * (1 - 1e-6) and gap == pytest.approx(100 * (ours - opt) / opt, rel=1e-9, abs=1e-9)
 
 
 def test_summary_has_the_constant_curvature_baseline(quick_run):

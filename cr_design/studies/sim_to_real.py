@@ -110,9 +110,8 @@ def measured_E(prototype, winding_mm: float, target, points: int, via_mm: float 
     from cr_design.metrics import representative_arclengths, shape_error
 
     prototype.move_to(0.0)
-    if via_mm is not None and not prototype.move_to(via_mm).converged:
-        return math.inf, np.empty((0, 2))
-    if not prototype.move_to(winding_mm).converged:
+    path = [winding_mm] if via_mm is None else [via_mm, winding_mm]
+    if not all(shape.converged for shape in prototype.follow(path)):  # one replay of the path
         return math.inf, np.empty((0, 2))
     pts = measure(prototype, points)
     L = prototype.nominal.length_mm

@@ -38,7 +38,7 @@ NAMES = ["table2_circle", "table2_clothoid", "table2_lemniscate", "table3_two_ha
 def run(names: list[str], gravity: bool, repeat: int, cold: bool) -> list[dict]:
     from cr_design.io import data_path, load_design
     from cr_design.models import get_model
-    from cr_design.models.exudyn_model import ExudynModel
+    from cr_design.models.exudyn.model import ExudynModel
     from cr_design.verify import compare_shapes
 
     rows = []
@@ -80,7 +80,7 @@ def run_friction(names: list[str], mus: list[float], repeat: int, rigid: bool = 
 
     from cr_design.design import Tendon
     from cr_design.io import data_path, load_design
-    from cr_design.models.exudyn_model import ExudynModel
+    from cr_design.models.exudyn.model import ExudynModel
     from cr_design.verify import compare_shapes
 
     model = ExudynModel(reduced_resolution_mm=1.25)

@@ -18,7 +18,7 @@ around the call, including the Python read-out and the Shape: CPU time of this p
 (``--clock cpu``, the default: the shared machine's load does not enter) or wall clock (``--clock wall``).
 
 With ``--friction MU``: the same cold and warm solves of each design with capstan friction mu on
-the wind and the release branch (:mod:`cr_design.models.hysteresis`), next to the frictionless
+the wind and the release branch (:mod:`cr_design.models.reduced.hysteresis`), next to the frictionless
 ones of the same run, and their ratio (target: <= 2). A cold friction solve is the cold frictionless
 solve plus Newton on the friction system from it (one exact Jacobian, 6-11 iterations), so the ratio
 is 1 + that Newton's time / the cold frictionless time.
@@ -41,7 +41,7 @@ import numpy as np
 from cr_design.design import Design, Discs, Tendon
 from cr_design.io import data_path, load_design
 from cr_design.models import ReducedConfig, ReducedModel
-from cr_design.models.problem import Prepared
+from cr_design.models.reduced.problem import Prepared
 
 NAMES = ["table2_circle", "table2_clothoid", "table2_lemniscate", "table3_two_half_circles", "table3_sine",
          "table3_hf", "table4_b0912", "table4_b0606", "table4_b03"]

@@ -5,7 +5,7 @@
 For the nine published designs and K random ones (default 6, seed 0: 3-8 segments of 15-45 mm,
 0-2 crossings, R 8-12 mm, w 5-25 % of l0), runs ``cr-design simulate DESIGN --model exudyn
 --start straight --json`` (in this process, through the command line's own entry point) and
-solves the continuous elastica of :mod:`cr_design.models.elastica` (scipy solve_ivp + root; no
+solves the continuous elastica of :mod:`cr_design.models.reference.elastica` (scipy solve_ivp + root; no
 Hencky chain, no Exudyn) cold, by continuation in w from the straight rod. Prints per design the
 crossings, the winding, the largest centreline distance at equal arc length in % of L (target <=
 0.15 %), the tension difference and both CPU times (``time.process_time``); then the worst
@@ -48,7 +48,7 @@ def random_designs(k: int, seed: int) -> list:
 def compare(name: str, path: Path, design) -> dict:
     """The straight-start Exudyn shape of the file at ``path`` against the elastica."""
     from cr_design.cli import main
-    from cr_design.models import elastica
+    from cr_design.models.reference import elastica
 
     out = path.with_suffix(".shape.json")
     t0 = time.process_time()

@@ -103,7 +103,7 @@ def simulate(design: Design, winding_mm: float | None = None, model: str = "redu
         winding_mm: the winding w, mm; default ``design.winding_mm``.
         model: ``"reduced"`` (CasADi/IPOPT, milliseconds) or ``"exudyn"`` (ANCF, the check).
         **options: fields of the model's configuration, e.g. ``gravity=True``,
-            ``resolution_mm=2.5`` ([`ReducedConfig`][cr_design.models.config.ReducedConfig]).
+            ``resolution_mm=2.5`` ([`ReducedConfig`][cr_design.models.reduced.config.ReducedConfig]).
 
     Examples:
         >>> import cr_design as cr

@@ -143,8 +143,8 @@ def verify(design: Design, tolerance_percent: float = DEFAULT_TOLERANCE_PERCENT,
     """
     from cr_design.design import check_direction
     from cr_design.models import get_model
-    from cr_design.models.exudyn_config import STARTS
-    from cr_design.models.exudyn_friction import friction_reference
+    from cr_design.models.exudyn.config import STARTS
+    from cr_design.models.exudyn.friction import friction_reference
     from cr_design.validate import choice
 
     check_direction(direction, "--direction")

@@ -117,7 +117,7 @@ def test_cycle_finder_finds_a_circle():
 def test_graph_sees_lazy_and_dynamic_imports():
     graph = import_graph()
     assert "cr_design.models.reduced" in graph["cr_design.models"]  # the package's own import
-    assert "cr_design.models.exudyn_model" in graph["cr_design.models"]  # a lazy one inside a function
+    assert "cr_design.models.exudyn.model" in graph["cr_design.models"]  # a lazy one inside a function
     assert "cr_design.cli.hw" in graph["cr_design.cli"]  # importlib.import_module(f"cr_design.cli.{name}")
 
 

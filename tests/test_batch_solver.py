@@ -11,7 +11,7 @@ from cr_design.models import ReducedConfig, ReducedModel
 from cr_design.models.batch import chain as ch
 from cr_design.models.batch import kernel
 from cr_design.models.batch.solver import applies, sweep
-from cr_design.models.problem import Prepared
+from cr_design.models.reduced.problem import Prepared
 
 # (segments mm, crossings): plain, one crossing, two crossings; all on the 5 mm grid
 DESIGNS = [

@@ -15,7 +15,7 @@ import pytest
 
 from cr_design.design import Design, Rod
 from cr_design.io import load_design
-from cr_design.models.exudyn_model import ExudynModel
+from cr_design.models.exudyn.model import ExudynModel
 from cr_design.verify import compare_shapes
 from tests.conftest import DESIGNS, PUBLISHED
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from cr_design.io import load_design
-from cr_design.models.exudyn_build import hermite_points, make_mesh, solve_cantilever
-from cr_design.models.exudyn_model import ExudynModel
+from cr_design.models.exudyn.build import hermite_points, make_mesh, solve_cantilever
+from cr_design.models.exudyn.model import ExudynModel
 from cr_design.verify import centreline_distance
 from tests.conftest import DESIGNS
 
@@ -83,7 +83,7 @@ def test_own_weight_in_tonnes_and_mm_s2_matches_beam_theory(disc_mass_g):
     from dataclasses import replace
 
     from cr_design.design import Design, Discs, Rod
-    from cr_design.models.exudyn_build import GRAVITY_MM_S2, RobotSystem, static_settings
+    from cr_design.models.exudyn.build import GRAVITY_MM_S2, RobotSystem, static_settings
 
     d = Design(segments_mm=(60.0, 60.0, 60.0), rod=Rod(youngs_modulus_MPa=5000.0))
     d = replace(d, discs=Discs(mass_g=disc_mass_g))

@@ -1,5 +1,5 @@
 """The Exudyn model started from the straight rod against an independent reference equilibrium:
-the continuous elastica of :mod:`cr_design.models.elastica` (scipy solve_ivp + root), itself solved
+the continuous elastica of :mod:`cr_design.models.reference.elastica` (scipy solve_ivp + root), itself solved
 cold by continuation in w from the straight rod. Neither side uses the reduced model. Three designs
 with no crossing, one and two: ``simulate --model exudyn --start straight`` within 0.15 % of L
 (``benchmarks/exudyn_reference.py`` measures fifteen, published and random)."""
@@ -14,7 +14,7 @@ import pytest
 from cr_design.cli import main
 from cr_design.design import Design, Discs
 from cr_design.io import load_design, save_design
-from cr_design.models import elastica
+from cr_design.models.reference import elastica
 from tests.conftest import DESIGNS
 
 CASES = {

@@ -18,8 +18,8 @@ import pytest
 from cr_design.design import Design, Tendon
 from cr_design.errors import InputError
 from cr_design.io import load_design
-from cr_design.models.exudyn_friction import capstan_ratios, turn_angles
-from cr_design.models.exudyn_model import ExudynModel
+from cr_design.models.exudyn.friction import capstan_ratios, turn_angles
+from cr_design.models.exudyn.model import ExudynModel
 from tests.conftest import DESIGNS
 
 MOMENT_TOLERANCE = 2e-2

@@ -18,7 +18,7 @@ from cr_design.cli import main
 from cr_design.design import Tendon
 from cr_design.io import load_design, save_design
 from cr_design.models import ReducedModel
-from cr_design.models.exudyn_model import ExudynModel
+from cr_design.models.exudyn.model import ExudynModel
 from cr_design.verify import compare_shapes
 from tests.conftest import DESIGNS
 

@@ -1,5 +1,5 @@
 """The Exudyn model with friction against the independent friction equilibrium (the continuous
-elastica of :mod:`cr_design.models.elastica`, scipy solve_ivp + root): mu = 0.2, both directions,
+elastica of :mod:`cr_design.models.reference.elastica`, scipy solve_ivp + root): mu = 0.2, both directions,
 four designs with 0-2 crossings and R 8.5-10 mm: centreline within 0.2 % of L, piece tensions
 within 2 % (issue 15's "Done when"); mu = 0 in release gives equal piece tensions."""
 
@@ -12,9 +12,9 @@ import pytest
 
 from cr_design.design import Design, Tendon
 from cr_design.io import data_path, load_design
-from cr_design.models.exudyn_model import ExudynModel
+from cr_design.models.exudyn.model import ExudynModel
 
-elastica = pytest.importorskip("cr_design.models.elastica")
+elastica = pytest.importorskip("cr_design.models.reference.elastica")
 
 CASES = [("table2_circle", 10.0), ("table2_clothoid", 8.5), ("table3_hf", 9.0), ("table4_b0606", 9.5)]
 

@@ -19,7 +19,7 @@ from cr_design.cli import main
 from cr_design.design import Tendon
 from cr_design.io import load_design
 from cr_design.models import ReducedConfig, ReducedModel
-from cr_design.models.exudyn_model import ExudynModel
+from cr_design.models.exudyn.model import ExudynModel
 from cr_design.verify import compare_shapes, verify
 from tests.conftest import DESIGNS
 

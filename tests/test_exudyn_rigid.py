@@ -11,10 +11,10 @@ import pytest
 from cr_design.design import Design, Tendon
 from cr_design.errors import InputError
 from cr_design.io import load_design
-from cr_design.models.exudyn_build import hermite_points
-from cr_design.models.exudyn_friction import turn_angles
-from cr_design.models.exudyn_model import ExudynModel
-from cr_design.models.exudyn_rigid import rigid_mesh, rigid_routes
+from cr_design.models.exudyn.build import hermite_points
+from cr_design.models.exudyn.friction import turn_angles
+from cr_design.models.exudyn.model import ExudynModel
+from cr_design.models.exudyn.rigid import rigid_mesh, rigid_routes
 from tests.conftest import DESIGNS
 
 

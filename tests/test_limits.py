@@ -13,7 +13,7 @@ from cr_design.cli import main
 from cr_design.design import MAX_SEGMENTS, MIN_SEGMENT_MM, Design
 from cr_design.errors import InputError
 from cr_design.models import ReducedConfig, ReducedModel
-from cr_design.models.grid import MAX_STATIONS
+from cr_design.models.reduced.grid import MAX_STATIONS
 from cr_design.optimize import OptimizerConfig, study_problem
 from cr_design.optimize.config import MAX_EVALUATIONS
 from cr_design.optimize.fitness import Evaluator, failed_solve_penalty_z
@@ -69,8 +69,8 @@ def test_optimizer_budget_limit():
 
 def test_fifty_segments_solve_with_the_numerical_jacobian():
     """A topology above the symbolic-Jacobian bound (forward differences) converges to a valid equilibrium."""
-    from cr_design.models import shooting
-    from cr_design.models.problem import Prepared as _Problem
+    from cr_design.models.reduced import shooting
+    from cr_design.models.reduced.problem import Prepared as _Problem
 
     d = Design(segments_mm=(4.0,) * 50, crossings=(10, 30), winding_mm=20.0)
     prob = _Problem(d, ReducedConfig())
@@ -85,9 +85,9 @@ def test_fifty_segments_solve_with_the_numerical_jacobian():
 
 
 def test_numerical_jacobian_matches_the_symbolic_one():
-    from cr_design.models import shooting
-    from cr_design.models.codegen import ForwardDifferenceJacobian
-    from cr_design.models.problem import Prepared as _Problem
+    from cr_design.models.reduced import shooting
+    from cr_design.models.reduced.codegen import ForwardDifferenceJacobian
+    from cr_design.models.reduced.problem import Prepared as _Problem
 
     d = Design(segments_mm=(30.0, 40.0, 50.0), crossings=(2,), winding_mm=15.0)
     prob = _Problem(d, ReducedConfig(resolution_mm=5.0))

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from cr_design.design import Design
-from cr_design.models import ReducedConfig, ReducedModel, codegen
+from cr_design.models import ReducedConfig, ReducedModel
+from cr_design.models.reduced import codegen
 
 
 @pytest.mark.parametrize("crossings", [(), (2,)])

@@ -11,8 +11,9 @@ import pytest
 from cr_design.design import Design, Tendon
 from cr_design.errors import InputError
 from cr_design.io import data_path, load_design
-from cr_design.models import ReducedConfig, ReducedModel, friction
-from cr_design.models.problem import Prepared
+from cr_design.models import ReducedConfig, ReducedModel
+from cr_design.models.reduced import friction
+from cr_design.models.reduced.problem import Prepared
 
 RES = 2.5
 CFG = ReducedConfig(resolution_mm=RES)

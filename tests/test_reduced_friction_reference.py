@@ -1,5 +1,5 @@
 """The reduced model with friction against an independent friction equilibrium: the continuous
-elastica of :mod:`cr_design.models.elastica` (scipy solve_ivp + root), mu = 0.2, both directions,
+elastica of :mod:`cr_design.models.reference.elastica` (scipy solve_ivp + root), mu = 0.2, both directions,
 four designs with 0-2 crossings and R 8.5-10 mm: centreline within 0.15 % of L, piece tensions
 within 2 %."""
 
@@ -12,7 +12,8 @@ import pytest
 
 from cr_design.design import Design, Discs, Tendon
 from cr_design.io import data_path, load_design
-from cr_design.models import ReducedModel, elastica
+from cr_design.models import ReducedModel
+from cr_design.models.reference import elastica
 
 
 def _design(name: str, radius_mm: float, mu: float = 0.2) -> Design:

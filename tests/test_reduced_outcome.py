@@ -8,7 +8,7 @@ import pytest
 
 from cr_design.design import Design, Discs
 from cr_design.models import ReducedConfig, ReducedModel
-from cr_design.models.outcome import FAILURE_KINDS, classify, failure_kind, failure_message, solver_reason
+from cr_design.models.reduced.outcome import FAILURE_KINDS, classify, failure_kind, failure_message, solver_reason
 
 
 def test_a_single_solve_past_the_reach_says_so():
@@ -74,7 +74,7 @@ def test_a_fold_under_gravity_is_solved_from_the_weightless_equilibrium():
 def test_the_cache_of_built_topologies_is_bounded(monkeypatch):
     """A process that solves designs of many topologies keeps only the last CACHE_SIZE built
     (the least recently used go first), so it does not grow without bound; evicted ones rebuild."""
-    from cr_design.models import compiled
+    from cr_design.models.reduced import compiled
 
     monkeypatch.setattr(compiled, "CACHE_SIZE", 2)
     monkeypatch.setattr(compiled, "_CACHE", compiled.OrderedDict())

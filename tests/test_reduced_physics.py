@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from cr_design.design import Design, Rod
-from cr_design.models import ReducedConfig, ReducedModel, kinematics as kin
+from cr_design.models import ReducedConfig, ReducedModel
+from cr_design.models.reduced import kinematics as kin
 
 RES = 2.5  # a resolution that keeps these tests fast; closed forms hold at any resolution
 

@@ -8,7 +8,7 @@ import pytest
 from cr_design.design import Design
 from cr_design.errors import InputError
 from cr_design.models import ReducedConfig, ReducedModel
-from cr_design.models.redistribution import redistribute, segment_rest_lengths_mm
+from cr_design.models.reference.redistribution import redistribute, segment_rest_lengths_mm
 
 
 @pytest.mark.parametrize(("segments", "crossings", "w"), [((40, 30, 50, 20), (), 15.0), ((40, 30, 50, 20), (2,), 10.0)])

@@ -7,7 +7,7 @@ import pytest
 
 from cr_design.io import data_path, load_design
 from cr_design.models import ReducedConfig, ReducedModel
-from cr_design.models.grid import intervals_per_segment, station_grid
+from cr_design.models.reduced.grid import intervals_per_segment, station_grid
 
 
 def _shape(d, res):

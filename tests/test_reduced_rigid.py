@@ -12,10 +12,10 @@ from cr_design.design import Design, Tendon
 from cr_design.errors import InputError
 from cr_design.io import load_design
 from cr_design.models import ReducedModel
-from cr_design.models.config import ReducedConfig
-from cr_design.models.exudyn_friction import turn_angles
-from cr_design.models.grid import station_grid
-from cr_design.models.topology import Topology, hole_runs
+from cr_design.models.reduced.config import ReducedConfig
+from cr_design.models.exudyn.friction import turn_angles
+from cr_design.models.reduced.grid import station_grid
+from cr_design.models.reduced.topology import Topology, hole_runs
 from cr_design.shape_measures import centreline_distance
 from tests.conftest import DESIGNS
 
@@ -133,7 +133,7 @@ def test_sweep_with_friction_has_hysteresis_and_the_loop_closes():
     ("table2_circle", 0.0, "wind", None), ("table3_sine", 0.3, "release", None),
     ("table4_b03", 0.1, "wind", 60.0)])  # its published 83.5 mm is past the reach with 3 mm rigid discs
 def test_rigid_discs_agree_with_the_exudyn_model(name, mu, direction, winding):
-    from cr_design.models.exudyn_model import ExudynModel
+    from cr_design.models.exudyn.model import ExudynModel
     from cr_design.verify import compare_shapes
 
     design = rigid(load_design(DESIGNS / f"{name}.json"), mu=mu)

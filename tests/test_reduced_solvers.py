@@ -9,7 +9,7 @@ from cr_design.design import Design, Rod
 from cr_design.errors import InputError
 from cr_design.io import data_path, load_design
 from cr_design.models import ReducedConfig, ReducedModel, get_model, simulate
-from cr_design.models.problem import Prepared as _Problem
+from cr_design.models.reduced.problem import Prepared as _Problem
 
 from tests.conftest import PUBLISHED
 

@@ -204,7 +204,7 @@ def run(args) -> int:
 
 def _start(args) -> str:
     """The ``--start`` of an Exudyn run (refused with another model)."""
-    from cr_design.models.exudyn_config import STARTS
+    from cr_design.models.exudyn.config import STARTS
     from cr_design.validate import choice
 
     if args.model != "exudyn":

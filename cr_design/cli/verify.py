@@ -8,7 +8,7 @@ import sys
 from cr_design.cli._common import (add_calibration_argument, finite_float, load_run_design, positive_float,
                                    positive_int)
 from cr_design.design import DIRECTIONS
-from cr_design.models.exudyn_config import STARTS
+from cr_design.models.exudyn.config import STARTS
 
 
 def register(sub) -> None:

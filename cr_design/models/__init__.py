@@ -12,7 +12,7 @@ from typing import Any
 
 from cr_design.design import Design
 from cr_design.errors import InputError
-from cr_design.models.config import ReducedConfig
+from cr_design.models.reduced.config import ReducedConfig
 from cr_design.models.reduced import ReducedModel
 from cr_design.shape import Shape
 
@@ -32,7 +32,7 @@ def get_model(name: str = "reduced", **config_kwargs: Any) -> Any:
         except TypeError as exc:
             raise InputError(f"reduced model: {exc}".replace("ReducedConfig.__init__() ", "")) from None
     if name == "exudyn":
-        from cr_design.models.exudyn_model import ExudynModel
+        from cr_design.models.exudyn.model import ExudynModel
 
         return ExudynModel(**config_kwargs)
     raise InputError(f"model: unknown model {name!r}; allowed: {', '.join(MODELS)}")

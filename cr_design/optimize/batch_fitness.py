@@ -31,7 +31,7 @@ def applies(problem: Problem) -> bool:
     """Whether the batched solver covers the problem's designs and model (frictionless, thin discs,
     no gravity, the default tendon)."""
     from cr_design.models.batch.solver import applies as covers
-    from cr_design.models.config import ReducedConfig
+    from cr_design.models.reduced.config import ReducedConfig
 
     if not covers(ReducedConfig(**problem.model_options)):
         return False
@@ -44,7 +44,7 @@ def _tables(problem: Problem, bases: list, n_w: int) -> tuple[np.ndarray, np.nda
     failures per design."""
     from cr_design.metrics import representative_arclengths
     from cr_design.models.batch.solver import sweep
-    from cr_design.models.grid import intervals_per_segment
+    from cr_design.models.reduced.grid import intervals_per_segment
     from cr_design.targets import make_target
 
     L, M = problem.length_mm, problem.points

@@ -23,8 +23,8 @@ from numpy.typing import NDArray
 
 from cr_design.design import MAX_SEGMENTS, MIN_SEGMENT_MM, Design, Discs, Pose, Rod, Tendon, check_direction
 from cr_design.errors import InputError
-from cr_design.models.config import ReducedConfig
-from cr_design.models.grid import MAX_STATIONS
+from cr_design.models.reduced.config import ReducedConfig
+from cr_design.models.reduced.grid import MAX_STATIONS
 from cr_design.optimize.grid import Grid
 from cr_design.validate import integer, number, positive
 

@@ -1,6 +1,6 @@
 """The shooting system of the reduced model, vectorized over a batch of designs.
 
-The same discrete equations as the single-design fast path (:mod:`cr_design.models.shooting`,
+The same discrete equations as the single-design fast path (:mod:`cr_design.models.reduced.shooting`,
 frictionless, no gravity, inextensible tendon): the Hencky chain is marched from the clamp to the
 tip once the tendon's tension and the directions of its straight pieces are known, and the
 residuals are the free-end moment, the pieces' alignment with the marched holes and the path
@@ -22,9 +22,9 @@ from numpy.typing import NDArray
 
 from cr_design.design import Design
 from cr_design.errors import InputError
-from cr_design.models.grid import station_grid
-from cr_design.models.topology import Topology, scale_alpha, sides
-from cr_design.models.shooting import vertex_rows
+from cr_design.models.reduced.grid import station_grid
+from cr_design.models.reduced.topology import Topology, scale_alpha, sides
+from cr_design.models.reduced.shooting import vertex_rows
 
 
 @dataclass(frozen=True, eq=False)
@@ -173,7 +173,7 @@ def march(chain: Chain, z: NDArray[np.float64], target: NDArray[np.float64], geo
 
 def _stations(chain: Chain, theta1: NDArray, Qx: NDArray, Qy: NDArray, Gx: NDArray, Gy: NDArray
               ) -> tuple[list, list, list, list]:
-    """The station loop of :func:`march` (the single-design loop of :func:`cr_design.models.shooting.build`).
+    """The station loop of :func:`march` (the single-design loop of :func:`cr_design.models.reduced.shooting.build`).
 
     Returns theta_0..theta_K followed by the tip moment, cos and sin of theta_0..theta_K and the
     strains of the K intervals (lists of (B,) arrays).

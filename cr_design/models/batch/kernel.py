@@ -1,7 +1,7 @@
 """Compiled kernel of the batched solver: the shooting march with forward-mode derivatives.
 
 The same equations as :func:`cr_design.models.batch.chain.march` (and so as the single-design
-fast path :func:`cr_design.models.shooting.build`), written as scalar loops that Numba compiles:
+fast path :func:`cr_design.models.reduced.shooting.build`), written as scalar loops that Numba compiles:
 the march carries the derivatives of every station quantity with respect to the n = V + 2
 shooting unknowns (forward mode), so that one pass gives the residual and the exact Jacobian.
 Plain NumPy needs ~50 array operations per station (about 90 us per design and residual on this

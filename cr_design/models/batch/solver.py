@@ -24,7 +24,7 @@ from cr_design.design import Design
 from cr_design.errors import InputError
 from cr_design.models.batch.chain import Chain, prepare
 from cr_design.models.batch.sweep_kernel import OK, REFRESH, STATUS, sweep_many
-from cr_design.models.config import ReducedConfig
+from cr_design.models.reduced.config import ReducedConfig
 
 
 def compiled() -> bool:

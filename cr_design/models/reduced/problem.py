@@ -15,10 +15,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cr_design.design import Design
-from cr_design.models.config import ReducedConfig
-from cr_design.models.grid import StationGrid, station_grid, station_loads_N, straight_tendon_mm
-from cr_design.models.compiled import Compiled, Readout, compiled
-from cr_design.models.topology import N_WINDING_PARAMS, Topology, parameter_vector, scale_alpha
+from cr_design.models.reduced.config import ReducedConfig
+from cr_design.models.reduced.grid import StationGrid, station_grid, station_loads_N, straight_tendon_mm
+from cr_design.models.reduced.compiled import Compiled, Readout, compiled
+from cr_design.models.reduced.topology import N_WINDING_PARAMS, Topology, parameter_vector, scale_alpha
 
 
 class Prepared:
@@ -73,7 +73,7 @@ class Prepared:
     def vertex_stations(self) -> NDArray[np.int64]:
         """Station of each tendon vertex (its guide or crossing), in path order, shape (n_vertices,)."""
         if self._vertex_stations is None:
-            from cr_design.models.topology import vertex_rows
+            from cr_design.models.reduced.topology import vertex_rows
 
             stations = np.concatenate([self.grid.guides, self.grid.crossing_index])
             self._vertex_stations = stations[vertex_rows(self.topology)]
@@ -82,7 +82,7 @@ class Prepared:
     def first_unknown(self, theta: NDArray[np.float64]) -> float:
         """The shooting system's first unknown of a chain with station angles ``theta`` (K + 1,):
         theta_1, or with rigid discs (theta_1 = 0 there) g_0 M_1/2 / EI, estimated by the bend of
-        the first free interval (:mod:`cr_design.models.shooting`)."""
+        the first free interval (:mod:`cr_design.models.reduced.shooting`)."""
         if not self.topology.rigid:
             return float(theta[1])
         g = self.grid.spacing_mm

@@ -6,7 +6,7 @@ steps from the straight rod, the rope lengths from l0 to l0 -/+ w and gravity fr
 (:class:`Homotopy`). :func:`tension_only` then drops a rope that pushes and picks up a slack one
 that would be stretched; :func:`correct_lengths` takes the stiff rope's stretch out of its
 reference length (``tendon="inextensible"``). The model prefixes a failure with its kind
-(:mod:`cr_design.models.outcome`).
+(:mod:`cr_design.models.reduced.outcome`).
 """
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cr_design.design import Design
-from cr_design.models.exudyn_build import RobotSystem
-from cr_design.models.exudyn_config import ExudynConfig
+from cr_design.models.exudyn.build import RobotSystem
+from cr_design.models.exudyn.config import ExudynConfig
 from cr_design.shape import Shape
 
 __all__ = ["Homotopy", "correct_lengths", "ramp", "tension_only", "warm_coordinates"]

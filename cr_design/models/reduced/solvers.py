@@ -1,7 +1,7 @@
 """The reduced model's two solvers on one prepared design: the shooting fast path and IPOPT.
 
-Each takes a :class:`~cr_design.models.problem.Prepared` design and a start
-(:class:`~cr_design.models.problem.SolverState` or None) and returns ``(state or None,
+Each takes a :class:`~cr_design.models.reduced.problem.Prepared` design and a start
+(:class:`~cr_design.models.reduced.problem.SolverState` or None) and returns ``(state or None,
 iterations, reason of a failure)``. A state is returned only if it passes :func:`accept`: the
 checks every answer must pass (tension >= 0, both tendon constraints satisfied, no tendon piece
 reversed). :mod:`cr_design.models.reduced` chooses which solver runs when.
@@ -12,12 +12,12 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from cr_design.models import continuation, shooting
-from cr_design.models.compiled import Readout
-from cr_design.models.config import ReducedConfig
-from cr_design.models.problem import Prepared, SolverState
-from cr_design.models.outcome import solver_reason
-from cr_design.models.reach import reversed_piece
+from cr_design.models.reduced import continuation, shooting
+from cr_design.models.reduced.compiled import Readout
+from cr_design.models.reduced.config import ReducedConfig
+from cr_design.models.reduced.problem import Prepared, SolverState
+from cr_design.models.reduced.outcome import solver_reason
+from cr_design.models.reduced.reach import reversed_piece
 
 _INF = float("inf")
 #: Tolerance of the acceptance checks on the scaled multipliers and path lengths.

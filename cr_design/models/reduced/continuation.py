@@ -1,6 +1,6 @@
 """Cold start of the fast path: continuation from the straight rod (under loads, settling first).
 
-Newton's method on the shooting system (:mod:`cr_design.models.shooting`) converges only from a
+Newton's method on the shooting system (:mod:`cr_design.models.reduced.shooting`) converges only from a
 nearby start; from a cold start the equilibrium is reached by continuation, the way a robot gets
 there: under loads (gravity) the straight rod first settles under its weight at w = 0 (load factor
 0 -> 1), and is then wound to w (w in steps of at most STEP_RAD predicted change of any tendon
@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from cr_design.models import shooting
+from cr_design.models.reduced import shooting
 
 #: Cold continuation: steps of at most this predicted change of any tendon angle, rad.
 STEP_RAD = 2.2
@@ -28,7 +28,7 @@ Finish = Callable[[NDArray, int, Any], tuple[Any, int, str]]
 
 
 def cold(prob: Any, resid: Any, jac: Any, tol: float, finish: Finish) -> tuple[Any, int, str]:
-    """The equilibrium of ``prob`` (a :class:`cr_design.models.problem.Prepared`) by continuation.
+    """The equilibrium of ``prob`` (a :class:`cr_design.models.reduced.problem.Prepared`) by continuation.
 
     Args:
         prob: the design at its winding; ``prob.active`` is the taut tendon.

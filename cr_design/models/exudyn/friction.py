@@ -1,6 +1,6 @@
 """Capstan friction in the Exudyn model, on Exudyn's own geometry (NOTES.md, "Friction and rigid discs").
 
-The taut tendon is the stiff reeving rope of :mod:`cr_design.models.exudyn_build` (one tension,
+The taut tendon is the stiff reeving rope of :mod:`cr_design.models.exudyn.build` (one tension,
 T_rope, and the tendon-length constraint) plus, on every straight run of the tendon after the
 first, an ``ObjectConnectorSpringDamper`` of zero stiffness with a constant force f_i between the
 same two guide markers. A run i therefore pulls its two end points toward each other with
@@ -73,7 +73,7 @@ class PieceForces:
     """One zero-stiffness spring-damper with a constant force on each run of rope ``k`` after the first."""
 
     def __init__(self, system, k: int, mesh=None) -> None:
-        """Add the connectors to ``system`` (a :class:`~cr_design.models.exudyn_build.RobotSystem`
+        """Add the connectors to ``system`` (a :class:`~cr_design.models.exudyn.build.RobotSystem`
         not yet solved) between the guide markers of its rope ``k``, and assemble it again."""
         from exudyn.itemInterface import ObjectConnectorSpringDamper
 

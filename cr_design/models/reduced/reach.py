@@ -35,14 +35,14 @@ def past_pinch(pinch: list[tuple[float, float, int]], w: float) -> tuple[float, 
 def reversed_piece(prob: Any, out: Any) -> str:
     """Empty unless a tendon piece points backwards (two guide holes have passed each other).
 
-    ``prob`` is a :class:`cr_design.models.problem.Prepared`; ``out`` the
-    :class:`cr_design.models.compiled.Readout` of the state.
+    ``prob`` is a :class:`cr_design.models.reduced.problem.Prepared`; ``out`` the
+    :class:`cr_design.models.reduced.compiled.Readout` of the state.
 
     A straight tendon piece runs from its vertex on one disc (or crossing point) to the next one;
     it points the way the centreline goes between them (positive dot product of the two chords)
     until the two holes meet. Past that point the discs would pass through each other: the
     equilibrium is beyond the design's reach, not a shape the robot can take. The reason begins
-    with the kind ``beyond the reach of this design`` (:mod:`cr_design.models.outcome`).
+    with the kind ``beyond the reach of this design`` (:mod:`cr_design.models.reduced.outcome`).
     """
     st = prob.vertex_stations
     X, Y = out.X, out.Y

@@ -1,19 +1,19 @@
 """The reduced spring model: static equilibrium of rod, discs and tendon as an NLP (CasADi + IPOPT).
 
 Physics (NOTES.md): a planar rod clamped at the origin along +x, bending stiffness EI and axial
-stiffness EA, discretized as a Hencky bar chain (:mod:`cr_design.models.grid`,
-:mod:`cr_design.models.kinematics`); rigid discs perpendicular to the rod at the segment
+stiffness EA, discretized as a Hencky bar chain (:mod:`cr_design.models.reduced.grid`,
+:mod:`cr_design.models.reduced.kinematics`); rigid discs perpendicular to the rod at the segment
 boundaries; a frictionless tendon made of straight chords between the guide holes at offset R,
 through the centreline at the midpoint of each crossing segment, anchored at the tip disc
 (``discs.rigid``: the rod rigid over each disc's thickness, the guide holes at the disc faces;
-:mod:`cr_design.models.topology`, :mod:`cr_design.models.grid`). The
+:mod:`cr_design.models.reduced.topology`, :mod:`cr_design.models.reduced.grid`). The
 equilibrium minimizes the rod's potential energy subject to "tendon path <= l0 - w": the tension
 is the constraint's multiplier, and a slack tendon has zero tension. The mirrored antagonistic
 tendon obeys "path <= l0 + w". Optional: gravity, a spring tendon (tension k (path - (l0 - w))).
 
 Solvers (``ReducedConfig.solver``): IPOPT on the NLP (the robust one; in the sparse lifted form
-of :mod:`cr_design.models.lifted`) and Newton's method on the same NLP's optimality conditions
-with the taut tendon's constraint active, condensed by shooting (:mod:`cr_design.models.shooting`;
+of :mod:`cr_design.models.reduced.lifted`) and Newton's method on the same NLP's optimality conditions
+with the taut tendon's constraint active, condensed by shooting (:mod:`cr_design.models.reduced.shooting`;
 the fast path of "auto" and "newton"). From a cold start the fast path starts from linear beam
 theory and continues in w. A Newton answer is accepted only if it passes the checks IPOPT's
 answer must pass (tension >= 0, both tendon constraints satisfied, no tendon piece reversed);
@@ -47,13 +47,13 @@ from numpy.typing import NDArray
 
 from cr_design.design import Design, check_direction
 from cr_design.errors import InputError
-from cr_design.models import hysteresis, shooting, solvers
-from cr_design.models.assemble import NAME, beyond_reach, shape_of
-from cr_design.models.config import ReducedConfig
-from cr_design.models.outcome import solve_explained
-from cr_design.models.problem import Prepared, SolverState
-from cr_design.models.reach import past_pinch
-from cr_design.models.topology import Topology, hole_runs
+from cr_design.models.reduced import hysteresis, shooting, solvers
+from cr_design.models.reduced.assemble import NAME, beyond_reach, shape_of
+from cr_design.models.reduced.config import ReducedConfig
+from cr_design.models.reduced.outcome import solve_explained
+from cr_design.models.reduced.problem import Prepared, SolverState
+from cr_design.models.reduced.reach import past_pinch
+from cr_design.models.reduced.topology import Topology, hole_runs
 from cr_design.shape import Shape
 
 
@@ -87,7 +87,7 @@ class ReducedModel:
             initial: a previous Shape of the same topology to start from (default: this model's
                 last solution of that topology, if ``config.warm_start``).
             direction: with friction (``design.tendon.friction_coefficient`` > 0), the slip
-                branch: ``"wind"`` or ``"release"`` (:mod:`cr_design.models.hysteresis`);
+                branch: ``"wind"`` or ``"release"`` (:mod:`cr_design.models.reduced.hysteresis`);
                 without friction it changes nothing.
         """
         if not isinstance(design, Design):
@@ -107,7 +107,7 @@ class ReducedModel:
               direction: str = "wind") -> list[Shape]:
         """Equilibria at each winding, in the given order, by continuation.
 
-        With friction the sweep has hysteresis (:func:`cr_design.models.hysteresis.sweep`: each
+        With friction the sweep has hysteresis (:func:`cr_design.models.reduced.hysteresis.sweep`: each
         step's direction from the change of |w|, the first step's from ``direction``, the tendon
         sticking after a reversal); without friction ``direction`` changes nothing and:
 

@@ -1,7 +1,7 @@
 """The reduced model with capstan friction: one solve on a slip branch, and sweeps with hysteresis.
 
 A solve (:func:`solve`) returns the slip branch of its direction: every guide slides, toward the
-motor (``wind``) or toward the tip (``release``); see :mod:`cr_design.models.friction`.
+motor (``wind``) or toward the tip (``release``); see :mod:`cr_design.models.reduced.friction`.
 
 A sweep (:func:`sweep`) follows the tendon through the windings in order. Each step's direction
 comes from the change of |w| (growing: ``wind``, the taut tendon is pulled in; shrinking:
@@ -27,10 +27,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cr_design.design import Design, check_direction
-from cr_design.models import friction
-from cr_design.models.assemble import shape_of
-from cr_design.models.problem import Prepared, SolverState
-from cr_design.models.topology import hole_runs
+from cr_design.models.reduced import friction
+from cr_design.models.reduced.assemble import shape_of
+from cr_design.models.reduced.problem import Prepared, SolverState
+from cr_design.models.reduced.topology import hole_runs
 from cr_design.shape import Shape
 
 #: A stuck guide slips once its tension ratio passes a bound by more than this (in log ratio).

@@ -11,7 +11,7 @@ length of tendon beyond the guide is fixed instead, and the tension ratio may ta
 Friction is not conservative, so the equilibrium is no energy minimum: it is solved as equations
 (the rod's springs; each piece pulls its two end points toward each other with its own tension;
 the tendon-length constraint; one row per guide) by the shooting method of
-:mod:`cr_design.models.shooting` with z = (theta_1, tau_1..tau_V, phi_1..phi_V), tau_g = T_g L R / EI.
+:mod:`cr_design.models.reduced.shooting` with z = (theta_1, tau_1..tau_V, phi_1..phi_V), tau_g = T_g L R / EI.
 CasADi differentiates the tension factors exp(c phi_g) with respect to the state, so the Newton
 Jacobian is exact. Fast path: Newton from a previous friction solution or from the frictionless
 equilibrium (all tensions equal); fallback: continuation in mu from the frictionless equilibrium.
@@ -29,10 +29,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cr_design.design import check_direction
-from cr_design.models import shooting
-from cr_design.models.compiled import Readout
-from cr_design.models.outcome import solver_reason
-from cr_design.models.reach import reversed_piece
+from cr_design.models.reduced import shooting
+from cr_design.models.reduced.compiled import Readout
+from cr_design.models.reduced.outcome import solver_reason
+from cr_design.models.reduced.reach import reversed_piece
 
 _CACHE: dict[Any, tuple[Any, Any, Any]] = {}
 
@@ -65,7 +65,7 @@ def functions(prob: Any) -> tuple[Any, Any, Any]:
     """``(residual, jacobian, full)`` of the friction shooting system of ``prob``'s topology (cached)."""
     key = (prob.topology, id(prob.comp))
     if key not in _CACHE:
-        from cr_design.models.codegen import ForwardDifferenceJacobian
+        from cr_design.models.reduced.codegen import ForwardDifferenceJacobian
 
         resid, jac, full = shooting.build(prob.topology, prob.comp.readout, friction=True)
         fast = shooting.Buffered(resid)

@@ -28,9 +28,9 @@ from numpy.typing import NDArray
 
 from cr_design.design import Design
 from cr_design.errors import InputError
-from cr_design.models.config import ReducedConfig
-from cr_design.models.symbols import symbols
-from cr_design.models.topology import Topology
+from cr_design.models.reduced.config import ReducedConfig
+from cr_design.models.reduced.symbols import symbols
+from cr_design.models.reduced.topology import Topology
 
 _SOLVERS: dict[Topology, Any] = {}
 
@@ -114,7 +114,7 @@ def redistribute(design: Design, stiffness_N_mm: float = 20.0, step_mm_N: float 
         max_iter: at most this many redistribution steps.
         resolution_mm: station spacing of the inner solves, mm.
     """
-    from cr_design.models.problem import Prepared
+    from cr_design.models.reduced.problem import Prepared
 
     if design.winding_mm <= 0:
         raise InputError(f"winding_mm: the redistribution check needs w > 0, got {design.winding_mm:g}")

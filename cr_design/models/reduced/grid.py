@@ -6,7 +6,7 @@ a station by construction: segment n is divided into m_n equal intervals, m_n = 
 midpoint is a station. On a grid of h (for example d_n on a 5 mm grid and h = 2.5 mm) the
 stations are uniform with spacing exactly h.
 
-The chain (see :mod:`cr_design.models.kinematics`): station k carries a rigid link at angle
+The chain (see :mod:`cr_design.models.reduced.kinematics`): station k carries a rigid link at angle
 theta_k made of two half links, g_{k-1}/2 before and g_k/2 after the station (half links at both
 ends); a torsion spring EI/g_k joins links k and k + 1 in the middle of interval k. A disc at
 station k is perpendicular to link k.
@@ -16,7 +16,7 @@ rigid over [s_n - t/2, s_n + t/2] (clipped to [0, L]); each disc face is a stati
 from a face to the disc's station is one rigid interval (its spring infinitely stiff, so no
 resolution applies to it). The free part of segment n, d_n - t, is divided like a thin-disc
 segment (m_n = ceil((d_n - t) / h), even in a crossing segment, whose midpoint is the middle of
-its free part). The guide holes sit at the faces (:mod:`cr_design.models.topology`).
+its free part). The guide holes sit at the faces (:mod:`cr_design.models.reduced.topology`).
 """
 
 from __future__ import annotations
@@ -52,7 +52,7 @@ class StationGrid:
     per_segment: tuple[int, ...]
     """Intervals m_n in each segment (with rigid discs: in its free part), length N."""
     guide_index: NDArray[np.int64] | None = None
-    """Station index of each guide (:mod:`cr_design.models.topology`), shape (n_guides,); None:
+    """Station index of each guide (:mod:`cr_design.models.reduced.topology`), shape (n_guides,); None:
     the discs' stations (thin discs)."""
     rigid_intervals: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     """The rigid intervals inside the discs' spans, shape (2 N,) with rigid discs, else (0,)."""

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 from cr_design.design import TENDON_KINDS
 from cr_design.errors import InputError
-from cr_design.models.exudyn_build import GRAVITY_MM_S2
+from cr_design.models.exudyn.build import GRAVITY_MM_S2
 from cr_design.validate import choice, flag, integer, number, positive
 
 #: Where an Exudyn solve starts (:attr:`ExudynConfig.start`).

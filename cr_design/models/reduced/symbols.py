@@ -2,8 +2,8 @@
 
 :func:`symbols` builds the variables, the parameters and every derived expression (chain
 positions, disc poses, tendon vertices and path lengths, energy) that the lifted NLP
-(:mod:`cr_design.models.lifted`), the read-out (:mod:`cr_design.models.compiled`) and the
-redistribution check (:mod:`cr_design.models.redistribution`) use.
+(:mod:`cr_design.models.reduced.lifted`), the read-out (:mod:`cr_design.models.reduced.compiled`) and the
+redistribution check (:mod:`cr_design.models.reference.redistribution`) use.
 """
 
 from __future__ import annotations
@@ -11,8 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from cr_design.models import kinematics as kin
-from cr_design.models.topology import Parameters, Topology, crossing_guides, guide_sides, unpack
+from cr_design.models.reduced import kinematics as kin
+from cr_design.models.reduced.topology import Parameters, Topology, crossing_guides, guide_sides, unpack
 
 
 @dataclass(frozen=True)

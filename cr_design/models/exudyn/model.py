@@ -1,6 +1,6 @@
 """The high-fidelity model: the robot as an Exudyn ANCF multibody system, solved statically.
 
-Physics (the system is built in :mod:`cr_design.models.exudyn_build`): ANCF cable elements with
+Physics (the system is built in :mod:`cr_design.models.exudyn.build`): ANCF cable elements with
 the rod's EI, EA and mass, clamped at the base; rigid discs perpendicular to the rod with guide
 holes at +-R; each tendon a frictionless rope (one force) through its guide holes and, in a
 crossing segment, through the centreline at the midpoint; gravity on the rod and the discs.
@@ -12,14 +12,14 @@ l0 - w exactly; ``tendon="spring"`` is the paper's spring, EA = k (l0 - w). A ro
 an active-set loop drops a rope in compression and picks up a slack one that would be stretched.
 
 Solution: Newton (Exudyn's static solver) with adaptive load steps over a homotopy of the rope
-lengths and gravity (:mod:`cr_design.models.exudyn_ramp`). ``start="reduced"`` (the default):
+lengths and gravity (:mod:`cr_design.models.exudyn.ramp`). ``start="reduced"`` (the default):
 warm start from the reduced model's shape (or a given one; a few Newton steps), falling back to
 the ramp from the straight rod; ``start="straight"``: the ramp from the straight rod, and nothing
 at all from the reduced model (no warm start, no frictionless start of a friction solve). Every
 result is checked: Newton converged, each taut tendon's path (from the node coordinates,
 independent of Exudyn's rope) matches its length, and no tendon pushes. A failed check gives a
 Shape with ``converged=False`` and a message that begins with its kind (``solver failure``,
-``slack tendon``: :mod:`cr_design.models.outcome`) and names the check;
+``slack tendon``: :mod:`cr_design.models.reduced.outcome`) and names the check;
 :meth:`ExudynModel.solve` never raises. How far the equilibrium lies from another model's shape
 is no check here: given one (``initial``), the distance and both potential energies go into
 ``Shape.info``; :func:`cr_design.verify.verify` judges them.
@@ -35,12 +35,12 @@ from numpy.typing import NDArray
 
 from cr_design.design import Design, Tendon, check_direction
 from cr_design.errors import InputError
-from cr_design.models.exudyn_build import Mesh, RobotSystem, hermite_points, make_mesh, static_settings
-from cr_design.models.exudyn_config import ExudynConfig
-from cr_design.models.exudyn_friction import PieceForces, friction_pieces, friction_reference
-from cr_design.models.exudyn_ramp import Homotopy, correct_lengths, ramp, tension_only, warm_coordinates
-from cr_design.models.exudyn_rigid import check_rigid, hold_rigid, layout
-from cr_design.models.outcome import failure_message
+from cr_design.models.exudyn.build import Mesh, RobotSystem, hermite_points, make_mesh, static_settings
+from cr_design.models.exudyn.config import ExudynConfig
+from cr_design.models.exudyn.friction import PieceForces, friction_pieces, friction_reference
+from cr_design.models.exudyn.ramp import Homotopy, correct_lengths, ramp, tension_only, warm_coordinates
+from cr_design.models.exudyn.rigid import check_rigid, hold_rigid, layout
+from cr_design.models.reduced.outcome import failure_message
 from cr_design.shape import Shape
 from cr_design.shape_measures import centreline_distance, potential_energy_Nmm
 
@@ -82,7 +82,7 @@ class ExudynModel:
         With friction: the reduced model's slip equilibrium in ``direction`` where it has one,
         else its frictionless shape (only a warm start then; see :func:`friction_reference`).
         """
-        from cr_design.models.config import ReducedConfig
+        from cr_design.models.reduced.config import ReducedConfig
         from cr_design.models.reduced import ReducedModel
 
         c = self.config

@@ -25,7 +25,7 @@ import numpy as np
 
 from cr_design.design import Design
 from cr_design.errors import InputError
-from cr_design.models.exudyn_build import Mesh, Route
+from cr_design.models.exudyn.build import Mesh, Route
 
 
 

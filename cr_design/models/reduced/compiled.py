@@ -1,8 +1,8 @@
 """The CasADi functions of one topology, built once per process: IPOPT, Newton, the read-out.
 
-:class:`Compiled` builds them lazily from the topology's symbols (:mod:`cr_design.models.symbols`):
-IPOPT on the lifted NLP (:mod:`cr_design.models.lifted`), the shooting fast path
-(:mod:`cr_design.models.shooting`), the plain KKT Newton rootfinder, and the read-out of a
+:class:`Compiled` builds them lazily from the topology's symbols (:mod:`cr_design.models.reduced.symbols`):
+IPOPT on the lifted NLP (:mod:`cr_design.models.reduced.lifted`), the shooting fast path
+(:mod:`cr_design.models.reduced.shooting`), the plain KKT Newton rootfinder, and the read-out of a
 solution. :func:`compiled` caches one per (topology, tolerance, iteration limit).
 """
 
@@ -16,9 +16,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from cr_design.models import lifted, shooting
-from cr_design.models.symbols import Symbols, symbols
-from cr_design.models.topology import Topology
+from cr_design.models.reduced import lifted, shooting
+from cr_design.models.reduced.symbols import Symbols, symbols
+from cr_design.models.reduced.topology import Topology
 
 
 @dataclass(frozen=True, eq=False)
@@ -89,7 +89,7 @@ class Compiled:
         return codegen in self._shoot
 
     def ipopt(self, warm: bool) -> Any:
-        """IPOPT on the lifted NLP (:mod:`cr_design.models.lifted`), built on first use; ``warm``
+        """IPOPT on the lifted NLP (:mod:`cr_design.models.reduced.lifted`), built on first use; ``warm``
         starts with a small barrier parameter from given multipliers."""
         if warm not in self._ipopt:
             import casadi as cs
@@ -114,7 +114,7 @@ class Compiled:
     def kkt_newton(self, z0: NDArray, p: NDArray) -> tuple[NDArray, bool, int]:
         """Newton's method on the full optimality conditions in (theta, u, lambda) (CasADi rootfinder).
 
-        The plain alternative to the shooting fast path (:mod:`cr_design.models.shooting`): the
+        The plain alternative to the shooting fast path (:mod:`cr_design.models.reduced.shooting`): the
         same equations with 2K + 1 unknowns and a structurally dense Jacobian; kept for the
         benchmark and as a cross-check (thin discs only: it has no rows for rigid discs). Returns
         (z, success, iterations).
@@ -150,12 +150,12 @@ class Compiled:
                              {"abstol": tol, "max_iter": 30, "error_on_fail": False, "linear_solver": "csparse"})
 
     def shooting(self, codegen: bool = False) -> tuple[Any, Any, Any]:
-        """``(residual, jacobian, full)`` of the shooting fast path (:func:`cr_design.models.shooting.build`),
+        """``(residual, jacobian, full)`` of the shooting fast path (:func:`cr_design.models.reduced.shooting.build`),
         built on first use; ``codegen`` compiles the residual and ``full`` to C
-        (:mod:`cr_design.models.codegen`) and differentiates the compiled residual."""
+        (:mod:`cr_design.models.reduced.codegen`) and differentiates the compiled residual."""
         if codegen not in self._shoot:
             if codegen:
-                from cr_design.models import codegen as cg
+                from cr_design.models.reduced import codegen as cg
 
                 plain = self.shooting(False)
                 resid, full = plain[0].fn, plain[2].fn
@@ -163,7 +163,7 @@ class Compiled:
                 jac = cg.ForwardDifferenceJacobian(shooting.Buffered(fast)) if fast is not resid else plain[1]
                 self._shoot[True] = (shooting.Buffered(fast), jac, shooting.Buffered(cg.compile_function(full)))
             else:
-                from cr_design.models.codegen import ForwardDifferenceJacobian
+                from cr_design.models.reduced.codegen import ForwardDifferenceJacobian
 
                 resid, jac, full = shooting.build(self.topology, self.readout)
                 fast = shooting.Buffered(resid)

@@ -12,7 +12,7 @@ several times cheaper).
 Prints the counts by outcome -- converged (taut), slack (converged with both tendons slack),
 beyond reach, solver failure, refused as input, crash (any other exception: a bug) -- the solver
 failures' share of the designs within reach, the slowest case and, for every non-converged
-design, its reason (``cr_design.models.reduced.outcome.failure_kind`` of ``Shape.message``). Exit code 1
+design, its reason (``cr_design.failures.failure_kind`` of ``Shape.message``). Exit code 1
 if anything crashed.
 """
 
@@ -72,7 +72,7 @@ def run_case(case: dict, resolution_mm: float = 1.25) -> tuple[str, float, str]:
     """(outcome, seconds, message) of one case; never raises."""
     from cr_design.errors import InputError
     from cr_design.models import ReducedConfig, ReducedModel
-    from cr_design.models.reduced.outcome import failure_kind
+    from cr_design.failures import failure_kind
 
     t0 = time.perf_counter()
     try:

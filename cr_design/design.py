@@ -196,6 +196,16 @@ def check_direction(direction: object, field_name: str = "direction") -> str:
     return str(direction)
 
 
+def direction_sign(direction: str) -> float:
+    """c / mu of the capstan slip law T_{i+1} = T_i exp(c phi_i) (NOTES.md): -1 for ``wind`` (the
+    tension falls toward the tip), +1 for ``release``.
+
+    Raises:
+        InputError: ``direction`` is not one of `DIRECTIONS`.
+    """
+    return -1.0 if check_direction(direction) == "wind" else 1.0
+
+
 @dataclass(frozen=True)
 class Pose:
     """One target shape of a multi-shape design and the winding that reaches it."""

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -156,14 +156,17 @@ class Shape:
         return np.array([self.x_mm[-1], self.y_mm[-1]])
 
 
-class Model(Protocol):
-    """What every model offers: a design (with its winding) in, a Shape out."""
+@dataclass(frozen=True)
+class Capabilities:
+    """What a model can solve, declared by the model."""
 
-    name: str
-
-    def solve(self, design: Design, initial: Shape | None = None, *, direction: str = "wind") -> Shape:
-        """Static equilibrium of ``design`` at ``design.winding_mm``; never raises on solver failure.
-
-        ``direction`` (``"wind"`` or ``"release"``) picks the slip branch of a tendon with friction.
-        """
-        ...
+    friction: bool
+    """Capstan friction (``tendon.friction_coefficient`` > 0) on the slip branch of ``direction``."""
+    hysteresis: bool
+    """A ``sweep`` in which the tendon sticks after a reversal (else each step slips in its direction)."""
+    gravity: bool
+    """The weight of rod and discs (its configuration's ``gravity``)."""
+    rigid_discs: bool
+    """Rigid discs of finite thickness (``discs.rigid``)."""
+    sweep: bool
+    """A ``sweep(design, windings_mm, *, direction)`` by continuation."""

@@ -177,3 +177,52 @@ def test_io_finder_finds_io(source, expected):
 def test_optimizer_core_does_no_io(name):
     found = io_uses(_modules()[name].read_text())
     assert found == [], f"{name}: " + "; ".join(found)
+
+
+#: The only modules at the top of models/: the package (the Model protocol, get_model, simulate)
+#: and the one mesher; every model lives in its own room (reduced/, exudyn/, batch/, reference/).
+MODELS_TOP = {"__init__.py", "discretization.py"}
+
+
+def test_models_live_in_rooms():
+    top = {p.name for p in (PACKAGE / "models").glob("*.py")}
+    assert top == MODELS_TOP, f"modules at the top of models/ besides {sorted(MODELS_TOP)}: {sorted(top - MODELS_TOP)}"
+    rooms = {p.name for p in (PACKAGE / "models").iterdir() if p.is_dir() and (p / "__init__.py").exists()}
+    assert rooms == {"reduced", "exudyn", "batch", "reference"}
+
+
+def private_uses(source: str) -> list[str]:
+    """Where ``source`` reaches into another object's or module's private names, one line each:
+    ``obj._name`` where obj is not ``self`` or ``cls``, and ``from cr_design.x import _name``."""
+    found = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Attribute) and node.attr.startswith("_") and not node.attr.startswith("__"):
+            if not (isinstance(node.value, ast.Name) and node.value.id in ("self", "cls")):
+                found.append(f"line {node.lineno}: {ast.unparse(node)}")
+        if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("cr_design"):
+            found += [f"line {node.lineno}: imports {node.module}.{a.name}" for a in node.names
+                      if a.name.startswith("_") and not a.name.startswith("__")]
+    return sorted(set(found))
+
+
+@pytest.mark.parametrize("source, expected", [
+    ("model._last_friction.get(key)", "model._last_friction"),
+    ("parser._subparsers._group_actions[0]", "parser._subparsers"),
+    ("from cr_design.cli.optimize import _grid", "imports cr_design.cli.optimize._grid"),
+])
+def test_private_finder_finds_private_uses(source, expected):
+    assert any(expected in line for line in private_uses(source)), private_uses(source)
+
+
+@pytest.mark.parametrize("source", ["self._x = 1", "cls._cache.clear()", "obj.__dict__.pop('x')",
+                                    "from cr_design.design import Design"])
+def test_private_finder_lets_own_state_be(source):
+    assert private_uses(source) == []
+
+
+
+def test_references_are_used_only_by_tests():
+    graph = import_graph()
+    users = sorted(m for m, deps in graph.items() if not m.startswith("cr_design.models.reference")
+                   and any(d.startswith("cr_design.models.reference") for d in deps))
+    assert users == [], f"the package imports the test-only references: {users}"

@@ -9,6 +9,7 @@ from cr_design.design import Design
 from cr_design.errors import InputError
 from cr_design.models import ReducedConfig, ReducedModel
 from cr_design.models.batch import chain as ch
+from cr_design.models.reference import batch_march
 from cr_design.models.batch import kernel
 from cr_design.models.batch.solver import applies, sweep
 from cr_design.models.reduced.problem import Prepared
@@ -40,7 +41,7 @@ def test_march_and_kernel_equal_the_single_design_shooting_system(segments, cros
     t = prob.targets[0]
     r_ref = np.asarray(resid(z, prob.pd, prob.pw)).ravel()
     j_ref = np.asarray(jac(z, prob.pd, prob.pw))
-    r_np = ch.march(c, z[:, None], np.array([t]))[:, 0]
+    r_np = batch_march.march(c, z[:, None], np.array([t]))[:, 0]
     k = c.topology.n_intervals
     r, J = np.zeros(n), np.zeros((n, n))
     kernel.evaluate(z, t, c.spacing[:, 0].copy(), c.vertex_station[:, 0].copy(), c.vertex_side, float(c.radius[0]),

@@ -15,7 +15,7 @@ from cr_design.errors import InputError
 from cr_design.io import load_design
 from cr_design.models import get_model
 from cr_design.models.exudyn.model import ExudynConfig, ExudynModel
-from cr_design.models.reduced.outcome import failure_kind
+from cr_design.failures import failure_kind
 from cr_design.verify import compare_shapes
 from tests.conftest import DESIGNS
 

@@ -15,7 +15,7 @@ import pytest
 from cr_design.design import Design, Discs
 from cr_design.io import data_path, load_design
 from cr_design.models import ReducedConfig, ReducedModel, get_model
-from cr_design.models.reduced.outcome import failure_kind
+from cr_design.failures import failure_kind
 from cr_design.verify import compare_shapes, potential_energy_Nmm
 
 HEAVY = Design(segments_mm=(25.0, 30.0, 55.0, 25.0, 20.0, 20.0, 50.0), discs=Discs(radius_mm=13.06),

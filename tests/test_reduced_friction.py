@@ -61,10 +61,10 @@ def test_mu_zero_is_the_frictionless_model(name):
     np.testing.assert_array_equal(release.piece_tensions_N, np.full(d.n_tendon_pieces, release.tension_N))
     # the friction system itself at mu = 0 (release law) reproduces the frictionless equilibrium
     prob = Prepared(d, CFG)
-    z_free = model._last[prob.topology].z
+    z_free = model.remembered(prob.topology).z
     state, _, why, _ = friction.slip(prob, 0.0, 1.0, [friction.expand(z_free) + 1e-3], lambda: z_free, CFG.tol)
     assert state is not None, why
-    np.testing.assert_allclose(state.core, model._last[prob.topology].core, atol=1e-9)
+    np.testing.assert_allclose(state.core, model.remembered(prob.topology).core, atol=1e-9)
     np.testing.assert_allclose(state.tensions_scaled(prob.radius) * prob.force_scale, wind.tension_N, rtol=1e-9)
 
 

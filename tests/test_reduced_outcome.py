@@ -8,7 +8,7 @@ import pytest
 
 from cr_design.design import Design, Discs
 from cr_design.models import ReducedConfig, ReducedModel
-from cr_design.models.reduced.outcome import FAILURE_KINDS, classify, failure_kind, failure_message, solver_reason
+from cr_design.failures import FAILURE_KINDS, classify, failure_kind, failure_message, solver_reason
 
 
 def test_a_single_solve_past_the_reach_says_so():

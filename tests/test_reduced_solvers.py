@@ -75,7 +75,7 @@ def test_shooting_solution_solves_the_full_optimality_conditions():
     model = ReducedModel(ReducedConfig(resolution_mm=5.0))
     sh = model.solve(d)
     prob = _Problem(d, model.config)
-    state = model._last[prob.topology]
+    state = model.remembered(prob.topology)
     z0 = np.concatenate([state.core, [state.lam_main]])
     z, ok, iters = prob.comp.kkt_newton(z0, prob.p)
     assert ok and iters <= 1

@@ -28,6 +28,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name in COMMANDS:
         importlib.import_module(f"cr_design.cli.{name}").register(sub)
+    parser.commands = sub.choices  # each sub-command's parser, by name (its own errors name it)
     return parser
 
 
@@ -35,7 +36,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args, extra = parser.parse_known_args(argv)
     if extra:  # named by the subcommand that did not know them
-        sub = parser if args.command is None else parser._subparsers._group_actions[0].choices[args.command]
+        sub = parser if args.command is None else parser.commands[args.command]
         sub.error(f"unrecognized arguments: {' '.join(extra)}")
     if not getattr(args, "func", None):
         parser.print_help()

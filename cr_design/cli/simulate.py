@@ -212,26 +212,16 @@ def _start(args) -> str:
     return choice("--start", args.start, STARTS)
 
 
-def _takes_direction(model) -> bool:
-    import inspect
-
-    return "direction" in inspect.signature(model.solve).parameters
-
-
 def _solve(model, design, direction: str):
-    if _takes_direction(model):
-        return model.solve(design, direction=direction)
-    if design.tendon.friction_coefficient > 0.0 or direction != "wind":
+    if not model.capabilities.friction and (design.tendon.friction_coefficient > 0.0 or direction != "wind"):
         raise InputError(f"--model {model.name}: this model has no friction (--direction, "
                          "tendon.friction_coefficient); use --model reduced")
-    return model.solve(design)
+    return model.solve(design, direction=direction)
 
 
 def _sweep(model, design, ws, direction: str):
-    if hasattr(model, "sweep") and _takes_direction(model):
+    if model.capabilities.sweep:
         return model.sweep(design, ws, direction=direction)
-    if hasattr(model, "sweep") and design.tendon.friction_coefficient == 0.0 and direction == "wind":
-        return model.sweep(design, ws)
     if design.tendon.friction_coefficient == 0.0:
         return [_solve(model, design.with_winding(float(w)), direction) for w in ws]
     # a model without a hysteresis sweep (Exudyn): each step on the slip branch of its own direction

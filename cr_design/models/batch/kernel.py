@@ -1,6 +1,6 @@
 """Compiled kernel of the batched solver: the shooting march with forward-mode derivatives.
 
-The same equations as :func:`cr_design.models.batch.chain.march` (and so as the single-design
+The same equations as :func:`cr_design.models.reference.batch_march.march` (and so as the single-design
 fast path :func:`cr_design.models.reduced.shooting.build`), written as scalar loops that Numba compiles:
 the march carries the derivatives of every station quantity with respect to the n = V + 2
 shooting unknowns (forward mode), so that one pass gives the residual and the exact Jacobian.
@@ -9,7 +9,7 @@ project's machine); compiled, one residual of a 150 mm rod (120 stations) costs 
 the residual with the Jacobian about 30 us. The march is latency bound (each station's angle
 waits for the previous one's): the series of the rotations is evaluated in Estrin's form, the
 strain's second fixed-point pass and the station's final rotation are applied as tiny corrections
-of the first pass's rotation (:func:`_nudge`, exact to rounding), and the residual alone is
+of the first pass's rotation (:func:`nudge`, exact to rounding), and the residual alone is
 compiled without the derivative code.
 
 Unknowns z: theta_1, T R L / EI, the directions phi_1..phi_V of the tendon's straight pieces.
@@ -26,20 +26,20 @@ from numba import njit
 # fastmath without nnan / ninf (non-finite values stay detectable) and without reassoc: a reassociated
 # sum depends on the arrays' alignment, so a design's result would differ in its last bits from one
 # process (or batch) to another, and a GA run with a process pool from one without
-_FAST = {"contract", "arcp", "nsz"}
+FAST_MATH = {"contract", "arcp", "nsz"}
 
 
-@njit(cache=True, inline="always", fastmath=_FAST)
-def _rotate(c, s, d):
+@njit(cache=True, inline="always", fastmath=FAST_MATH)
+def rotate(c, s, d):
     """cos and sin of (theta + d) from c = cos theta, s = sin theta (series for |d| <= 0.25, error < 1e-17)."""
     if abs(d) > 0.25:
         return c * math.cos(d) - s * math.sin(d), s * math.cos(d) + c * math.sin(d)
-    return _rotate_series(c, s, d)
+    return rotate_series(c, s, d)
 
 
-@njit(cache=True, inline="always", fastmath=_FAST)
-def _rotate_series(c, s, d):
-    """The series of :func:`_rotate` (|d| <= 0.25), in Estrin's form (short dependency chains: the
+@njit(cache=True, inline="always", fastmath=FAST_MATH)
+def rotate_series(c, s, d):
+    """The series of :func:`rotate` (|d| <= 0.25), in Estrin's form (short dependency chains: the
     march is latency bound)."""
     u = d * d
     u2 = u * u
@@ -51,24 +51,24 @@ def _rotate_series(c, s, d):
     return c * cd - s * sd, s * cd + c * sd
 
 
-@njit(cache=True, inline="always", fastmath=_FAST)
-def _nudge(c, s, d):
-    """:func:`_rotate` for a tiny d (|d| <= 1e-3: error < 1e-17; else the full rotation)."""
+@njit(cache=True, inline="always", fastmath=FAST_MATH)
+def nudge(c, s, d):
+    """:func:`rotate` for a tiny d (|d| <= 1e-3: error < 1e-17; else the full rotation)."""
     if abs(d) > 1e-3:
-        return _rotate(c, s, d)
-    return _nudge_series(c, s, d)
+        return rotate(c, s, d)
+    return nudge_series(c, s, d)
 
 
-@njit(cache=True, inline="always", fastmath=_FAST)
-def _nudge_series(c, s, d):
-    """The short series of :func:`_nudge` (|d| <= 1e-3)."""
+@njit(cache=True, inline="always", fastmath=FAST_MATH)
+def nudge_series(c, s, d):
+    """The short series of :func:`nudge` (|d| <= 1e-3)."""
     u = d * d
     sd = d * (1.0 - u / 6.0)
     cd = 1.0 - u * (0.5 - u / 24.0)
     return c * cd - s * sd, s * cd + c * sd
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=FAST_MATH)
 def evaluate(z, t_main, g, vst, vside, R, a2, need_jac, r, J, W, D):
     """Residual ``r`` (n,) at ``z`` and, with ``need_jac``, the Jacobian ``J`` (n, n).
 
@@ -81,7 +81,7 @@ def evaluate(z, t_main, g, vst, vside, R, a2, need_jac, r, J, W, D):
     evaluate_into(z, t_main, g, vst, vside, R, a2, need_jac, r, J, W, D, np.zeros((6, z.shape[0])))
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=FAST_MATH)
 def evaluate_into(z, t_main, g, vst, vside, R, a2, need_jac, r, J, W, D, P):
     """:func:`evaluate` with its work space P (shape (6, n)) given: a residual alone allocates nothing."""
     if need_jac:
@@ -90,19 +90,19 @@ def evaluate_into(z, t_main, g, vst, vside, R, a2, need_jac, r, J, W, D, P):
         _residual(z, t_main, g, vst, vside, R, a2, r, J, W, D, P)
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=FAST_MATH)
 def _residual(z, t_main, g, vst, vside, R, a2, r, J, W, D, P):
     """The residual alone (the march compiled without its derivative code)."""
     _march(z, t_main, g, vst, vside, R, a2, False, r, J, W, D, P)
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=FAST_MATH)
 def _jacobian(z, t_main, g, vst, vside, R, a2, r, J, W, D, P):
     """Residual and Jacobian."""
     _march(z, t_main, g, vst, vside, R, a2, True, r, J, W, D, P)
 
 
-@njit(cache=True, inline="always", fastmath=_FAST)
+@njit(cache=True, inline="always", fastmath=FAST_MATH)
 def _march(z, t_main, g, vst, vside, R, a2, need_jac, r, J, W, D, P):
     """The body of :func:`evaluate` (inlined, so that a constant ``need_jac`` removes the unused branch)."""
     K = g.shape[0]
@@ -215,7 +215,7 @@ def _march(z, t_main, g, vst, vside, R, a2, need_jac, r, J, W, D, P):
             for p in range(2):
                 a = 0.5 * gj * (1.0 + e)
                 step = gj * (base + a * lev)
-                cn, sn = _rotate(c, s, step) if p == 0 else _nudge(cn, sn, step - prev)
+                cn, sn = rotate(c, s, step) if p == 0 else nudge(cn, sn, step - prev)
                 prev = step
                 if need_jac:
                     for i in range(n):
@@ -228,7 +228,7 @@ def _march(z, t_main, g, vst, vside, R, a2, need_jac, r, J, W, D, P):
         mom = base + a * lev
         step = gj * mom
         th = th + step
-        c, s = _nudge(cn, sn, step - prev) if a2 > 0.0 else _rotate(c, s, step)
+        c, s = nudge(cn, sn, step - prev) if a2 > 0.0 else rotate(c, s, step)
         if need_jac:
             for i in range(n):
                 dEPS[j, i] = de[i]

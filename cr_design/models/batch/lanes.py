@@ -9,7 +9,7 @@ by station, quantity by quantity, lane by lane (:func:`group_work`), so that eve
 body is at a compile-time offset from the station's row (no aliasing the compiler has to rule
 out). The tendon's force beyond a station changes only at the lane's vertices (a select in
 the loop); the rotation series of
-:func:`cr_design.models.batch.kernel._rotate` is evaluated without its large-angle branch, and a
+:func:`cr_design.models.batch.kernel.rotate` is evaluated without its large-angle branch, and a
 station where some lane's rotation is outside the series' range is recomputed for that lane with
 the exact scalar code. The equations and the order of the operations are those of the residual of
 :func:`cr_design.models.batch.kernel.evaluate` (the same results to rounding; the Jacobian is
@@ -23,7 +23,7 @@ import math
 import numpy as np
 from numba import njit
 
-from cr_design.models.batch.kernel import _FAST, _nudge, _nudge_series, _rotate, _rotate_series
+from cr_design.models.batch.kernel import FAST_MATH, nudge, nudge_series, rotate, rotate_series
 
 NL = 8
 """Lanes of a group (two AVX2 vectors of four)."""
@@ -72,7 +72,7 @@ def lane_setup(l, g, vst, vside, R, a2, M, IM):
             ptr += 1
 
 
-@njit(cache=True, inline="always", fastmath=_FAST)
+@njit(cache=True, inline="always", fastmath=FAST_MATH)
 def _forces(z, R, P):
     """The tendon's forces at the vertices (P[2], P[3]) and beyond them (P[4], P[5]); P[0], P[1] = u."""
     n = z.shape[0]
@@ -94,7 +94,7 @@ def _forces(z, R, P):
         qsy[v] = qsy[v + 1] + fy[v]
 
 
-@njit(cache=True, inline="always", fastmath=_FAST)
+@njit(cache=True, inline="always", fastmath=FAST_MATH)
 def _station(M, jm, l, exact):
     """Station j = jm + 1 of lane l: row j (and the strain of interval jm) to row j + 1 and the
     strain of interval j. Without ``exact`` branch-free (series rotations; returns 1 where a
@@ -121,23 +121,23 @@ def _station(M, jm, l, exact):
         a = 0.5 * gj * (1.0 + e)
         mom = base + a * lev
         step = gj * mom
-        c2, s2 = _rotate(c, s, step)
+        c2, s2 = rotate(c, s, step)
     else:
         a = 0.5 * gj * (1.0 + e)
         step = gj * (base + a * lev)
         if exact:
-            cn, sn = _rotate(c, s, step)
+            cn, sn = rotate(c, s, step)
         else:
-            cn, sn = _rotate_series(c, s, step)
+            cn, sn = rotate_series(c, s, step)
             bad = bad | (abs(step) > 0.25)
         prev = step
         e = a2 * (0.5 * (c + cn) * qx + 0.5 * (s + sn) * qy)
         a = 0.5 * gj * (1.0 + e)
         step = gj * (base + a * lev)
         if exact:
-            cn, sn = _nudge(cn, sn, step - prev)
+            cn, sn = nudge(cn, sn, step - prev)
         else:
-            cn, sn = _nudge_series(cn, sn, step - prev)
+            cn, sn = nudge_series(cn, sn, step - prev)
             bad = bad | (abs(step - prev) > 1e-3)
         prev = step
         e = a2 * (0.5 * (c + cn) * qx + 0.5 * (s + sn) * qy)
@@ -145,9 +145,9 @@ def _station(M, jm, l, exact):
         mom = base + a * lev
         step = gj * mom
         if exact:
-            c2, s2 = _nudge(cn, sn, step - prev)
+            c2, s2 = nudge(cn, sn, step - prev)
         else:
-            c2, s2 = _nudge_series(cn, sn, step - prev)
+            c2, s2 = nudge_series(cn, sn, step - prev)
             bad = bad | (abs(step - prev) > 1e-3)
     n = o + ROW
     M[o + _EPS * NL] = e
@@ -160,7 +160,7 @@ def _station(M, jm, l, exact):
     return bad
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=FAST_MATH)
 def residual_group(Z, T, R, vst, vside, active, M, IM, P, RES):
     """Residuals RES[l] of the lanes l with ``active[l]`` (the others are marched too, on their
     previous inputs, and left alone), the geometry in the group's work M.

@@ -14,13 +14,14 @@ import math
 import numpy as np
 from numba import njit
 
+from cr_design.models.reduced import acceptance
+from cr_design.models.reduced.acceptance import ACCEPT_TOL
 
 OK, NO_CONVERGENCE, NEGATIVE_TENSION, ANTAGONIST_LONG, REVERSED, PAST = 0, 1, 2, 3, 4, 5
 #: Meaning of each status code.
-STATUS = ("ok", "newton: no convergence", "negative tension", "antagonist longer than l0 + w",
+STATUS = ("ok", "newton: no convergence", acceptance.NEGATIVE_TENSION, acceptance.ANTAGONIST_LONG,
           "tendon piece reversed: two guide holes have passed each other, past the design's reach",
           "beyond the reach of this design (a smaller winding failed)")
-_ACCEPT_TOL = 1e-7
 
 
 @njit(cache=True, inline="always")
@@ -90,7 +91,7 @@ def limit_step(z, step):
 @njit(cache=True)
 def check(z, t_ant, vst, vside, R, W):
     """The single-design model's acceptance of a converged state (geometry in W): a status code."""
-    if z[1] / R < -_ACCEPT_TOL:
+    if z[1] / R < -ACCEPT_TOL:
         return NEGATIVE_TENSION
     C, S, X, Y = W[1], W[2], W[4], W[5]
     nv = vst.shape[0] - 1
@@ -106,6 +107,6 @@ def check(z, t_ant, vst, vside, R, W):
                 return REVERSED
             if sign < 0.0:
                 path += math.sqrt(dx * dx + dy * dy)
-    if path > t_ant + _ACCEPT_TOL:
+    if path > t_ant + ACCEPT_TOL:
         return ANTAGONIST_LONG
     return OK

@@ -30,12 +30,13 @@ from cr_design.models.reduced.config import ReducedConfig
 def compiled() -> bool:
     """Whether Numba's cache holds the compiled kernel; if not, the first sweep of this installation
     compiles it (about 1-1.5 min of CPU), which a command line announces."""
-    import os
+    from pathlib import Path
 
-    try:
-        return os.path.exists(sweep_many._cache._cache_file._index_path)
-    except AttributeError:  # another Numba's cache layout: say nothing
-        return True
+    stats = getattr(sweep_many, "stats", None)  # Numba's public compile statistics: where it caches
+    if stats is None or not getattr(stats, "cache_path", None):
+        return True  # another Numba: say nothing
+    name = f"{Path(sweep_many.py_func.__code__.co_filename).stem}.{sweep_many.py_func.__name__}-*.nbi"
+    return any(Path(stats.cache_path).glob(name))
 
 
 def applies(config: ReducedConfig) -> bool:

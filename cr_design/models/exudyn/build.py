@@ -31,6 +31,7 @@ from numpy.typing import NDArray
 
 from cr_design.design import GRAVITY_M_S2, Design
 from cr_design.errors import InputError
+from cr_design.models.discretization import stations
 
 #: Density g/cm^3 -> t/mm^3.
 DENSITY_G_CM3_TO_T_MM3 = 1e-9
@@ -60,28 +61,19 @@ class Mesh:
 
 
 def make_mesh(design: Design, element_length_mm: float = 5.0, elements_per_segment: int | None = None) -> Mesh:
-    """Equal elements per segment: ceil(d_n / h) of them (at least 2), an even number in a crossing
-    segment so that its midpoint is a node; ``elements_per_segment`` fixes the count instead
-    (rounded up to even in crossing segments)."""
+    """Equal elements per segment (the models' mesher, :mod:`cr_design.models.discretization`):
+    ceil(d_n / h) of them (at least 2), an even number in a crossing segment so that its midpoint
+    is a node; ``elements_per_segment`` fixes the count instead (rounded up to even in crossing
+    segments). With rigid discs, the free part of each segment is meshed so, with nodes at every
+    disc face and centre (:mod:`cr_design.models.exudyn.rigid`)."""
     if elements_per_segment is None:
         if not (math.isfinite(element_length_mm) and element_length_mm > 0):
             raise InputError(f"element_length_mm: must be a finite number > 0, got {element_length_mm!r}")
     elif elements_per_segment < 1:
         raise InputError(f"elements_per_segment: must be >= 1, got {elements_per_segment!r}")
-    s = [0.0]
-    discs = [0]
-    crossings = []
-    for n, d in enumerate(design.segments_mm, start=1):
-        k = elements_per_segment or max(2, math.ceil(d / element_length_mm - 1e-9))
-        if n in design.crossings and k % 2:
-            k += 1
-        s0 = s[-1]
-        for i in range(1, k + 1):
-            s.append(s0 + d * i / k)
-            if n in design.crossings and 2 * i == k:
-                crossings.append(len(s) - 1)
-        discs.append(len(s) - 1)
-    return Mesh(np.array(s), tuple(discs), tuple(crossings))
+    st = stations(design, element_length_mm, minimum=2, fixed=elements_per_segment)
+    return Mesh(st.s_mm, tuple(int(i) for i in st.disc_index), tuple(int(i) for i in st.crossing_index),
+                tuple(int(i) for i in st.rigid_intervals))
 
 
 def hermite_points(s_nodes: NDArray[np.float64], q: NDArray[np.float64], per_element: int) -> tuple[NDArray, NDArray]:

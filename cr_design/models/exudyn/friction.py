@@ -29,9 +29,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from cr_design.design import check_direction
+from cr_design.design import direction_sign
 
-__all__ = ["FrictionResult", "PieceForces", "capstan_ratios", "direction_sign", "slip_equilibrium", "turn_angles"]
+__all__ = ["FrictionResult", "PieceForces", "capstan_ratios", "slip_equilibrium", "turn_angles"]
 
 #: Relative mismatch of every run's tension against the friction law at which the fixed point stops.
 TENSION_TOLERANCE = 1e-9
@@ -40,10 +40,6 @@ MAX_OUTER = 60
 #: Smallest fraction of a force change tried when Newton fails on the full change.
 SMALLEST_SUBSTEP = 1.0 / 256
 
-
-def direction_sign(direction: str) -> float:
-    """c / mu of the slip law: -1 for ``wind`` (tension falls toward the tip), +1 for ``release``."""
-    return -1.0 if check_direction(direction) == "wind" else 1.0
 
 
 def turn_angles(path: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -64,7 +60,7 @@ def capstan_ratios(path: NDArray[np.float64], mu: float, sign: float) -> NDArray
 
     Args:
         path: the vertices, base to tip, shape (V + 1, 2), mm.
-        mu: friction coefficient. sign: :func:`direction_sign`.
+        mu: friction coefficient. sign: `cr_design.design.direction_sign`.
     """
     return np.exp(sign * mu * np.concatenate([[0.0], np.cumsum(turn_angles(path))]))
 
@@ -133,7 +129,7 @@ def slip_equilibrium(system, forces: PieceForces, settings, mu: float, sign: flo
         system: the solved (frictionless) RobotSystem; left at the friction equilibrium.
         forces: its run forces (all zero on entry).
         settings: Exudyn static-solver settings (one Newton solve per call).
-        mu: friction coefficient. sign: :func:`direction_sign`.
+        mu: friction coefficient. sign: `cr_design.design.direction_sign`.
         path_mm: length of the taut tendon's path, l0 - |w|, mm.
         rope_stiffness_N: EA of the stiff rope, N (its stretch is taken out of its reference length).
     """

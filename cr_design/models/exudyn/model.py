@@ -40,8 +40,8 @@ from cr_design.models.exudyn.config import ExudynConfig
 from cr_design.models.exudyn.friction import PieceForces, friction_pieces, friction_reference
 from cr_design.models.exudyn.ramp import Homotopy, correct_lengths, ramp, tension_only, warm_coordinates
 from cr_design.models.exudyn.rigid import check_rigid, hold_rigid, layout
-from cr_design.models.reduced.outcome import failure_message
-from cr_design.shape import Shape
+from cr_design.failures import failure_message
+from cr_design.shape import Capabilities, Shape
 from cr_design.shape_measures import centreline_distance, potential_energy_Nmm
 
 __all__ = ["ExudynConfig", "ExudynModel", "warm_coordinates"]
@@ -52,9 +52,12 @@ _IGNORED = ("solver",)
 
 
 class ExudynModel:
-    """The Exudyn ANCF model behind the :class:`~cr_design.shape.Model` protocol (``name = "exudyn"``)."""
+    """The Exudyn ANCF model behind the `cr_design.models.Model` protocol (``name = "exudyn"``)."""
 
     name = "exudyn"
+    #: Friction on the slip branch of each solve's direction (no sweep: no sticking after a
+    #: reversal), gravity, rigid discs.
+    capabilities = Capabilities(friction=True, hysteresis=False, gravity=True, rigid_discs=True, sweep=False)
 
     def __init__(self, config: ExudynConfig | None = None, **kwargs: object) -> None:
         """Store the settings: an :class:`ExudynConfig` or its fields as keyword arguments.
@@ -153,7 +156,7 @@ class ExudynModel:
         c = self.config
         t0 = time.perf_counter()
         w = design.winding_mm
-        mesh, pair, l0 = layout(design, c.element_length_mm, c.elements_per_segment, make_mesh)
+        mesh, pair, l0 = layout(design, c.element_length_mm, c.elements_per_segment)
         avail = (l0 - w, l0 + w)
         rod_ea = design.rod.axial_stiffness_N * (1.0 if c.axial else 1e3)
         if c.tendon == "spring":

@@ -19,54 +19,31 @@ a segment, d_n - t, must be longer than zero.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from cr_design.design import Design
-from cr_design.errors import InputError
-from cr_design.models.exudyn.build import Mesh, Route
+from cr_design.models.discretization import free_lengths_mm
+from cr_design.models.exudyn.build import Mesh, Route, make_mesh
 
 
 
 def check_rigid(design: Design) -> None:
     """Raise InputError unless every segment is longer than the disc thickness."""
-    t = design.discs.thickness_mm
-    for n, d in enumerate(design.segments_mm, start=1):
-        if d - t <= 1e-9:
-            raise InputError(f"segments_mm: with discs.rigid every segment must be longer than the disc thickness "
-                             f"{t:g} mm, segment {n} is {d:g} mm")
+    free_lengths_mm(design)
 
 
 def rigid_mesh(design: Design, element_length_mm: float = 5.0, elements_per_segment: int | None = None) -> Mesh:
     """Nodes at every disc face and centre; the elements inside the discs' spans are rigid.
 
     The free part of segment n (d_n - t long) gets ceil((d_n - t) / h) >= 2 equal elements (even in
-    a crossing segment; ``elements_per_segment`` fixes the count instead).
+    a crossing segment; ``elements_per_segment`` fixes the count instead): the models' mesher,
+    :mod:`cr_design.models.discretization`.
 
     Raises:
         InputError: a segment is not longer than the disc thickness.
     """
     check_rigid(design)
-    half = 0.5 * design.discs.thickness_mm
-    s, rigid, discs, crossings = [0.0, half], [0], [0], []
-    for n, d in enumerate(design.segments_mm, start=1):
-        free = d - 2.0 * half
-        k = elements_per_segment or max(2, math.ceil(free / element_length_mm - 1e-9))
-        if n in design.crossings and k % 2:
-            k += 1
-        a = s[-1]
-        for i in range(1, k + 1):
-            s.append(a + free * i / k)
-            if n in design.crossings and 2 * i == k:
-                crossings.append(len(s) - 1)
-        s.append(s[-1] + half)  # the disc's centre
-        rigid.append(len(s) - 2)
-        discs.append(len(s) - 1)
-        if n < design.n_segments:
-            s.append(s[-1] + half)  # its tip-side face
-            rigid.append(len(s) - 2)
-    return Mesh(np.array(s), tuple(discs), tuple(crossings), tuple(rigid))
+    return make_mesh(design, element_length_mm, elements_per_segment)
 
 
 def hold_rigid(system, mesh: Mesh) -> None:
@@ -125,9 +102,9 @@ def straight_path_mm(route: Route, mesh: Mesh) -> float:
     return route.length(q)
 
 
-def layout(design: Design, element_length_mm: float, elements_per_segment: int | None, make_mesh):
+def layout(design: Design, element_length_mm: float, elements_per_segment: int | None) -> tuple:
     """(mesh, route pair or None for the default routes, l0 in mm) of ``design``: the rigid-disc
-    layout of this module, else ``make_mesh``'s with ``design.tendon_length_mm``."""
+    layout of this module, else the thin-disc mesh with ``design.tendon_length_mm``."""
     if not design.discs.rigid:
         return make_mesh(design, element_length_mm, elements_per_segment), None, design.tendon_length_mm
     mesh = rigid_mesh(design, element_length_mm, elements_per_segment)

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from cr_design.models.reduced.compiled import Readout
-from cr_design.models.reduced.outcome import failure_message
+from cr_design.failures import failure_message
 from cr_design.models.reduced.problem import Prepared, SolverState
 from cr_design.models.reduced.solvers import x_full
 from cr_design.shape import Shape, WarmStart

@@ -28,10 +28,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from cr_design.design import check_direction
+from cr_design.design import direction_sign
 from cr_design.models.reduced import shooting
 from cr_design.models.reduced.compiled import Readout
-from cr_design.models.reduced.outcome import solver_reason
+from cr_design.failures import solver_reason
 from cr_design.models.reduced.reach import reversed_piece
 
 _CACHE: dict[Any, tuple[Any, Any, Any]] = {}
@@ -39,10 +39,6 @@ _CACHE: dict[Any, tuple[Any, Any, Any]] = {}
 #: Continuation in mu (the fallback): first step as a fraction of mu, and the smallest one.
 MU_STEP, MU_SMALLEST = 0.25, 1.0 / 64
 
-
-def direction_sign(direction: str) -> float:
-    """c / mu of the slip law: -1 for ``wind`` (tension falls toward the tip), +1 for ``release``."""
-    return -1.0 if check_direction(direction) == "wind" else 1.0
 
 
 def guide_parameters(signs: NDArray, mu: float, stuck: NDArray | None = None, beyond: NDArray | None = None
@@ -169,7 +165,7 @@ def slip(prob: Any, mu: float, sign: float, starts: list[NDArray | FrictionState
     turn, then from the frictionless equilibrium, then continuation in mu from it.
 
     Args:
-        prob: the design at its winding. mu: friction coefficient. sign: see :func:`direction_sign`.
+        prob: the design at its winding. mu: friction coefficient. sign: see `cr_design.design.direction_sign`.
         starts: friction shooting states z, or converged FrictionStates (started from by
             :func:`predicted`), to try first (e.g. a previous solution).
         frictionless: ``() -> frictionless z or None``, called only when needed.

@@ -1,22 +1,17 @@
 """Stations of the Hencky bar chain and the per-design parameter arrays of the reduced model.
 
-The rod is cut into K intervals between K + 1 stations. Every disc and every crossing midpoint is
-a station by construction: segment n is divided into m_n equal intervals, m_n = ceil(d_n / h)
-(at least 1), rounded up to an even number (at least 2) in a crossing segment, so that its
-midpoint is a station. On a grid of h (for example d_n on a 5 mm grid and h = 2.5 mm) the
-stations are uniform with spacing exactly h.
+The rod is cut into K intervals between K + 1 stations by the models' one mesher
+(:mod:`cr_design.models.discretization`, at least one interval per segment): every disc and every
+crossing midpoint is a station.
 
 The chain (see :mod:`cr_design.models.reduced.kinematics`): station k carries a rigid link at angle
 theta_k made of two half links, g_{k-1}/2 before and g_k/2 after the station (half links at both
 ends); a torsion spring EI/g_k joins links k and k + 1 in the middle of interval k. A disc at
 station k is perpendicular to link k.
 
-Rigid discs (``design.discs.rigid``; NOTES.md, "Friction and rigid discs"): disc n holds the rod
-rigid over [s_n - t/2, s_n + t/2] (clipped to [0, L]); each disc face is a station, and the span
-from a face to the disc's station is one rigid interval (its spring infinitely stiff, so no
-resolution applies to it). The free part of segment n, d_n - t, is divided like a thin-disc
-segment (m_n = ceil((d_n - t) / h), even in a crossing segment, whose midpoint is the middle of
-its free part). The guide holes sit at the faces (:mod:`cr_design.models.reduced.topology`).
+Rigid discs (``design.discs.rigid``): each disc face is a station, and the span from a face to
+the disc's station is one rigid interval (its spring infinitely stiff, so no resolution applies to
+it). The guide holes sit at the faces (:mod:`cr_design.models.reduced.topology`).
 """
 
 from __future__ import annotations
@@ -29,6 +24,7 @@ from numpy.typing import NDArray
 
 from cr_design.design import Design
 from cr_design.errors import InputError
+from cr_design.models.discretization import divisions, stations
 
 #: Most stations (K + 1) of one design: the time to build and solve grows with K (about 5 s for
 #: K = 160 and 50 segments, 20 s for K = 800, on a loaded 2-core machine); 401 covers a 500 mm rod
@@ -84,15 +80,7 @@ class StationGrid:
 
 def intervals_per_segment(segments_mm: tuple[float, ...], crossings: tuple[int, ...], resolution_mm: float) -> tuple[int, ...]:
     """m_n for every segment (see the module docstring)."""
-    if not (isinstance(resolution_mm, (int, float)) and math.isfinite(resolution_mm) and resolution_mm > 0):
-        raise InputError(f"resolution_mm: must be a finite number > 0, got {resolution_mm!r}")
-    out = []
-    for n, d in enumerate(segments_mm, start=1):
-        m = max(1, math.ceil(d / resolution_mm - 1e-9))
-        if n in crossings:
-            m = max(2, m + (m % 2))
-        out.append(m)
-    return tuple(out)
+    return divisions(segments_mm, crossings, resolution_mm, minimum=1)
 
 
 def station_grid(design: Design, resolution_mm: float) -> StationGrid:
@@ -101,56 +89,9 @@ def station_grid(design: Design, resolution_mm: float) -> StationGrid:
     Raises:
         InputError: too many stations; with rigid discs, a segment not longer than the disc thickness.
     """
-    if design.discs.rigid:
-        return _rigid_grid(design, resolution_mm)
-    m = intervals_per_segment(design.segments_mm, design.crossings, resolution_mm)
-    _check_count(design, sum(m) + 1, resolution_mm)
-    pieces = [np.zeros(1)]
-    disc_index = [0]
-    crossing_index = []
-    s0, k0 = 0.0, 0
-    for n, (d, mn) in enumerate(zip(design.segments_mm, m), start=1):
-        pieces.append(s0 + d * np.arange(1, mn + 1) / mn)
-        if n in design.crossings:
-            crossing_index.append(k0 + mn // 2)
-        s0 += d
-        k0 += mn
-        disc_index.append(k0)
-    s = np.concatenate(pieces)
-    s[-1] = design.length_mm
-    return StationGrid(s, np.array(disc_index, dtype=np.int64), np.array(crossing_index, dtype=np.int64), m)
-
-
-def _rigid_grid(design: Design, resolution_mm: float) -> StationGrid:
-    """The stations with rigid discs (see the module docstring)."""
-    t = design.discs.thickness_mm
-    for n, d in enumerate(design.segments_mm, start=1):
-        if d - t <= 1e-9:
-            raise InputError(f"segments_mm: with discs.rigid every segment must be longer than the disc thickness "
-                             f"{t:g} mm, segment {n} is {d:g} mm")
-    free = tuple(d - t for d in design.segments_mm)
-    m = intervals_per_segment(free, design.crossings, resolution_mm)
-    _check_count(design, sum(m) + 2 * design.n_segments + 1, resolution_mm)
-    s, discs, guides, rigid, crossings = [0.0, 0.5 * t], [0], [1], [0], []
-    edge = 0.0
-    for n, (f, mn) in enumerate(zip(free, m), start=1):
-        a = s[-1]
-        s.extend(a + f * np.arange(1, mn + 1) / mn)
-        if n in design.crossings:
-            crossings.append(len(s) - 1 - mn + mn // 2)
-        guides.append(len(s) - 1)  # the disc's base-side face
-        rigid.append(len(s) - 1)
-        edge += design.segments_mm[n - 1]
-        s.append(edge)  # the disc's station
-        discs.append(len(s) - 1)
-        if n < design.n_segments:
-            rigid.append(len(s) - 1)
-            s.append(edge + 0.5 * t)  # its tip-side face
-            guides.append(len(s) - 1)
-    s_arr = np.array(s)
-    s_arr[-1] = design.length_mm
-    as_int = lambda v: np.array(v, dtype=np.int64)  # noqa: E731
-    return StationGrid(s_arr, as_int(discs), as_int(crossings), m, as_int(guides), as_int(rigid))
+    st = stations(design, resolution_mm, minimum=1)
+    _check_count(design, len(st.s_mm), resolution_mm)
+    return StationGrid(st.s_mm, st.disc_index, st.crossing_index, st.per_segment, st.face_index, st.rigid_intervals)
 
 
 def _check_count(design: Design, stations: int, resolution_mm: float) -> None:

@@ -26,9 +26,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from cr_design.design import Design, check_direction
+from cr_design.design import Design, check_direction, direction_sign
 from cr_design.models.reduced import friction
 from cr_design.models.reduced.assemble import shape_of
+from cr_design.models.reduced.memory import SolverHost
 from cr_design.models.reduced.problem import Prepared, SolverState
 from cr_design.models.reduced.topology import hole_runs
 from cr_design.shape import Shape
@@ -52,7 +53,7 @@ class Guides:
 
     @staticmethod
     def sliding(n_guides: int, direction: str) -> Guides:
-        return Guides(np.full(n_guides, friction.direction_sign(direction)), np.zeros(n_guides, bool),
+        return Guides(np.full(n_guides, direction_sign(direction)), np.zeros(n_guides, bool),
                       np.zeros(n_guides))
 
     def parameters(self, mu: float) -> NDArray[np.float64]:
@@ -64,11 +65,11 @@ class Guides:
         return Guides(signs, stuck, self.beyond)
 
 
-def solve(model: Any, prob: Prepared, start: SolverState | None, direction: str, initial: Shape | None = None) -> Shape:
+def solve(model: SolverHost, prob: Prepared, start: SolverState | None, direction: str, initial: Shape | None = None) -> Shape:
     """The slip branch of ``direction`` for ``prob`` (a design with mu > 0); never raises on failure.
 
-    ``model`` is the :class:`cr_design.models.reduced.ReducedModel` (its frictionless solve gives
-    the start; its last friction solution of the topology and direction, the warm start);
+    ``model`` is the reduced model (its frictionless solve gives the start; its last friction
+    solution of the topology and direction, the warm start);
     ``initial``, a Shape with piece tensions of the same topology, is tried first.
     """
     t0 = time.perf_counter()
@@ -76,33 +77,30 @@ def solve(model: Any, prob: Prepared, start: SolverState | None, direction: str,
     if prob.design.winding_mm == 0.0 and not prob.has_loads:
         return _straight(model, prob, start)
     mu = prob.design.tendon.friction_coefficient
-    key = (prob.topology, direction)
     starts = [z for z in [_z_from_shape(prob, initial)] if z is not None]
-    last = model._last_friction.get(key)
-    if model.config.warm_start and last is not None and last.active == prob.active and (
-            not prob.has_loads or model._last_friction_of.get(key) == model._identity(prob.design)):
+    last = model.friction_start(prob, direction)
+    if last is not None:
         starts.append(last)
     tb = time.perf_counter()
     friction.functions(prob)  # built on first use of the topology
     build = {"ms": (time.perf_counter() - tb) * 1e3}
 
     def frictionless() -> NDArray | None:
-        shape = model._solve(prob, start)
+        shape = model.solve_prepared(prob, start)
         build["ms"] += shape.info.get("build_ms", 0.0)
-        st = model._last.get(prob.topology) if shape.converged else None
+        st = model.remembered(prob.topology) if shape.converged else None
         return st.z if st is not None and st.z is not None and st.active == prob.active else None
 
-    state, iters, why, method = friction.slip(prob, mu, friction.direction_sign(direction), starts, frictionless,
+    state, iters, why, method = friction.slip(prob, mu, direction_sign(direction), starts, frictionless,
                                               model.config.tol)
     ms = (time.perf_counter() - t0) * 1e3 - build["ms"]
     if state is not None:
-        model._last_friction[key] = state
-        model._last_friction_of[key] = model._identity(prob.design)
+        model.remember_friction(prob, direction, state)
     guides = Guides.sliding(prob.topology.n_vertices - 2, direction)
     return to_shape(model, prob, state, iters, ms, method, why, direction, guides, build["ms"])
 
 
-def sweep(model: Any, design: Design, windings_mm: NDArray[np.float64], direction: str) -> list[Shape]:
+def sweep(model: SolverHost, design: Design, windings_mm: NDArray[np.float64], direction: str) -> list[Shape]:
     """Friction equilibria along ``windings_mm`` in order, with hysteresis (see the module docstring)."""
     direction = check_direction(direction)
     base = Prepared(design, model.config)
@@ -126,7 +124,7 @@ def sweep(model: Any, design: Design, windings_mm: NDArray[np.float64], directio
         elif last is None or guides is None:
             shape = solve(model, prob, None, step_dir)
             shapes.append(shape)
-            state = model._last_friction.get((prob.topology, step_dir)) if shape.converged else None
+            state = model.friction_start(prob, step_dir, checked=False) if shape.converged else None
             if state is not None:
                 last, guides, history = state, Guides.sliding(n_guides, step_dir), [state]
         else:
@@ -216,9 +214,9 @@ def _z_from_shape(prob: Prepared, shape: Shape | None) -> NDArray | None:
     return np.concatenate([[prob.first_unknown(theta)], tau, np.unwrap(np.arctan2(d[:, 1], d[:, 0]))])
 
 
-def _straight(model: Any, prob: Prepared, start: SolverState | None) -> Shape:
+def _straight(model: SolverHost, prob: Prepared, start: SolverState | None) -> Shape:
     """The straight rod (w = 0, no loads): frictionless and exact; every piece at zero tension."""
-    shape = model._solve(prob, start)
+    shape = model.solve_prepared(prob, start)
     return replace(shape, segment_tensions_N=np.zeros(_n_pieces(prob.topology)))
 
 
@@ -227,7 +225,7 @@ def _n_pieces(topo: Any) -> int:
     return int(np.count_nonzero(~hole_runs(topo)))
 
 
-def to_shape(model: Any, prob: Prepared, state: friction.FrictionState | None, iters: int, ms: float, method: str,
+def to_shape(model: SolverHost, prob: Prepared, state: friction.FrictionState | None, iters: int, ms: float, method: str,
              why: str, direction: str, guides: Guides, build_ms: float) -> Shape:
     """The Shape of a friction state (or a failed Shape when ``state`` is None)."""
     topo = prob.topology

@@ -50,11 +50,12 @@ from cr_design.errors import InputError
 from cr_design.models.reduced import hysteresis, shooting, solvers
 from cr_design.models.reduced.assemble import NAME, beyond_reach, shape_of
 from cr_design.models.reduced.config import ReducedConfig
+from cr_design.models.reduced.memory import WarmStarts
 from cr_design.models.reduced.outcome import solve_explained
 from cr_design.models.reduced.problem import Prepared, SolverState
 from cr_design.models.reduced.reach import past_pinch
 from cr_design.models.reduced.topology import Topology, hole_runs
-from cr_design.shape import Shape
+from cr_design.shape import Capabilities, Shape
 
 
 class ReducedModel:
@@ -66,6 +67,8 @@ class ReducedModel:
     """
 
     name = NAME
+    #: Everything: friction with hysteresis sweeps, gravity, rigid discs.
+    capabilities = Capabilities(friction=True, hysteresis=True, gravity=True, rigid_discs=True, sweep=True)
 
     def __init__(self, config: ReducedConfig | None = None) -> None:
         if config is None:
@@ -73,10 +76,8 @@ class ReducedModel:
         if not isinstance(config, ReducedConfig):
             raise InputError(f"config: expected a ReducedConfig, got {type(config).__name__}")
         self.config = config
-        self._last: dict[Topology, SolverState] = {}
-        self._last_of: dict[Topology, tuple] = {}  # the design (without its winding) of each _last
-        self._last_friction: dict[tuple, Any] = {}  # (topology, direction) -> last friction state
-        self._last_friction_of: dict[tuple, tuple] = {}
+        self._frictionless = WarmStarts()  # topology -> last solution
+        self._friction = WarmStarts()  # (topology, direction) -> last friction state
 
     # -- public API ---------------------------------------------------------------------------
     def solve(self, design: Design, initial: Shape | None = None, *, direction: str = "wind") -> Shape:
@@ -94,14 +95,14 @@ class ReducedModel:
             raise InputError(f"design: expected a Design, got {type(design).__name__}")
         check_direction(direction)
         prob = Prepared(design, self.config)
-        start = self._state_from_shape(prob, initial) if initial is not None else None
+        start = self.state_from_shape(prob, initial) if initial is not None else None
         if start is None:
             start = self._warm(prob)
         if design.tendon.friction_coefficient > 0.0:
             return hysteresis.solve(self, prob, start, direction, initial)
         if self.config.reach_check and self.config.solver == "auto" and design.winding_mm != 0.0:
             return solve_explained(self, prob, start)
-        return self._solve(prob, start)
+        return self.solve_prepared(prob, start)
 
     def sweep(self, design: Design, windings_mm: NDArray[np.float64] | list[float], *,
               direction: str = "wind") -> list[Shape]:
@@ -151,19 +152,19 @@ class ReducedModel:
                 continue
             past = past_pinch(pinch, w) if failures == 0 else None
             if past is None:
-                shape = self._solve(prob, start, fallback=failures < 1, retry_cold=False)
+                shape = self.solve_prepared(prob, start, fallback=failures < 1, retry_cold=False)
                 if not shape.converged and not history and start is not None:
                     # the first step started from another solve's state (the topology's last
                     # solution, perhaps of another design far along its sweep): go on from the
                     # straight rod instead, as a fresh model would
                     spent = shape.solve_ms
-                    shape = self._solve(prob, None, fallback=True, retry_cold=False)
+                    shape = self.solve_prepared(prob, None, fallback=True, retry_cold=False)
                     shape = replace(shape, solve_ms=shape.solve_ms + spent)
             else:
-                shape = self._solve(prob, start, fallback=False, retry_cold=False)
+                shape = self.solve_prepared(prob, start, fallback=False, retry_cold=False)
                 if not shape.converged and pinch[-1][1] >= small:  # far from the pinch: the full solve decides
                     spent = shape.solve_ms
-                    shape = self._solve(prob, start, fallback=True, retry_cold=False)
+                    shape = self.solve_prepared(prob, start, fallback=True, retry_cold=False)
                     shape = replace(shape, solve_ms=shape.solve_ms + spent)
                 if not shape.converged:
                     reach = (float(np.sign(w)), w, past[0], past[1])
@@ -171,7 +172,7 @@ class ReducedModel:
             failures = 0 if shape.converged else failures + 1
             shapes.append(shape)
             if shape.converged:
-                history = [*history[-2:], self._last[prob.topology]]
+                history = [*history[-2:], self.remembered(prob.topology)]
                 verts = shape.tendon_xy_mm if prob.active > 0 else shape.antagonist_xy_mm
                 pieces = np.linalg.norm(np.diff(verts, axis=0), axis=1)
                 pieces[holes] = np.inf  # a run inside a rigid disc's hole keeps its length
@@ -181,12 +182,33 @@ class ReducedModel:
 
     def state_of(self, design: Design) -> SolverState | None:
         """The remembered solution of the design's topology (the next solve's warm start), if any."""
-        return self._last.get(Prepared(design, self.config).topology)
+        return self.remembered(Prepared(design, self.config).topology)
 
-    # -- internals ----------------------------------------------------------------------------
-    @staticmethod
-    def _identity(design: Design) -> tuple:
-        return (design.segments_mm, design.crossings, design.rod, design.discs)
+    def with_config(self, config: ReducedConfig) -> ReducedModel:
+        """A fresh model (nothing remembered) with other settings."""
+        return type(self)(config)
+
+    # -- the solver host (memory.SolverHost): what hysteresis and outcome use ----------------
+    def remember(self, prob: Prepared, state: SolverState) -> None:
+        """Keep ``state`` as the warm start of its topology."""
+        self._frictionless.put(prob.topology, prob, state)
+
+    def remembered(self, topology: Topology) -> SolverState | None:
+        """The last frictionless solution of ``topology``, if any."""
+        return self._frictionless.get(topology)
+
+    def friction_start(self, prob: Prepared, direction: str, checked: bool = True) -> Any:
+        """The last friction state of ``prob``'s topology on the slip branch ``direction``; with
+        ``checked``, only if it is a warm start here (``warm_start``, the same taut tendon, and
+        under loads the same design), else None."""
+        last = self._friction.get((prob.topology, direction), prob, checked and prob.has_loads)
+        if checked and (not self.config.warm_start or last is None or last.active != prob.active):
+            return None
+        return last
+
+    def remember_friction(self, prob: Prepared, direction: str, state: Any) -> None:
+        """Keep a friction state as the warm start of its topology and direction."""
+        self._friction.put((prob.topology, direction), prob, state)
 
     def _warm(self, prob: Prepared) -> SolverState | None:
         """The remembered start for ``prob``: the last solution of its topology (if ``warm_start``).
@@ -199,12 +221,10 @@ class ReducedModel:
         """
         if not self.config.warm_start:
             return None
-        start = self._last.get(prob.topology)
-        if start is not None and prob.has_loads and self._last_of.get(prob.topology) != self._identity(prob.design):
-            return None
-        return start
+        return self._frictionless.get(prob.topology, prob, prob.has_loads)
 
-    def _state_from_shape(self, prob: Prepared, shape: Shape) -> SolverState | None:
+    def state_from_shape(self, prob: Prepared, shape: Shape) -> SolverState | None:
+        """The solver state of a converged Shape of the same topology (a warm start), else None."""
         topo = prob.topology
         ws = shape.warm_start
         if ws is None or not shape.converged or len(ws.theta_rad) != topo.n_intervals + 1:
@@ -225,8 +245,9 @@ class ReducedModel:
             z = shooting.start_from_vertices(prob.first_unknown(theta), lam_m if active > 0 else lam_a, prob.radius, verts)
         return SolverState(np.concatenate(core), lam_m, lam_a, shape.winding_mm, z, active)
 
-    def _solve(self, prob: Prepared, start: SolverState | None, fallback: bool = True, retry_cold: bool = True) -> Shape:
-        """Solve with the configured solver(s).
+    def solve_prepared(self, prob: Prepared, start: SolverState | None, fallback: bool = True,
+                       retry_cold: bool = True) -> Shape:
+        """The frictionless solve of a prepared design with the configured solver(s).
 
         ``fallback=False`` tries only Newton from ``start``; ``retry_cold`` lets IPOPT start from
         the straight rod when its warm start fails (not in sweeps, where the next step goes on).
@@ -241,8 +262,7 @@ class ReducedModel:
             state, iters, why, method, build_ms = self._run_solvers(prob, start, fallback, retry_cold)
         ms = (time.perf_counter() - t0) * 1e3 - build_ms
         if state is not None:
-            self._last[topo] = state
-            self._last_of[topo] = self._identity(prob.design)
+            self.remember(prob, state)
             return shape_of(prob, state, iters, True, "ok", ms, method, build_ms, cfg.resolution_mm)
         failed = start if start is not None else SolverState.straight(prob)
         return shape_of(prob, failed, iters, False, why or "no solution", ms, method, build_ms, cfg.resolution_mm)

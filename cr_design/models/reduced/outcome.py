@@ -1,14 +1,8 @@
-"""Why a solve did not converge: every failed Shape's message begins with its kind.
+"""How the reduced model tells a winding past the reach from a lost solver, after a failed solve.
 
-Kinds (:data:`FAILURE_KINDS`):
-
-* ``"beyond reach"``: the winding asks for a tendon path shorter than the design allows (two
-  guide holes of the taut tendon meet; :mod:`cr_design.models.reduced.reach`). Not a solver problem: no
-  equilibrium exists at that winding. Message: ``beyond the reach of this design: ...``.
-* ``"slack"``: the only equilibrium found needs a pushing tendon (negative tension) or a tendon
-  longer than its length: the tendon cannot hold the shape. Message: ``slack tendon: ...``.
-* ``"solver failure"``: everything else (no convergence, a singular system, non-finite values);
-  a valid equilibrium may exist but the solver did not find it. Message: ``solver failure: ...``.
+The kinds of failure and their messages are the package's (:mod:`cr_design.failures`); this module
+follows the branch from the straight rod (`follow_branch`), starts a loaded solve from the
+weightless one (`from_weightless`), and joins them in `solve_explained`.
 """
 
 from __future__ import annotations
@@ -17,50 +11,17 @@ from dataclasses import replace
 
 import numpy as np
 
+from cr_design.design import Design
+from cr_design.failures import PREFIX
+from cr_design.models.reduced.memory import SolverHost
+from cr_design.models.reduced.problem import Prepared, SolverState
+from cr_design.shape import Shape
+
 #: Steps of the branch followed from the straight rod after a failed solve.
 BRANCH_STEPS = 24
-FAILURE_KINDS = ("beyond reach", "slack", "solver failure")
-_PREFIX = {"beyond reach": "beyond the reach of this design", "slack": "slack tendon", "solver failure": "solver failure"}
-_SLACK_WORDS = ("negative tension", "longer than l0", "pushing tendon")
 
 
-def solver_reason(solver: str, why: str) -> str:
-    """A solver's reason for rejecting its answer, naming the solver: ``"solver: why"``, or
-    ``"why (solver)"`` when ``why`` already begins with a kind (so that the kind stays first)."""
-    if any(why.startswith(p) for p in _PREFIX.values()):
-        return f"{why} ({solver})"
-    return f"{solver}: {why}"
-
-
-def classify(message: str, reach_hint: bool = False) -> str:
-    """The kind of a failure from the solver's reason (``reach_hint``: the tendon piece vanished)."""
-    if message.startswith(_PREFIX["beyond reach"]) or reach_hint:
-        return "beyond reach"
-    if any(w in message for w in _SLACK_WORDS):
-        return "slack"
-    return "solver failure"
-
-
-def failure_message(message: str, reach_hint: bool = False) -> str:
-    """``message`` prefixed with its kind (unchanged when it already starts with one)."""
-    kind = classify(message, reach_hint)
-    prefix = _PREFIX[kind]
-    if message.startswith(prefix):
-        return message
-    return f"{prefix}: {message}"
-
-
-def failure_kind(shape) -> str | None:
-    """The kind of a failed Shape (None when it converged); reads the prefix of its message."""
-    if shape.converged:
-        return None
-    for kind, prefix in _PREFIX.items():
-        if shape.message.startswith(prefix):
-            return kind
-    return classify(shape.message)
-
-
-def solve_explained(model, prob, start):
+def solve_explained(model: SolverHost, prob: Prepared, start: SolverState | None) -> Shape:
     """``model``'s solve of ``prob`` that tells a winding past the reach from a lost solver.
 
     Newton's fast path first (from a given start: the usual Newton, then IPOPT); when it fails, the
@@ -73,42 +34,42 @@ def solve_explained(model, prob, start):
     (:func:`from_weightless`). Only when all that fails does IPOPT solve the NLP (after a cold
     start). Every try's time and iterations are summed.
     """
-    variant = type(model)  # a model of the same class with other settings (no import of reduced: it imports this)
-    first = model._solve(prob, start, fallback=start is not None)  # from a start: as ever, IPOPT included
+    first = model.solve_prepared(prob, start, fallback=start is not None)  # from a start: as ever, IPOPT included
     if first.converged:
         return first
     cfg = model.config
-    newton = variant(replace(cfg, solver="newton", warm_start=False))
+    newton = model.with_config(replace(cfg, solver="newton", warm_start=False))
     branch = follow_branch(newton, prob.design, first)
     if not _decided(branch):  # finer, and with IPOPT where Newton's active set is wrong (a slack tendon taut by the weight)
-        branch = follow_branch(variant(replace(cfg, warm_start=False)), prob.design, branch, 4 * BRANCH_STEPS)
+        branch = follow_branch(model.with_config(replace(cfg, warm_start=False)), prob.design, branch, 4 * BRANCH_STEPS)
     if not _decided(branch) and prob.has_loads:
         branch = from_weightless(model, prob, branch)
     if _decided(branch):
         if branch.converged:
-            model._last[prob.topology] = model._state_from_shape(prob, branch) or model._last.get(prob.topology)
+            state = model.state_from_shape(prob, branch)
+            if state is not None:
+                model.remember(prob, state)
         return branch
     if start is not None:
         return branch
-    full = variant(replace(cfg, solver="ipopt", warm_start=False))._solve(prob, start)
+    full = model.with_config(replace(cfg, solver="ipopt", warm_start=False)).solve_prepared(prob, start)
     return replace(full, solve_ms=full.solve_ms + branch.solve_ms, iterations=full.iterations + branch.iterations)
 
 
-def _decided(shape) -> bool:
-    return shape.converged or shape.message.startswith(_PREFIX["beyond reach"])
+def _decided(shape: Shape) -> bool:
+    return shape.converged or shape.message.startswith(PREFIX["beyond reach"])
 
 
-def from_weightless(model, prob, failed):
+def from_weightless(model: SolverHost, prob: Prepared, failed: Shape) -> Shape:
     """After a failed solve under gravity: the weightless equilibrium at w, then ``model``'s solve
     (Newton, then IPOPT) with the weight from it. Returns the converged Shape
     (``info["start"] = "weightless"``) or ``failed`` (with the time spent added)."""
-    variant = type(model)
-    free = variant(replace(model.config, gravity=False, warm_start=False)).solve(prob.design)
+    free = model.with_config(replace(model.config, gravity=False, warm_start=False)).solve(prob.design)
     ms, iters = failed.solve_ms + free.solve_ms, failed.iterations + free.iterations
-    state = model._state_from_shape(prob, free) if free.converged else None
+    state = model.state_from_shape(prob, free) if free.converged else None
     if state is None:
         return replace(failed, solve_ms=ms, iterations=iters)
-    shape = model._solve(prob, state, fallback=True, retry_cold=False)
+    shape = model.solve_prepared(prob, state, fallback=True, retry_cold=False)
     ms, iters = ms + shape.solve_ms, iters + shape.iterations
     if not shape.converged:
         return replace(failed, solve_ms=ms, iterations=iters)
@@ -116,7 +77,7 @@ def from_weightless(model, prob, failed):
                    info={**shape.info, "start": "weightless", "first_try": failed.message})
 
 
-def follow_branch(model, design, failed, steps: int = BRANCH_STEPS):
+def follow_branch(model: SolverHost, design: Design, failed: Shape, steps: int = BRANCH_STEPS) -> Shape:
     """After a failed solve: the branch from the straight rod to w, in ``steps`` steps.
 
     A solve can fail because no equilibrium exists at w (past the reach: the sweep's pinch test,
@@ -133,6 +94,6 @@ def follow_branch(model, design, failed, steps: int = BRANCH_STEPS):
     if end.converged:
         return replace(end, solve_ms=ms, iterations=iters,
                        info={**end.info, "branch_steps": steps, "first_try": failed.message})
-    if end.message.startswith(_PREFIX["beyond reach"]):
+    if end.message.startswith(PREFIX["beyond reach"]):
         return replace(end, solve_ms=ms, iterations=iters)
     return replace(failed, solve_ms=ms, iterations=iters)

@@ -8,6 +8,7 @@ the solvers' variables, used for warm starts and continuation.
 from __future__ import annotations
 
 import copy
+import functools
 from dataclasses import dataclass
 from typing import Any
 
@@ -56,18 +57,15 @@ class Prepared:
         self.targets = ((l0 - w) / L, (l0 + w) / L)
         self.pd = np.ascontiguousarray(self.p[: -N_WINDING_PARAMS])  # the design's part, shared by all windings
         self.pw = self.p[-N_WINDING_PARAMS:].copy()
-        self._p_dm: Any = None
         self._vertex_stations: NDArray[np.int64] | None = None
         self.readout_cache: tuple[SolverState, Readout] | None = None
 
-    @property
+    @functools.cached_property
     def p_dm(self) -> Any:
-        """All parameters as a CasADi DM (for IPOPT and the read-out)."""
-        if self._p_dm is None:
-            import casadi as cs
+        """All parameters as a CasADi DM (for IPOPT and the read-out), made on first use."""
+        import casadi as cs
 
-            self._p_dm = cs.DM(self.p)
-        return self._p_dm
+        return cs.DM(self.p)
 
     @property
     def vertex_stations(self) -> NDArray[np.int64]:
@@ -106,7 +104,7 @@ class Prepared:
         new.p = self.p.copy()
         new.p[-3:] = (new.targets[0], new.targets[1], new.active)
         new.pw = new.p[-N_WINDING_PARAMS:].copy()
-        new._p_dm = None
+        new.__dict__.pop("p_dm", None)  # the copy's parameters differ: its DM is made anew
         new.readout_cache = None
         return new
 

@@ -12,16 +12,15 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from cr_design.failures import solver_reason
 from cr_design.models.reduced import continuation, shooting
+from cr_design.models.reduced.acceptance import ACCEPT_TOL, ANTAGONIST_LONG, MAIN_LONG, NEGATIVE_TENSION
 from cr_design.models.reduced.compiled import Readout
 from cr_design.models.reduced.config import ReducedConfig
 from cr_design.models.reduced.problem import Prepared, SolverState
-from cr_design.models.reduced.outcome import solver_reason
 from cr_design.models.reduced.reach import reversed_piece
 
 _INF = float("inf")
-#: Tolerance of the acceptance checks on the scaled multipliers and path lengths.
-_ACCEPT_TOL = 1e-7
 
 Outcome = tuple[SolverState | None, int, str]
 
@@ -37,7 +36,7 @@ def x_full(prob: Prepared, core: NDArray, lam_m: float, lam_a: float) -> NDArray
 
 def accept(prob: Prepared, state: SolverState, out: Readout | None = None) -> str:
     """Empty if ``state`` is a valid tension-only equilibrium, else the reason (caches the read-out)."""
-    tol = _ACCEPT_TOL
+    tol = ACCEPT_TOL
     x = x_full(prob, state.core, state.lam_main, state.lam_ant)
     if not np.all(np.isfinite(x)):
         return "non-finite solution"
@@ -45,11 +44,11 @@ def accept(prob: Prepared, state: SolverState, out: Readout | None = None) -> st
         out = prob.comp.read(x, prob.p_dm)
     prob.readout_cache = (state, out)
     if state.lam_main < -tol or state.lam_ant < -tol:
-        return "negative tension"
+        return NEGATIVE_TENSION
     if out.l_main - max(state.lam_main, 0.0) * prob.inv_k > prob.targets[0] + tol:
-        return "main tendon longer than l0 - w"
+        return MAIN_LONG
     if prob.topology.antagonist and out.l_ant - max(state.lam_ant, 0.0) * prob.inv_k > prob.targets[1] + tol:
-        return "antagonist longer than l0 + w"
+        return ANTAGONIST_LONG
     return reversed_piece(prob, out)
 
 

@@ -1,2 +1,3 @@
 """Independent references that only tests and benchmarks use: the continuous elastica
-(`elastica`) and the paper's tension redistribution (`redistribution`)."""
+(`elastica`), the paper's tension redistribution (`redistribution`) and the batched solver's
+march in plain NumPy (`batch_march`)."""

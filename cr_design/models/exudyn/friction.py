@@ -41,7 +41,6 @@ MAX_OUTER = 60
 SMALLEST_SUBSTEP = 1.0 / 256
 
 
-
 def turn_angles(path: NDArray[np.float64]) -> NDArray[np.float64]:
     """Turn of a polyline at each interior vertex, shape (V - 1,), rad (in [0, pi]).
 

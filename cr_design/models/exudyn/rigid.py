@@ -26,7 +26,6 @@ from cr_design.models.discretization import free_lengths_mm
 from cr_design.models.exudyn.build import Mesh, Route, make_mesh
 
 
-
 def check_rigid(design: Design) -> None:
     """Raise InputError unless every segment is longer than the disc thickness."""
     free_lengths_mm(design)

@@ -40,7 +40,6 @@ _CACHE: dict[Any, tuple[Any, Any, Any]] = {}
 MU_STEP, MU_SMALLEST = 0.25, 1.0 / 64
 
 
-
 def guide_parameters(signs: NDArray, mu: float, stuck: NDArray | None = None, beyond: NDArray | None = None
                      ) -> NDArray[np.float64]:
     """The guide parameters pf = (c_g, stuck_g, beyond_g) of V - 1 guides.

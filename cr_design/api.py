@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:  # pragma: no cover - only for the type hints
     from cr_design.buildsheet import BuildSheet
     from cr_design.design import Design
+    from cr_design.hardware.calibration import Calibration
     from cr_design.measure.score import Measurement
     from cr_design.metrics import ShapeError
     from cr_design.optimize import OptimizationResult
@@ -167,7 +168,9 @@ def optimize_design(target: str | list[str], study: str = "plain", *, seed: int 
         study: the paper's preset for N, M, L and the grids: ``plain``, ``penetration-1``,
             ``penetration-2``.
         seed: the run's seed (the same seed gives the same result).
-        generations, population, budget_s: GA settings (defaults: [`OptimizerConfig`][cr_design.optimize.config.OptimizerConfig]).
+        generations: GA generations (default: [`OptimizerConfig`][cr_design.optimize.config.OptimizerConfig]'s).
+        population: GA population (default: [`OptimizerConfig`][cr_design.optimize.config.OptimizerConfig]'s).
+        budget_s: wall-time budget of the run, s (default: [`OptimizerConfig`][cr_design.optimize.config.OptimizerConfig]'s).
         workers: processes (1: this process; None: every CPU).
         base: a design whose rod, discs and tendon the optimized design keeps (its segments,
             crossings and winding are what is optimized); default the NOTES.md defaults.
@@ -203,7 +206,7 @@ def optimize_design(target: str | list[str], study: str = "plain", *, seed: int 
 
 
 def build_sheet(design: Design, name: str = "design", out: PathLike | None = None, force: bool = False,
-                calibration=None) -> BuildSheet:
+                calibration: Calibration | None = None) -> BuildSheet:
     """The build sheet of ``design``: disc positions, crossing holes, cut lengths, pulley turns.
 
     Args:

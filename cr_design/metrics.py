@@ -4,11 +4,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from cr_design.errors import InputError
+
+if TYPE_CHECKING:  # pragma: no cover - only for the type hints
+    from cr_design.shape import Shape
 
 
 def representative_arclengths(length_mm: float, m: int) -> NDArray[np.float64]:
@@ -46,7 +50,7 @@ def shape_error(points_mm: NDArray[np.float64], target_mm: NDArray[np.float64], 
     return ShapeError(z, 100.0 * math.sqrt(z / (len(p) * length_mm**2)), len(p))
 
 
-def target_error(shape, target, m: int) -> ShapeError | None:
+def target_error(shape: Shape | None, target: Any, m: int) -> ShapeError | None:
     """z and E of a solved shape against a target at M = ``m`` representative points.
 
     Args:

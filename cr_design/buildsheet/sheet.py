@@ -21,12 +21,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 from numpy.typing import NDArray
 
 from cr_design.design import Design
 from cr_design.errors import InputError
+
+if TYPE_CHECKING:  # pragma: no cover - only for the type hints
+    from cr_design.hardware.calibration import Calibration
 
 
 @dataclass(frozen=True)
@@ -131,8 +135,8 @@ def _calibration(calibration) -> tuple[float, float, str, object]:
 
 
 def build_sheet(design: Design, name: str = "design", settings: BuildSettings = BuildSettings(),
-                calibration=None, pose: int | None = None, calibration_source: str | None = None,
-                target: str | None = None, command=None) -> BuildSheet:
+                calibration: Calibration | None = None, pose: int | None = None, calibration_source: str | None = None,
+                target: str | None = None, command: Callable[[float], float] | None = None) -> BuildSheet:
     """The build sheet of ``design``.
 
     Args:

@@ -30,12 +30,16 @@ import threading
 import time
 import tty
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from cr_design.errors import InputError
 from cr_design.hardware.controller import ControllerLogic
 from cr_design.hardware.protocol import MAX_FRAME
+
+if TYPE_CHECKING:  # pragma: no cover - only for the type hints
+    from cr_design.hardware.camera import Camera
 
 #: Longest stretch of simulated time run in one go, ms. When the emulator is not scheduled for
 #: longer (a loaded machine), its clock slips instead, as if the board had paused: otherwise the
@@ -130,7 +134,7 @@ class Emulator:
     """
 
     def __init__(self, fault: str | FaultConfig = "none", *, backend: str = "python",
-                 motor: MotorModel | None = None, camera=None) -> None:
+                 motor: MotorModel | None = None, camera: Camera | None = None) -> None:
         self.camera = camera
         """A :class:`cr_design.hardware.camera.Camera` that photographs the synthetic prototype
         after every settled move (truth mode), or None."""

@@ -12,7 +12,7 @@ from __future__ import annotations
 import os
 import time
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Callable
 
 from cr_design.hardware.calibration import Calibration
 from cr_design.hardware.driver import Controller, HardwareError
@@ -37,7 +37,7 @@ class MotionResult:
 def move_winding(ctl: Controller, calibration: Calibration, winding_mm: float, *,
                  limits_counts: tuple[int, int], timeout_s: float = 60.0,
                  log: str | os.PathLike | None = None, record: dict[str, Any] | None = None,
-                 on_status=None) -> MotionResult:
+                 on_status: Callable[[Status], object] | None = None) -> MotionResult:
     """Move to a winding and wait; append a motion record to ``log`` (if given) in every case.
 
     Args:

@@ -7,14 +7,19 @@ points, move them into the clamp frame, simulate the design at the measured wind
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from cr_design.design import Design
 from cr_design.errors import InputError
 from cr_design.measure.score import Measurement, score
 
+if TYPE_CHECKING:  # pragma: no cover - only for the type hints
+    from cr_design.measure.points import PixelPoints
+    from cr_design.targets import Target
+
 
 def read_source(photo: str | Path | None = None, points: str | Path | None = None,
-                expect_points: int | None = None):
+                expect_points: int | None = None) -> tuple[PixelPoints, str | Path]:
     """The pixel points of a photo with markers or of a points CSV (exactly one of them).
 
     Returns:
@@ -35,7 +40,7 @@ def read_source(photo: str | Path | None = None, points: str | Path | None = Non
     return detect_photo(photo, expected_points=expect_points), photo
 
 
-def measure_pixels(design: Design, pixels, target=None, scale_mm: float | None = None, mirror: bool = False,
+def measure_pixels(design: Design, pixels: PixelPoints, target: Target | None = None, scale_mm: float | None = None, mirror: bool = False,
                    model: str = "reduced", source_file: str | Path | None = None,
                    direction: str = "wind") -> Measurement:
     """Score pixel points of the prototype at ``design.winding_mm``.

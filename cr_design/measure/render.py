@@ -17,13 +17,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from cr_design.errors import InputError
 from cr_design.measure.points import ImageFrame, PixelPoints
+
+if TYPE_CHECKING:  # pragma: no cover - only for the type hints
+    from cr_design.shape import Shape
 
 MARKER_RGB = {"point": (220, 20, 30), "base": (20, 80, 230), "axis": (20, 170, 40), "scale": (240, 210, 20)}
 _ROD_RGB, _DISC_RGB, _TENDON_RGB, _CLAMP_RGB = (40, 40, 45), (125, 125, 130), (160, 160, 160), (95, 95, 95)
@@ -107,7 +110,7 @@ class Photo:
             raise InputError(f"photo: write .png or .jpg, got {p.name!r}")
 
 
-def render_shape(shape, points: int, settings: RenderSettings = RenderSettings()) -> Photo:
+def render_shape(shape: Shape, points: int, settings: RenderSettings = RenderSettings()) -> Photo:
     """A synthetic photo of a simulated :class:`~cr_design.shape.Shape` with M point markers.
 
     Args:
@@ -125,7 +128,7 @@ def render_shape(shape, points: int, settings: RenderSettings = RenderSettings()
                         tendon_mm=shape.tendon_xy_mm)
 
 
-def render_markers_at(shape, length_mm: float, points: int, settings: RenderSettings = RenderSettings()) -> Photo:
+def render_markers_at(shape: Shape, length_mm: float, points: int, settings: RenderSettings = RenderSettings()) -> Photo:
     """Truth mode (:mod:`cr_design.truth`): a photo of a built robot's ``shape`` whose M markers sit at the
     nominal arc lengths s_m = m ``length_mm`` / (M + 1) (where they were glued by the design's
     drawing), while rod, discs and tendon are drawn as built.

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -21,6 +21,10 @@ from numpy.typing import NDArray
 from cr_design.design import Design
 from cr_design.errors import InputError
 from cr_design.metrics import representative_arclengths, shape_error
+
+if TYPE_CHECKING:  # pragma: no cover - only for the type hints
+    from cr_design.shape import Shape
+    from cr_design.targets import Target
 
 #: Stations of the target and simulated curves stored in a record (for the report's plot).
 CURVE_POINTS = 61
@@ -95,7 +99,8 @@ class Measurement:
         }
 
 
-def score(design: Design, points_mm: NDArray[np.float64], target=None, shape=None, source: str = "points",
+def score(design: Design, points_mm: NDArray[np.float64], target: Target | None = None,
+          shape: Shape | None = None, source: str = "points",
           extra: dict[str, Any] | None = None) -> Measurement:
     """Score measured points against a target and a simulated shape.
 

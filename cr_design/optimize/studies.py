@@ -13,6 +13,7 @@ published windings (75 for inchworm b = 0.3) lie on the grid.
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
+from typing import Any
 
 from cr_design.errors import InputError
 from cr_design.optimize.problem import BaseProblem, DesignProblem, Grid, MultiTargetProblem
@@ -59,7 +60,8 @@ _COMMON = {f.name for f in fields(BaseProblem)}
 _MULTI = {"monotone": "monotone_windings", "objective": "combine"}
 
 
-def study_problem(study_name: str, target_spec: str | list[str] | tuple[str, ...], **overrides):
+def study_problem(study_name: str, target_spec: str | list[str] | tuple[str, ...], **overrides: Any
+                  ) -> DesignProblem | MultiTargetProblem:
     """The problem of a named study for one target (DesignProblem) or several (MultiTargetProblem).
 
     Args:

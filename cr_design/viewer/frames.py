@@ -6,7 +6,7 @@ dict into the HTML page; nothing here reads or writes files.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -14,6 +14,9 @@ from numpy.typing import NDArray
 from cr_design.design import Design
 from cr_design.metrics import representative_arclengths, target_error
 from cr_design.shape import Shape
+
+if TYPE_CHECKING:  # pragma: no cover - only for the type hints
+    from cr_design.targets import Target
 
 #: Decimal places kept for coordinates in the page (0.001 mm, far below what a screen shows).
 COORD_DECIMALS = 3
@@ -47,7 +50,7 @@ def _xy(a: NDArray[np.float64]) -> list[list[float]]:
     return np.round(np.asarray(a, dtype=float).reshape(-1, 2), COORD_DECIMALS).tolist()
 
 
-def frame(shape: Shape, target=None, points: int = 6) -> dict[str, Any]:
+def frame(shape: Shape, target: Target | None = None, points: int = 6) -> dict[str, Any]:
     """One frame of the viewer: the shape at one winding, with its E against ``target``.
 
     Args:
@@ -83,7 +86,7 @@ def _bounds(frames: list[dict[str, Any]], target_xy: list[list[float]], margin_m
     return [float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])]
 
 
-def view_data(design: Design, shapes: list[Shape], target=None, points: int = 6,
+def view_data(design: Design, shapes: list[Shape], target: Target | None = None, points: int = 6,
               title: str = "design") -> dict[str, Any]:
     """Everything the viewer page draws, for the converged shapes of a sweep.
 

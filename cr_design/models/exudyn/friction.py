@@ -25,11 +25,15 @@ by phi_entry at one and phi_exit at the other.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from cr_design.design import direction_sign
+
+if TYPE_CHECKING:  # pragma: no cover - only for the type hints
+    from cr_design.models.exudyn.build import RobotSystem
 
 __all__ = ["FrictionResult", "PieceForces", "capstan_ratios", "slip_equilibrium", "turn_angles"]
 
@@ -120,7 +124,7 @@ class FrictionResult:
     """Newton iterations of those solves."""
 
 
-def slip_equilibrium(system, forces: PieceForces, settings, mu: float, sign: float, path_mm: float,
+def slip_equilibrium(system: RobotSystem, forces: PieceForces, settings: Any, mu: float, sign: float, path_mm: float,
                      rope_stiffness_N: float) -> FrictionResult:
     """The slip equilibrium of the taut rope ``forces.k`` from the frictionless one the system holds.
 

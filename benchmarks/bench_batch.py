@@ -17,6 +17,7 @@ too: this project's machine has two cores shared by several users, so figures va
 
     python benchmarks/bench_batch.py                 # 400 segmentations per study, 3 single sweeps
     python benchmarks/bench_batch.py --batch 2000 --single 5
+    python benchmarks/bench_batch.py --json benchmarks/results/bench_batch.json   # for docs/benchmarks.md
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ import os
 import time
 
 import numpy as np
+from record import Record, add_json_option
 
 
 def main() -> None:
@@ -38,7 +40,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--batch", type=int, default=400, help="segmentations per study in the batched run")
     ap.add_argument("--single", type=int, default=3, help="segmentations per study swept by the single-design model")
+    add_json_option(ap)
     args = ap.parse_args()
+    rec = Record("bench_batch", "Batched solver: equilibria per CPU second")
     published = read_json(data_path("published.json"), "published.json")
     print(f"cpus {os.cpu_count()}, load average {os.getloadavg()[0]:.2f} (1 process)")
     print(f"{'study / target':34s} {'solver':8s} {'equilibria':>10s} {'cpu s':>7s} {'wall s':>7s} {'eq/cpu s':>8s} "
@@ -89,11 +93,20 @@ def main() -> None:
               f"{failed_single:6d}")
         print(f"{'':34s} {'batched':8s} {n_b:10d} {cb:7.2f} {tb:7.2f} {n_b / cb:8.0f} {ev[0]:6.2f} "
               f"{ev[1]:6.2f} {marches:6.3f} {int((~res.converged).sum()):6d} {dev:10.2e}", flush=True)
+        rec.figure(f"{label}: batched", round(n_b / cb), "equilibria per CPU s",
+                   f"{n_b} equilibria; {ev[0]:.2f} residuals, {ev[1]:.2f} Jacobians, {marches:.3f} group marches "
+                   f"per equilibrium; {int((~res.converged).sum())} failed")
+        rec.figure(f"{label}: single-design sweep", round(n_s / cs), "equilibria per CPU s", f"{n_s} equilibria")
+        rec.figure(f"{label}: largest centreline deviation, batched vs single", float(dev), "mm")
     for name, (n, c, t) in totals.items():
         print(f"all studies, {name}: {n} equilibria in {t:.1f} s wall = {n / t:.0f} equilibria/s/core; "
               f"{c:.1f} s of CPU = {n / c:.0f} equilibria per CPU second")
-    print(f"speed-up {totals['batched'][0] / totals['batched'][1] / (totals['single'][0] / totals['single'][1]):.1f}x; "
-          f"load average now {os.getloadavg()[0]:.2f}")
+    speedup = totals['batched'][0] / totals['batched'][1] / (totals['single'][0] / totals['single'][1])
+    print(f"speed-up {speedup:.1f}x; load average now {os.getloadavg()[0]:.2f}")
+    for name, (n, c, t) in totals.items():
+        rec.figure(f"all studies, {name}", round(n / c), "equilibria per CPU s", f"{n} equilibria, {t:.1f} s wall")
+    rec.figure("speed-up, batched over single-design (per CPU second)", round(speedup, 1), "x")
+    rec.write(args.json)
 
 
 def _designs(published):

@@ -31,6 +31,8 @@ import argparse
 import statistics
 import time
 
+from record import Record, add_json_option
+
 NAMES = ["table2_circle", "table2_clothoid", "table2_lemniscate", "table3_two_half_circles", "table3_sine",
          "table3_hf", "table4_b0912", "table4_b0606", "table4_b03"]
 
@@ -74,7 +76,8 @@ def run(names: list[str], gravity: bool, repeat: int, cold: bool) -> list[dict]:
     return rows
 
 
-def run_friction(names: list[str], mus: list[float], repeat: int, rigid: bool = False) -> None:
+def run_friction(names: list[str], mus: list[float], repeat: int, rigid: bool = False,
+                 rec: Record | None = None) -> None:
     """Print the friction table of the module docstring (``rigid``: with 3 mm rigid discs in both models)."""
     from dataclasses import replace
 
@@ -116,6 +119,14 @@ def run_friction(names: list[str], mus: list[float], repeat: int, rigid: bool = 
           f"{statistics.median(r['ms'] for r in rows):.1f} ms, worst {max(r['ms'] for r in rows):.1f} ms; largest "
           f"distance to the reduced friction shape {max(r['d'] for r in rows):.4f} % of L (target 0.1 %), largest "
           f"piece-tension difference {max(r['dT'] for r in rows):.3f} %")
+    if rec is not None:
+        what = f"mu {', '.join(f'{m:g}' for m in mus)}, both directions, {len(names)} designs" + (", rigid discs" if rigid else "")
+        rec.figure("Exudyn friction solves converged", f"{sum(r['ok'] for r in rows)}/{len(rows)}", "", what)
+        rec.figure("Exudyn friction solve, median", round(statistics.median(r['ms'] for r in rows), 1), "ms wall",
+                   f"worst {max(r['ms'] for r in rows):.1f} ms")
+        rec.figure("largest centreline distance, Exudyn vs reduced, with friction", round(max(r['d'] for r in rows), 4),
+                   "% of L", what)
+        rec.figure("largest piece-tension difference, Exudyn vs reduced", round(max(r['dT'] for r in rows), 3), "%", what)
 
 
 def main() -> None:
@@ -127,13 +138,16 @@ def main() -> None:
     ap.add_argument("--friction", nargs="+", type=float, metavar="MU",
                     help="only the friction table at these friction coefficients (both directions)")
     ap.add_argument("--rigid", action="store_true", help="the friction table with rigid discs (3 mm) in both models")
+    add_json_option(ap)
     args = ap.parse_args()
+    rec = Record("bench_exudyn", "Exudyn model: solve times and agreement with the reduced model")
     import exudyn
 
     if args.friction:
         print(f"Exudyn {exudyn.__version__}; element length 5 mm; friction: warm start from the reduced friction "
               f"shape (1.25 mm stations); median of {args.repeat} solves" + ("; rigid discs" if args.rigid else ""))
-        run_friction(args.designs, args.friction, args.repeat, args.rigid)
+        run_friction(args.designs, args.friction, args.repeat, args.rigid, rec)
+        rec.write(args.json)
         return
 
     from cr_design.models import ReducedConfig
@@ -176,6 +190,21 @@ def main() -> None:
               f"solve call median {statistics.median(r['cold_cpu'] for r in cold):.2f} s, worst "
               f"{max(r['cold_cpu'] for r in cold):.2f} s (warm start median "
               f"{statistics.median(r['warm_cpu'] for r in cold):.3f} s)")
+    what = f"{len(args.designs)} published designs, gravity {'off' if args.no_gravity else 'off and on'}"
+    rec.figure("Exudyn solves converged (warm start)", f"{len(ok)}/{len(all_rows)}", "", what)
+    rec.figure("Exudyn static solve warm-started from the reduced shape, median",
+               round(statistics.median(r['exudyn_ms'] for r in all_rows), 1), "ms wall",
+               f"worst {max(r['exudyn_ms'] for r in all_rows):.1f} ms; whole solve call worst "
+               f"{max(r['call_ms'] for r in all_rows):.1f} ms")
+    rec.figure("largest centreline distance, Exudyn vs reduced (default stations)",
+               round(max(r['d_default'] for r in all_rows), 4), "% of L", what)
+    if cold:
+        rec.figure("straight start: largest centreline distance to the reduced shape", round(max(r['cold_d'] for r in cold), 4),
+                   "% of L", f"converged {sum(r['cold_ok'] for r in cold)}/{len(cold)}")
+        rec.figure("straight start: CPU per solve call, median", round(statistics.median(r['cold_cpu'] for r in cold), 2),
+                   "CPU s", f"range {min(r['cold_cpu'] for r in cold):.2f}-{max(r['cold_cpu'] for r in cold):.2f} s; "
+                   f"warm start median {statistics.median(r['warm_cpu'] for r in cold):.3f} s")
+    rec.write(args.json)
 
 
 if __name__ == "__main__":

@@ -1,7 +1,7 @@
 """Benchmark of the reduced model on the nine published designs (prints a table; no files written).
 
     python benchmarks/bench_reduced.py [--resolution MM] [--repeats N] [--compare] [--no-refine] [--friction MU]
-                                       [--clock cpu|wall]
+                                       [--clock cpu|wall] [--json PATH]
 
 Per design at the given resolution (default: the model's default):
 - build: first-use construction of the shooting (fast-path) functions, ms;
@@ -10,7 +10,9 @@ Per design at the given resolution (default: the model's default):
 - sweep: ``sweep(design, 0..125 mm step 1)`` from a fresh model (126 solves), ms, and failures
   (count@first failed winding);
 - reach: where the sweep found the design's reach (two guide holes meet), mm of winding;
-- refine: max centreline distance to the same model at a quarter of the spacing, % of L.
+- refine: max centreline distance to the same model at half the spacing, % of L (the model is
+  second order, so this is about 3/4 of the discretization error; a quarter of the default
+  spacing would need more stations than the model's limit of 401).
 With ``--codegen`` the fast path runs compiled to C (first use compiles; the build column then
 includes it). With ``--compare``: IPOPT cold and warm (the robust path) and Newton on the uncondensed optimality
 conditions (CasADi rootfinder, 2K + 1 unknowns) from the same warm start, ms. Times are taken
@@ -42,6 +44,7 @@ from cr_design.design import Design, Discs, Tendon
 from cr_design.io import data_path, load_design
 from cr_design.models import ReducedConfig, ReducedModel
 from cr_design.models.reduced.problem import Prepared
+from record import Record, add_json_option
 
 NAMES = ["table2_circle", "table2_clothoid", "table2_lemniscate", "table3_two_half_circles", "table3_sine",
          "table3_hf", "table4_b0912", "table4_b0606", "table4_b03"]
@@ -81,7 +84,7 @@ def bench_design(name: str, res: float, repeats: int, compare: bool, refine: boo
     row["sweep_first_fail"] = next((s.winding_mm for s in shapes if not s.converged), None)
     row["reach"] = next((s.info["reach_winding_mm"] for s in shapes if "reach_winding_mm" in s.info), None)
     if refine:
-        fine = ReducedModel(ReducedConfig(resolution_mm=res / 4)).solve(d)
+        fine = ReducedModel(ReducedConfig(resolution_mm=res / 2)).solve(d)
         row["refine_pct"] = 100 * float(np.linalg.norm(first.xy_mm - fine.point_at(first.s_mm), axis=1).max()) / d.length_mm
     if compare:
         ip = ReducedConfig(resolution_mm=res, solver="ipopt")
@@ -139,7 +142,7 @@ def bench_friction(name: str, res: float, repeats: int, mu: float, direction: st
     return row
 
 
-def print_friction(rows: list[dict], args) -> None:
+def print_friction(rows: list[dict], args, rec: Record) -> None:
     """The friction table: cold and warm with friction next to the frictionless ones of ``rows``."""
     print(f"friction mu = {args.friction:g} (cold and warm as above, each interleaved with the frictionless solve of "
           "cold0 / warm0; ratio = median over the adjacent pairs of friction / frictionless)")
@@ -157,9 +160,13 @@ def print_friction(rows: list[dict], args) -> None:
     print(f"friction / frictionless: cold median {statistics.median(ratios['cold']):.2f} "
           f"(worst {max(ratios['cold']):.2f}), warm median {statistics.median(ratios['warm']):.2f} "
           f"(worst {max(ratios['warm']):.2f})")
+    for kind in ("cold", "warm"):
+        rec.figure(f"friction mu = {args.friction:g} / frictionless, {kind} solve: median", 
+                   round(statistics.median(ratios[kind]), 2), "x",
+                   f"range {min(ratios[kind]):.2f}-{max(ratios[kind]):.2f} over {len(rows)} designs, both branches")
 
 
-def bench_gravity(res: float, repeats: int) -> None:
+def bench_gravity(res: float, repeats: int, rec: Record) -> None:
     """Cold, warm and IPOPT solves of the heavy design under gravity (see the module docstring)."""
     d = Design(segments_mm=(25.0, 30.0, 55.0, 25.0, 20.0, 20.0, 50.0), discs=Discs(radius_mm=13.06),
                winding_mm=23.46)
@@ -179,6 +186,8 @@ def bench_gravity(res: float, repeats: int) -> None:
         sh = runs[-1][0]
         print(f"  {label:10s} {statistics.median(ms for _, ms in runs):7.2f} ms  converged {sh.converged}  "
               f"tip ({sh.tip_mm[0]:.2f}, {sh.tip_mm[1]:.2f}) mm  {sh.iterations} iterations")
+        rec.figure(f"gravity, heavy design: {label} solve", round(statistics.median(ms for _, ms in runs), 2), "ms",
+                   f"converged {sh.converged}, {sh.iterations} iterations")
 
 
 def main() -> None:
@@ -193,7 +202,10 @@ def main() -> None:
     ap.add_argument("--friction", type=float, metavar="MU", help="also time solves with capstan friction mu")
     ap.add_argument("--clock", choices=tuple(CLOCK), default="cpu",
                     help="cpu (default): CPU time of this process; wall: wall clock (distorted by the machine's load)")
+    add_json_option(ap)
     args = ap.parse_args()
+    rec = Record("bench_reduced", "Reduced model: solve times on the nine published designs"
+                 + (f", and with friction mu = {args.friction:g}" if args.friction is not None else ""))
     global _clock
     _clock = CLOCK[args.clock]
     load0 = os.getloadavg()
@@ -223,12 +235,26 @@ def main() -> None:
     print(f"worst: cold {max(r['cold'] for r in rows):.2f} ms, warm {max(r['warm'] for r in rows):.2f} ms, "
           f"sweep {max(r['sweep'] for r in rows):.1f} ms"
           + (f", refinement {max(r['refine_pct'] for r in rows):.4f} % of L" if args.refine else ""))
+    unit = f"ms ({args.clock})"
+    rec.figure("cold solve, median over the designs", round(med["cold"], 2), unit,
+               f"worst {max(r['cold'] for r in rows):.2f} ms; resolution {args.resolution:g} mm, codegen {args.codegen}")
+    rec.figure("warm solve (from w - 1 mm), median", round(med["warm"], 2), unit,
+               f"worst {max(r['warm'] for r in rows):.2f} ms")
+    rec.figure("sweep 0..125 mm (126 solves), median", round(med["sweep"], 1), unit,
+               f"worst {max(r['sweep'] for r in rows):.1f} ms")
+    if args.refine:
+        rec.figure("discretization error (vs half the spacing), worst", round(max(r['refine_pct'] for r in rows), 4),
+                   "% of L")
+    if args.compare:
+        for key, label in (("ipopt_cold", "IPOPT cold"), ("ipopt_warm", "IPOPT warm"), ("kkt_warm", "KKT Newton warm")):
+            rec.figure(f"{label}, median", round(statistics.median(r[key] for r in rows), 1), unit)
     if args.friction is not None:
-        print_friction(rows, args)
+        print_friction(rows, args, rec)
     if args.gravity:
-        bench_gravity(args.resolution, args.repeats)
+        bench_gravity(args.resolution, args.repeats, rec)
     load1 = os.getloadavg()
     print(f"load average at the end {load1[0]:.2f} {load1[1]:.2f} {load1[2]:.2f}")
+    rec.write(args.json)
 
 
 if __name__ == "__main__":

@@ -17,6 +17,7 @@ the load, CPU time much less. Numba's cache must be warm (run any optimize once 
     python benchmarks/bench_wall.py --workers 1 --repeat 1
     python benchmarks/bench_wall.py reproduce              # reproduce --quick
     python benchmarks/bench_wall.py reproduce --full
+    python benchmarks/bench_wall.py --json benchmarks/results/bench_wall_optimize.json   # for docs/benchmarks.md
 """
 
 from __future__ import annotations
@@ -32,6 +33,8 @@ import tempfile
 import time
 from collections import defaultdict
 from pathlib import Path
+
+from record import Record, add_json_option
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -85,7 +88,7 @@ class Phases:
         setattr(owner, attr, timed)
 
 
-def optimize_phases(argv: list[str]) -> None:
+def optimize_phases(argv: list[str], rec: Record) -> None:
     """One optimize run in this process, the CLI's own code, with timers around its phases."""
     ph = Phases()
     t_start = time.perf_counter()
@@ -131,9 +134,14 @@ def optimize_phases(argv: list[str]) -> None:
         rest = sorted(gens[1:])[len(gens[1:]) // 2]
         print(f"{'  the first (starts the pool) / median of the others':52s} {gens[0]:7.2f} {rest:7.3f}")
     print(f"{'total':52s} {total:7.2f} {time.process_time():7.2f} (this process; pool workers not included)")
+    for name in ph.wall:
+        rec.figure(f"in-process run, phase: {name.strip()}", round(ph.wall[name], 2), "s wall",
+                   f"{ph.cpu[name]:.2f} CPU s of this process, {ph.calls[name]} calls")
+    rec.figure("in-process run, phase: GA generations (incl. evaluations, checkpoints)", round(sum(gens), 2), "s wall",
+               f"{len(gens)} generations")
 
 
-def run_optimize(args) -> None:
+def run_optimize(args, rec: Record) -> None:
     base = ["optimize", "--target", args.target, "--study", args.study, "--no-progress", "--force"]
     if args.workers:
         base += ["--workers", str(args.workers)]
@@ -142,11 +150,13 @@ def run_optimize(args) -> None:
         for i in range(args.repeat):
             wall, cpu, line = command(base + ["--out", str(Path(tmp) / f"run{i}")])
             print(f"run {i + 1}: wall {wall:6.2f} s, cpu {cpu:6.2f} s (process and workers), {_load()}: {line}")
+            rec.figure(f"cr-design {' '.join(base[:5])}: run {i + 1}", round(wall, 2), "s wall",
+                       f"{cpu:.2f} CPU s (process and workers), {_load()} at its end; {line}")
         if not args.no_phases:
-            optimize_phases(base + ["--out", str(Path(tmp) / "phases")])
+            optimize_phases(base + ["--out", str(Path(tmp) / "phases")], rec)
 
 
-def run_reproduce(args) -> None:
+def run_reproduce(args, rec: Record) -> None:
     argv = ["reproduce", "--force"] + ([] if args.full else ["--quick"])
     if args.workers:
         argv += ["--workers", str(args.workers)]
@@ -161,7 +171,11 @@ def run_reproduce(args) -> None:
         print(f"{'study':18s} {'wall s':>7s}")
         for name, st in obj["studies"].items():
             print(f"{name:18s} {st['wall_s']:7.1f}")
+            rec.figure(f"study {name}", round(st["wall_s"], 1), "s wall")
         print(f"{'all studies':18s} {obj['wall_s']:7.1f}")
+        rec.figure(f"cr-design {' '.join(argv[:1] + argv[2:])}: the whole command", round(wall, 1), "s wall",
+                   f"{cpu:.1f} CPU s (process and workers), {_load()} at the end")
+        rec.figure("all studies (reproduce.json)", round(obj["wall_s"], 1), "s wall")
 
 
 def main() -> None:
@@ -174,8 +188,12 @@ def main() -> None:
     ap.add_argument("--no-phases", action="store_true", help="optimize: skip the in-process run with phase timers")
     ap.add_argument("--full", action="store_true", help="reproduce: the full run instead of --quick")
     ap.add_argument("--only", metavar="STUDIES", help="reproduce: --only STUDIES")
+    add_json_option(ap)
     args = ap.parse_args()
-    (run_reproduce if args.what == "reproduce" else run_optimize)(args)
+    rec = Record(f"bench_wall_{args.what}", f"Wall time of cr-design {args.what}"
+                 + (" (full run)" if args.full else " --quick" if args.what == "reproduce" else " on defaults"))
+    (run_reproduce if args.what == "reproduce" else run_optimize)(args, rec)
+    rec.write(args.json)
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 """The Exudyn model from the straight rod against an independent reference equilibrium.
 
-    python benchmarks/exudyn_reference.py [--random K] [--seed S]
+    python benchmarks/exudyn_reference.py [--random K] [--seed S] [--json PATH]
 
 For the nine published designs and K random ones (default 6, seed 0: 3-8 segments of 15-45 mm,
 0-2 crossings, R 8-12 mm, w 5-25 % of l0), runs ``cr-design simulate DESIGN --model exudyn
@@ -23,6 +23,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from record import Record, add_json_option
 
 NAMES = ["table2_circle", "table2_clothoid", "table2_lemniscate", "table3_two_half_circles", "table3_sine",
          "table3_hf", "table4_b0912", "table4_b0606", "table4_b03"]
@@ -71,7 +72,9 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--random", type=int, default=6, metavar="K", help="random designs (default 6)")
     ap.add_argument("--seed", type=int, default=0, help="their seed (default 0)")
+    add_json_option(ap)
     args = ap.parse_args()
+    rec = Record("exudyn_reference", "Exudyn from the straight rod vs the continuous elastica")
     from cr_design.io import data_path, load_design, save_design
 
     cases = [(n, load_design(data_path("designs", f"{n}.json"))) for n in NAMES]
@@ -98,6 +101,12 @@ def main() -> int:
     print(f"{met}/{len(rows)} designs within {TARGET_PERCENT} % of L; largest distance {worst:.5f} % of L; "
           f"crossings 0/1/2: {sum(len(r['crossings']) == 0 for r in rows)}/{sum(len(r['crossings']) == 1 for r in rows)}"
           f"/{sum(len(r['crossings']) == 2 for r in rows)}")
+    rec.figure(f"designs within {TARGET_PERCENT} % of L", f"{met}/{len(rows)}", "",
+               f"{len(NAMES)} published and {args.random} random designs (seed {args.seed}), 0-2 crossings")
+    rec.figure("largest centreline distance, Exudyn --start straight vs elastica", round(worst, 5), "% of L")
+    rec.figure("Exudyn CPU per design, median", round(float(np.median([r['exudyn_cpu'] for r in rows])), 2), "CPU s")
+    rec.figure("elastica CPU per design, median", round(float(np.median([r['ref_cpu'] for r in rows])), 2), "CPU s")
+    rec.write(args.json)
     return 0 if met == len(rows) else 1
 
 

@@ -1,27 +1,62 @@
-"""The documentation site builds with ``mkdocs build --strict`` (every page, link and API
-reference entry resolves; a docstring mkdocstrings cannot read fails the build)."""
+"""The documentation site builds with ``mkdocs build --strict`` and prints no warning (every page,
+link and API reference entry resolves; a docstring mkdocstrings cannot read, or a parameter without
+a type, fails the build); no API page shows a raw Sphinx role; docs/benchmarks.md is what
+benchmarks/make_docs.py makes from the committed results."""
 
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 
+import pytest
 import yaml
 
 from tests.conftest import ROOT
 
+#: A Sphinx role as it shows when mkdocstrings renders it as Markdown: ``:class:`` before a code span.
+RAW_ROLE = re.compile(r":(mod|class|func|meth|data|attr|obj|exc):(`|<code>)")
 
-def test_mkdocs_build_strict(tmp_path):
-    site = tmp_path / "site"
-    proc = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "--quiet", "--site-dir", str(site)],
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory):
+    """The site, built once, and everything the build printed (no ``--quiet``: warnings show)."""
+    out = tmp_path_factory.mktemp("site")
+    proc = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(out)],
                           cwd=ROOT, capture_output=True, text=True, env={**os.environ, "NO_MKDOCS_2_WARNING": "1"})
+    return out, proc
+
+
+def test_mkdocs_build_strict_prints_no_warning(site):
+    out, proc = site
+    printed = (proc.stdout + proc.stderr).splitlines()
+    warnings = [line for line in printed if "WARNING" in line]
+    assert proc.returncode == 0 and warnings == [], "\n".join(warnings or printed[-40:])
+
+
+def test_api_pages_render(site):
+    out, proc = site
     assert proc.returncode == 0, proc.stderr[-4000:]
-    api = (site / "reference" / "api" / "index.html").read_text()
+    api = (out / "reference" / "api" / "index.html").read_text()
     for name in ("make_target", "load_design", "simulate", "verify_design", "optimize_design", "build_sheet",
                  "measure_shape"):
         assert f'id="cr_design.api.{name}"' in api, name
-    assert (site / "tutorial.ipynb").is_file() and (site / "img" / "reproduce" / "fig7.png").is_file()
+    assert (out / "tutorial.ipynb").is_file() and (out / "img" / "reproduce" / "fig7.png").is_file()
+
+
+def test_no_api_page_shows_a_sphinx_role(site):
+    out, _ = site
+    pages = sorted((out / "reference").rglob("*.html"))
+    assert pages
+    hits = [f"{p.relative_to(out)}: {m.group(0)}" for p in pages for m in RAW_ROLE.finditer(p.read_text())]
+    assert hits == [], "\n".join(hits[:20])
+
+
+def test_benchmarks_page_is_generated_from_the_results():
+    proc = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "make_docs.py"), "--check"], cwd=ROOT,
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
 
 
 def test_every_page_is_in_the_nav():

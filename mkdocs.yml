@@ -24,7 +24,9 @@ nav:
       - The error measure: concepts/error.md
       - Friction and calibration: concepts/friction.md
   - How-to:
+      - Simulate a design: how-to/simulate.md
       - Optimize a design: how-to/optimize.md
+      - The certified grid optimum: how-to/exhaustive.md
       - Verify in Exudyn: how-to/verify.md
       - View the winding: how-to/view.md
       - Build the prototype: how-to/build.md
@@ -34,6 +36,7 @@ nav:
       - Reproduce the paper: how-to/reproduce.md
       - Run on a Dask cluster: how-to/dask.md
   - The reproduction's figures: figures.md
+  - Benchmarks: benchmarks.md
   - API reference:
       - Public API: reference/api.md
       - Designs, targets, errors: reference/design.md

@@ -96,14 +96,15 @@ def _cell(text: str) -> str:
     return str(text).replace("|", "\\|").replace("\n", " ")
 
 
-def section(rec: dict, title: str | None = None) -> str:
-    """The page's section for one result record (under ``title``, default the record's own)."""
+def section(rec: dict, stem: str, title: str | None = None) -> str:
+    """The page's section for the result record ``benchmarks/results/STEM.json`` (under ``title``,
+    default the record's own); its command writes that file again."""
     m = rec["machine"]
     l0, l1 = m.get("load_average_start"), m.get("load_average_end")
     load = (f"load average (1, 5, 15 min) {', '.join(map(str, l0))} at the start, {', '.join(map(str, l1))} at the end"
             if l0 and l1 else "load average not recorded")
     date = rec["date"][:16].replace("T", " ") + " UTC"
-    lines = [f"## {title or rec['title']}", "", "```bash", rec["command"], "```", "",
+    lines = [f"## {title or rec['title']}", "", "```bash", f"{rec['command']} --json benchmarks/results/{stem}.json", "```", "",
              f"{date}, {m['cores']} cores ({m['cpu']}), {load}; the run took "
              f"{rec['wall_s']:g} s wall, {rec['cpu_s']:g} s of CPU (process and children)."]
     if rec.get("provenance"):
@@ -118,7 +119,8 @@ def grid_section(path: Path) -> str:
     """The certified grid optima of data/grid_optima.json, with each enumeration's wall time."""
     data = json.loads(path.read_text())
     lines = ["## The certified grid optima", "", "```bash", data["regenerate"], "```", "",
-             _cell(data["note"]), "",
+             _cell(data["note"]) + " The wall times are those of the enumerations as they ran (2 workers on a "
+             "shared 2-core machine, at the load average given), with the batched solver of their day.", "",
              "| problem | study | grid points | E optimum | d (mm) | j | w | exhaustive wall | conditions |",
              "|---|---|---|---|---|---|---|---|---|"]
     for key, o in data["optima"].items():
@@ -136,7 +138,7 @@ def page() -> str:
     parts = [HEADER.strip()]
     pending = [(stem, title, cmd) for stem, title, cmd in EXPECTED if stem not in records]
     order = [stem for stem, _, _ in EXPECTED if stem in records] + sorted(set(records) - {s for s, _, _ in EXPECTED})
-    parts += [section(records[stem], titles.get(stem)) for stem in order]
+    parts += [section(records[stem], stem, titles.get(stem)) for stem in order]
     if GRID_OPTIMA.is_file():
         parts.append(grid_section(GRID_OPTIMA))
     if pending:

@@ -87,3 +87,12 @@ def test_product_text_names_features_not_work_tickets():
     hits = [f"{p.relative_to(ROOT)}:{n}" for p in files for n, line in enumerate(p.read_text().splitlines(), 1)
             if pattern.search(line)]
     assert hits == []
+
+
+def test_readme_is_a_front_page_whose_links_resolve():
+    import re
+
+    readme = (ROOT / "README.md").read_text()
+    assert len(readme.splitlines()) <= 250, "README.md is a front page: at most 250 lines; move the rest to docs/"
+    links = [m.group(1) for m in re.finditer(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", readme) if "://" not in m.group(1)]
+    assert links and [p for p in links if not (ROOT / p).exists()] == []

@@ -19,6 +19,7 @@ import numpy as np
 
 from cr_design.design import Design, Discs, Groove, Pose, Rod, Tendon
 from cr_design.errors import InputError
+from cr_design.reading import read_json  # load_design's and load_setup's reader (import it from cr_design.reading)
 
 SCHEMA_VERSION = 1
 _DESIGN_KEYS = {"schema_version", "rod", "discs", "segments_mm", "crossings", "winding_mm", "poses", "name", "notes", "tendon"}
@@ -115,14 +116,6 @@ def _num(v: float) -> float | int:
     return int(v) if float(v).is_integer() else float(v)
 
 
-def read_json(path: str | os.PathLike, what: str = "file") -> Any:
-    """Parse a JSON file; any problem (missing, too large, not UTF-8, binary, too deep, bad JSON)
-    is an InputError that names the file (:func:`cr_design.reading.read_json`)."""
-    from cr_design.reading import read_json as _read
-
-    return _read(path, what)
-
-
 def load_design(path: str | os.PathLike) -> Design:
     """Read and validate a design file. Errors name the file and the field."""
     obj = read_json(path, "design")
@@ -200,6 +193,22 @@ def write_text_atomic(path: str | os.PathLike, text: str, fsync: bool = True) ->
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def check_out_dir(out: str | os.PathLike, force: bool, contents: str) -> Path:
+    """An output folder, checked before anything is written: a file is refused, and so is a non-empty
+    folder without ``force`` (the error says to pass --force to overwrite its ``contents``, e.g.
+    ``"report"``). Nothing is made or written here.
+
+    Raises:
+        InputError: naming ``--out`` and the folder.
+    """
+    p = Path(out)
+    if p.exists() and not p.is_dir():
+        raise InputError(f"--out: {str(p)!r} is a file; expected a folder")
+    if p.is_dir() and any(p.iterdir()) and not force:
+        raise InputError(f"--out: folder {str(p)!r} is not empty; pass --force to overwrite its {contents}")
+    return p
 
 
 def _umask() -> int:

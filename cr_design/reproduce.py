@@ -28,7 +28,7 @@ from cr_design import __version__, io
 from cr_design.errors import InputError
 from cr_design.progress import Progress
 from cr_design.studies import STUDY_NAMES, StudyOutput, Table, run_study
-from cr_design.studies._common import write_output
+from cr_design.studies.common import write_output
 
 #: Files and folders that a reproduction writes; ``force`` replaces only these.
 OUTPUTS = ("report.md", "report.html", "reproduce.json", "figures", "tables", "designs", "results", "studies",
@@ -51,16 +51,6 @@ class ReproduceResult:
     """Total wall time, s."""
     failed_solves: tuple[str, ...] = ()
     """Solves that results rest on and that failed (``study: design (who, model): reason``)."""
-
-
-def check_out_dir(out_dir: str | Path, force: bool) -> Path:
-    """The output folder, checked: a file is refused; a previous reproduction needs ``force``."""
-    p = Path(out_dir)
-    if p.exists() and not p.is_dir():
-        raise InputError(f"--out: {str(p)!r} is a file; expected a folder")
-    if p.is_dir() and any(p.iterdir()) and not force:
-        raise InputError(f"--out: folder {str(p)!r} is not empty; pass --force to overwrite its report")
-    return p
 
 
 def _clear_previous(p: Path) -> None:
@@ -205,7 +195,7 @@ def reproduce(out_dir: str | Path, quick: bool = False, workers: int | None = No
             raise InputError(f"--only: unknown study {n!r}; known: {', '.join(STUDY_NAMES)}")
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise InputError(f"--workers: must be an integer >= 1, got {workers!r}")
-    root = check_out_dir(out_dir, force)
+    root = io.check_out_dir(out_dir, force, "report")
     root.mkdir(parents=True, exist_ok=True)
     if force:
         _clear_previous(root)

@@ -23,8 +23,7 @@ from cr_design.errors import InputError
 from cr_design.shape import Shape, read_only
 from cr_design.shape_measures import centreline_distance, potential_energy_Nmm
 
-__all__ = ["Comparison", "DEFAULT_TOLERANCE_PERCENT", "centreline_distance", "compare_shapes",
-           "comparison_to_dict", "potential_energy_Nmm", "verify"]
+__all__ = ["Comparison", "DEFAULT_TOLERANCE_PERCENT", "compare_shapes", "comparison_to_dict", "verify"]
 
 #: Default verdict tolerance, % of L.
 DEFAULT_TOLERANCE_PERCENT = 0.5

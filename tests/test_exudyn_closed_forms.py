@@ -10,7 +10,7 @@ import pytest
 from cr_design.io import load_design
 from cr_design.models.exudyn_build import hermite_points, make_mesh, solve_cantilever
 from cr_design.models.exudyn_model import ExudynModel
-from cr_design.verify import centreline_distance
+from cr_design.shape_measures import centreline_distance
 from tests.conftest import DESIGNS
 
 L, EI, EA = 180.0, 326.7, 326.7

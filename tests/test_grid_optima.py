@@ -5,10 +5,11 @@ from __future__ import annotations
 
 import pytest
 
-from cr_design.io import data_path, read_json
+from cr_design.io import data_path
 from cr_design.metrics import target_error
 from cr_design.models import ReducedConfig, ReducedModel
 from cr_design.optimize import study_problem
+from cr_design.reading import read_json
 from cr_design.targets import make_target
 
 OPTIMA = read_json(data_path("grid_optima.json"), "grid_optima.json")["optima"]

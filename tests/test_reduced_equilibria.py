@@ -16,7 +16,8 @@ from cr_design.design import Design, Discs
 from cr_design.io import data_path, load_design
 from cr_design.models import ReducedConfig, ReducedModel, get_model
 from cr_design.models.outcome import failure_kind
-from cr_design.verify import compare_shapes, potential_energy_Nmm
+from cr_design.shape_measures import potential_energy_Nmm
+from cr_design.verify import compare_shapes
 
 HEAVY = Design(segments_mm=(25.0, 30.0, 55.0, 25.0, 20.0, 20.0, 50.0), discs=Discs(radius_mm=13.06),
                winding_mm=23.46)

@@ -57,7 +57,8 @@ def test_a_design_the_prototype_cannot_reach_measures_inf_and_the_study_goes_on(
     error that ends the whole reproduction; a winding it reaches measures a finite E."""
     import math
 
-    from cr_design.io import data_path, read_json
+    from cr_design.io import data_path
+    from cr_design.reading import read_json
     from cr_design.optimize import study_problem
     from cr_design.studies.sim_to_real import MU_RANGE, measured_E
     from cr_design.truth import Prototype, TruthSettings

@@ -11,7 +11,7 @@ import pytest
 from cr_design.cli import main
 from cr_design.design import Design
 from cr_design.shape import Shape
-from cr_design.studies._common import Figure, StudyOutput, Table, format_value, write_output
+from cr_design.studies.common import Figure, StudyOutput, Table, format_value, write_output
 from cr_design.studies.report import render_html, render_markdown, table_markdown
 
 

@@ -11,7 +11,8 @@ from cr_design.cli import main
 from cr_design.design import Design
 from cr_design.errors import InputError
 from cr_design.shape import Shape
-from cr_design.verify import centreline_distance, compare_shapes, potential_energy_Nmm
+from cr_design.shape_measures import centreline_distance, potential_energy_Nmm
+from cr_design.verify import compare_shapes
 from tests.conftest import DESIGNS
 
 DESIGN = Design(segments_mm=(50, 15, 20, 25, 30, 40), winding_mm=37.0)

@@ -11,22 +11,13 @@ import os
 from pathlib import Path
 
 from cr_design.buildsheet.sheet import BuildSettings, BuildSheet, build_sheet, to_markdown
-from cr_design.errors import InputError
 
 #: Files of a build folder.
 FILES = ("build_sheet.md", "rod.svg", "rod.pdf", "design.json")
+#: What ``--force`` overwrites in a build folder (:func:`cr_design.io.check_out_dir`'s message).
+CONTENTS = "build files"
 
-__all__ = ["BuildSettings", "BuildSheet", "FILES", "build_sheet", "to_markdown", "write_build", "check_out_dir"]
-
-
-def check_out_dir(out: str | os.PathLike, force: bool) -> Path:
-    """Refuse a file, or a non-empty folder without ``force``; nothing is written here."""
-    p = Path(out)
-    if p.exists() and not p.is_dir():
-        raise InputError(f"--out: {str(p)!r} is a file; expected a folder")
-    if p.is_dir() and any(p.iterdir()) and not force:
-        raise InputError(f"--out: folder {str(p)!r} is not empty; pass --force to overwrite its build files")
-    return p
+__all__ = ["BuildSettings", "BuildSheet", "FILES", "build_sheet", "to_markdown", "write_build"]
 
 
 def write_build(sheet: BuildSheet, out: str | os.PathLike, force: bool = False) -> list[Path]:
@@ -40,9 +31,9 @@ def write_build(sheet: BuildSheet, out: str | os.PathLike, force: bool = False) 
     import tempfile
 
     from cr_design.buildsheet.drawing import layout, save_pdf, to_svg
-    from cr_design.io import design_to_dict, write_json, write_text_atomic
+    from cr_design.io import check_out_dir, design_to_dict, write_json, write_text_atomic
 
-    p = check_out_dir(out, force)
+    p = check_out_dir(out, force, CONTENTS)
     p.mkdir(parents=True, exist_ok=True)
     drawing = layout(sheet)
     paths = [p / name for name in FILES]

@@ -165,7 +165,7 @@ class ModelCalibration:
     @classmethod
     def load(cls, path: str | os.PathLike) -> ModelCalibration:
         """Read and validate a model calibration file (InputError naming the file and field)."""
-        from cr_design.io import read_json
+        from cr_design.reading import read_json
 
         return cls.from_dict(read_json(path, "calibration"), where=f"calibration {os.fspath(path)}")
 
@@ -218,7 +218,7 @@ def load_calibration_files(paths: list[str] | str | None, *, pulley: bool = True
         (pulley Calibration or None, ModelCalibration or None).
     """
     from cr_design.hardware.calibration import Calibration
-    from cr_design.io import read_json
+    from cr_design.reading import read_json
 
     if paths is None:
         return None, None

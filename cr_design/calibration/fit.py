@@ -207,8 +207,8 @@ def replay_path(windings_mm: list[float], step_mm: float) -> tuple[NDArray[np.fl
     return np.asarray(path), idx
 
 
-class _Evaluator:
-    """The calibrated model's points for every observation.
+class CalibrationResiduals:
+    """The fit's residuals: the calibrated model's points minus the measured ones, for every observation.
 
     ``history="sequence"``: the records of one robot are replayed in log order as one sweep from
     the straight rod (wind up, release down, stick after a reversal), so a measurement right after
@@ -315,7 +315,7 @@ def fit_calibration(observations: list[Observation], settings: FitSettings = Fit
         raise InputError("log: offset and scale need measurements at two or more windings; all are at "
                          f"w = {next(iter(windings)):g} mm")
     first = observations[0].design
-    ev = _Evaluator(observations, settings)
+    ev = CalibrationResiduals(observations, settings)
     r0 = ev.points(None)
     if ev.failed:
         raise InputError(f"log: the uncalibrated model did not converge for {ev.failed} record(s); cannot fit")

@@ -104,7 +104,8 @@ def tolerance_covariance(evaluator: Any, cal: Any, jac: NDArray[np.float64], r: 
     """Covariance of the fitted parameters over the build tolerances of every robot (module docstring).
 
     Args:
-        evaluator: the fit's ``_Evaluator`` (``groups``, ``obs``, ``perturb``, ``points``).
+        evaluator: the fit's :class:`~cr_design.calibration.fit.CalibrationResiduals` (``groups``, ``obs``,
+            ``perturb``, ``points``).
         cal: the fitted calibration. jac, r: at the optimum. inv: (J^T J)^-1.
         segment_tol_mm, radius_tol_mm: +- tolerance of each d_n and of R, mm (0: none).
     """

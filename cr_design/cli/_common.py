@@ -7,6 +7,7 @@ import math
 from pathlib import Path
 
 from cr_design.errors import InputError
+from cr_design.plotting import save_figure  # noqa: F401 - the sub-commands import the figure writer from here
 
 
 class Parser(argparse.ArgumentParser):
@@ -119,20 +120,6 @@ def apply_model_calibration(design, path: str | None):
 
     _, cal = load_calibration_files(path, pulley=False)
     return apply_calibration(design, cal)
-
-
-def save_figure(fig, path: str | Path) -> None:
-    """Save a matplotlib figure (format from the suffix) and close it."""
-    import matplotlib.pyplot as plt
-
-    p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    try:
-        fig.savefig(p, dpi=150, bbox_inches="tight")
-    except ValueError as exc:  # unknown format
-        raise InputError(f"--plot: cannot write {str(p)!r}: {exc}") from None
-    finally:
-        plt.close(fig)
 
 
 def announce_first_compile() -> None:

@@ -28,14 +28,14 @@ def register(sub) -> None:
 def run(args) -> int:
     from pathlib import Path
 
-    from cr_design.buildsheet import BuildSettings, build_sheet, check_out_dir, write_build
-    from cr_design.io import load_design
+    from cr_design.buildsheet import CONTENTS, BuildSettings, build_sheet, write_build
+    from cr_design.io import check_out_dir, load_design
     from cr_design.measure.score import published_target
 
     from cr_design.calibration import apply_calibration, load_calibration_files
 
     design = load_design(args.design)
-    check_out_dir(args.out, args.force)
+    check_out_dir(args.out, args.force, CONTENTS)
     cal, model_cal = load_calibration_files(args.calibration)
     target = None if design.poses else published_target(design, args.design)
     source = None

@@ -112,7 +112,7 @@ def measure(args) -> tuple[object, dict]:
 
 
 def run_measure(args) -> int:
-    from cr_design.cli._common import save_figure
+    from cr_design.plotting import save_figure
     from cr_design.explog import append_record
 
     _check_plot_path(args.plot)
@@ -142,7 +142,7 @@ def run_measure(args) -> int:
 
 
 def run_report(args) -> int:
-    from cr_design.cli._common import save_figure
+    from cr_design.plotting import save_figure
     from cr_design.errors import InputError
     from cr_design.explog import read_records
     from cr_design.measure.report import format_table, group_records, report_rows

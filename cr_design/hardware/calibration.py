@@ -74,7 +74,7 @@ class Calibration:
     @classmethod
     def load(cls, path: str | os.PathLike) -> Calibration:
         """Read a calibration file (InputError naming the file and field on any problem)."""
-        from cr_design.io import read_json
+        from cr_design.reading import read_json
 
         obj = read_json(path, "calibration")
         return cls.from_dict(obj, where=f"calibration {os.fspath(path)}")

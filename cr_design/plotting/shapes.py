@@ -58,16 +58,3 @@ def draw_shape(ax, shape, color: str | None = None, label: str | None = None, di
 
         p = shape.point_at(representative_arclengths(shape.length_mm, points))
         ax.plot(p[:, 0], p[:, 1], "o", ms=4, color=color, label="representative points")
-
-
-def plot_shapes(shapes, target=None, points: int | None = None, title: str | None = None):
-    """One or more shapes (and an optional target) in one figure; returns the figure."""
-    fig, ax = figure(width_in=6.0, height_in=5.0)
-    if target is not None:
-        draw_target(ax, target, points)
-    for i, sh in enumerate(shapes):
-        draw_shape(ax, sh, discs=i == 0 or len(shapes) < 3, tendon=len(shapes) < 3, points=points)
-    ax.plot([0], [0], "ks", ms=6)
-    shape_axes(ax, title)
-    ax.legend(loc="best", fontsize=7)
-    return fig

@@ -12,7 +12,7 @@ import importlib
 from collections.abc import Callable
 from pathlib import Path
 
-from cr_design.studies._common import Figure, StudyOutput, Table
+from cr_design.studies.common import Figure, StudyOutput, Table
 
 #: Study name -> (module under cr_design.studies, function, positional arguments before out_dir).
 _REGISTRY: dict[str, tuple[str, str, tuple]] = {

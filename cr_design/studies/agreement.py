@@ -8,7 +8,7 @@ import time
 from pathlib import Path
 
 from cr_design.setups import Setup
-from cr_design.studies._common import StudyOutput, Table, save_figure, write_output
+from cr_design.studies.common import StudyOutput, Table, write_figure, write_output
 from cr_design.studies._results import Settings, evaluate
 from cr_design.studies.tables import target_results
 
@@ -69,7 +69,7 @@ def run(out_dir: str | Path, quick: bool = False, workers: int | None = None,
                 tuple(rows), ("s", ".4g", ".4f", ".4f", ".4g", ".4g", ".1f", ".1f", "s"),
                 note=f"Tolerance {TOLERANCE_PERCENT:g} % of L. Same rod (EI, EA), no gravity.")
     fig = plot_agreement(labels, md, td, TOLERANCE_PERCENT, title="Reduced vs Exudyn model")
-    figure = save_figure(fig, out_dir, "model_agreement",
+    figure = write_figure(fig, out_dir, "model_agreement",
                          "Largest centreline distance and tip distance between the reduced and the Exudyn model, "
                          "per design, in % of L (log scale), with the 0.1 % tolerance.")
     finite = [v for v in md if v == v]

@@ -7,7 +7,7 @@ import time
 from pathlib import Path
 
 from cr_design.setups import Setup
-from cr_design.studies._common import StudyOutput, Table, save_figure, write_output
+from cr_design.studies.common import StudyOutput, Table, write_figure, write_output
 from cr_design.studies._results import STUDY_LABEL, Settings, optimized_runs, published
 
 #: A quick run re-optimizes these targets (one per penetration study) with a second seed; the full
@@ -44,7 +44,7 @@ def run(out_dir: str | Path, quick: bool = False, workers: int | None = None,
     if quick:
         histories[f"all nine targets (seed {settings.seed})"] = first
     fig = plot_convergence(histories, bounds, title="Optimizer convergence: best E per generation")
-    figure = save_figure(fig, out_dir, "convergence",
+    figure = write_figure(fig, out_dir, "convergence",
                          "Best shape error E per generation (log scale), one line per seed, the paper's bound "
                          "dashed" + ("; last panel: every target, first seed." if quick else "."))
     tab = Table("convergence", "Optimizer runs over seeds",

@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 
 from cr_design.setups import Setup
-from cr_design.studies._common import StudyOutput, Table, save_figure, write_output
+from cr_design.studies.common import StudyOutput, Table, write_figure, write_output
 from cr_design.studies._results import Settings, best_run, evaluate, optimized_runs, published_for_table
 from cr_design.studies.tables import paper_winding_mm, target_results
 
@@ -72,7 +72,7 @@ def run(out_dir: str | Path, quick: bool = False, workers: int | None = None,
              "wavelength, two inflections) is not one of the paper's targets. The search has exactly two crossings, so "
              "it does not contain the one-crossing designs: a target with one inflection can come out worse.")
     fig = plot_shape_panels(panels, ncols=len(panels), title="Penetration (i) targets with two crossings")
-    figure = save_figure(fig, out_dir, "fig_two_crossings",
+    figure = write_figure(fig, out_dir, "fig_two_crossings",
                          "Penetration (i) targets optimized with two free crossings. Target dashed with its "
                          "representative points, reduced model with discs and tendon to scale, Exudyn dashed red; "
                          "diamonds mark inflection points.")

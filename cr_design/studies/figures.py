@@ -6,7 +6,7 @@ import time
 from pathlib import Path
 
 from cr_design.setups import Setup
-from cr_design.studies._common import Figure, StudyOutput, save_figure, write_output
+from cr_design.studies.common import Figure, StudyOutput, write_figure, write_output
 from cr_design.studies._results import STUDY_LABEL, TABLE_FIGURES, TABLE_STUDY, Settings
 from cr_design.studies.tables import TargetResult, target_results
 
@@ -44,7 +44,7 @@ def shape_figure(table: int, results: list[TargetResult], out_dir: str | Path) -
     caption = (f"Fig. {fig_no} ({study} study). Top: our optimized designs; bottom: the paper's designs (Table "
                f"{table}) under our models. Target dashed with its representative points (open circles), reduced "
                f"model with discs and tendon to scale, Exudyn centreline dashed red; diamonds mark inflection points.")
-    return save_figure(fig, out_dir, f"fig{fig_no}", caption)
+    return write_figure(fig, out_dir, f"fig{fig_no}", caption)
 
 
 def bar_figure(table: int, results: list[TargetResult], out_dir: str | Path) -> Figure:
@@ -64,7 +64,7 @@ def bar_figure(table: int, results: list[TargetResult], out_dir: str | Path) -> 
     caption = (f"Fig. {fig_no} ({study} study). Shape error E (Eq. 6) per target: our optimized design under the "
                f"reduced and the Exudyn model, the paper's design under our reduced model, and the paper's "
                f"reported bound (black line).")
-    return save_figure(fig, out_dir, f"fig{fig_no}", caption)
+    return write_figure(fig, out_dir, f"fig{fig_no}", caption)
 
 
 def run_shapes(out_dir: str | Path, quick: bool = False, workers: int | None = None,

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from cr_design.setups import Setup
-from cr_design.studies._common import Figure, StudyOutput, Table, save_figure, write_output
+from cr_design.studies.common import Figure, StudyOutput, Table, write_figure, write_output
 from cr_design.studies._results import (
     STUDY_POINTS,
     STUDY_W_MAX_MM,
@@ -74,7 +74,7 @@ def run(out_dir: str | Path, quick: bool = False, workers: int | None = None,
                 tuple(rows), ("d", "s", ".4g", ".2f", ".2f", ".2f", ".2f", ".2f", ".2f"),
                 note=f"Single body: d = {list(design.segments_mm)} mm, j = {list(design.crossings)}. "
                      f"Aim: every pose within {AIM_RATIO:g} times the separate designs' E.")
-    figs: list[Figure] = [save_figure(
+    figs: list[Figure] = [write_figure(
         plot_shape_panels(panels, ncols=len(panels), title="One body, three inchworm poses"), out_dir, "gait_poses",
         "The single-body inchworm design at the winding of each pose (reduced model with discs and tendon; "
         "Exudyn dashed red), with the pose's target and representative points.")]
@@ -96,7 +96,7 @@ def run(out_dir: str | Path, quick: bool = False, workers: int | None = None,
                        ("paper's lemniscate design, w = 0..125 mm", fam_lem,
                         [make_target("lemniscate", lem.design.length_mm)])],
                       title="Shape families: what else each robot can do")
-    figs.append(save_figure(fig, out_dir, "shape_family",
+    figs.append(write_figure(fig, out_dir, "shape_family",
                             "Shape family: the centreline at every winding of the study's w grid, coloured by w, "
                             "with the targets dashed."))
     ratios = [r[7] for r in rows]

@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import functools
 
-from cr_design.io import data_path, read_json
+from cr_design.io import data_path
+from cr_design.reading import read_json
 
 
 @functools.lru_cache(maxsize=1)

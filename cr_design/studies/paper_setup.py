@@ -20,7 +20,7 @@ import numpy as np
 
 from cr_design import io
 from cr_design.setups import Setup
-from cr_design.studies._common import StudyOutput, Table, save_figure, write_output
+from cr_design.studies.common import StudyOutput, Table, write_figure, write_output
 from cr_design.studies._results import STUDY_W_MAX_MM, Settings, best_run, evaluate, optimized_runs, published
 from cr_design.studies.setup_fit import FREE, fit_setup, profile_radius, published_cases
 from cr_design.studies.tables import paper_winding_mm
@@ -104,11 +104,11 @@ def _figures(fit, profile, labels, series, bounds, out_dir):
 
     fig = plot_radius_profile([p[0] for p in profile], [p[1] for p in profile], fit.setup.radius_mm,
                               dict(fit.setup.uncertainty).get("radius_mm", math.nan))
-    f1 = save_figure(fig, out_dir, "paper_setup_profile",
+    f1 = write_figure(fig, out_dir, "paper_setup_profile",
                      "Profile of the fit objective sum_i E_i^2 over the guide offset R (every family's parameters "
                      "refitted at each R); the inferred R with its one-sigma interval (Jacobian).")
     fig = plot_error_bars(labels, series, bounds, title="The paper's designs under the defaults and the inferred setup")
-    f2 = save_figure(fig, out_dir, "paper_setup_errors",
+    f2 = write_figure(fig, out_dir, "paper_setup_errors",
                      "E of the paper's nine designs: at the paper's windings under our defaults (R = 10 mm, library "
                      "targets) and under the inferred setup, at their best winding under the inferred setup, and our "
                      "optimized design under the inferred setup; black lines: the paper's bounds.")

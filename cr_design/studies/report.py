@@ -12,7 +12,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from cr_design import io
-from cr_design.studies._common import StudyOutput, Table
+from cr_design.studies.common import StudyOutput, Table
 
 _CSS = """
 body { font-family: -apple-system, "Segoe UI", Helvetica, Arial, sans-serif; max-width: 1200px; margin: 2em auto;

@@ -83,8 +83,8 @@ def vector_setup(x: NDArray[np.float64], name: str = "fit") -> Setup:
     return Setup.create(name, float(x[0]), targets)
 
 
-class _Evaluator:
-    """Shapes per R (nine solves, cached) and targets per spec (cached); residuals of a setup."""
+class SetupResiduals:
+    """The setup fit's residuals: shapes per R (nine solves, cached), targets per spec (cached)."""
 
     def __init__(self, cases: Sequence[Case], model_factory: Callable[[], object]) -> None:
         self.cases = tuple(cases)
@@ -159,7 +159,7 @@ def fit_setup(cases: Sequence[Case], start: Setup | None = None, max_nfev: int |
     """
     from scipy.optimize import least_squares
 
-    ev = _Evaluator(cases, _model_factory(model_config))
+    ev = SetupResiduals(cases, _model_factory(model_config))
     x0 = _defaults_vector(start)
     lo = np.array([R_BOUNDS_MM[0], *(f[2] for f in FREE)])
     hi = np.array([R_BOUNDS_MM[1], *(f[3] for f in FREE)])
@@ -196,7 +196,7 @@ def _jacobian(fun: Callable, x: NDArray[np.float64], f0: NDArray[np.float64], lo
     return np.stack(cols, axis=1)
 
 
-def refit_families(ev: _Evaluator, radius_mm: float, start: Setup) -> Setup:
+def refit_families(ev: SetupResiduals, radius_mm: float, start: Setup) -> Setup:
     """At a fixed R, the families' parameters that fit best (each family on its own designs)."""
     from scipy.optimize import least_squares
 
@@ -225,7 +225,7 @@ def refit_families(ev: _Evaluator, radius_mm: float, start: Setup) -> Setup:
 def profile_radius(cases: Sequence[Case], fit: SetupFit, radii_mm: Sequence[float],
                    model_config: dict | None = None) -> list[tuple[float, float, tuple[float, ...]]]:
     """The objective sum_i E_i^2 over R with every family refitted: ``(R, objective, E_i)`` per R."""
-    ev = _Evaluator(cases, _model_factory(model_config))
+    ev = SetupResiduals(cases, _model_factory(model_config))
     out = []
     start = fit.setup
     for r in radii_mm:

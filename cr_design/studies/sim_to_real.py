@@ -39,7 +39,7 @@ from typing import Any
 import numpy as np
 
 from cr_design import io
-from cr_design.studies._common import StudyOutput, Table, save_figure, write_output
+from cr_design.studies.common import StudyOutput, Table, write_figure, write_output
 from cr_design.studies._results import STUDY_W_MAX_MM, Settings, best_run, optimized, optimized_runs, published
 
 #: Fractions of the calibration design's winding at which its five photos are taken (up, then down).
@@ -326,10 +326,10 @@ def _output(rows: list[TargetRow], cal, fit, mu_true: float, loop, records, out_
                    cal.fit["points"]),), (".4f", ".4f", ".4f", ".4f", ".4f", ".3f", ".3f", "d", "d"),
                  note=f"Goal |error| <= {MU_TOLERANCE:g}: {'met' if mu_ok else 'NOT met'}. Photos at "
                       f"{', '.join(f'{f:g}' for f in CALIBRATION_FRACTIONS)} of the design's winding (wind, then release).")
-    figs = (save_figure(plot_overlays(rows), out_dir, "sim_to_real_overlays",
+    figs = (write_figure(plot_overlays(rows), out_dir, "sim_to_real_overlays",
                         "Synthetic prototype: target (dashed), simulated frictionless (grey) and calibrated friction-aware "
                         "(blue) shapes, measured points of the frictionless (x) and friction-aware (o) designs."),
-            save_figure(plot_hysteresis(loop, mu_true, cal.friction_coefficient), out_dir, "sim_to_real_hysteresis",
+            write_figure(plot_hysteresis(loop, mu_true, cal.friction_coefficient), out_dir, "sim_to_real_hysteresis",
                         "Hysteresis of the calibration design: tip angle over a wind-release cycle, prototype and "
                         "calibrated model; the frictionless model for comparison."))
     met = sum(1 for r in rows if r.sim_ratio <= SIM_RATIO_GOAL and r.improvement <= IMPROVEMENT_GOAL)

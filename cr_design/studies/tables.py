@@ -12,7 +12,7 @@ from pathlib import Path
 
 from cr_design.baseline import baseline_error_percent
 from cr_design.setups import Setup
-from cr_design.studies._common import StudyOutput, Table, write_output
+from cr_design.studies.common import StudyOutput, Table, write_output
 from cr_design.studies.grid_optima import gap_percent, optimum_E_percent
 from cr_design.studies._results import (
     STUDY_LABEL,

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from cr_design.setups import Setup
-from cr_design.studies._common import StudyOutput, Table, write_output
+from cr_design.studies.common import StudyOutput, Table, write_output
 from cr_design.studies._results import STUDY_W_MAX_MM, Settings, optimized_runs, published
 
 

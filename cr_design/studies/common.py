@@ -2,7 +2,7 @@
 
 A study returns a :class:`StudyOutput`; :func:`write_output` stores its tables as CSV and JSON
 (``out_dir/tables/``) and the study summary as ``out_dir/studies/<name>.json``; figures are saved
-as PNG and vector PDF by :func:`save_figure` (``out_dir/figures/``). The report
+as PNG and vector PDF by :func:`write_figure` (``out_dir/figures/``). The report
 (:mod:`cr_design.studies.report`) renders these objects only; studies never write Markdown.
 """
 
@@ -129,18 +129,12 @@ class StudyOutput:
     """Solves that the study's results rest on and that failed: design, model and reason."""
 
 
-def save_figure(fig, out_dir: str | Path, key: str, caption: str, pdf: bool = True) -> Figure:
-    """Save a matplotlib figure as ``figures/<key>.png`` (200 dpi) and vector ``.pdf``; close it."""
-    import matplotlib.pyplot as plt
+def write_figure(fig, out_dir: str | Path, key: str, caption: str, pdf: bool = True) -> Figure:
+    """Save a study's matplotlib figure as ``figures/<key>.png`` (:data:`~cr_design.plotting.STUDY_DPI`)
+    and vector ``.pdf`` under ``out_dir`` (:func:`cr_design.plotting.save_figure`); close it."""
+    from cr_design.plotting import STUDY_DPI, save_figure
 
-    folder = Path(out_dir) / "figures"
-    folder.mkdir(parents=True, exist_ok=True)
-    try:
-        fig.savefig(folder / f"{key}.png", dpi=200, bbox_inches="tight")
-        if pdf:
-            fig.savefig(folder / f"{key}.pdf", bbox_inches="tight")
-    finally:
-        plt.close(fig)
+    save_figure(fig, Path(out_dir) / "figures" / f"{key}.png", dpi=STUDY_DPI, pdf=pdf)
     return Figure(key, caption, f"figures/{key}.png", f"figures/{key}.pdf" if pdf else None)
 
 

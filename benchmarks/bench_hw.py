@@ -35,7 +35,7 @@ def main() -> None:
     ap.add_argument("--designs", nargs="*", default=["table2_circle", "table2_lemniscate", "table3_hf", "table4_b03"])
     args = ap.parse_args()
 
-    from cr_design.hardware.calibration import Calibration
+    from cr_design.hardware.pulley import Calibration
     from cr_design.hardware.driver import Controller, HardwareError
     from cr_design.hardware.emulator import Emulator, FaultConfig
     from cr_design.hardware.firmware import host_compiler

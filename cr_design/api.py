@@ -212,7 +212,7 @@ def build_sheet(design: Design, name: str = "design", out: PathLike | None = Non
         out: if given, a folder to write ``build_sheet.md``, ``rod.svg``, ``rod.pdf`` (1:1) and
             ``design.json`` into (it must be empty unless ``force``).
         force: overwrite the build files in a non-empty ``out``.
-        calibration: a [`Calibration`][cr_design.hardware.calibration.Calibration] of the pulley, or None.
+        calibration: a [`Calibration`][cr_design.hardware.pulley.Calibration] of the pulley, or None.
 
     Examples:
         >>> import cr_design as cr

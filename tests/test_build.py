@@ -14,7 +14,7 @@ from cr_design.buildsheet import BuildSettings, build_sheet, to_markdown, write_
 from cr_design.buildsheet.drawing import SCALE_BAR_MM, layout, to_svg
 from cr_design.cli import main
 from cr_design.design import Design, Pose
-from cr_design.hardware.calibration import Calibration
+from cr_design.hardware.pulley import Calibration
 from cr_design.io import data_path, load_design, save_design
 
 PUBLISHED = ["table2_circle", "table2_clothoid", "table2_lemniscate", "table3_two_half_circles", "table3_sine",

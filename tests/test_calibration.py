@@ -13,7 +13,7 @@ from cr_design.calibration.fit import FitSettings, fit_calibration, observations
 from cr_design.cli import main
 from cr_design.errors import InputError
 from cr_design.explog import append_record, read_records
-from cr_design.hardware.calibration import Calibration
+from cr_design.hardware.pulley import Calibration
 from cr_design.io import design_to_dict, load_design
 from cr_design.measure.points import PixelPoints, format_points_csv
 from cr_design.measure.render import RenderSettings, render_shape

@@ -15,9 +15,9 @@ import pytest
 
 from cr_design.cli import main
 from cr_design.explog import read_records
-from cr_design.hardware.calibration import Calibration
 from cr_design.hardware.controller import TOL
 from cr_design.hardware.emulator import Emulator, FaultConfig
+from cr_design.hardware.pulley import Calibration
 from cr_design.io import design_to_dict, load_design
 from tests.conftest import DESIGNS
 

@@ -13,8 +13,8 @@ from hypothesis import strategies as st
 from cr_design.design import Design
 from cr_design.errors import InputError
 from cr_design.hardware import protocol as pr
-from cr_design.hardware.calibration import Calibration, radius_from_measurement
 from cr_design.hardware.limits import WindingLimits, allowed_range_mm, check_winding, counts_range
+from cr_design.hardware.pulley import Calibration, radius_from_measurement
 from cr_design.io import load_design
 from tests.conftest import DESIGNS, PUBLISHED
 

@@ -11,7 +11,7 @@ from cr_design.design import Tendon
 from cr_design.io import load_design
 from cr_design.models import ReducedModel
 from cr_design.shape_measures import centreline_distance
-from cr_design.studies.sim_to_real import rewind
+from cr_design.studies.sim_to_real.rewind import rewind
 from cr_design.targets import make_target
 from tests.conftest import DESIGNS
 
@@ -57,11 +57,12 @@ def test_a_design_the_prototype_cannot_reach_measures_inf_and_the_study_goes_on(
     error that ends the whole reproduction; a winding it reaches measures a finite E."""
     import math
 
+    from cr_design.hardware.synthetic_prototype import Prototype, TruthSettings
     from cr_design.io import data_path
-    from cr_design.reading import read_json
     from cr_design.optimize import study_problem
-    from cr_design.studies.sim_to_real import MU_RANGE, measured_E
-    from cr_design.truth import Prototype, TruthSettings
+    from cr_design.reading import read_json
+    from cr_design.studies.sim_to_real.measurement import measured_E
+    from cr_design.studies.sim_to_real.study import MU_RANGE
 
     o = read_json(data_path("grid_optima.json"), "grid_optima.json")["optima"]["table4_b03"]
     problem = study_problem(o["study"], o["target"])

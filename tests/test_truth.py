@@ -13,11 +13,11 @@ from cr_design.cli import main
 from cr_design.explog import read_records
 from cr_design.hardware.camera import Camera
 from cr_design.hardware.emulator import Emulator
+from cr_design.hardware.synthetic_prototype import Prototype, TruthSettings, build_prototype
 from cr_design.io import load_design
 from cr_design.measure.photo import detect_markers
 from cr_design.measure.points import to_clamp_frame
 from cr_design.metrics import representative_arclengths
-from cr_design.truth import Prototype, TruthSettings, build_prototype
 from tests.conftest import DESIGNS
 
 CIRCLE = DESIGNS / "table2_circle.json"

@@ -122,7 +122,7 @@ class BuildSheet:
 
 
 def _calibration(calibration) -> tuple[float, float, str, object]:
-    from cr_design.hardware.calibration import Calibration
+    from cr_design.hardware.pulley import Calibration
 
     if calibration is None:
         cal = Calibration()
@@ -139,7 +139,7 @@ def build_sheet(design: Design, name: str = "design", settings: BuildSettings = 
         design: the design.
         name: its name (the design file's stem).
         settings: allowances.
-        calibration: a :class:`~cr_design.hardware.calibration.Calibration`, or ``None`` (defaults).
+        calibration: a :class:`~cr_design.hardware.pulley.Calibration`, or ``None`` (defaults).
         pose: only this pose (1-based) of a multi-pose design; ``None``: every pose.
         calibration_source: how to name the calibration on the sheet (e.g. its file).
         target: the target of a single-shape design (shown beside its winding), if known.

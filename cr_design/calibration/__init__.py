@@ -3,7 +3,7 @@
 :mod:`~cr_design.calibration.file` defines the calibration file and :func:`apply_calibration`,
 the one helper that applies it to a design; :mod:`~cr_design.calibration.fit` is the least-squares
 fit behind ``cr-design calibrate``. (The pulley calibration, mm to encoder counts, is
-:mod:`cr_design.hardware.calibration`.)
+:mod:`cr_design.hardware.pulley`.)
 """
 
 from __future__ import annotations

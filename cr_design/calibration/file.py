@@ -16,7 +16,7 @@ mass (identifiable only with gravity), and whether the fit modelled rigid discs.
 (records, points, RMS residual before and after); it is informative and not validated beyond
 being an object.
 
-The pulley calibration of ``cr-design hw calibrate`` (:mod:`cr_design.hardware.calibration`) is a
+The pulley calibration of ``cr-design hw calibrate`` (:mod:`cr_design.hardware.pulley`) is a
 different file; :func:`load_calibration_files` tells the two apart, so that ``hw wind`` and
 ``build`` take either or both through ``--calibration``.
 """
@@ -217,7 +217,7 @@ def load_calibration_files(paths: list[str] | str | None, *, pulley: bool = True
     Returns:
         (pulley Calibration or None, ModelCalibration or None).
     """
-    from cr_design.hardware.calibration import Calibration
+    from cr_design.hardware.pulley import Calibration
     from cr_design.reading import read_json
 
     if paths is None:

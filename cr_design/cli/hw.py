@@ -3,6 +3,8 @@
 Exit codes: 0 done, 1 a hardware fault (no port, no answer, unparseable reply, stall,
 disconnect, timeout), 2 bad input (refused before anything moves), 130 interrupted (the motor
 is stopped first). Every motion of ``wind`` / ``home`` / ``calibrate`` goes into ``--log``.
+The procedures themselves live in :mod:`cr_design.hardware.procedures`; here the options are
+parsed, the user is asked, and the outcome is printed.
 """
 
 from __future__ import annotations
@@ -154,7 +156,7 @@ def _sigterm_as_interrupt():
 
 
 def _calibration(path: str | None):
-    from cr_design.hardware.calibration import Calibration
+    from cr_design.hardware.pulley import Calibration
 
     return Calibration() if path is None else Calibration.load(path)
 
@@ -251,9 +253,8 @@ def run_stop(args) -> int:
 
 
 def run_home(args) -> int:
-    from cr_design.hardware.controller import LIM_DEFAULT
     from cr_design.hardware.driver import HardwareError
-    from cr_design.hardware.motion import move_counts
+    from cr_design.hardware.procedures import home
 
     cal = _calibration(args.calibration)
     try:
@@ -263,8 +264,7 @@ def run_home(args) -> int:
                 ctl.zero()
                 print(f"position {st.position_counts} counts is now 0 (the straight rod)")
                 return 0
-            res = move_counts(ctl, cal, 0, limits_counts=(-LIM_DEFAULT, LIM_DEFAULT), timeout_s=args.timeout,
-                              log=args.log, record={"command": "home"})
+            res = home(ctl, cal, timeout_s=args.timeout, log=args.log)
     except HardwareError as exc:
         return _fail(exc)
     print(f"home: at {res.reached_counts} counts ({res.duration_s:.2f} s)")
@@ -272,10 +272,10 @@ def run_home(args) -> int:
 
 
 def run_calibrate(args) -> int:
-    from cr_design.hardware.calibration import DEFAULT_COUNTS_PER_REV, Calibration, radius_from_measurement
-    from cr_design.hardware.driver import HardwareError
     from cr_design.cli._common import output_path
-    from cr_design.hardware.motion import move_counts
+    from cr_design.hardware.driver import HardwareError
+    from cr_design.hardware.procedures import MAX_CALIBRATION_TURNS, calibrate_pulley
+    from cr_design.hardware.pulley import DEFAULT_COUNTS_PER_REV, Calibration, radius_from_measurement
 
     out = output_path("--out", args.out)
     cpr = args.counts_per_rev or DEFAULT_COUNTS_PER_REV
@@ -289,33 +289,24 @@ def run_calibrate(args) -> int:
         raise InputError("--port: required unless --pulley-radius is given")
     if args.direction is not None:
         raise InputError("--direction: only with --pulley-radius (a measurement finds the direction)")
-    if args.turns > 5:
-        raise InputError(f"--turns: must be <= 5, got {args.turns:g}")
+    if args.turns > MAX_CALIBRATION_TURNS:
+        raise InputError(f"--turns: must be <= {MAX_CALIBRATION_TURNS:g}, got {args.turns:g}")
     if args.measured is not None:
         radius_from_measurement(args.measured, args.turns)  # refuse a bad value before moving
     elif not sys.stdin.isatty():
         raise InputError("--measured: required when the input is not a terminal (nothing to ask)")
-    nominal = Calibration(counts_per_output_rev=cpr)  # for the log's winding in mm only
-    turn_counts = int(round(args.turns * cpr))
+
+    def measured(turned: float, counts: int) -> float:
+        print(f"turned {turned:.4f} output revolutions ({counts} counts)")
+        return args.measured if args.measured is not None else _ask_length()
+
     try:
         with _sigterm_as_interrupt(), _controller(args) as ctl:
-            start = ctl.status().position_counts
-            lim = (min(start, start + turn_counts) - 1, max(start, start + turn_counts) + 1)
-            res = move_counts(ctl, nominal, start + turn_counts, limits_counts=lim, timeout_s=args.timeout,
-                               log=args.log, record={"command": "calibrate"})
-            turned = (res.reached_counts - start) / cpr
-            print(f"turned {turned:.4f} output revolutions ({res.reached_counts - start} counts)")
-            try:
-                measured = args.measured if args.measured is not None else _ask_length()
-                radius, direction = radius_from_measurement(measured, turned)
-            finally:  # the pulley goes back even when the answer is refused
-                move_counts(ctl, nominal, start, limits_counts=lim, timeout_s=args.timeout, log=args.log,
-                            record={"command": "calibrate-return"})
+            cal = calibrate_pulley(ctl, args.turns, measured, counts_per_rev=cpr, timeout_s=args.timeout, log=args.log)
     except HardwareError as exc:
         return _fail(exc)
-    cal = Calibration(radius, cpr, direction)
     cal.save(out)
-    print(f"wrote {out}: pulley radius {radius:.4f} mm, {cpr:g} counts/rev, direction {direction:+d} "
+    print(f"wrote {out}: pulley radius {cal.pulley_radius_mm:.4f} mm, {cpr:g} counts/rev, direction {cal.direction:+d} "
           f"({cal.counts_per_mm:.3f} counts per mm)")
     return 0
 
@@ -339,46 +330,35 @@ def _ask_length(tries: int = 3) -> float:
 
 
 def run_wind(args) -> int:
+    from cr_design.calibration import load_calibration_files
     from cr_design.hardware.driver import HardwareError
-    from cr_design.hardware.limits import WindingLimits, check_winding, counts_range
+    from cr_design.hardware.limits import WindingLimits
     from cr_design.hardware.motion import move_winding
-    from cr_design.io import design_to_dict, load_design
+    from cr_design.hardware.procedures import plan_wind
+    from cr_design.io import load_design
 
     design = load_design(args.design)
     if args.pose is not None and args.winding is not None:
         raise InputError("--pose: give either --pose or --winding, not both")
     if args.pose is not None:
         design = design.at_pose(args.pose)
-    from cr_design.calibration import apply_calibration, load_calibration_files
-
     pulley, model_cal = load_calibration_files(args.calibration)
-    cal = pulley or _calibration(None)
-    model_winding = design.winding_mm if args.winding is None else args.winding
-    winding = model_winding if model_cal is None else model_cal.commanded_winding_mm(model_winding)
-    field = "--winding" if args.winding is not None else (f"poses[{args.pose}]" if args.pose else "winding_mm")
-    if model_cal is not None and model_cal.maps_winding:
-        field += f" (commanded {winding:g} mm after the calibration's winding offset and scale)"
-    limits = WindingLimits(args.min_winding, args.max_winding)
-    check_winding(design, winding, limits, field=field)
-    lim = counts_range(design, cal, limits)
+    plan = plan_wind(design, pulley, model_cal, winding_mm=args.winding, pose=args.pose,
+                     limits=WindingLimits(args.min_winding, args.max_winding), design_file=str(args.design))
     if args.log is not None:
         from cr_design.cli._common import output_path
 
         output_path("--log", args.log)
-    record = {"command": "wind", "design": design_to_dict(apply_calibration(design, model_cal).with_winding(model_winding)),
-              "design_file": str(args.design), "pose": args.pose}
-    if model_cal is not None:
-        record["model_calibration"] = {k: v for k, v in model_cal.to_dict().items() if k != "fit"}
-    target = cal.mm_to_counts(winding)
     try:
         with _sigterm_as_interrupt(), _controller(args) as ctl:
             start = ctl.status().position_counts
-            bar, on_status = _progress(target, start)
+            bar, on_status = _progress(plan.target_counts, start)
             with bar:
-                res = move_winding(ctl, cal, winding, limits_counts=lim, timeout_s=args.timeout,
-                                   log=args.log, record=record, on_status=on_status)
+                res = move_winding(ctl, plan.calibration, plan.winding_mm, limits_counts=plan.limits_counts,
+                                   timeout_s=args.timeout, log=args.log, record=plan.record, on_status=on_status)
     except HardwareError as exc:
         return _fail(exc)
+    winding, model_winding = plan.winding_mm, plan.model_winding_mm
     print(f"wound to w = {res.reached_winding_mm:.3f} mm (commanded {winding:g} mm, {res.reached_counts} of "
           f"{res.commanded_counts} counts) in {res.duration_s:.2f} s"
           + (f"; the calibrated model's winding is {model_winding:g} mm" if winding != model_winding else ""))

@@ -1,5 +1,6 @@
 """Truth mode of ``cr-design hw emulate``: ``--prototype DESIGN --camera DIR`` makes the emulator drive
-and photograph a synthetic prototype (:mod:`cr_design.truth`, :mod:`cr_design.hardware.camera`)."""
+and photograph a synthetic prototype (:mod:`cr_design.hardware.synthetic_prototype`,
+:mod:`cr_design.hardware.camera`)."""
 
 from __future__ import annotations
 
@@ -32,7 +33,7 @@ def camera(args):
     from cr_design.cli._common import output_path
     from cr_design.hardware.camera import Camera
     from cr_design.io import load_design
-    from cr_design.truth import Prototype, TruthSettings
+    from cr_design.hardware.synthetic_prototype import Prototype, TruthSettings
 
     if args.truth_seed < 0:
         raise InputError(f"--truth-seed: must be >= 0, got {args.truth_seed}")
@@ -48,6 +49,6 @@ def camera(args):
 
 
 def _pulley(path: str | None):
-    from cr_design.hardware.calibration import Calibration
+    from cr_design.hardware.pulley import Calibration
 
     return Calibration() if path is None else Calibration.load(path)

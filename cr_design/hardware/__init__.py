@@ -6,8 +6,14 @@
 - :mod:`~cr_design.hardware.driver`: ``Controller``, the pyserial context manager.
 - :mod:`~cr_design.hardware.emulator`: ``Emulator``, the controller on a pseudo-terminal, with
   motor dynamics and fault injection.
-- :mod:`~cr_design.hardware.calibration`, :mod:`~cr_design.hardware.limits`,
-  :mod:`~cr_design.hardware.motion`: mm <-> counts, soft limits, one logged motion.
+- :mod:`~cr_design.hardware.pulley`, :mod:`~cr_design.hardware.limits`,
+  :mod:`~cr_design.hardware.motion`: mm <-> counts (the pulley's calibration), soft limits, one
+  logged motion.
+- :mod:`~cr_design.hardware.procedures`: what ``cr-design hw`` does with them (calibrate the
+  pulley, go home, plan a winding).
+- :mod:`~cr_design.hardware.synthetic_prototype` and :mod:`~cr_design.hardware.camera`: truth
+  mode, a robot that is not our model (hidden friction, rigid discs, build tolerances) and its
+  photos; the sim-to-real study builds such prototypes too.
 
-Nothing here is imported by ``cr_design`` itself; pyserial is imported only when a port opens.
+pyserial is imported only when a port opens.
 """

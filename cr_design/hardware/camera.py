@@ -1,5 +1,5 @@
-"""The emulator's camera: photographs the synthetic prototype (:mod:`cr_design.truth`) whenever the
-motor has settled at a new position.
+"""The emulator's camera: photographs the synthetic prototype
+(:mod:`cr_design.hardware.synthetic_prototype`) whenever the motor has settled at a new position.
 
 Attached to an :class:`~cr_design.hardware.emulator.Emulator` (``hw emulate --prototype DESIGN
 --camera DIR``), it watches the encoder; once the count has not changed for ``settle_ms`` of
@@ -16,14 +16,14 @@ import os
 import threading
 from pathlib import Path
 
-from cr_design.hardware.calibration import Calibration
+from cr_design.hardware.pulley import Calibration
 
 
 class Camera:
     """Photographs a prototype after every settled move.
 
     Args:
-        prototype: the :class:`cr_design.truth.Prototype`.
+        prototype: the :class:`cr_design.hardware.synthetic_prototype.Prototype`.
         out_dir: folder for the photos.
         points: M, the number of point markers.
         calibration: the emulator's pulley (counts -> commanded winding).

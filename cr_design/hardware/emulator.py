@@ -16,8 +16,8 @@ Faults (``fault=``):
 - ``disconnect``: the port disappears ``disconnect_after_ms`` after the first move began.
 
 Truth mode (``camera=``): the emulator drives a synthetic prototype with hidden friction, rigid
-discs and build tolerances (:mod:`cr_design.truth`) and photographs it after every settled move
-(:mod:`cr_design.hardware.camera`), so that ``hw wind`` + ``hw measure --photo`` measure a robot
+discs and build tolerances (:mod:`cr_design.hardware.synthetic_prototype`) and photographs it
+after every settled move (:mod:`cr_design.hardware.camera`), so that ``hw wind`` + ``hw measure --photo`` measure a robot
 that is not the model.
 """
 
@@ -126,7 +126,8 @@ class Emulator:
         backend: ``"python"`` (ControllerLogic) or ``"firmware"`` (the C code via ctypes).
         motor: the motor model.
         camera: truth mode: a :class:`~cr_design.hardware.camera.Camera` photographing a synthetic
-            prototype (:mod:`cr_design.truth`) whenever the motor settles at a new position.
+            prototype (:mod:`cr_design.hardware.synthetic_prototype`) whenever the motor settles at a
+            new position.
     """
 
     def __init__(self, fault: str | FaultConfig = "none", *, backend: str = "python",

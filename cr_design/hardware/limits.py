@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 from cr_design.design import Design
 from cr_design.errors import InputError
-from cr_design.hardware.calibration import Calibration
+from cr_design.hardware.pulley import Calibration
 
 
 @dataclass(frozen=True)

@@ -14,9 +14,9 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
-from cr_design.hardware.calibration import Calibration
 from cr_design.hardware.driver import Controller, HardwareError
 from cr_design.hardware.protocol import Status
+from cr_design.hardware.pulley import Calibration
 
 
 @dataclass(frozen=True)

@@ -8,8 +8,8 @@ representative point (:mod:`cr_design.measure.photo` names the colours). The sce
 supersampling, mapped into the image by a similarity transform (rotation, scale, optional mirror),
 then blurred and given Gaussian noise. The true transform and marker positions come back with the
 image, so a test can compare what detection finds with what was drawn. Truth mode
-(:func:`render_markers_at`, used by :class:`cr_design.truth.Prototype`) photographs a built robot
-that differs from its design, with the markers where the design put them.
+(:func:`render_markers_at`, used by :class:`cr_design.hardware.synthetic_prototype.Prototype`)
+photographs a built robot that differs from its design, with the markers where the design put them.
 """
 
 from __future__ import annotations
@@ -126,9 +126,9 @@ def render_shape(shape, points: int, settings: RenderSettings = RenderSettings()
 
 
 def render_markers_at(shape, length_mm: float, points: int, settings: RenderSettings = RenderSettings()) -> Photo:
-    """Truth mode (:mod:`cr_design.truth`): a photo of a built robot's ``shape`` whose M markers sit at the
-    nominal arc lengths s_m = m ``length_mm`` / (M + 1) (where they were glued by the design's
-    drawing), while rod, discs and tendon are drawn as built.
+    """Truth mode (:mod:`cr_design.hardware.synthetic_prototype`): a photo of a built robot's
+    ``shape`` whose M markers sit at the nominal arc lengths s_m = m ``length_mm`` / (M + 1) (where
+    they were glued by the design's drawing), while rod, discs and tendon are drawn as built.
 
     Args:
         shape: the built robot's Shape (its own segment lengths, R, rigid discs).

@@ -1,0 +1,110 @@
+"""The sim-to-real study's orchestration (:mod:`cr_design.studies.sim_to_real`): build the
+prototypes, measure the frictionless designs, calibrate, re-design, measure again, report."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from cr_design import io
+from cr_design.studies._results import STUDY_W_MAX_MM, Settings, best_run, optimized, optimized_runs, published
+from cr_design.studies.common import StudyOutput, write_output
+from cr_design.studies.sim_to_real.measurement import calibrate, hysteresis, measured_E
+from cr_design.studies.sim_to_real.output import TargetRow, study_output
+from cr_design.studies.sim_to_real.rewind import rewind
+
+#: The design whose prototype is photographed for the calibration.
+CALIBRATION_DESIGN = "table2_circle"
+#: Range of the hidden mu_true.
+MU_RANGE = (0.1, 0.3)
+#: Seed of the hidden mu_true.
+SEED = 20231018
+
+
+def run(out_dir: str | Path, quick: bool = False, workers: int | None = None, setup=None) -> StudyOutput:
+    """The sim-to-real study (:mod:`cr_design.studies.sim_to_real`); quick: the circle only, coarser
+    sweeps. ``setup`` is not used: this study runs on its emulated prototype's own truth model."""
+    return run_targets(out_dir, quick, workers, keys=(CALIBRATION_DESIGN,) if quick else None)
+
+
+def run_targets(out_dir: str | Path, quick: bool = False, workers: int | None = None,
+                keys: tuple[str, ...] | None = None, reoptimize: bool | None = None) -> StudyOutput:
+    """The study on the published targets ``keys`` (None: all nine; the calibration design is always
+    built). ``quick``: the quick optimizer settings and coarser sweeps. ``reoptimize`` (default: not
+    ``quick``): the friction-aware designs are new GA optimizations under the calibrated mu, built
+    as new prototypes; otherwise the frictionless robots re-wound."""
+    from cr_design.calibration import apply_calibration
+    from cr_design.hardware.synthetic_prototype import Prototype, TruthSettings
+    from cr_design.models import simulate
+    from cr_design.targets import make_target
+
+    t0 = time.perf_counter()
+    settings = Settings(quick=quick, workers=workers)
+    reoptimize = not quick if reoptimize is None else reoptimize
+    rng = np.random.default_rng(SEED)
+    mu_true = float(rng.uniform(*MU_RANGE))
+    pubs = [p for p in published() if keys is None or p.key in keys or p.key == CALIBRATION_DESIGN]
+    frictionless = {p.key: best_run(optimized_runs(p.key, p.target, p.study, settings, out_dir)).design for p in pubs}
+    protos = {p.key: Prototype(frictionless[p.key], TruthSettings(friction_coefficient=mu_true, seed=k))
+              for k, p in enumerate(pubs)}
+    cal_key = CALIBRATION_DESIGN
+    fit, records = calibrate(protos[cal_key], frictionless[cal_key], replay_step_mm=4.0 if quick else 2.0)
+    cal = fit.calibration
+    mus = tuple(max(0.0, v) for v in cal.ci95["friction_coefficient"])  # the interval's ends: choose robustly
+    rows = []
+    for p in pubs:
+        target = make_target(p.target, frictionless[p.key].length_mm)
+        e_sim0 = _sim_E(frictionless[p.key], target, p.points)
+        e_meas0, pts0 = measured_E(protos[p.key], frictionless[p.key].winding_mm, target, p.points)
+        robot, proto = frictionless[p.key], protos[p.key]
+        grid = _grid(robot, p.study, quick)
+        aware, e_sim1, shape1, top = rewind(apply_calibration(robot, cal), target, p.points, grid, mus=mus)
+        if reoptimize:  # a new design under the calibrated model; kept only where it simulates better
+            new = reoptimized(p, cal.friction_coefficient, build_discs(robot, cal), settings, out_dir)
+            candidate = rewind(apply_calibration(new, cal), target, p.points, _grid(new, p.study, quick), mus=mus)
+            if candidate[1] < e_sim1:
+                robot, (aware, e_sim1, shape1, top) = new, candidate
+                proto = Prototype(robot, TruthSettings(friction_coefficient=mu_true, seed=100 + pubs.index(p)))
+        e_meas1, pts1 = measured_E(proto, aware.winding_mm, target, p.points, top)
+        io.save_design(Path(out_dir) / "designs" / f"sim_to_real_{p.key}.json", aware)
+        rows.append(TargetRow(p.label, p.target, p.points, frictionless[p.key], aware, top, e_sim0, e_meas0, e_sim1,
+                              e_meas1, pts0, pts1, shape1.xy_mm, simulate(frictionless[p.key]).xy_mm))
+    loop = hysteresis(protos[cal_key], apply_calibration(frictionless[cal_key], cal),
+                      frictionless[cal_key].winding_mm * 1.2, 4.0 if quick else 2.0)
+    return write_output(study_output(rows, cal, fit, mu_true, loop, records, out_dir, len(rows) < len(published()),
+                                     time.perf_counter() - t0, reoptimize), out_dir)
+
+
+def reoptimized(pub, mu: float, discs, settings: Settings, out_dir: str | Path):
+    """A new design for ``pub``'s target optimized by the GA under friction ``mu`` (wind branch), one seed,
+    with the build's ``discs`` (thickness, rigidity: known build facts)."""
+    key = f"sim_to_real_{pub.key}_mu{mu:.4f}" + (f"_rigid{discs.thickness_mm:g}" if discs.rigid else "")
+    run = optimized(key, pub.target, pub.study, settings, out_dir, friction_coefficient=round(mu, 4),
+                    disc_template=discs)
+    return run.design
+
+
+def build_discs(design, cal):
+    """The discs the workshop builds (``design``'s thickness), rigid as the calibration models them."""
+    rigid = design.discs.rigid if cal.rigid_discs is None else cal.rigid_discs
+    return replace(design.discs, rigid=rigid)
+
+
+def _grid(design, study: str, quick: bool) -> np.ndarray:
+    """The windings :func:`~cr_design.studies.sim_to_real.rewind.rewind` searches, mm."""
+    w_max = STUDY_W_MAX_MM[study]
+    if quick:  # a smoke run: 2 mm steps around the design's own winding
+        return np.arange(max(1.0, round(0.4 * design.winding_mm)), min(w_max, 1.6 * design.winding_mm) + 1e-9, 2.0)
+    return np.arange(1.0, w_max + 1e-9, 1.0)
+
+
+def _sim_E(design, target, points: int) -> float:
+    from cr_design.metrics import target_error
+    from cr_design.models import simulate
+
+    shape = simulate(design)
+    return target_error(shape, target, points).E_percent if shape.converged else math.nan

@@ -11,6 +11,7 @@ import json
 import math
 import os
 import tempfile
+from collections.abc import Callable
 from dataclasses import fields
 from pathlib import Path
 from typing import Any
@@ -118,24 +119,23 @@ def _num(v: float) -> float | int:
 
 def load_design(path: str | os.PathLike) -> Design:
     """Read and validate a design file. Errors name the file and the field."""
-    obj = read_json(path, "design")
-    try:
-        return design_from_dict(obj)
-    except InputError as exc:
-        raise InputError(f"{Path(path).name}: {exc}") from None
-    except TypeError as exc:  # e.g. a wrong argument count from a malformed nested object
-        raise InputError(f"{Path(path).name}: {exc}") from None
+    return _load(path, "design", design_from_dict)
 
 
 def load_setup(path: str | os.PathLike) -> Any:
     """Read and validate a setup file (:mod:`cr_design.setups`); errors name the file and the field."""
     from cr_design.setups import setup_from_dict
 
-    obj = read_json(path, "--setup")
+    return _load(path, "--setup", setup_from_dict, "--setup: ")
+
+
+def _load(path: str | os.PathLike, what: str, from_dict: Callable[[Any], Any], prefix: str = "") -> Any:
+    """``from_dict`` of a JSON file's contents; its errors as one InputError naming the file."""
+    obj = read_json(path, what)
     try:
-        return setup_from_dict(obj)
-    except InputError as exc:
-        raise InputError(f"--setup: {Path(path).name}: {exc}") from None
+        return from_dict(obj)
+    except (InputError, TypeError) as exc:  # TypeError: e.g. a wrong argument count from a malformed nested object
+        raise InputError(f"{prefix}{Path(path).name}: {exc}") from None
 
 
 def save_setup(path: str | os.PathLike, setup: Any) -> None:

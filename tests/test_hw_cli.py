@@ -213,3 +213,28 @@ def test_calibrate_asks_for_the_length_and_returns_the_pulley(emu, tmp_path, mon
     assert cal.direction == -1 and cal.pulley_radius_mm == pytest.approx(5.0, abs=0.03)
     assert abs(emu.motor.counts) <= TOL + 1
     assert capsys.readouterr().err.count("expected a non-zero number") == 2
+
+
+def test_pulley_procedure_returns_the_pulley_when_the_answer_is_refused(emu, tmp_path):
+    """calibrate_pulley turns, asks, and turns back in every case: a refused length still brings
+    the pulley home and both motions are logged."""
+    from cr_design.errors import InputError
+    from cr_design.hardware.driver import Controller
+    from cr_design.hardware.procedures import calibrate_pulley
+
+    log, asked = tmp_path / "exp.jsonl", []
+
+    def measure(turned: float, counts: int) -> float:
+        asked.append((turned, counts))
+        return 0.0  # refused: not a length
+
+    with Controller(emu.port, timeout_s=0.3) as ctl:
+        with pytest.raises(InputError, match="--measured"):
+            calibrate_pulley(ctl, 0.25, measure, log=log)
+        assert abs(emu.motor.counts) <= TOL + 1  # back at the start
+        cal = calibrate_pulley(ctl, 0.25, lambda turned, counts: 2 * math.pi * 5.0 * turned)
+    (turned, counts), = asked
+    assert turned == pytest.approx(0.25, abs=(TOL + 1) / cal.counts_per_output_rev)
+    assert counts == pytest.approx(0.25 * cal.counts_per_output_rev, abs=TOL + 1)
+    assert [r["command"] for r in read_records(log)] == ["calibrate", "calibrate-return"]
+    assert cal.pulley_radius_mm == pytest.approx(5.0, rel=1e-12) and cal.direction == 1

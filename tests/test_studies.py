@@ -266,3 +266,50 @@ def test_bad_input_in_the_second_process_is_raised(tmp_path, monkeypatch):
     monkeypatch.setattr(rep, "run_study", _fake_study(bad_input=("gait",)))
     with pytest.raises(InputError, match="gait: bad input"):
         rep.reproduce(tmp_path / "a", quick=True, workers=2, progress=False)
+
+
+def _small_figure():
+    from cr_design.plotting.style import figure
+
+    fig, ax = figure(width_in=2.0, height_in=1.5)
+    ax.plot([0, 1], [0, 1])
+    return fig
+
+
+def test_one_figure_writer_keeps_each_callers_resolution(tmp_path):
+    """Commands write at 150 dpi, studies at 200 dpi (PNG and a vector PDF), through one function."""
+    from PIL import Image
+
+    from cr_design.errors import InputError
+    from cr_design.plotting import save_figure
+    from cr_design.studies.common import write_figure
+
+    save_figure(_small_figure(), tmp_path / "cli" / "shape.png")
+    fig = write_figure(_small_figure(), tmp_path, "k", "caption")
+    assert fig == Figure("k", "caption", "figures/k.png", "figures/k.pdf")
+    assert (tmp_path / "figures" / "k.pdf").read_bytes().startswith(b"%PDF")
+    for path, dpi in ((tmp_path / "cli" / "shape.png", 150), (tmp_path / "figures" / "k.png", 200)):
+        assert Image.open(path).info["dpi"] == pytest.approx((dpi, dpi), abs=0.5), path
+    with pytest.raises(InputError, match=r"^--plot: cannot write .*shape\.xyz"):
+        save_figure(_small_figure(), tmp_path / "shape.xyz")
+
+
+@pytest.mark.parametrize("contents", ["report", "build files"])
+def test_out_dir_check_refuses_a_file_and_a_full_folder(tmp_path, contents):
+    from cr_design.errors import InputError
+    from cr_design.io import check_out_dir
+
+    (tmp_path / "f").write_text("x")
+    with pytest.raises(InputError, match=r"^--out: '.*f' is a file; expected a folder$"):
+        check_out_dir(tmp_path / "f", True, contents)
+    with pytest.raises(InputError, match=f"is not empty; pass --force to overwrite its {contents}$"):
+        check_out_dir(tmp_path, False, contents)
+    assert check_out_dir(tmp_path, True, contents) == tmp_path
+    assert check_out_dir(tmp_path / "new", False, contents) == tmp_path / "new" and not (tmp_path / "new").exists()
+
+
+def test_reproduce_refuses_a_previous_run_without_force(tmp_path, capsys):
+    (tmp_path / "report.md").write_text("old")
+    assert main(["reproduce", "--quick", "--out", str(tmp_path)]) == 2
+    assert "pass --force to overwrite its report" in capsys.readouterr().err
+    assert (tmp_path / "report.md").read_text() == "old"

@@ -49,6 +49,13 @@ def _port_parser(hw_sub, name: str, help_: str, description: str, port_required:
     return q
 
 
+def _add_motion_options(q, motions: str = "motion") -> None:
+    """--timeout and --log of a sub-command that moves the motor."""
+    q.add_argument("--timeout", type=positive_float("--timeout"), default=60.0, metavar="S",
+                   help="longest motion time, s (default 60)")
+    q.add_argument("--log", metavar="LOG", help=f"experiment log (JSONL) to append the {motions} to")
+
+
 def _add_emulate(hw_sub) -> None:
     from cr_design.hardware.emulator import FAULT_KINDS
 
@@ -82,10 +89,8 @@ def _add_status_stop_home(hw_sub) -> None:
                      "Move to position 0 (the straight rod). With --zero, nothing moves: the current "
                      "position becomes 0 (straighten the rod by hand first).")
     q.add_argument("--zero", action="store_true", help="set the current position as 0 instead of moving")
-    q.add_argument("--timeout", type=positive_float("--timeout"), default=60.0, metavar="S",
-                   help="longest motion time, s (default 60)")
     q.add_argument("--calibration", metavar="FILE", help="calibration file (for the log)")
-    q.add_argument("--log", metavar="LOG", help="experiment log (JSONL) to append the motion to")
+    _add_motion_options(q)
     q.set_defaults(func=run_home)
 
 
@@ -105,9 +110,7 @@ def _add_calibrate(hw_sub) -> None:
     q.add_argument("--counts-per-rev", type=positive_float("--counts-per-rev"), metavar="C",
                    help="encoder counts per output revolution (default 12 x 248.98 = 2987.76)")
     q.add_argument("--direction", type=int, choices=(1, -1), help="with --pulley-radius: +1 or -1 (default +1)")
-    q.add_argument("--timeout", type=positive_float("--timeout"), default=60.0, metavar="S",
-                   help="longest motion time, s (default 60)")
-    q.add_argument("--log", metavar="LOG", help="experiment log (JSONL) to append the motions to")
+    _add_motion_options(q, "motions")
     q.set_defaults(func=run_calibrate)
 
 
@@ -123,11 +126,9 @@ def _add_wind(hw_sub) -> None:
                    help="calibration file: the pulley's (hw calibrate; default 5 mm pulley, 2987.76 counts/rev) and/or "
                         "the model's (cr-design calibrate: the winding offset and scale turn the design's winding into "
                         "the one commanded); repeat for both")
-    q.add_argument("--log", metavar="LOG", help="experiment log (JSONL) to append the motion to")
     q.add_argument("--min-winding", type=finite_float("--min-winding"), metavar="MM", help="refuse windings below this, mm")
     q.add_argument("--max-winding", type=finite_float("--max-winding"), metavar="MM", help="refuse windings above this, mm")
-    q.add_argument("--timeout", type=positive_float("--timeout"), default=60.0, metavar="S",
-                   help="longest motion time, s (default 60)")
+    _add_motion_options(q)
     q.set_defaults(func=run_wind)
 
 

@@ -70,18 +70,19 @@ def bar_figure(table: int, results: list[TargetResult], out_dir: str | Path) -> 
 def run_shapes(out_dir: str | Path, quick: bool = False, workers: int | None = None,
         setup: Setup | None = None) -> StudyOutput:
     """Figures 7, 9 and 11."""
-    t0 = time.perf_counter()
-    settings = Settings(quick=quick, workers=workers, setup=setup)
-    figs = tuple(shape_figure(t, target_results(t, settings, out_dir), out_dir) for t in (2, 3, 4))
-    out = StudyOutput("fig7_9_11", "Figures 7, 9, 11: simulated shapes", (), figs, (), time.perf_counter() - t0)
-    return write_output(out, out_dir)
+    return _run(shape_figure, "fig7_9_11", "Figures 7, 9, 11: simulated shapes", out_dir, quick, workers, setup)
 
 
 def run_bars(out_dir: str | Path, quick: bool = False, workers: int | None = None,
         setup: Setup | None = None) -> StudyOutput:
     """Figures 8, 10 and 12."""
+    return _run(bar_figure, "fig8_10_12", "Figures 8, 10, 12: shape error per target", out_dir, quick, workers, setup)
+
+
+def _run(draw, name: str, title: str, out_dir: str | Path, quick: bool, workers: int | None,
+         setup: Setup | None) -> StudyOutput:
+    """One figure per paper table (2, 3, 4) drawn by ``draw(table, results, out_dir)``, as study ``name``."""
     t0 = time.perf_counter()
     settings = Settings(quick=quick, workers=workers, setup=setup)
-    figs = tuple(bar_figure(t, target_results(t, settings, out_dir), out_dir) for t in (2, 3, 4))
-    out = StudyOutput("fig8_10_12", "Figures 8, 10, 12: shape error per target", (), figs, (), time.perf_counter() - t0)
-    return write_output(out, out_dir)
+    figs = tuple(draw(t, target_results(t, settings, out_dir), out_dir) for t in (2, 3, 4))
+    return write_output(StudyOutput(name, title, (), figs, (), time.perf_counter() - t0), out_dir)

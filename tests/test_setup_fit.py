@@ -11,8 +11,8 @@ from cr_design.studies._results import evaluate, published
 from cr_design.studies.setup_fit import (
     FREE,
     SetupResiduals,
-    _model_factory,
     fit_setup,
+    model_factory,
     published_cases,
     refit_families,
     vector_setup,
@@ -42,7 +42,7 @@ def test_refit_finds_the_best_circle_turn():
     """At a fixed R the refitted circle turn beats every turn on a 1-degree grid around it; a larger R
     bends the design less at the same winding, so its best turn is smaller."""
     cases = [c for c in published_cases(published()) if c.family == "circle"]
-    ev = SetupResiduals(cases, _model_factory())
+    ev = SetupResiduals(cases, model_factory())
     turns = []
     for radius in (9.0, 11.0):
         st = refit_families(ev, radius, Setup())

@@ -138,7 +138,9 @@ def _defaults_vector(start: Setup | None) -> NDArray[np.float64]:
     return np.array(x, dtype=float)
 
 
-def _model_factory(config: dict | None = None) -> Callable[[], object]:
+def model_factory(config: dict | None = None) -> Callable[[], object]:
+    """A function that makes the reduced model with ``config`` (:class:`~cr_design.models.ReducedConfig` fields)."""
+
     def make():
         from cr_design.models import ReducedConfig, ReducedModel
 
@@ -159,7 +161,7 @@ def fit_setup(cases: Sequence[Case], start: Setup | None = None, max_nfev: int |
     """
     from scipy.optimize import least_squares
 
-    ev = SetupResiduals(cases, _model_factory(model_config))
+    ev = SetupResiduals(cases, model_factory(model_config))
     x0 = _defaults_vector(start)
     lo = np.array([R_BOUNDS_MM[0], *(f[2] for f in FREE)])
     hi = np.array([R_BOUNDS_MM[1], *(f[3] for f in FREE)])
@@ -225,7 +227,7 @@ def refit_families(ev: SetupResiduals, radius_mm: float, start: Setup) -> Setup:
 def profile_radius(cases: Sequence[Case], fit: SetupFit, radii_mm: Sequence[float],
                    model_config: dict | None = None) -> list[tuple[float, float, tuple[float, ...]]]:
     """The objective sum_i E_i^2 over R with every family refitted: ``(R, objective, E_i)`` per R."""
-    ev = SetupResiduals(cases, _model_factory(model_config))
+    ev = SetupResiduals(cases, model_factory(model_config))
     out = []
     start = fit.setup
     for r in radii_mm:

@@ -14,7 +14,7 @@ from cr_design.design import Design
 from cr_design.errors import InputError
 from cr_design.hardware import protocol as pr
 from cr_design.hardware.limits import WindingLimits, allowed_range_mm, check_winding, counts_range
-from cr_design.hardware.pulley import Calibration, radius_from_measurement
+from cr_design.hardware.pulley import Calibration, load_pulley, radius_from_measurement
 from cr_design.io import load_design
 from tests.conftest import DESIGNS, PUBLISHED
 
@@ -114,6 +114,7 @@ def test_calibration_save_load(tmp_path):
     cal.save(p)
     assert json.loads(p.read_text())["schema_version"] == 1
     assert Calibration.load(p) == cal
+    assert load_pulley(p) == cal and load_pulley(None) == Calibration()  # no file: the defaults
 
 
 @pytest.mark.parametrize("obj,field", [({"pulley_radius_mm": 0}, "pulley_radius_mm"),

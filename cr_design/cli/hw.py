@@ -156,12 +156,6 @@ def _sigterm_as_interrupt():
         signal.signal(signal.SIGTERM, old)
 
 
-def _calibration(path: str | None):
-    from cr_design.hardware.pulley import Calibration
-
-    return Calibration() if path is None else Calibration.load(path)
-
-
 def _controller(args, **kw):
     from cr_design.hardware.driver import Controller
 
@@ -224,8 +218,9 @@ def run_ports(args) -> int:
 
 def run_status(args) -> int:
     from cr_design.hardware.driver import HardwareError
+    from cr_design.hardware.pulley import load_pulley
 
-    cal = _calibration(args.calibration)
+    cal = load_pulley(args.calibration)
     try:
         with _controller(args, stop_on_exit=False) as ctl:
             st = ctl.status()
@@ -256,8 +251,9 @@ def run_stop(args) -> int:
 def run_home(args) -> int:
     from cr_design.hardware.driver import HardwareError
     from cr_design.hardware.procedures import home
+    from cr_design.hardware.pulley import load_pulley
 
-    cal = _calibration(args.calibration)
+    cal = load_pulley(args.calibration)
     try:
         with _sigterm_as_interrupt(), _controller(args) as ctl:
             if args.zero:

@@ -32,6 +32,7 @@ def camera(args):
         raise InputError("--camera: required with --prototype (the folder for the photos)")
     from cr_design.cli._common import output_path
     from cr_design.hardware.camera import Camera
+    from cr_design.hardware.pulley import load_pulley
     from cr_design.io import load_design
     from cr_design.hardware.synthetic_prototype import Prototype, TruthSettings
 
@@ -45,10 +46,4 @@ def camera(args):
         raise InputError(f"--camera: {args.camera!r} is a file; expected a folder for the photos")
     out = output_path("--camera", str(Path(args.camera) / "truth.json"))
     proto = Prototype(load_design(args.prototype), TruthSettings(friction_coefficient=args.mu_true, seed=args.truth_seed))
-    return Camera(proto, out.parent, args.points, _pulley(args.calibration))
-
-
-def _pulley(path: str | None):
-    from cr_design.hardware.pulley import Calibration
-
-    return Calibration() if path is None else Calibration.load(path)
+    return Camera(proto, out.parent, args.points, load_pulley(args.calibration))

@@ -86,6 +86,11 @@ class Calibration:
         write_json(path, self.to_dict())
 
 
+def load_pulley(path: str | os.PathLike | None) -> Calibration:
+    """The pulley calibration in the file ``path``, or the defaults when ``path`` is None."""
+    return Calibration() if path is None else Calibration.load(path)
+
+
 def radius_from_measurement(measured_mm: float, turns: float) -> tuple[float, int]:
     """Pulley radius and direction from a tendon length measured after ``turns`` output turns.
 

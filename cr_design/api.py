@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:  # pragma: no cover - only for the type hints
     from cr_design.buildsheet import BuildSheet
     from cr_design.design import Design
-    from cr_design.hardware.calibration import Calibration
+    from cr_design.hardware.pulley import Calibration
     from cr_design.measure.score import Measurement
     from cr_design.metrics import ShapeError
     from cr_design.optimize import OptimizationResult
@@ -215,7 +215,7 @@ def build_sheet(design: Design, name: str = "design", out: PathLike | None = Non
         out: if given, a folder to write ``build_sheet.md``, ``rod.svg``, ``rod.pdf`` (1:1) and
             ``design.json`` into (it must be empty unless ``force``).
         force: overwrite the build files in a non-empty ``out``.
-        calibration: a [`Calibration`][cr_design.hardware.calibration.Calibration] of the pulley, or None.
+        calibration: a [`Calibration`][cr_design.hardware.pulley.Calibration] of the pulley, or None.
 
     Examples:
         >>> import cr_design as cr

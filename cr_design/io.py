@@ -11,6 +11,7 @@ import json
 import math
 import os
 import tempfile
+from collections.abc import Callable
 from dataclasses import fields
 from pathlib import Path
 from typing import Any
@@ -19,6 +20,7 @@ import numpy as np
 
 from cr_design.design import Design, Discs, Groove, Pose, Rod, Tendon
 from cr_design.errors import InputError
+from cr_design.reading import read_json  # load_design's and load_setup's reader (import it from cr_design.reading)
 
 SCHEMA_VERSION = 1
 _DESIGN_KEYS = {"schema_version", "rod", "discs", "segments_mm", "crossings", "winding_mm", "poses", "name", "notes", "tendon"}
@@ -115,34 +117,25 @@ def _num(v: float) -> float | int:
     return int(v) if float(v).is_integer() else float(v)
 
 
-def read_json(path: str | os.PathLike, what: str = "file") -> Any:
-    """Parse a JSON file; any problem (missing, too large, not UTF-8, binary, too deep, bad JSON)
-    is an InputError that names the file (:func:`cr_design.reading.read_json`)."""
-    from cr_design.reading import read_json as _read
-
-    return _read(path, what)
-
-
 def load_design(path: str | os.PathLike) -> Design:
     """Read and validate a design file. Errors name the file and the field."""
-    obj = read_json(path, "design")
-    try:
-        return design_from_dict(obj)
-    except InputError as exc:
-        raise InputError(f"{Path(path).name}: {exc}") from None
-    except TypeError as exc:  # e.g. a wrong argument count from a malformed nested object
-        raise InputError(f"{Path(path).name}: {exc}") from None
+    return _load(path, "design", design_from_dict)
 
 
 def load_setup(path: str | os.PathLike) -> Any:
     """Read and validate a setup file (:mod:`cr_design.setups`); errors name the file and the field."""
     from cr_design.setups import setup_from_dict
 
-    obj = read_json(path, "--setup")
+    return _load(path, "--setup", setup_from_dict, "--setup: ")
+
+
+def _load(path: str | os.PathLike, what: str, from_dict: Callable[[Any], Any], prefix: str = "") -> Any:
+    """``from_dict`` of a JSON file's contents; its errors as one InputError naming the file."""
+    obj = read_json(path, what)
     try:
-        return setup_from_dict(obj)
-    except InputError as exc:
-        raise InputError(f"--setup: {Path(path).name}: {exc}") from None
+        return from_dict(obj)
+    except (InputError, TypeError) as exc:  # TypeError: e.g. a wrong argument count from a malformed nested object
+        raise InputError(f"{prefix}{Path(path).name}: {exc}") from None
 
 
 def save_setup(path: str | os.PathLike, setup: Any) -> None:
@@ -200,6 +193,22 @@ def write_text_atomic(path: str | os.PathLike, text: str, fsync: bool = True) ->
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def check_out_dir(out: str | os.PathLike, force: bool, contents: str) -> Path:
+    """An output folder, checked before anything is written: a file is refused, and so is a non-empty
+    folder without ``force`` (the error says to pass --force to overwrite its ``contents``, e.g.
+    ``"report"``). Nothing is made or written here.
+
+    Raises:
+        InputError: naming ``--out`` and the folder.
+    """
+    p = Path(out)
+    if p.exists() and not p.is_dir():
+        raise InputError(f"--out: {str(p)!r} is a file; expected a folder")
+    if p.is_dir() and any(p.iterdir()) and not force:
+        raise InputError(f"--out: folder {str(p)!r} is not empty; pass --force to overwrite its {contents}")
+    return p
 
 
 def _umask() -> int:

@@ -16,7 +16,7 @@ mass (identifiable only with gravity), and whether the fit modelled rigid discs.
 (records, points, RMS residual before and after); it is informative and not validated beyond
 being an object.
 
-The pulley calibration of ``cr-design hw calibrate`` (:mod:`cr_design.hardware.calibration`) is a
+The pulley calibration of ``cr-design hw calibrate`` (:mod:`cr_design.hardware.pulley`) is a
 different file; :func:`load_calibration_files` tells the two apart, so that ``hw wind`` and
 ``build`` take either or both through ``--calibration``.
 """
@@ -165,7 +165,7 @@ class ModelCalibration:
     @classmethod
     def load(cls, path: str | os.PathLike) -> ModelCalibration:
         """Read and validate a model calibration file (InputError naming the file and field)."""
-        from cr_design.io import read_json
+        from cr_design.reading import read_json
 
         return cls.from_dict(read_json(path, "calibration"), where=f"calibration {os.fspath(path)}")
 
@@ -217,8 +217,8 @@ def load_calibration_files(paths: list[str] | str | None, *, pulley: bool = True
     Returns:
         (pulley Calibration or None, ModelCalibration or None).
     """
-    from cr_design.hardware.calibration import Calibration
-    from cr_design.io import read_json
+    from cr_design.hardware.pulley import Calibration
+    from cr_design.reading import read_json
 
     if paths is None:
         return None, None

@@ -1,5 +1,6 @@
 """Truth mode of ``cr-design hw emulate``: ``--prototype DESIGN --camera DIR`` makes the emulator drive
-and photograph a synthetic prototype (:mod:`cr_design.truth`, :mod:`cr_design.hardware.camera`)."""
+and photograph a synthetic prototype (:mod:`cr_design.hardware.synthetic_prototype`,
+:mod:`cr_design.hardware.camera`)."""
 
 from __future__ import annotations
 
@@ -31,8 +32,9 @@ def camera(args):
         raise InputError("--camera: required with --prototype (the folder for the photos)")
     from cr_design.cli._common import output_path
     from cr_design.hardware.camera import Camera
+    from cr_design.hardware.pulley import load_pulley
     from cr_design.io import load_design
-    from cr_design.truth import Prototype, TruthSettings
+    from cr_design.hardware.synthetic_prototype import Prototype, TruthSettings
 
     if args.truth_seed < 0:
         raise InputError(f"--truth-seed: must be >= 0, got {args.truth_seed}")
@@ -44,10 +46,4 @@ def camera(args):
         raise InputError(f"--camera: {args.camera!r} is a file; expected a folder for the photos")
     out = output_path("--camera", str(Path(args.camera) / "truth.json"))
     proto = Prototype(load_design(args.prototype), TruthSettings(friction_coefficient=args.mu_true, seed=args.truth_seed))
-    return Camera(proto, out.parent, args.points, _pulley(args.calibration))
-
-
-def _pulley(path: str | None):
-    from cr_design.hardware.calibration import Calibration
-
-    return Calibration() if path is None else Calibration.load(path)
+    return Camera(proto, out.parent, args.points, load_pulley(args.calibration))

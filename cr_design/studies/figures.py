@@ -6,7 +6,7 @@ import time
 from pathlib import Path
 
 from cr_design.setups import Setup
-from cr_design.studies._common import Figure, StudyOutput, save_figure, write_output
+from cr_design.studies.common import Figure, StudyOutput, write_figure, write_output
 from cr_design.studies._results import STUDY_LABEL, TABLE_FIGURES, TABLE_STUDY, Settings
 from cr_design.studies.tables import TargetResult, target_results
 
@@ -44,7 +44,7 @@ def shape_figure(table: int, results: list[TargetResult], out_dir: str | Path) -
     caption = (f"Fig. {fig_no} ({study} study). Top: our optimized designs; bottom: the paper's designs (Table "
                f"{table}) under our models. Target dashed with its representative points (open circles), reduced "
                f"model with discs and tendon to scale, Exudyn centreline dashed red; diamonds mark inflection points.")
-    return save_figure(fig, out_dir, f"fig{fig_no}", caption)
+    return write_figure(fig, out_dir, f"fig{fig_no}", caption)
 
 
 def bar_figure(table: int, results: list[TargetResult], out_dir: str | Path) -> Figure:
@@ -64,24 +64,25 @@ def bar_figure(table: int, results: list[TargetResult], out_dir: str | Path) -> 
     caption = (f"Fig. {fig_no} ({study} study). Shape error E (Eq. 6) per target: our optimized design under the "
                f"reduced and the Exudyn model, the paper's design under our reduced model, and the paper's "
                f"reported bound (black line).")
-    return save_figure(fig, out_dir, f"fig{fig_no}", caption)
+    return write_figure(fig, out_dir, f"fig{fig_no}", caption)
 
 
 def run_shapes(out_dir: str | Path, quick: bool = False, workers: int | None = None,
         setup: Setup | None = None) -> StudyOutput:
     """Figures 7, 9 and 11."""
-    t0 = time.perf_counter()
-    settings = Settings(quick=quick, workers=workers, setup=setup)
-    figs = tuple(shape_figure(t, target_results(t, settings, out_dir), out_dir) for t in (2, 3, 4))
-    out = StudyOutput("fig7_9_11", "Figures 7, 9, 11: simulated shapes", (), figs, (), time.perf_counter() - t0)
-    return write_output(out, out_dir)
+    return _run(shape_figure, "fig7_9_11", "Figures 7, 9, 11: simulated shapes", out_dir, quick, workers, setup)
 
 
 def run_bars(out_dir: str | Path, quick: bool = False, workers: int | None = None,
         setup: Setup | None = None) -> StudyOutput:
     """Figures 8, 10 and 12."""
+    return _run(bar_figure, "fig8_10_12", "Figures 8, 10, 12: shape error per target", out_dir, quick, workers, setup)
+
+
+def _run(draw, name: str, title: str, out_dir: str | Path, quick: bool, workers: int | None,
+         setup: Setup | None) -> StudyOutput:
+    """One figure per paper table (2, 3, 4) drawn by ``draw(table, results, out_dir)``, as study ``name``."""
     t0 = time.perf_counter()
     settings = Settings(quick=quick, workers=workers, setup=setup)
-    figs = tuple(bar_figure(t, target_results(t, settings, out_dir), out_dir) for t in (2, 3, 4))
-    out = StudyOutput("fig8_10_12", "Figures 8, 10, 12: shape error per target", (), figs, (), time.perf_counter() - t0)
-    return write_output(out, out_dir)
+    figs = tuple(draw(t, target_results(t, settings, out_dir), out_dir) for t in (2, 3, 4))
+    return write_output(StudyOutput(name, title, (), figs, (), time.perf_counter() - t0), out_dir)

@@ -74,7 +74,7 @@ class Calibration:
     @classmethod
     def load(cls, path: str | os.PathLike) -> Calibration:
         """Read a calibration file (InputError naming the file and field on any problem)."""
-        from cr_design.io import read_json
+        from cr_design.reading import read_json
 
         obj = read_json(path, "calibration")
         return cls.from_dict(obj, where=f"calibration {os.fspath(path)}")
@@ -84,6 +84,11 @@ class Calibration:
         from cr_design.io import write_json
 
         write_json(path, self.to_dict())
+
+
+def load_pulley(path: str | os.PathLike | None) -> Calibration:
+    """The pulley calibration in the file ``path``, or the defaults when ``path`` is None."""
+    return Calibration() if path is None else Calibration.load(path)
 
 
 def radius_from_measurement(measured_mm: float, turns: float) -> tuple[float, int]:

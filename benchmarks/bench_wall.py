@@ -110,10 +110,10 @@ def optimize_phases(argv: list[str]) -> None:
 
     ph.wrap(parallel, "_warm_worker", "process pool: kernel loaded before the fork")
     ph.wrap(optimizer._executor, "__exit__", "process pool: shut down")
-    ph.wrap(optimizer, "_evaluate", "GA: fitness evaluations")
+    ph.wrap(optimizer, "evaluate_on", "GA: fitness evaluations")
     ph.wrap(observers, "save_checkpoint", "GA: checkpoints")
-    ph.wrap(optimizer, "_polish", "final polish")
-    ph.wrap(optimizer, "_result", "recompute the best design (single-design model)")
+    ph.wrap(optimizer, "polish_stage", "final polish")
+    ph.wrap(optimizer, "make_result", "recompute the best design (single-design model)")
     ph.wrap(cli_optimize, "write_outputs", "output files (JSON, 2 plots)")
     import cr_design.cli._common as common
 

@@ -40,7 +40,7 @@ def compositions(total: int, parts: int, high: int):
 
 
 def _grid(text: str):
-    from cr_design.optimize.problem import Grid
+    from cr_design.optimize.grid import Grid
 
     lo, hi, st = (float(v) for v in text.split(":"))
     return Grid(lo, hi, st)
@@ -48,8 +48,8 @@ def _grid(text: str):
 
 def main() -> None:
     from cr_design.metrics import error_percent_from_z
-    from cr_design.optimize import OptimizerConfig, optimize, study_problem
-    from cr_design.optimize.batch_fitness import evaluate_batch
+    from cr_design.optimize import FitnessConfig, OptimizerConfig, optimize, study_problem
+    from cr_design.optimize.batch_fitness import REDUCED_MODEL
     from cr_design.optimize.parallel import chunks, local_executor
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -73,7 +73,7 @@ def main() -> None:
     if problem.crossings == "free":
         raise SystemExit("exhaustive.py: give --crossings (free crossings are not enumerated)")
     sweep = args.fitness == "w-sweep"
-    config = OptimizerConfig(variant=args.fitness, workers=args.workers, sweep_stride=1)
+    config = FitnessConfig(variant=args.fitness, sweep_stride=1)
     ds = list(compositions(problem.d_index_sum, problem.n_segments, problem.d_grid.size - 1))
     genomes = ds if sweep else [d + (w,) for d in ds for w in range(problem.w_grid.size)]
     size = f"{len(ds)} segmentations, each at its best of {problem.w_grid.size} windings" if sweep else \
@@ -83,7 +83,7 @@ def main() -> None:
           f"{problem.crossings}: {size}", flush=True)
     t0 = time.perf_counter()
     with local_executor(args.workers, batched=True) as (ex, workers):
-        futures = [ex.submit(evaluate_batch, problem, config, part) for part in chunks(genomes, 8 * workers)]
+        futures = [ex.submit(REDUCED_MODEL, problem, config, part) for part in chunks(genomes, 8 * workers)]
         evals = []
         for k, f in enumerate(futures, start=1):
             evals.extend(f.result())
@@ -103,8 +103,8 @@ def main() -> None:
     sorted_z = z[order]
     for variant in ("w-gene", "w-sweep"):
         for seed in args.seeds:
-            r = optimize(problem, OptimizerConfig(population=args.population, generations=args.generations,
-                                                  variant=variant, workers=args.workers), seed=seed, progress=False)
+            r = optimize(problem, OptimizerConfig.from_settings(population=args.population, generations=args.generations,
+                                                                variant=variant, workers=args.workers), seed=seed, progress=False)
             rank = int(np.searchsorted(sorted_z, r.z_mm2 - 1e-9 * max(1.0, r.z_mm2))) + 1
             print(f"GA {variant:7s} seed {seed}: E = {r.E_percent:.4f} % (global optimum "
                   f"{error_percent_from_z(z_best, M, L):.4f} %), z / z_opt = {r.z_mm2 / z_best:.3f}, rank {rank} of "

@@ -183,19 +183,18 @@ def optimize_design(target: str | list[str], study: str = "plain", *, seed: int 
         >>> result.design.n_segments, result.design.length_mm, result.generations
         (6, 180.0, 2)
     """
-    from dataclasses import fields
-
     from cr_design.optimize import OptimizerConfig, study_problem
+    from cr_design.optimize.config import SETTINGS
     from cr_design.optimize import optimize as _optimize
 
     given = dict(generations=generations, population=population, budget_s=budget_s, workers=workers)
-    config = OptimizerConfig(**{k: v for k, v in given.items() if v is not None or k == "workers"})
+    config = OptimizerConfig.from_settings(**{k: v for k, v in given.items() if v is not None or k == "workers"})
     if base is not None:
         settings = {"rod": base.rod, "disc_template": base.discs, "tendon": base.tendon,
                     "radius_mm": base.discs.radius_mm, **settings}
     if gravity:
         settings["gravity"] = True
-    known = {f.name for f in fields(OptimizerConfig)}
+    known = set(SETTINGS)
     if known & set(settings):
         raise TypeError(f"optimize_design: GA settings go by name: {sorted(known & set(settings))}")
     problem = study_problem(study, target, **settings)

@@ -6,12 +6,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cr_design.optimize import OptimizerConfig, study_problem
+from cr_design.optimize import FitnessConfig, OptimizerConfig, study_problem
 from cr_design.optimize import exhaustive as ex
 from cr_design.optimize.batch_fitness import evaluate_genomes
 from cr_design.optimize.polish import kick, neighbours, polish
 from cr_design.optimize.fitness import Evaluator
-from cr_design.optimize.problem import Grid
+from cr_design.optimize.grid import Grid
 
 
 @pytest.fixture(scope="module")
@@ -28,7 +28,7 @@ def _genomes(problem, n, seed):
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_w_gene_batch_equals_the_single_design_evaluator(problem, seed):
-    cfg = OptimizerConfig(variant="w-gene")
+    cfg = FitnessConfig(variant="w-gene")
     rng = np.random.default_rng(seed)
     genomes = [k + (int(rng.integers(problem.w_grid.size)),) for k in _genomes(problem, 5, seed)]
     single = Evaluator(problem, cfg)
@@ -41,8 +41,8 @@ def test_w_gene_batch_equals_the_single_design_evaluator(problem, seed):
 def test_w_sweep_batch_is_the_grid_best_winding(problem):
     """The w-sweep fitness on the batch is z at the best winding of the whole w grid."""
     k = _genomes(problem, 1, 3)[0]
-    ev = evaluate_genomes(problem, OptimizerConfig(variant="w-sweep"), [k])[0]
-    gene = OptimizerConfig(variant="w-gene")
+    ev = evaluate_genomes(problem, FitnessConfig(variant="w-sweep"), [k])[0]
+    gene = FitnessConfig(variant="w-gene")
     every = evaluate_genomes(problem, gene, [k + (w,) for w in range(problem.w_grid.size)])
     zs = [e.z_mm2 for e in every]
     assert ev.z_mm2 == pytest.approx(min(zs), rel=1e-12)
@@ -52,7 +52,7 @@ def test_w_sweep_batch_is_the_grid_best_winding(problem):
 def test_polish_descends_to_a_local_optimum_no_worse_than_its_start(problem):
     results = [ex.evaluate_unit(problem, u) for u in ex.units(problem, chunk=400)]
     opt = ex.merge(results)[2][0]
-    cfg = OptimizerConfig(variant="w-gene")
+    cfg = FitnessConfig(variant="w-gene")
     start = _genomes(problem, 1, 5)[0] + (0,)
     g, ev, count = polish(problem, cfg, start)
     assert ev.z_mm2 <= evaluate_genomes(problem, cfg, [start])[0].z_mm2
@@ -70,7 +70,7 @@ def test_polish_descends_to_a_local_optimum_no_worse_than_its_start(problem):
 
 def test_polish_from_several_starts_is_no_worse_than_from_each(problem):
     """Descents from several starts share their evaluations and return the best of their ends."""
-    cfg = OptimizerConfig(variant="w-sweep")
+    cfg = FitnessConfig(variant="w-sweep")
     starts = _genomes(problem, 4, 11)
     ends = [polish(problem, cfg, g) for g in starts]
     g, ev, count = polish(problem, cfg, starts)
@@ -105,7 +105,7 @@ def test_a_kick_keeps_the_sum_the_bounds_and_distinct_crossings():
 def test_kicks_are_never_worse_than_the_descents_and_keep_the_budget(problem):
     """Kicks replace the best only by a better design, are repeatable for one seed, and stop at the
     candidate budget (the last descent's neighbourhood may go past it)."""
-    cfg = OptimizerConfig(variant="w-sweep")
+    cfg = FitnessConfig(variant="w-sweep")
     starts = _genomes(problem, 2, 21)
     _, plain, n0 = polish(problem, cfg, starts)
     g1, ev1, n1 = polish(problem, cfg, starts, patience=30, max_candidates=n0 + 60, rng=np.random.default_rng(1))
@@ -122,7 +122,7 @@ def test_kicks_leave_a_local_optimum_that_the_descents_cannot(problem):
     this small grid, the grid optimum)."""
     results = [ex.evaluate_unit(problem, u) for u in ex.units(problem, chunk=400)]
     opt = ex.merge(results)[2][0]
-    cfg = OptimizerConfig(variant="w-sweep")
+    cfg = FitnessConfig(variant="w-sweep")
     stuck = None
     for g in _genomes(problem, 40, 7):
         end = polish(problem, cfg, g)
@@ -138,10 +138,10 @@ def test_kicks_leave_a_local_optimum_that_the_descents_cannot(problem):
 def test_a_run_reports_the_polish_in_its_wall_time_and_evaluations(problem):
     from cr_design.optimize.optimizer import minimize
 
-    cfg = OptimizerConfig(population=8, generations=3, min_generations=3, workers=1, polish_starts=2,
-                          polish_patience=3)
+    cfg = OptimizerConfig.from_settings(population=8, generations=3, min_generations=3, workers=1, polish_starts=2,
+                                        polish_patience=3)
     polished = minimize(problem, cfg, seed=1)
-    plain = minimize(problem, OptimizerConfig(population=8, generations=3, min_generations=3, workers=1,
-                                              polish_starts=0), seed=1)
+    plain = minimize(problem, OptimizerConfig.from_settings(population=8, generations=3, min_generations=3,
+                                                            workers=1, polish_starts=0), seed=1)
     assert polished.wall_s > polished.history_s[-1] and plain.wall_s == plain.history_s[-1]
     assert polished.evaluations > plain.evaluations and polished.z_mm2 <= plain.z_mm2

@@ -9,10 +9,10 @@ import pytest
 
 from cr_design.cli import main
 from cr_design.errors import InputError
-from cr_design.optimize import OptimizerConfig, study_problem
+from cr_design.optimize import FitnessConfig, study_problem
 from cr_design.optimize import exhaustive as ex
 from cr_design.optimize.fitness import Evaluator
-from cr_design.optimize.problem import Grid
+from cr_design.optimize.grid import Grid
 
 SMALL = dict(d_grid=Grid(10, 50, 10, "d_grid"), w_grid=Grid(5, 75, 10, "w_grid"))
 SMALL_ARGS = ["--study", "penetration-2", "--target", "inchworm:b=0.606", "--d-grid", "10:50:10", "--w-grid", "5:75:10"]
@@ -45,7 +45,7 @@ def test_the_best_points_have_the_ga_fitness(small):
     single-design solve), and no sampled grid point is better than the optimum."""
     problem, results = small
     best = ex.merge(results)[2]
-    ev = Evaluator(problem, OptimizerConfig(variant="w-gene"))
+    ev = Evaluator(problem, FitnessConfig(variant="w-gene"))
     for p in best:
         assert ev(p.k + (p.w_index,)).z_mm2 == pytest.approx(p.z_mm2, rel=1e-7, abs=1e-9)
     ks = ex.compositions(problem.d_index_sum, problem.n_segments, problem.d_grid.size - 1)

@@ -14,7 +14,7 @@ from cr_design.design import MAX_SEGMENTS, MIN_SEGMENT_MM, Design
 from cr_design.errors import InputError
 from cr_design.models import ReducedConfig, ReducedModel
 from cr_design.models.grid import MAX_STATIONS
-from cr_design.optimize import OptimizerConfig, study_problem
+from cr_design.optimize import FitnessConfig, OptimizerConfig, study_problem
 from cr_design.optimize.config import MAX_EVALUATIONS
 from cr_design.optimize.fitness import Evaluator, failed_solve_penalty_z
 
@@ -62,9 +62,9 @@ def test_absurd_sizes_get_one_line_and_exit_2(argv, words, tmp_path, capsys):
 
 
 def test_optimizer_budget_limit():
-    OptimizerConfig(population=1000, generations=MAX_EVALUATIONS // 1000)
+    OptimizerConfig.from_settings(population=1000, generations=MAX_EVALUATIONS // 1000)
     with pytest.raises(InputError, match="population x generations"):
-        OptimizerConfig(population=1000, generations=MAX_EVALUATIONS // 1000 + 1)
+        OptimizerConfig.from_settings(population=1000, generations=MAX_EVALUATIONS // 1000 + 1)
 
 
 def test_fifty_segments_solve_with_the_numerical_jacobian():
@@ -113,7 +113,7 @@ def test_penalty_is_worse_than_any_converged_shape(length, points):
 
 def test_evaluator_penalizes_a_failed_pose_with_the_scaled_penalty():
     problem = study_problem("plain", "circle")
-    ev = Evaluator(problem, OptimizerConfig(workers=1))
+    ev = Evaluator(problem, FitnessConfig())
     failed = replace(ReducedModel().solve(Design(segments_mm=(30.0,) * 6)), converged=False)
     assert ev._pose_z(failed)[0] == 4 * 6 * 180.0**2
 

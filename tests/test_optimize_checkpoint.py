@@ -10,11 +10,11 @@ import pytest
 from cr_design.errors import InputError
 from cr_design.optimize import OptimizerConfig, optimize, study_problem
 from cr_design.optimize.checkpoint import checkpoint_path, load_run
-from cr_design.optimize.fitness import Evaluation, layout_for
+from cr_design.optimize.fitness import Evaluation, FunctionFitness, layout_for
 
 PROBLEM = study_problem("penetration-2", "inchworm:b=0.606")
-CONFIG = OptimizerConfig(population=8, generations=9, variant="w-gene", workers=1, min_generations=0,
-                         stop_z_mm2=0.0)
+CONFIG = OptimizerConfig.from_settings(population=8, generations=9, variant="w-gene", workers=1, min_generations=0,
+                                       stop_z_mm2=0.0)
 OPTIMUM = np.array([4, 4, 8, 6, 3, 54], dtype=float)  # d = 25 25 45 35 20, w = 55 (Table 4)
 
 
@@ -26,6 +26,9 @@ def stand_in(problem, config, genomes):
         z = float(np.sum((np.asarray(g, float) - OPTIMUM) ** 2))
         out.append(Evaluation(z, (z,), (int(g[-1]),), 1, 0))
     return out
+
+
+STAND_IN = FunctionFitness(stand_in)
 
 
 class Killed(Exception):
@@ -47,15 +50,16 @@ def killing_after(calls: int):
 @pytest.fixture(scope="module")
 def uninterrupted(tmp_path_factory):
     return optimize(PROBLEM, CONFIG, seed=4, progress=False, checkpoint_dir=tmp_path_factory.mktemp("a"),
-                    fitness=stand_in)
+                    fitness=STAND_IN)
 
 
 @pytest.mark.parametrize("calls", [1, 4, 7, 12])
 def test_killed_and_resumed_equals_uninterrupted(tmp_path, uninterrupted, calls):
     with pytest.raises(Killed):
-        optimize(PROBLEM, CONFIG, seed=4, progress=False, checkpoint_dir=tmp_path, fitness=killing_after(calls))
+        optimize(PROBLEM, CONFIG, seed=4, progress=False, checkpoint_dir=tmp_path, 
+                 fitness=FunctionFitness(killing_after(calls)))
     resumed = optimize(PROBLEM, CONFIG, seed=4, progress=False, checkpoint_dir=tmp_path, resume=True,
-                       fitness=stand_in)
+                       fitness=STAND_IN)
     a, b = uninterrupted, resumed
     assert b.history == a.history
     assert b.design == a.design
@@ -64,13 +68,13 @@ def test_killed_and_resumed_equals_uninterrupted(tmp_path, uninterrupted, calls)
 
 
 def test_checkpoint_holds_the_run(tmp_path, uninterrupted):
-    r = optimize(PROBLEM, CONFIG, seed=4, progress=False, checkpoint_dir=tmp_path, fitness=stand_in)
+    r = optimize(PROBLEM, CONFIG, seed=4, progress=False, checkpoint_dir=tmp_path, fitness=STAND_IN)
     problem, config, seed = load_run(tmp_path)
     assert problem == PROBLEM and config == CONFIG and seed == 4
     assert r.history == uninterrupted.history
     # a finished run resumed returns the same result without evaluating anything
     again = optimize(PROBLEM, CONFIG, seed=4, progress=False, checkpoint_dir=tmp_path, resume=True,
-                     fitness=killing_after(0))
+                     fitness=FunctionFitness(killing_after(0)))
     assert again.design == r.design and again.evaluations == r.evaluations
 
 
@@ -83,20 +87,18 @@ def test_resume_refuses_other_runs(tmp_path):
     (tmp_path / "checkpoint.json").write_text("{not json")
     with pytest.raises(InputError, match="cannot read"):
         load_run(tmp_path)
-    optimize(PROBLEM, CONFIG, seed=4, progress=False, checkpoint_dir=tmp_path, fitness=stand_in)
+    optimize(PROBLEM, CONFIG, seed=4, progress=False, checkpoint_dir=tmp_path, fitness=STAND_IN)
     with pytest.raises(InputError, match="another problem or seed"):
-        optimize(PROBLEM, CONFIG, seed=5, progress=False, checkpoint_dir=tmp_path, resume=True, fitness=stand_in)
+        optimize(PROBLEM, CONFIG, seed=5, progress=False, checkpoint_dir=tmp_path, resume=True, fitness=STAND_IN)
 
 
 def test_resume_refuses_other_ga_settings(tmp_path):
-    from dataclasses import replace
-
-    optimize(PROBLEM, CONFIG, seed=4, progress=False, checkpoint_dir=tmp_path, fitness=stand_in)
+    optimize(PROBLEM, CONFIG, seed=4, progress=False, checkpoint_dir=tmp_path, fitness=STAND_IN)
     with pytest.raises(InputError, match="other GA settings"):
-        optimize(PROBLEM, replace(CONFIG, population=10), seed=4, progress=False, checkpoint_dir=tmp_path,
-                 resume=True, fitness=stand_in)
-    longer = optimize(PROBLEM, replace(CONFIG, generations=11), seed=4, progress=False, checkpoint_dir=tmp_path,
-                      resume=True, fitness=stand_in)
+        optimize(PROBLEM, CONFIG.with_settings(population=10), seed=4, progress=False, checkpoint_dir=tmp_path,
+                 resume=True, fitness=STAND_IN)
+    longer = optimize(PROBLEM, CONFIG.with_settings(generations=11), seed=4, progress=False, checkpoint_dir=tmp_path,
+                      resume=True, fitness=STAND_IN)
     assert longer.generations == 11
 
 
@@ -105,7 +107,7 @@ def test_checkpoint_state_reads_back_as_written(tmp_path):
     replaced evaluation is written anew."""
     from cr_design.io import dumps
     from cr_design.optimize.checkpoint import CacheText, save_checkpoint
-    from cr_design.optimize.optimizer import RunState
+    from cr_design.optimize.state import RunState
 
     state = RunState(history=[1.5], history_s=[0.25], evaluations=2, solves=9, failed_solves=1, elapsed_s=0.25)
     state.cache[(1, 2, 3)] = Evaluation(0.5, (0.5,), (7,), 4, 0)

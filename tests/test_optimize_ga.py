@@ -7,7 +7,7 @@ import itertools
 import numpy as np
 import pytest
 
-from cr_design.optimize.config import OptimizerConfig
+from cr_design.optimize.config import GAConfig
 from cr_design.optimize.fitness import choose_windings, layout_for
 from cr_design.optimize.ga import GeneLayout, GeneticAlgorithm, repair_sum
 from cr_design.optimize.studies import study_problem
@@ -37,7 +37,7 @@ def _stand_in(layout: GeneLayout, optimum: tuple[int, ...]):
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_operators_keep_constraints(name, seed):
     layout = LAYOUTS[name]
-    ga = GeneticAlgorithm(layout, OptimizerConfig(population=12), np.random.default_rng(seed))
+    ga = GeneticAlgorithm(layout, GAConfig(population=12), np.random.default_rng(seed))
     pop = ga.ask()
     assert len(pop) == 12 and all(layout.is_valid(g) for g in pop)
     for _ in range(200):
@@ -65,7 +65,7 @@ def test_repair_hits_the_sum_within_bounds(seed):
 def test_finds_a_known_optimum(name, optimum):
     layout = LAYOUTS[name]
     f = _stand_in(layout, optimum)
-    ga = GeneticAlgorithm(layout, OptimizerConfig(population=24), np.random.default_rng(3))
+    ga = GeneticAlgorithm(layout, GAConfig(population=24), np.random.default_rng(3))
     for _ in range(120):
         pop = ga.ask()
         ga.tell(pop, f(pop))
@@ -76,7 +76,7 @@ def test_finds_a_known_optimum(name, optimum):
 
 def _run(layout, seed, gens, optimum):
     f = _stand_in(layout, optimum)
-    ga = GeneticAlgorithm(layout, OptimizerConfig(population=10), np.random.default_rng(seed))
+    ga = GeneticAlgorithm(layout, GAConfig(population=10), np.random.default_rng(seed))
     best = []
     for _ in range(gens):
         pop = ga.ask()
@@ -97,7 +97,7 @@ def test_same_seed_same_run_and_state_restores():
     import json
 
     state = json.loads(json.dumps(ga_half.state_dict()))
-    ga2 = GeneticAlgorithm(layout, OptimizerConfig(population=10), np.random.default_rng(999))
+    ga2 = GeneticAlgorithm(layout, GAConfig(population=10), np.random.default_rng(999))
     ga2.load_state_dict(state)
     f = _stand_in(layout, opt)
     for _ in range(7):
@@ -150,7 +150,7 @@ def test_layout_of_studies(study, variant, size):
 @pytest.mark.parametrize("name", sorted(LAYOUTS))
 def test_neighbours_are_valid_one_step_moves(name):
     layout = LAYOUTS[name]
-    ga = GeneticAlgorithm(layout, OptimizerConfig(population=8), np.random.default_rng(0))
+    ga = GeneticAlgorithm(layout, GAConfig(population=8), np.random.default_rng(0))
     for g in ga.ask():
         nb = ga.neighbours(g)
         assert nb and len(set(nb)) == len(nb) and g not in nb
@@ -166,7 +166,7 @@ def test_local_search_children_are_unknown_neighbours_of_the_best():
     layout = LAYOUTS["plain"]
     opt = (9, 1, 2, 3, 5, 10)
     f = _stand_in(layout, opt)
-    ga = GeneticAlgorithm(layout, OptimizerConfig(population=24, local_search=6), np.random.default_rng(1))
+    ga = GeneticAlgorithm(layout, GAConfig(population=24, local_search=6), np.random.default_rng(1))
     pop = ga.ask()
     ga.tell(pop, f(pop))
     known = set(pop)
@@ -182,7 +182,7 @@ def test_optional_crossings_validity():
     assert lay.is_valid((9, 1, 3, 8, 4, 0, 0, 0)) and lay.is_valid((9, 1, 3, 8, 4, 0, 2, 5))
     assert not lay.is_valid((9, 1, 3, 8, 4, 0, 2, 2)) and not lay.is_valid((9, 1, 3, 8, 4, 0, 0, 6))
     assert not strict.is_valid((9, 1, 3, 8, 4, 0, 2, 5))
-    ga = GeneticAlgorithm(lay, OptimizerConfig(population=40), np.random.default_rng(0))
+    ga = GeneticAlgorithm(lay, GAConfig(population=40), np.random.default_rng(0))
     counts = {sum(v != 0 for v in g[5:]) for g in ga.ask()}
     assert counts == {0, 1, 2, 3}  # the initial population spans every number of crossings
     nb = ga.neighbours((9, 1, 3, 8, 4, 0, 2, 5))

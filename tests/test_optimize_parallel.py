@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import pytest
 
-from cr_design.optimize import OptimizerConfig, optimize, study_problem
+from cr_design.optimize import FitnessConfig, OptimizerConfig, optimize, study_problem
 from cr_design.optimize.parallel import InlineExecutor, chunks
 
 PROBLEM = study_problem("penetration-2", "inchworm:b=0.912")
 
 
 def _config(**kw):
-    return OptimizerConfig(population=6, generations=2, min_generations=0, **kw)
+    return OptimizerConfig.from_settings(population=6, generations=2, min_generations=0, **kw)
 
 
 @pytest.fixture(scope="module")
@@ -42,11 +42,11 @@ def test_w_sweep_variant_on_the_real_model():
     from cr_design.optimize.fitness import Evaluator
 
     problem = study_problem("penetration-2", "inchworm:b=0.606")
-    ev = Evaluator(problem, OptimizerConfig(variant="w-sweep", sweep_stride=8))
+    ev = Evaluator(problem, FitnessConfig(variant="w-sweep", sweep_stride=8))
     genome = (4, 4, 8, 6, 3)  # Table 4's d for b = 0.606: 25 25 45 35 20
     res = ev(genome)
     assert res.failed_solves == 0 and len(res.w_index) == 1
-    brute = Evaluator(problem, OptimizerConfig(variant="w-gene"))
+    brute = Evaluator(problem, FitnessConfig(variant="w-gene"))
     wi = res.w_index[0]
     z = {i: brute(genome + (i,)).z_mm2 for i in range(max(0, wi - 3), min(problem.w_grid.size, wi + 4))}
     assert res.z_mm2 == pytest.approx(z[wi], rel=1e-9)
@@ -70,16 +70,16 @@ def test_ga_finds_the_exhaustive_optimum_of_a_small_real_problem(variant, seed):
     import itertools
 
     from cr_design.optimize import Grid
-    from cr_design.optimize.batch_fitness import evaluate_batch
+    from cr_design.optimize.batch_fitness import REDUCED_MODEL
 
     problem = study_problem("plain", "circle", n_segments=3, d_grid=Grid(30, 90, 30), w_grid=Grid(20, 50, 2))
     grid = [k + (w,) for k in itertools.product(range(3), repeat=3) if sum(k) == problem.d_index_sum
             for w in range(problem.w_grid.size)]
     assert len(grid) == 7 * 16
-    evals = evaluate_batch(problem, OptimizerConfig(variant="w-gene"), grid)
+    evals = REDUCED_MODEL(problem, FitnessConfig(variant="w-gene"), grid)
     i = min(range(len(grid)), key=lambda n: evals[n].z_mm2)
     best, g = evals[i].z_mm2, grid[i]
-    r = optimize(problem, OptimizerConfig(population=8, generations=10, min_generations=10, variant=variant,
+    r = optimize(problem, OptimizerConfig.from_settings(population=8, generations=10, min_generations=10, variant=variant,
                                           workers=1), seed=seed, progress=False)
     # the optimum itself: the same grid point (the fitness runs on the batched solver, the result is
     # recomputed by a cold single-design solve; the two agree to < 1e-6 mm, z to ~1e-8 relative)

@@ -49,11 +49,11 @@ CASES = {
 def test_a_seeded_run_ends_where_it_ended_before(name):
     (study, target, overrides), settings, want = CASES[name]
     problem = study_problem(study, target, **overrides)
-    r = optimize(problem, OptimizerConfig(**settings), seed=0, progress=False)
+    r = optimize(problem, OptimizerConfig.from_settings(**settings), seed=0, progress=False)
     assert r.design.segments_mm == want["segments_mm"] and r.design.crossings == want["crossings"]
     assert r.design.winding_mm == pytest.approx(want["winding_mm"], rel=1e-12)
     assert r.E_percent == pytest.approx(want["E_percent"], rel=1e-12)
     assert r.z_mm2 == pytest.approx(want["z_mm2"], rel=1e-12)
     assert (r.evaluations, r.solves, r.failed_solves) == (want["evaluations"], want["solves"], want["failed_solves"])
-    assert r.stop_reason == want["stop_reason"] and r.config.variant == want["variant"]
+    assert r.stop_reason == want["stop_reason"] and r.config.fitness.variant == want["variant"]
     assert r.history == pytest.approx(want["history"], rel=1e-12)

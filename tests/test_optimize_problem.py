@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from cr_design.errors import InputError
-from cr_design.optimize import DesignProblem, Grid, MultiTargetProblem, OptimizerConfig, study_problem
+from cr_design.optimize import DesignProblem, FitnessConfig, Grid, MultiTargetProblem, OptimizerConfig, study_problem
 from cr_design.optimize.problem import problem_from_dict
 
 
@@ -94,7 +94,7 @@ def test_unknown_study_or_target(study, target, match):
 ])
 def test_bad_config(kwargs, match):
     with pytest.raises(InputError, match=match):
-        OptimizerConfig(**kwargs)
+        OptimizerConfig.from_settings(**kwargs)
 
 
 @pytest.mark.parametrize("problem", [
@@ -129,8 +129,8 @@ def test_segments_and_design_from_genes():
 @pytest.mark.parametrize("n,batched,variant", [(1, True, "w-sweep"), (3, True, "w-sweep"), (1, False, "w-gene"),
                                                (3, False, "w-sweep")])
 def test_auto_variant(n, batched, variant):
-    assert OptimizerConfig().resolved(n, batched).variant == variant
-    assert OptimizerConfig(variant="w-gene").resolved(1).variant == "w-gene"
+    assert OptimizerConfig().resolved(n, batched).fitness.variant == variant
+    assert FitnessConfig(variant="w-gene").resolved(1, True).variant == "w-gene"
 
 
 def test_upto_crossings_decode_unused_genes():

@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 
 from cr_design.cli._common import announce_first_compile, positive_int
-from cr_design.cli.optimize import _check_out, _crossings, _grid
+from cr_design.cli.problem_args import check_out, crossing_settings, crossings, grid
 from cr_design.errors import InputError
 
 
@@ -22,11 +22,11 @@ def register(subparsers) -> None:
                               description=__doc__.splitlines()[0].replace("``", ""))
     p.add_argument("--target", metavar="SPEC", help="target spec (one target)")
     p.add_argument("--study", default="plain", help="plain | penetration-1 | penetration-2 (default plain)")
-    p.add_argument("--crossings", type=_crossings, default="auto", metavar="SPEC",
+    p.add_argument("--crossings", type=crossings, default="auto", metavar="SPEC",
                    help="auto (the study's) | none | free | free:K (every placement of K crossings) | 2,4")
     p.add_argument("--segments", type=positive_int("--segments"), metavar="N", help="number of segments N")
-    p.add_argument("--d-grid", type=_grid("--d-grid"), metavar="MIN:MAX:STEP", help="segment-length grid, mm")
-    p.add_argument("--w-grid", type=_grid("--w-grid"), metavar="MIN:MAX:STEP", help="winding grid, mm")
+    p.add_argument("--d-grid", type=grid("--d-grid"), metavar="MIN:MAX:STEP", help="segment-length grid, mm")
+    p.add_argument("--w-grid", type=grid("--w-grid"), metavar="MIN:MAX:STEP", help="winding grid, mm")
     p.add_argument("--workers", type=positive_int("--workers"), metavar="K", help="local processes (default: all CPUs)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (tcp://host:8786)")
     p.add_argument("--chunk", type=positive_int("--chunk"), default=500, metavar="S",
@@ -43,12 +43,8 @@ def _problem(args):
 
     if not args.target:
         raise InputError("--target: required (give one target spec, e.g. --target circle)")
-    crossings = None if args.crossings == "auto" else args.crossings
-    free = {}
-    if isinstance(crossings, tuple) and crossings and crossings[0] in ("free", "upto"):
-        crossings, free = crossings[0], {"free_crossings": crossings[1]}
-    return study_problem(args.study, args.target, crossings=crossings, n_segments=args.segments,
-                         d_grid=args.d_grid, w_grid=args.w_grid, **free)
+    return study_problem(args.study, args.target, n_segments=args.segments, d_grid=args.d_grid,
+                         w_grid=args.w_grid, **crossing_settings(args.crossings))
 
 
 def _start(args):
@@ -71,7 +67,7 @@ def _start(args):
             raise InputError(f"--resume: {str(out / 'run.json')!r} is not a run file of cr-design exhaustive") from None
     problem = _problem(args)
     out = Path(args.out or "exhaustive-out")
-    _check_out(out, args.force)
+    check_out(out, args.force)
     (out / "units").mkdir(parents=True, exist_ok=True)
     write_json(out / "run.json", {"schema_version": 1, "problem": problem.to_dict(), "chunk": args.chunk})
     return problem, args.chunk, out

@@ -13,50 +13,10 @@ import sys
 from pathlib import Path
 
 from cr_design.cli._common import announce_first_compile, non_negative_float, positive_float, positive_int
+from cr_design.cli.problem_args import check_out, crossing_settings, crossings, grid
 from cr_design.errors import InputError
 
 OUTPUTS = ("design.json", "report.json", "shape.png", "convergence.png", "checkpoint.json")
-
-
-def _grid(name: str):
-    def parse(text: str):
-        from cr_design.optimize.problem import Grid
-
-        parts = text.replace("/", ":").split(":")
-        try:
-            lo, hi, st = (float(p) for p in parts)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be MIN:MAX:STEP in mm, got {text!r}") from None
-        try:
-            return Grid(lo, hi, st, name=name.lstrip("-").replace("-", "_"))
-        except InputError as exc:
-            raise argparse.ArgumentTypeError(str(exc)) from None
-
-    return parse
-
-
-_CROSSINGS_HELP = ("auto, none, free, free:K (K crossings placed by the optimizer), upto:K (at most K) "
-                   "or indices like 2,4")
-
-
-def _crossings(text: str):
-    """``auto`` | ``none`` | ``free`` (one free crossing) | ``free:K`` | ``upto:K`` | ``2,4`` -> value,
-    ("free", K) or ("upto", K)."""
-    t = text.strip().lower()
-    if t in ("auto", "none"):
-        return t
-    if t == "free" or t.startswith("free:") or t.startswith("upto:"):
-        try:
-            k = int(t.partition(":")[2] or 1)
-        except ValueError:
-            k = 0
-        if k < 1:
-            raise argparse.ArgumentTypeError(f"--crossings must be {_CROSSINGS_HELP}, got {text!r}")
-        return (t.partition(":")[0], k)
-    try:
-        return tuple(int(v) for v in t.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--crossings must be {_CROSSINGS_HELP}, got {text!r}") from None
 
 
 def register(subparsers) -> None:
@@ -68,11 +28,11 @@ def register(subparsers) -> None:
     p.add_argument("--segments", type=positive_int("--segments"), metavar="N", help="number of segments N")
     p.add_argument("--points", type=positive_int("--points"), metavar="M", help="representative points M")
     p.add_argument("--length", type=positive_float("--length"), metavar="MM", help="rod length L, mm")
-    p.add_argument("--crossings", type=_crossings, default="auto", metavar="SPEC",
+    p.add_argument("--crossings", type=crossings, default="auto", metavar="SPEC",
                    help="auto (the study's) | none | free | free:K (K crossings placed by the optimizer) | "
                         "upto:K (at most K, none included) | 2,4")
-    p.add_argument("--d-grid", type=_grid("--d-grid"), metavar="MIN:MAX:STEP", help="segment-length grid, mm")
-    p.add_argument("--w-grid", type=_grid("--w-grid"), metavar="MIN:MAX:STEP", help="winding grid, mm")
+    p.add_argument("--d-grid", type=grid("--d-grid"), metavar="MIN:MAX:STEP", help="segment-length grid, mm")
+    p.add_argument("--w-grid", type=grid("--w-grid"), metavar="MIN:MAX:STEP", help="winding grid, mm")
     p.add_argument("--radius", type=positive_float("--radius"), metavar="MM", help="guide-hole offset R, mm")
     p.add_argument("--base-design", metavar="FILE",
                    help="design file whose rod, discs (R, thickness, mass, rigidity) and tendon the optimized "
@@ -110,13 +70,6 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
-def _check_out(out: Path, force: bool) -> None:
-    if out.exists() and not out.is_dir():
-        raise InputError(f"--out: {str(out)!r} exists and is not a folder")
-    if out.is_dir() and any(out.iterdir()) and not force:
-        raise InputError(f"--out: {str(out)!r} exists and is not empty; use --force to overwrite it or --resume to continue")
-
-
 def _config_overrides(args) -> dict:
     keys = {"population": args.population, "generations": args.generations, "budget_s": args.budget_s,
             "variant": args.variant, "workers": args.workers, "min_generations": args.min_generations}
@@ -135,10 +88,6 @@ def _build(args):
         setup = load_setup(args.setup)
         targets = [setup.target_spec(t) for t in targets]
         radius = setup.radius_mm if radius is None else radius
-    crossings = None if args.crossings == "auto" else args.crossings
-    free = {}
-    if isinstance(crossings, tuple) and crossings and crossings[0] in ("free", "upto"):
-        crossings, free = crossings[0], {"free_crossings": crossings[1]}
     hardware = {}
     if args.base_design:
         from cr_design.io import load_design
@@ -148,14 +97,14 @@ def _build(args):
                     "radius_mm": radius if radius is not None else base.discs.radius_mm}
     problem = study_problem(
         args.study, targets if len(targets) > 1 else targets[0],
-        n_segments=args.segments, points=args.points, length_mm=args.length, crossings=crossings, **free,
+        n_segments=args.segments, points=args.points, length_mm=args.length, **crossing_settings(args.crossings),
         d_grid=args.d_grid, w_grid=args.w_grid, **({"radius_mm": radius} | hardware),
         gravity=True if args.gravity else None, friction_coefficient=_friction(args), direction=args.direction,
         monotone=True if args.monotone else None, objective=args.objective if len(args.target) > 1 else None,
     )
     if args.monotone and len(args.target) == 1:
         raise InputError("--monotone: needs two or more --target")
-    return problem, OptimizerConfig(**_config_overrides(args))
+    return problem, OptimizerConfig.from_settings(**_config_overrides(args))
 
 
 def _friction(args) -> float | None:
@@ -182,8 +131,6 @@ def _friction(args) -> float | None:
 
 
 def run(args) -> int:
-    from dataclasses import replace
-
     from cr_design.optimize import optimize
 
     if args.seed < 0:
@@ -197,7 +144,7 @@ def run(args) -> int:
             raise InputError("--resume: the run's setup comes from its checkpoint; do not give --setup")
         problem, config, seed = load_run(args.resume)
         more = {k: v for k, v in _config_overrides(args).items() if k in ("generations", "budget_s", "workers")}
-        config = replace(config, **more)
+        config = config.with_settings(**more)
         out = Path(args.out or args.resume)
         if out.resolve() != Path(args.resume).resolve():
             raise InputError("--out: a resumed run writes into its own folder; leave --out out or give the same DIR")
@@ -206,18 +153,18 @@ def run(args) -> int:
         problem, config = _build(args)
         seed = args.seed
         out = Path(args.out or "optimize-out")
-        _check_out(out, args.force)
+        check_out(out, args.force)
         resume = False
-    from cr_design.optimize.batch_fitness import applies
+    from cr_design.optimize.batch_fitness import REDUCED_MODEL
 
-    if applies(problem):
+    if REDUCED_MODEL.capabilities(problem).batched:
         announce_first_compile()
     if args.scheduler:
         from cr_design.optimize.parallel import dask_executor
 
         with dask_executor(args.scheduler) as (executor, n_threads):
             # with an executor given, workers only sets how the evaluations are chunked
-            result = optimize(problem, replace(config, workers=n_threads), seed, executor=executor,
+            result = optimize(problem, config.with_settings(workers=n_threads), seed, executor=executor,
                               progress=not args.no_progress,
                               checkpoint_dir=_mkdir(out), resume=resume)
     else:

@@ -1,21 +1,25 @@
-"""The GA's fitness for a whole batch of genomes at once, on the batched solver.
+"""The reduced model's fitness (:class:`ReducedModelFitness`, the optimizer's default): a whole batch
+of genomes at once on the batched solver where it covers the problem, else one by one.
 
 :func:`evaluate_genomes` gives exactly the fitness of :class:`cr_design.optimize.fitness.Evaluator`
 (z of the reduced model's equilibrium, Eq. 5) for every genome of a generation in one call of
 :func:`cr_design.models.batch.solver.sweep` per topology class: each segmentation is wound from
 straight through the w grid (``w-gene``: up to its genes' windings; ``w-sweep``: the whole grid,
-so that the chosen windings are the grid's best, not a coarse sweep's). It returns None where the
-batched solver does not apply (then the single-design evaluator runs).
+so that the chosen windings are the grid's best, not a coarse sweep's). Whether the batched
+solver covers a problem is asked in one place, :func:`batched_solver_covers`.
 
-The local search after the GA, on the same evaluations, is :mod:`cr_design.optimize.polish`.
+The z table of many designs over a w grid (:func:`z_table`) is also the certified grid search's
+(:mod:`cr_design.optimize.exhaustive`). The local search after the GA is :mod:`cr_design.optimize.polish`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from cr_design.optimize.config import OptimizerConfig
+from cr_design.design import Design
+from cr_design.optimize.config import FitnessConfig
 from cr_design.optimize.fitness import (
+    Capabilities,
     Evaluation,
     choose_windings,
     combine,
@@ -27,40 +31,46 @@ from cr_design.optimize.ga import Genome
 from cr_design.optimize.problem import Problem
 
 
-def applies(problem: Problem) -> bool:
-    """Whether the batched solver covers the problem's designs and model (frictionless, thin discs,
-    no gravity, the default tendon)."""
-    from cr_design.models.batch.solver import applies as covers
+def batched_solver_covers(problem: Problem) -> bool:
+    """Whether the batched solver covers every design of the problem and its model: the reduced
+    model without gravity, with the inextensible tendon and its antagonist
+    (:func:`cr_design.models.batch.solver.applies`), frictionless, thin discs."""
+    from cr_design.models.batch import solver
     from cr_design.models.config import ReducedConfig
 
-    if not covers(ReducedConfig(**problem.model_options)):
+    if not solver.applies(ReducedConfig(**problem.model_options)):
         return False
     d = problem.base_design([0] * problem.n_segments, list(range(1, problem.n_free_crossings + 1)))
     return d.tendon.friction_coefficient == 0.0 and not d.discs.rigid
 
 
-def _tables(problem: Problem, bases: list, n_w: int) -> tuple[np.ndarray, np.ndarray]:
-    """z per design, target and w-grid index 0..n_w-1, shape (B, T, n_w) (inf where failed), and the
-    failures per design."""
+def z_table(problem: Problem, designs: list[Design], w_values: np.ndarray
+            ) -> tuple[np.ndarray, np.ndarray]:
+    """z (Eq. 5) of every design against every target of the problem at each w-grid value, shape
+    (B, T, W), inf where the solve failed, and the failed solves per design, shape (B,).
+
+    Designs are grouped by their topology class (:func:`cr_design.models.batch.chain.topology_class`
+    at the problem's model resolution); each group is one march of the batched solver from straight
+    through ``w_values`` (shape (W,), ascending, w-grid units)."""
     from cr_design.metrics import representative_arclengths
+    from cr_design.models.batch.chain import topology_class
     from cr_design.models.batch.solver import sweep
-    from cr_design.models.grid import intervals_per_segment
+    from cr_design.models.config import ReducedConfig
     from cr_design.targets import make_target
 
+    config = ReducedConfig(**problem.model_options)
     L, M = problem.length_mm, problem.points
     s = representative_arclengths(L, M)
     targets = np.stack([make_target(t, L).representative_points(M)[1] for t in problem.targets])  # (T, M, 2)
-    values = problem.w_grid.values[:n_w]
-    z = np.full((len(bases), len(targets), n_w), np.inf)
-    failed = np.zeros(len(bases), dtype=np.int64)
-    groups: dict[tuple, list[int]] = {}
-    for i, d in enumerate(bases):
-        key = (d.crossings, sum(intervals_per_segment(d.segments_mm, d.crossings, 1.25)))
-        groups.setdefault(key, []).append(i)
+    z = np.full((len(designs), len(targets), len(w_values)), np.inf)
+    failed = np.zeros(len(designs), dtype=np.int64)
+    groups: dict[object, list[int]] = {}
+    for i, d in enumerate(designs):
+        groups.setdefault(topology_class(d, config.resolution_mm, config.axial), []).append(i)
     for idx in groups.values():
-        ds = [bases[i] for i in idx]
-        ws = np.array([problem.windings_mm(d, values) for d in ds])
-        res = sweep(ds, ws, s)
+        ds = [designs[i] for i in idx]
+        ws = np.array([problem.windings_mm(d, w_values) for d in ds])
+        res = sweep(ds, ws, s, config)
         # one contiguous row per (design, target, winding): the sum's order, and so its last bits,
         # do not depend on how many designs share the batch (a process pool splits it differently)
         diff = np.ascontiguousarray(res.points_mm[:, None] - targets[None, :, None]).reshape(-1, 2 * s.size)
@@ -71,17 +81,18 @@ def _tables(problem: Problem, bases: list, n_w: int) -> tuple[np.ndarray, np.nda
     return z, failed
 
 
-def evaluate_genomes(problem: Problem, config: OptimizerConfig, genomes: list[Genome]) -> list[Evaluation] | None:
-    """The fitness of every genome (see the module docstring), or None where the batch does not apply."""
-    if not genomes or not applies(problem):
-        return None
+def evaluate_genomes(problem: Problem, config: FitnessConfig, genomes: list[Genome]) -> list[Evaluation]:
+    """The fitness of every genome on the batched solver (see the module docstring); the problem
+    must be one that :func:`batched_solver_covers`."""
+    if not genomes:
+        return []
     layout = layout_for(problem, config.variant)
     parts = [layout.split(np.asarray(g, dtype=np.int64)) for g in genomes]
     bases = [problem.base_design(d, j) for d, j, _ in parts]
     size = problem.w_grid.size
     gene = config.variant == "w-gene"
     n_w = int(max(int(w.max()) for _, _, w in parts)) + 1 if gene else size
-    z, failed = _tables(problem, bases, n_w)
+    z, failed = z_table(problem, bases, problem.w_grid.values[:n_w])
     pen = failed_solve_penalty_z(problem.length_mm, problem.points, config.penalty_z_mm2)
     out = []
     for b, (_, _, w) in enumerate(parts):
@@ -97,9 +108,28 @@ def evaluate_genomes(problem: Problem, config: OptimizerConfig, genomes: list[Ge
     return out
 
 
-def evaluate_batch(problem: Problem, config: OptimizerConfig, genomes: list[Genome]) -> list[Evaluation]:
-    """Evaluate genomes (the task sent to executors): all at once on the batched solver where it
-    applies (:func:`evaluate_genomes`), else one by one with this process's cached single-design
-    evaluator (:func:`cr_design.optimize.fitness.evaluate_each`)."""
-    out = evaluate_genomes(problem, config, [tuple(int(v) for v in g) for g in genomes])
-    return out if out is not None else evaluate_each(problem, config, genomes)
+class ReducedModelFitness:
+    """The reduced model's fitness, the optimizer's default (:class:`cr_design.optimize.fitness.Fitness`):
+    all genomes at once on the batched solver where it covers the problem (:func:`evaluate_genomes`),
+    else one by one with this process's cached single-design evaluator
+    (:func:`cr_design.optimize.fitness.evaluate_each`). Stateless, so it pickles by name."""
+
+    def capabilities(self, problem: Problem) -> Capabilities:
+        """Batched, with grid-best windings, exactly where :func:`batched_solver_covers` the problem."""
+        covered = batched_solver_covers(problem)
+        return Capabilities(batched=covered, grid_best_winding=covered)
+
+    def __call__(self, problem: Problem, config: FitnessConfig, genomes: list[Genome]) -> list[Evaluation]:
+        if batched_solver_covers(problem):
+            return evaluate_genomes(problem, config, [tuple(int(v) for v in g) for g in genomes])
+        return evaluate_each(problem, config, genomes)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, ReducedModelFitness)
+
+    def __hash__(self) -> int:
+        return hash(ReducedModelFitness)
+
+
+REDUCED_MODEL = ReducedModelFitness()
+"""The default fitness."""

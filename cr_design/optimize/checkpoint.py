@@ -14,7 +14,7 @@ from pathlib import Path
 
 from cr_design.errors import InputError
 from cr_design.optimize.config import OptimizerConfig
-from cr_design.optimize.optimizer import Resume, RunState, cache_entry
+from cr_design.optimize.state import Resume, RunState, cache_entry
 from cr_design.optimize.problem import Problem
 
 __all__ = ["FILENAME", "KIND", "SCHEMA_VERSION", "CacheText", "RunState", "checkpoint_path", "load_checkpoint", "load_run",
@@ -22,7 +22,8 @@ __all__ = ["FILENAME", "KIND", "SCHEMA_VERSION", "CacheText", "RunState", "check
 
 FILENAME = "checkpoint.json"
 KIND = "cr-design optimize checkpoint"
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+"""2: the config holds one object per stage (``ga``, ``termination``, ``fitness``, ``polish``); 1 was flat."""
 
 
 def checkpoint_path(folder: str | Path) -> Path:
@@ -109,8 +110,8 @@ def load_checkpoint(folder: str | Path, option: str = "--resume") -> dict:
 def resume_point(folder: str | Path, problem: Problem, config: OptimizerConfig, seed: int) -> Resume:
     """Where the run in ``folder`` goes on from; it must be of ``problem``, ``config`` (resolved) and ``seed``.
 
-    ``generations``, ``budget_s`` and ``workers`` may differ (a resumed run may run longer); the
-    other settings shape the search and must match.
+    The budgets (``generations``, ``evaluations``, ``budget_s``) and ``workers`` may differ (a
+    resumed run may run longer); the other settings shape the search and must match.
 
     Raises:
         InputError: no checkpoint there, or one of another problem, seed or GA settings.
@@ -118,11 +119,18 @@ def resume_point(folder: str | Path, problem: Problem, config: OptimizerConfig, 
     ck = load_checkpoint(folder)
     if ck["problem"] != _roundtrip(problem.to_dict()) or ck["seed"] != seed:
         raise InputError(f"--resume: the checkpoint in {str(folder)!r} is of another problem or seed")
-    free = ("generations", "budget_s", "workers")  # may change on resume; the rest shapes the search
-    mine = {k: v for k, v in _roundtrip(config.to_dict()).items() if k not in free}
-    if {k: v for k, v in ck["config"].items() if k not in free} != mine:
+    if _search(ck["config"]) != _search(_roundtrip(config.to_dict())):
         raise InputError(f"--resume: the checkpoint in {str(folder)!r} was run with other GA settings")
     return Resume(ck["ga"], RunState.from_dict(ck["state"]))
+
+
+def _search(config: dict) -> dict:
+    """The settings of a config's JSON form that shape the search (the budgets and workers aside)."""
+    out = {k: v for k, v in config.items() if k != "workers"}
+    if isinstance(out.get("termination"), dict):
+        out["termination"] = {k: v for k, v in out["termination"].items()
+                              if k not in ("generations", "evaluations", "budget_s")}
+    return out
 
 
 def _roundtrip(obj: dict) -> dict:

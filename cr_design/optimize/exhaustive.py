@@ -3,8 +3,8 @@
 Every segmentation (d_1..d_N on the d grid with sum d_n = L), every crossing choice (the fixed
 crossings, or each placement of the free ones) and every winding of the w grid is one grid point.
 The work is cut into units of up to ``chunk`` segmentations of one crossing choice; a unit is one
-call of the batched solver (:func:`cr_design.models.batch.solver.sweep`: each segmentation wound
-from straight through the whole w grid) and returns the number of points evaluated and failed and
+call of the batched solver (:func:`cr_design.optimize.batch_fitness.z_table`, the GA's z table:
+each segmentation wound from straight through the whole w grid) and returns the number of points evaluated and failed and
 its ten best points. Units are independent, so they can run in any process (a pool or a Dask
 cluster) and a run can resume from the units already done. No I/O here.
 
@@ -132,31 +132,19 @@ def grid_size(problem: Problem) -> int:
 
 def evaluate_unit(problem: DesignProblem, unit: Unit) -> UnitResult:
     """Every grid point of ``unit`` by the batched solver (the task sent to executors)."""
-    from cr_design.metrics import representative_arclengths
-    from cr_design.models.batch.solver import sweep
-    from cr_design.targets import make_target
+    from cr_design.optimize.batch_fitness import z_table
 
     ks = compositions(problem.d_index_sum, problem.n_segments, problem.d_grid.size - 1)[unit.start:unit.stop]
     designs = [problem.base_design(k, unit.crossings if problem.crossings == "free" else ()) for k in ks]
-    values = np.asarray(problem.w_grid.values, dtype=float)
-    if problem.winding_scale == "tendon":
-        ws = np.tile(values, (len(designs), 1))
-    else:  # problem.winding_mm: w-grid value x l0 / L
-        ws = values[None, :] * np.array([d.tendon_length_mm for d in designs])[:, None] / problem.length_mm
-    L, M = problem.length_mm, problem.points
-    s = representative_arclengths(L, M)
-    target = make_target(problem.target, L).representative_points(M)[1]
-    res = sweep(designs, ws, s)
-    z = np.sum((res.points_mm - target[None, None]) ** 2, axis=(2, 3))
-    ok = res.converged & np.isfinite(z)
-    z = np.where(ok, z, np.inf)
+    table, _ = z_table(problem, designs, problem.w_grid.values)
+    z = table[:, 0]  # (B, W): one target
     flat = np.argsort(z, axis=None, kind="stable")[:KEEP]
     best = []
     for f in flat:
         b, w = divmod(int(f), z.shape[1])
         if np.isfinite(z[b, w]):
             best.append(GridPoint(tuple(ks[b]), designs[b].crossings, w, float(z[b, w])))
-    return UnitResult(unit.index, int(z.size), int((~ok).sum()), tuple(best))
+    return UnitResult(unit.index, int(z.size), int(np.sum(~np.isfinite(z))), tuple(best))
 
 
 def merge(results: list[UnitResult]) -> tuple[int, int, tuple[GridPoint, ...]]:

@@ -1,6 +1,9 @@
 """Fitness of a genome: z (Eq. 5) of the reduced-model equilibrium against the target(s).
 
-Two variants (``OptimizerConfig.variant``):
+What a fitness is (:class:`Fitness`: a callable over a list of genomes that declares its
+:class:`Capabilities`) and the reduced model's single-design evaluator (:class:`Evaluator`).
+
+Two variants (``FitnessConfig.variant``):
 
 * ``"w-gene"``: the genome carries one w-grid index per pose; one IPOPT equilibrium solve per
   pose, from the model's default initial guess.
@@ -22,13 +25,14 @@ its model (and its CasADi solvers) once.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
-from typing import Any
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
-from cr_design.optimize.config import OptimizerConfig
+from cr_design.optimize.config import FitnessConfig
 from cr_design.optimize.ga import GeneLayout, Genome
 from cr_design.optimize.problem import MultiTargetProblem, Problem
 
@@ -47,6 +51,50 @@ class Evaluation:
     """Equilibrium solves done."""
     failed_solves: int
     """Of those, the ones that did not converge."""
+
+
+@dataclass(frozen=True)
+class Capabilities:
+    """What a fitness can do for a problem; the pipeline's stages ask this, never which function
+    the fitness is."""
+
+    batched: bool = False
+    """It evaluates a whole list of genomes at once on the batched solver, so a candidate's whole
+    w grid costs little more than one cold solve: ``variant="auto"`` then searches d (and j) only
+    (w-sweep), and a local process pool loads the batched solver's kernel."""
+    grid_best_winding: bool = False
+    """Its w-sweep evaluates each candidate at its grid-best winding (the whole w grid): what the
+    polish (:mod:`cr_design.optimize.polish`) needs to compare neighbouring segmentations."""
+
+
+class Fitness(Protocol):
+    """The fitness of genomes (pymoo's ``Problem._evaluate``), sent to executors: it must be
+    picklable for process pools."""
+
+    def capabilities(self, problem: Problem) -> Capabilities:
+        """What it can do for ``problem``."""
+        ...
+
+    def __call__(self, problem: Problem, config: FitnessConfig, genomes: list[Genome]) -> list[Evaluation]:
+        """One :class:`Evaluation` per genome, in order."""
+        ...
+
+
+@dataclass(frozen=True)
+class FunctionFitness:
+    """A plain function ``f(problem, config, genomes) -> list[Evaluation]`` as a :class:`Fitness`
+    with the capabilities given (none by default); picklable when the function is module-level."""
+
+    function: Callable[[Problem, FitnessConfig, list[Genome]], list[Evaluation]]
+    """The fitness function."""
+    declared: Capabilities = field(default_factory=Capabilities)
+    """Its capabilities, for every problem."""
+
+    def capabilities(self, problem: Problem) -> Capabilities:
+        return self.declared
+
+    def __call__(self, problem: Problem, config: FitnessConfig, genomes: list[Genome]) -> list[Evaluation]:
+        return self.function(problem, config, genomes)
 
 
 def failed_solve_penalty_z(length_mm: float, points: int, configured: float | None = None) -> float:
@@ -122,14 +170,14 @@ class Evaluator:
 
     Args:
         problem: the design problem.
-        config: the optimizer config (variant, sweep stride, penalty).
+        config: the fitness settings (variant, sweep stride, penalty).
         model: a model with ``solve(design, initial=None)`` and ``sweep(design, windings_mm)``;
             default: ``ReducedModel(ReducedConfig(warm_start=False, reach_check=False, **problem.model_options))``:
             every solve without an explicit
             ``initial`` is a cold solve, exactly as ``cr-design simulate`` does in a fresh process.
     """
 
-    def __init__(self, problem: Problem, config: OptimizerConfig, model: Any = None):
+    def __init__(self, problem: Problem, config: FitnessConfig, model: Any = None):
         from cr_design.targets import make_target
 
         self.problem = problem
@@ -271,14 +319,9 @@ class Evaluator:
 _EVALUATORS: dict[tuple, Evaluator] = {}
 
 
-def _key(problem: Problem, config: OptimizerConfig) -> tuple:
-    """What an evaluator depends on: the problem (frozen, hashable) and three settings."""
-    return (problem, config.variant, config.sweep_stride, config.penalty_z_mm2)
-
-
-def evaluator_for(problem: Problem, config: OptimizerConfig) -> Evaluator:
-    """The cached evaluator of this process for (problem, relevant config)."""
-    key = _key(problem, config)
+def evaluator_for(problem: Problem, config: FitnessConfig) -> Evaluator:
+    """The cached evaluator of this process for (problem, config), both frozen and hashable."""
+    key = (problem, config)
     ev = _EVALUATORS.get(key)
     if ev is None:
         if len(_EVALUATORS) > 8:
@@ -287,8 +330,8 @@ def evaluator_for(problem: Problem, config: OptimizerConfig) -> Evaluator:
     return ev
 
 
-def evaluate_each(problem: Problem, config: OptimizerConfig, genomes: list[Genome]) -> list[Evaluation]:
+def evaluate_each(problem: Problem, config: FitnessConfig, genomes: list[Genome]) -> list[Evaluation]:
     """Evaluate genomes one by one with this process's cached single-design evaluator (the fallback of
-    :func:`cr_design.optimize.batch_fitness.evaluate_batch`)."""
+    :class:`cr_design.optimize.batch_fitness.ReducedModelFitness`)."""
     ev = evaluator_for(problem, config)
     return [ev(tuple(g)) for g in genomes]

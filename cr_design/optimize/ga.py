@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from cr_design.optimize.config import OptimizerConfig
+from cr_design.optimize.config import GAConfig
 
 Genome = tuple[int, ...]
 
@@ -104,7 +104,7 @@ class GeneticAlgorithm:
         rng: the only source of randomness.
     """
 
-    def __init__(self, layout: GeneLayout, config: OptimizerConfig, rng: np.random.Generator):
+    def __init__(self, layout: GeneLayout, config: GAConfig, rng: np.random.Generator):
         self.layout = layout
         self.config = config
         self.rng = rng

@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import TextIO
 
 from cr_design.optimize.checkpoint import CacheText, save_checkpoint
-from cr_design.optimize.optimizer import Generation
+from cr_design.optimize.state import Generation
 from cr_design.progress import Progress
 
 

@@ -137,3 +137,14 @@ def chunks(items: Sequence, workers: int) -> list[list]:
     n = max(1, min(len(items), 2 * workers))
     size = -(-len(items) // n)
     return [list(items[i:i + size]) for i in range(0, len(items), size)]
+
+
+def evaluate_on(executor: Executor, workers: int, fitness: Callable[..., list], problem: object, config: object,
+                genomes: list) -> list:
+    """``fitness(problem, config, part)`` for the genomes split into :func:`chunks`, run on
+    ``executor``; the evaluations in the genomes' order."""
+    futures = [executor.submit(fitness, problem, config, part) for part in chunks(genomes, workers)]
+    out: list = []
+    for f in futures:
+        out.extend(f.result())
+    return out

@@ -1,8 +1,10 @@
 """The local search after the GA: steepest descents on the grid, then an iterated local search.
 
 Every candidate is a segmentation (d, and the free crossings j) at its grid-best winding(s),
-evaluated on the batched solver (:func:`cr_design.optimize.batch_fitness.evaluate_genomes`,
-w-sweep), so a candidate costs one march through the whole w grid.
+evaluated by a fitness that declares ``grid_best_winding``
+(:class:`cr_design.optimize.fitness.Capabilities`; the reduced model's on the batched solver,
+where a candidate costs one march through the whole w grid), in its w-sweep variant.
+:func:`polish` is the search; :func:`polish_stage` is the pipeline's stage after the GA.
 
 1. **Descents.** From each start (the GA's best distinct designs), every move of one d-grid step
    from one segment to another (and of a free crossing to a neighbouring segment) is evaluated and
@@ -31,11 +33,13 @@ from collections.abc import Callable
 
 import numpy as np
 
-from cr_design.optimize.batch_fitness import applies, evaluate_genomes
-from cr_design.optimize.config import OptimizerConfig
+from dataclasses import replace
+
+from cr_design.optimize.config import FitnessConfig, PolishConfig
 from cr_design.optimize.fitness import Evaluation, layout_for
-from cr_design.optimize.ga import Genome
+from cr_design.optimize.ga import GeneLayout, Genome
 from cr_design.optimize.problem import Problem
+from cr_design.optimize.state import RunState, objective_E_percent
 
 Point = tuple[tuple[int, ...], tuple[int, ...]]
 """A candidate: (d-grid indices, free crossings)."""
@@ -99,21 +103,17 @@ def kick(problem: Problem, k: tuple[int, ...], j: tuple[int, ...], rng: np.rando
     return tuple(kk), tuple(jj)
 
 
-def sweep_config(config: OptimizerConfig) -> OptimizerConfig:
-    """The config the polish evaluates its candidates with: w-sweep (each at its grid-best winding),
-    ``config``'s failure penalty."""
-    return OptimizerConfig(variant="w-sweep", penalty_z_mm2=config.penalty_z_mm2)
-
-
-def polish(problem: Problem, config: OptimizerConfig, starts: Genome | list[Genome], max_starts: int | None = None,
+def polish(problem: Problem, config: FitnessConfig, starts: Genome | list[Genome], max_starts: int | None = None,
            max_candidates: int | None = None, deadline: float | None = None, max_rounds: int = 50,
            patience: int = 0, rng: np.random.Generator | None = None,
            evaluate_many: Callable[[list[Genome]], list[Evaluation]] | None = None
-           ) -> tuple[Genome, Evaluation, int] | None:
+           ) -> tuple[Genome, Evaluation, int]:
     """Descents from each start, then kicks from the best design (module docstring) until ``patience``
     kicks in a row find nothing better or the budget is spent.
 
     Args:
+        config: the run's fitness settings: its variant gives the genomes' layout (and the form of
+            the genome returned), its penalty the candidates'.
         starts: one genome or several, best first (e.g. the run's genomes by fitness).
         max_starts: descend from at most this many distinct designs (d and j; w genes aside).
         max_candidates: stop once this many designs have been evaluated (each at its whole w grid).
@@ -122,21 +122,21 @@ def polish(problem: Problem, config: OptimizerConfig, starts: Genome | list[Geno
         patience: kicks in a row without an improvement that end the polish (0: descents only).
         rng: the kicks' randomness (required when ``patience`` > 0).
         evaluate_many: evaluates a list of w-sweep genomes (d genes, then crossings) with
-            :func:`sweep_config` (e.g. spread over a process pool); default
-            :func:`cr_design.optimize.batch_fitness.evaluate_genomes` in this process. The
-            result does not depend on how the list is split.
+            :func:`sweep_settings` of ``config`` (e.g. spread over a process pool); default
+            :func:`cr_design.optimize.batch_fitness.evaluate_genomes` in this process (the
+            problem must be one the batched solver covers). The result does not depend on how
+            the list is split.
 
-    Returns (the best genome found, its evaluation, candidates evaluated), or None where the batch
-    does not apply (or the problem has optional crossings, whose genes may be 0).
+    Returns (the best genome found, its evaluation, candidates evaluated).
     """
-    if not applies(problem) or problem.optional_crossings:
-        return None
     if patience and rng is None:
         raise ValueError("polish: kicks need an rng")
     if evaluate_many is None:
-        cfg = sweep_config(config)
+        from cr_design.optimize.batch_fitness import evaluate_genomes
+
+        cfg = sweep_settings(config)
         evaluate_many = lambda genomes: evaluate_genomes(problem, cfg, genomes)  # noqa: E731
-    layout = layout_for(problem, config.variant)
+    layout: GeneLayout = layout_for(problem, config.variant)
     memo: dict[Point, Evaluation] = {}
 
     def evaluate(cands: list[Point]) -> list[Evaluation]:
@@ -176,6 +176,12 @@ def polish(problem: Problem, config: OptimizerConfig, starts: Genome | list[Geno
     return g, ev, len(memo)
 
 
+def sweep_settings(config: FitnessConfig) -> FitnessConfig:
+    """The fitness settings the polish evaluates its candidates with: ``config`` in its w-sweep
+    variant (each candidate at its grid-best winding)."""
+    return replace(config, variant="w-sweep")
+
+
 def _descend(problem: Problem, here: Point, evaluate: Callable[[list[Point]], list[Evaluation]],
              spent: Callable[[], bool], max_rounds: int) -> tuple[Point, Evaluation]:
     """Steepest descent over :func:`neighbours` from ``here``; where it ended and its evaluation."""
@@ -190,3 +196,33 @@ def _descend(problem: Problem, here: Point, evaluate: Callable[[list[Point]], li
             break
         here, best = cand[i], evs[i]
     return here, best
+
+
+def polish_stage(problem: Problem, config: FitnessConfig, settings: PolishConfig, seed: int, genome: Genome,
+                 state: RunState, deadline: float | None,
+                 evaluate_many: Callable[[list[Genome]], list[Evaluation]]) -> Genome:
+    """The pipeline's stage after the GA: the best genome after :func:`polish` from the run's
+    ``settings.starts`` best distinct genomes, then kicks until ``settings.patience`` in a row find
+    nothing better (``genome`` itself where all that finds nothing better, or where the problem's
+    crossings are optional: their genes may be 0).
+
+    The polish costs at most twice as many equilibrium solves as the GA did, and ends at
+    ``deadline`` (a ``time.perf_counter()`` value); its kicks draw from their own generator,
+    seeded by ``seed``. ``evaluate_many`` evaluates w-sweep genomes with :func:`sweep_settings`
+    (by a fitness with ``grid_best_winding``). ``state`` counts the polish's evaluations and
+    solves, and its last generation's best E includes the polish."""
+    if problem.optional_crossings or not settings.starts:
+        return genome
+    ranked = sorted(state.cache, key=lambda g: state.cache[g].z_mm2)
+    g, ev, count = polish(problem, config, [genome] + ranked, max_starts=settings.starts,
+                          max_candidates=max(1, 2 * state.solves // problem.w_grid.size), deadline=deadline,
+                          patience=settings.patience, rng=np.random.default_rng([seed, 1]),
+                          evaluate_many=evaluate_many)
+    state.evaluations += count
+    state.solves += count * problem.w_grid.size
+    if not ev.z_mm2 < state.cache[genome].z_mm2:
+        return genome
+    state.cache[g] = ev
+    if state.history:  # the last generation's best now includes the polish
+        state.history[-1] = objective_E_percent(problem, ev.z_mm2)
+    return g

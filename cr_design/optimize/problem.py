@@ -35,7 +35,7 @@ MAX_GRID_VALUES = 2000
 #: The reduced model's default station spacing, mm (:class:`cr_design.models.ReducedConfig`).
 DEFAULT_RESOLUTION_MM = ReducedConfig.resolution_mm
 
-__all__ = ["OBJECTIVES", "WINDING_SCALES", "BaseProblem", "DesignProblem", "Grid", "MultiTargetProblem", "Problem",
+__all__ = ["OBJECTIVES", "WINDING_SCALES", "BaseProblem", "DesignProblem", "MultiTargetProblem", "Problem",
            "design_with_poses", "problem_from_dict"]
 
 

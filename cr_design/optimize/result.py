@@ -3,12 +3,21 @@
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
+
+import numpy as np
 
 from cr_design.design import Design
 from cr_design.optimize.config import OptimizerConfig
-from cr_design.optimize.problem import Problem
+from cr_design.optimize.fitness import Evaluation, layout_for
+from cr_design.optimize.ga import Genome
+from cr_design.optimize.problem import Problem, design_with_poses
+from cr_design.optimize.state import RunState
 from cr_design.shape import Shape
+
+#: Version of the report.json object; 2: ``config`` holds one object per stage, ``poses`` is always there.
+REPORT_SCHEMA = 2
 
 
 @dataclass(frozen=True)
@@ -66,7 +75,7 @@ class OptimizationResult:
     history_s: tuple[float, ...]
     """Elapsed wall time at the end of each generation, s (same length as ``history``)."""
     stop_reason: str
-    """``"z-threshold"``, ``"generations"`` or ``"budget"``."""
+    """``"z-threshold"``, ``"generations"``, ``"evaluations"`` or ``"budget"`` (:meth:`Termination.reason`)."""
     seed: int
     """The seed."""
     problem: Problem
@@ -92,13 +101,14 @@ class OptimizationResult:
         return None
 
     def to_report_dict(self) -> dict:
-        """The report.json object of ``cr-design optimize`` (with ``"poses"`` for several targets)."""
+        """The report.json object of ``cr-design optimize``, the one JSON form of a result (read back by
+        :meth:`from_report_dict`; ``"objective"`` for several targets)."""
         from cr_design.io import design_to_dict, dumps
 
         problem = json.loads(dumps(self.problem.to_dict()))
         targets = [p.target for p in self.poses]
         out = {
-            "schema_version": 1,
+            "schema_version": REPORT_SCHEMA,
             "target": targets[0] if len(targets) == 1 else targets,
             "study": self.problem.study,
             "E_percent": self.E_percent,
@@ -110,7 +120,7 @@ class OptimizationResult:
             "failed_solves": self.failed_solves,
             "wall_s": self.wall_s,
             "stop_reason": self.stop_reason,
-            "variant": self.config.variant,
+            "variant": self.config.fitness.variant,
             "winding_mm": self.design.winding_mm,
             "history": list(self.history),
             "history_s": list(self.history_s),
@@ -120,9 +130,70 @@ class OptimizationResult:
         }
         if len(self.poses) > 1 or self.design.poses:
             out["objective"] = self.problem.objective
-            out["poses"] = [
-                {"target": p.target, "E_percent": p.E_percent, "z_mm2": p.z_mm2, "winding_mm": p.winding_mm,
-                 "w_grid_value": p.w_grid_value, "converged": p.converged, "message": p.message}
-                for p in self.poses
-            ]
+        out["poses"] = [
+            {"target": p.target, "E_percent": p.E_percent, "z_mm2": p.z_mm2, "winding_mm": p.winding_mm,
+             "w_grid_value": p.w_grid_value, "converged": p.converged, "message": p.message}
+            for p in self.poses
+        ]
         return out
+
+    @classmethod
+    def from_report_dict(cls, obj: dict) -> OptimizationResult:
+        """Inverse of :meth:`to_report_dict` (the poses' shapes are not part of it: None).
+
+        Raises:
+            KeyError, TypeError, ValueError: not such a report.
+        """
+        from cr_design.io import design_from_dict
+        from cr_design.optimize.problem import problem_from_dict
+
+        if obj.get("schema_version") != REPORT_SCHEMA:
+            raise ValueError(f"report: schema_version {obj.get('schema_version')!r}, expected {REPORT_SCHEMA}")
+        poses = tuple(PoseResult(str(p["target"]), float(p["winding_mm"]), float(p["w_grid_value"]),
+                                 float(p["z_mm2"]), float(p["E_percent"]), bool(p["converged"]), str(p["message"]))
+                      for p in obj["poses"])
+        return cls(
+            design=design_from_dict(obj["design"]), E_percent=float(obj["E_percent"]), z_mm2=float(obj["z_mm2"]),
+            poses=poses, generations=int(obj["generations"]), evaluations=int(obj["evaluations"]),
+            solves=int(obj["solves"]), failed_solves=int(obj["failed_solves"]), wall_s=float(obj["wall_s"]),
+            history=tuple(float(v) for v in obj["history"]), history_s=tuple(float(v) for v in obj["history_s"]),
+            stop_reason=str(obj["stop_reason"]), seed=int(obj["seed"]), problem=problem_from_dict(obj["problem"]),
+            config=OptimizerConfig.from_dict(obj["config"]),
+        )
+
+
+def make_result(problem: Problem, config: OptimizerConfig, seed: int, genome: Genome, ev: Evaluation,
+                generations: int, state: RunState, stop: str) -> OptimizationResult:
+    """The result of a run: its best genome decoded and its error recomputed by fresh solves (as
+    ``simulate`` does)."""
+    from cr_design.metrics import error_percent_from_z
+
+    layout = layout_for(problem, config.fitness.variant)
+    d, j, _ = layout.split(np.asarray(genome, dtype=np.int64))
+    base = problem.base_design(d, j)
+    w_values = [problem.w_grid.value(i) for i in ev.w_index]
+    windings = [problem.winding_mm(base, w) for w in w_values]
+    design = design_with_poses(problem, base, windings)
+    poses = tuple(_pose_result(problem, t, base.with_winding(wm), wm, wv)
+                  for t, wm, wv in zip(problem.targets, windings, w_values))
+    pose_z = [p.z_mm2 for p in poses]
+    z = float(max(pose_z) if problem.objective == "max" else sum(pose_z))
+    E = error_percent_from_z(sum(pose_z), len(poses) * problem.points, problem.length_mm)
+    return OptimizationResult(
+        design=design, E_percent=E, z_mm2=z, poses=poses, generations=generations,
+        evaluations=state.evaluations, solves=state.solves, failed_solves=state.failed_solves,
+        wall_s=state.elapsed_s, history=tuple(state.history), history_s=tuple(state.history_s), stop_reason=stop,
+        seed=seed, problem=problem, config=config,
+    )
+
+
+def _pose_result(problem: Problem, spec: str, design: Design, winding_mm: float, w_value: float) -> PoseResult:
+    from cr_design.metrics import target_error
+    from cr_design.models import simulate
+    from cr_design.targets import make_target
+
+    shape = simulate(design, direction=problem.direction, **problem.model_options)
+    err = target_error(shape, make_target(spec, problem.length_mm), problem.points)
+    if err is None:
+        return PoseResult(spec, winding_mm, w_value, math.inf, math.inf, False, shape.message, shape)
+    return PoseResult(spec, winding_mm, w_value, err.z_mm2, err.E_percent, True, shape=shape)

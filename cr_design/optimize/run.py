@@ -12,11 +12,13 @@ from concurrent.futures import Executor
 from pathlib import Path
 
 from cr_design.errors import InputError
-from cr_design.optimize.batch_fitness import applies as batched
+from cr_design.optimize.batch_fitness import REDUCED_MODEL
 from cr_design.optimize.checkpoint import resume_point
 from cr_design.optimize.config import OptimizerConfig
+from cr_design.optimize.fitness import Fitness
 from cr_design.optimize.observers import Checkpointer, ProgressBar
-from cr_design.optimize.optimizer import Callback, Fitness, check_seed, minimize
+from cr_design.optimize.optimizer import minimize
+from cr_design.optimize.state import Callback, check_seed
 from cr_design.optimize.problem import Problem
 from cr_design.optimize.result import OptimizationResult
 
@@ -36,7 +38,7 @@ def optimize(
 
     Args:
         problem: a :class:`DesignProblem` or :class:`MultiTargetProblem`.
-        config: GA settings; default ``OptimizerConfig()``.
+        config: the stages' settings; default ``OptimizerConfig()``.
         seed: seed of the run's ``numpy.random.Generator``; the same seed gives the same result.
         executor: where evaluations run; default a local process pool over ``config.workers``
             CPUs (this process when 1). A Dask ``Client.get_executor()`` works too.
@@ -44,11 +46,12 @@ def optimize(
         checkpoint_dir: write ``checkpoint.json`` there after each generation.
         resume: continue from the checkpoint in ``checkpoint_dir`` (which must match problem,
             config and seed) instead of starting afresh.
-        fitness: the batch fitness function (``evaluate_batch``, the reduced model, by default;
+        fitness: a :class:`~cr_design.optimize.fitness.Fitness` (default the reduced model's;
             tests pass a cheap stand-in). Must be picklable for process pools.
         callbacks: further observers, called before the first generation and after each one.
     """
-    config = (config or OptimizerConfig()).resolved(len(problem.targets), batched(problem))
+    fitness = fitness or REDUCED_MODEL
+    config = (config or OptimizerConfig()).resolved(len(problem.targets), fitness.capabilities(problem).batched)
     seed = check_seed(seed)
     start = None
     if resume:
@@ -56,6 +59,6 @@ def optimize(
             raise InputError("resume: needs checkpoint_dir")
         start = resume_point(checkpoint_dir, problem, config, seed)
     observers: list[Callback] = [Checkpointer(checkpoint_dir)] if checkpoint_dir is not None else []
-    with ProgressBar(config.generations, enabled=progress) as bar:
+    with ProgressBar(config.termination.generations, enabled=progress) as bar:
         return minimize(problem, config, seed, executor=executor, fitness=fitness,
                         callbacks=[*observers, bar, *callbacks], resume=start)

@@ -15,7 +15,8 @@ from __future__ import annotations
 from dataclasses import dataclass, fields
 
 from cr_design.errors import InputError
-from cr_design.optimize.problem import BaseProblem, DesignProblem, Grid, MultiTargetProblem
+from cr_design.optimize.grid import Grid
+from cr_design.optimize.problem import BaseProblem, DesignProblem, MultiTargetProblem
 
 
 @dataclass(frozen=True)

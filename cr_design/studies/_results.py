@@ -123,7 +123,7 @@ class Settings:
             kw = {"budget_s": {"table": 75.0, "convergence": 75.0, "gait": 120.0, "setup": 75.0}[purpose]}
         if self.workers is not None:
             kw["workers"] = self.workers
-        return OptimizerConfig(**kw)
+        return OptimizerConfig.from_settings(**kw)
 
     def to_dict(self) -> dict[str, Any]:
         return {"quick": self.quick, "seed": self.seed,

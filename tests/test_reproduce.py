@@ -74,14 +74,14 @@ def test_both_models_score_the_same_design_alike(quick_run, table):
 def test_reported_E_recomputes_from_saved_design(quick_run):
     """The E in Table 2 is what `simulate` + the error measure give for designs/<key>.json."""
     from cr_design.io import load_design
-    from cr_design.studies._results import score
+    from cr_design.studies.scoring import error_against
     from cr_design.models import simulate
 
     _, out = quick_run
     t = _table(out, "table2")
     col = {c: i for i, c in enumerate(t["columns"])}
     design = load_design(out / "designs" / "table2_circle.json")
-    e, _ = score(simulate(design), "circle", 6)
+    e, _ = error_against(simulate(design), "circle", 6)
     assert e == pytest.approx(t["rows"][0][col["E reduced (%)"]], rel=1e-6, abs=1e-6)
 
 
@@ -169,7 +169,7 @@ def test_two_crossing_designs_place_two_crossings(quick_run):
     and the design file that `simulate` reproduces."""
     from cr_design.io import load_design
     from cr_design.models import simulate
-    from cr_design.studies._results import score
+    from cr_design.studies.scoring import error_against
 
     _, out = quick_run
     t = _table(out, "two_crossings")
@@ -185,7 +185,7 @@ def test_two_crossing_designs_place_two_crossings(quick_run):
     assert t["rows"][3][col["one crossing: E reduced (%)"]] is None  # not one of the paper's targets
     design = load_design(out / "designs" / "table3_hf_two_crossings.json")
     assert len(design.crossings) == 2
-    e, _ = score(simulate(design), "hf", 9)
+    e, _ = error_against(simulate(design), "hf", 9)
     assert e == pytest.approx(t["rows"][2][col["E reduced (%)"]], rel=1e-6, abs=1e-6)
 
 

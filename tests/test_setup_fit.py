@@ -7,7 +7,8 @@ import pytest
 
 from cr_design import io
 from cr_design.setups import Setup
-from cr_design.studies._results import evaluate, published
+from cr_design.studies.paper_data import published
+from cr_design.studies.scoring import evaluate
 from cr_design.studies.setup_fit import (
     FREE,
     _Evaluator,

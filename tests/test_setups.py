@@ -99,7 +99,8 @@ def test_cli_bad_setup_is_one_line_exit_2(argv, bad_setup, tmp_path, capsys):
 def test_shipped_setup_loads_and_fits_better_than_the_defaults():
     """data/setups/paper_inferred.json: the paper's circle and sine designs at the paper's windings fit
     their inferred targets better than the library targets at R = 10 mm (the study's finding)."""
-    from cr_design.studies._results import evaluate, published
+    from cr_design.studies.paper_data import published
+    from cr_design.studies.scoring import evaluate
 
     shipped = io.load_setup(io.data_path("setups", "paper_inferred.json"))
     assert shipped.name == "paper_inferred" and 5.0 < shipped.radius_mm < 15.0
@@ -115,7 +116,7 @@ def test_shipped_setup_loads_and_fits_better_than_the_defaults():
 def test_simulate_with_setup_scores_the_moved_design(tmp_path):
     """`simulate --setup` = the design under Setup.apply scored against Setup.target_spec."""
     from cr_design.models import simulate
-    from cr_design.studies._results import score
+    from cr_design.studies.scoring import error_against
 
     path = tmp_path / "s.json"
     io.save_setup(path, SETUP)
@@ -124,7 +125,7 @@ def test_simulate_with_setup_scores_the_moved_design(tmp_path):
                  "--points", "9", "--json", str(out)]) == 0
     doc = json.loads(out.read_text())
     design = SETUP.apply(io.load_design(DESIGNS / "table3_hf.json"))
-    e, _ = score(simulate(design), "hf:c1=0.2,waves=0.6", 9)
+    e, _ = error_against(simulate(design), "hf:c1=0.2,waves=0.6", 9)
     assert doc["target"] == "hf:c1=0.2,waves=0.6" and doc["winding_mm"] == pytest.approx(design.winding_mm)
     assert doc["E_percent"] == pytest.approx(e, rel=1e-6) and math.isfinite(e)
 
@@ -132,7 +133,8 @@ def test_simulate_with_setup_scores_the_moved_design(tmp_path):
 def test_reproduce_under_a_setup(tmp_path):
     """`reproduce --setup`: the paper's designs get the setup's R and targets, our designs are optimized
     with that R, and the run records the setup."""
-    from cr_design.studies._results import evaluate, published
+    from cr_design.studies.paper_data import published
+    from cr_design.studies.scoring import evaluate
 
     path = tmp_path / "s.json"
     setup = Setup.create("t", 11.0, {"circle": {"turn_deg": 170.0}})

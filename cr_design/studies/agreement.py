@@ -9,7 +9,8 @@ from pathlib import Path
 
 from cr_design.setups import Setup
 from cr_design.studies._common import StudyOutput, Table, save_figure, write_output
-from cr_design.studies._results import Settings, evaluate
+from cr_design.studies.presets import Settings
+from cr_design.studies.scoring import evaluate
 from cr_design.studies.tables import target_results
 
 #: Agreement tolerance of the issue (0.1 % of L), for the verdict column and the plot.

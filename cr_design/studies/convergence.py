@@ -8,7 +8,9 @@ from pathlib import Path
 
 from cr_design.setups import Setup
 from cr_design.studies._common import StudyOutput, Table, save_figure, write_output
-from cr_design.studies._results import STUDY_LABEL, Settings, optimized_runs, published
+from cr_design.studies.paper_data import STUDY_LABEL, published
+from cr_design.studies.presets import Settings
+from cr_design.studies.records import optimized_runs
 
 #: A quick run re-optimizes these targets (one per penetration study) with a second seed; the full
 #: run shows every target over the seeds of its table (best of three).

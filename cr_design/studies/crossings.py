@@ -15,7 +15,10 @@ from pathlib import Path
 
 from cr_design.setups import Setup
 from cr_design.studies._common import StudyOutput, Table, save_figure, write_output
-from cr_design.studies._results import Settings, best_run, evaluate, optimized_runs, published_for_table
+from cr_design.studies.paper_data import published_for_table
+from cr_design.studies.presets import Settings
+from cr_design.studies.records import best_run, optimized_runs
+from cr_design.studies.scoring import evaluate
 from cr_design.studies.tables import paper_winding_mm, target_results
 
 COLUMNS = (

@@ -7,7 +7,8 @@ from pathlib import Path
 
 from cr_design.setups import Setup
 from cr_design.studies._common import Figure, StudyOutput, save_figure, write_output
-from cr_design.studies._results import STUDY_LABEL, TABLE_FIGURES, TABLE_STUDY, Settings
+from cr_design.studies.paper_data import STUDY_LABEL, TABLE_FIGURES, TABLE_STUDY
+from cr_design.studies.presets import Settings
 from cr_design.studies.tables import TargetResult, target_results
 
 

@@ -12,15 +12,10 @@ import numpy as np
 
 from cr_design.setups import Setup
 from cr_design.studies._common import Figure, StudyOutput, Table, save_figure, write_output
-from cr_design.studies._results import (
-    STUDY_POINTS,
-    STUDY_W_MAX_MM,
-    Settings,
-    best_run,
-    evaluate,
-    optimized_runs,
-    published,
-)
+from cr_design.studies.paper_data import STUDY_POINTS, STUDY_W_MAX_MM, published
+from cr_design.studies.presets import Purpose, Settings
+from cr_design.studies.records import best_run, optimized_runs
+from cr_design.studies.scoring import evaluate
 from cr_design.studies.tables import target_results
 
 STUDY = "penetration-2"
@@ -47,7 +42,7 @@ def run(out_dir: str | Path, quick: bool = False, workers: int | None = None,
     t0 = time.perf_counter()
     settings = Settings(quick=quick, workers=workers, setup=setup)
     m = STUDY_POINTS[STUDY]
-    runs = optimized_runs("gait", POSES, STUDY, settings, out_dir, purpose="gait", monotone=True)
+    runs = optimized_runs("gait", POSES, STUDY, settings, out_dir, purpose=Purpose.GAIT, monotone=True)
     single = best_run(runs, out_dir, "gait")
     design = single.design
     separate = {r.published.target: r for r in target_results(4, settings, out_dir)}

@@ -21,7 +21,10 @@ import numpy as np
 from cr_design import io
 from cr_design.setups import Setup
 from cr_design.studies._common import StudyOutput, Table, save_figure, write_output
-from cr_design.studies._results import STUDY_W_MAX_MM, Settings, best_run, evaluate, optimized_runs, published
+from cr_design.studies.paper_data import STUDY_W_MAX_MM, published
+from cr_design.studies.presets import Purpose, Settings
+from cr_design.studies.records import best_run, optimized_runs
+from cr_design.studies.scoring import evaluate
 from cr_design.studies.setup_fit import FREE, fit_setup, profile_radius, published_cases
 from cr_design.studies.tables import paper_winding_mm
 
@@ -147,7 +150,7 @@ def run(out_dir: str | Path, quick: bool = False, workers: int | None = None, se
         rows.append((pub.key, spec, r, _params_text(inferred, fam), round(paper_winding_mm(design), 6),
                      e_def, e_inf, e_best, w_best, pub.sim_bound_E_percent))
         runs = optimized_runs(f"{pub.key}_inferred", spec, pub.study, settings, out_dir, seeds=(settings.seed,),
-                              purpose="setup", radius_mm=r)
+                              purpose=Purpose.SETUP, radius_mm=r)
         ours = best_run(runs, out_dir, f"{pub.key}_inferred")
         e_ours = evaluate(ours.design, spec, m, "reduced").E_percent
         d = ours.design

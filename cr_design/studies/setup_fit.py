@@ -70,7 +70,7 @@ class SetupFit:
 
 
 def published_cases(pubs: Sequence) -> tuple[Case, ...]:
-    """Cases from :func:`cr_design.studies._results.published` records."""
+    """Cases from :func:`cr_design.studies.paper_data.published` records."""
     return tuple(Case(p.key, p.target.partition(":")[0], p.target, p.design, p.points, p.sim_bound_E_percent)
                  for p in pubs)
 

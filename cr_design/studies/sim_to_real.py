@@ -40,7 +40,9 @@ import numpy as np
 
 from cr_design import io
 from cr_design.studies._common import StudyOutput, Table, save_figure, write_output
-from cr_design.studies._results import STUDY_W_MAX_MM, Settings, best_run, optimized, optimized_runs, published
+from cr_design.studies.paper_data import STUDY_W_MAX_MM, published
+from cr_design.studies.presets import Settings
+from cr_design.studies.records import best_run, optimized, optimized_runs
 
 #: Fractions of the calibration design's winding at which its five photos are taken (up, then down).
 CALIBRATION_FRACTIONS = (0.5, 0.8, 1.0, 0.8, 0.5)

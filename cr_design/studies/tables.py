@@ -14,18 +14,10 @@ from cr_design.baseline import baseline_error_percent
 from cr_design.setups import Setup
 from cr_design.studies._common import StudyOutput, Table, write_output
 from cr_design.studies.grid_optima import gap_percent, optimum_E_percent
-from cr_design.studies._results import (
-    STUDY_LABEL,
-    TABLE_STUDY,
-    Evaluation,
-    Optimized,
-    Published,
-    Settings,
-    best_run,
-    evaluate,
-    optimized_runs,
-    published_for_table,
-)
+from cr_design.studies.paper_data import STUDY_LABEL, TABLE_STUDY, Published, published_for_table
+from cr_design.studies.presets import Settings
+from cr_design.studies.records import Optimized, best_run, optimized_runs
+from cr_design.studies.scoring import ModelScore, evaluate
 
 
 @dataclass(frozen=True)
@@ -38,11 +30,11 @@ class TargetResult:
     """Our optimized design (the best run)."""
     runs: tuple[Optimized, ...]
     """Every optimizer run (one per seed)."""
-    ours_reduced: Evaluation
-    ours_exudyn: Evaluation
-    paper_reduced: Evaluation
+    ours_reduced: ModelScore
+    ours_exudyn: ModelScore
+    paper_reduced: ModelScore
     """The paper's design under our reduced model."""
-    paper_exudyn: Evaluation
+    paper_exudyn: ModelScore
     """The paper's design under the Exudyn model."""
     baseline_E_percent: float
     """E of the best constant-curvature arc of length L (:mod:`cr_design.baseline`), %."""

@@ -17,7 +17,9 @@ import numpy as np
 
 from cr_design.setups import Setup
 from cr_design.studies._common import StudyOutput, Table, write_output
-from cr_design.studies._results import STUDY_W_MAX_MM, Settings, optimized_runs, published
+from cr_design.studies.paper_data import STUDY_W_MAX_MM, published
+from cr_design.studies.presets import Settings
+from cr_design.studies.records import optimized_runs
 
 
 def _ms(fn, repeat: int) -> list[float]:

@@ -1,0 +1,74 @@
+"""How thoroughly a reproduction runs (:class:`Settings`) and the optimizer run of each purpose
+(:class:`Purpose`): a quick smoke run or the full run under a wall-time cap."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+from typing import Any
+
+from cr_design.optimize.config import OptimizerConfig
+from cr_design.setups import Setup
+
+
+class Purpose(Enum):
+    """What an optimization run of the studies is for; each has its own budget."""
+
+    TABLE = "table"
+    """A design of Tables 2-4 (and the figures and studies that reuse it)."""
+    CONVERGENCE = "convergence"
+    """A run of the convergence study."""
+    GAIT = "gait"
+    """The gait study's one body for three poses (a larger search)."""
+    SETUP = "setup"
+    """The paper_setup study's rerun of the nine targets under the inferred setup."""
+
+
+#: Wall-time budget of a full run per purpose, s.
+FULL_BUDGET_S = {Purpose.TABLE: 75.0, Purpose.CONVERGENCE: 75.0, Purpose.GAIT: 120.0, Purpose.SETUP: 75.0}
+
+
+@dataclass(frozen=True)
+class Settings:
+    """How thoroughly a reproduction runs.
+
+    The optimizer budgets below are per optimization run. Quick mode is a smoke run (a few
+    generations of a small population); the full run uses the optimizer's defaults (the paper's
+    stop rule) with a wall-time cap, so that the whole reproduction stays under 30 minutes on a
+    2-core machine.
+    """
+
+    quick: bool = False
+    """Smoke run: small population, few generations."""
+    workers: int | None = None
+    """Worker processes for the optimizer's fitness evaluations (None: its default)."""
+    seed: int = 0
+    """First seed of every optimization; the full run also uses the next two (best of three)."""
+    setup: Setup | None = None
+    """R and target parameters of every design and target (None: the defaults of NOTES.md)."""
+
+    @property
+    def seeds(self) -> tuple[int, ...]:
+        """Seeds of each optimization: best of three in the full run, one in a quick run."""
+        return (self.seed,) if self.quick else (self.seed, self.seed + 1, self.seed + 2)
+
+    def optimizer_config(self, purpose: Purpose = Purpose.TABLE) -> OptimizerConfig:
+        """The optimizer's settings for a run of ``purpose``."""
+        if not isinstance(purpose, Purpose):
+            raise TypeError(f"purpose: expected a Purpose, got {purpose!r}")
+        if self.quick and purpose is Purpose.SETUP:
+            # the paper_setup study's rerun of nine targets: a smaller smoke run still
+            kw: dict[str, Any] = {"population": 8, "generations": 3, "budget_s": 1.5, "workers": 1, "polish_starts": 0,
+                                  "variant": "w-gene"}
+        elif self.quick:
+            # a smoke run: a small population for a few generations, in this process (no pool start-up)
+            kw = {"population": 16, "generations": 12, "budget_s": 5.0, "workers": 1, "polish_starts": 0}
+        else:
+            kw = {"budget_s": FULL_BUDGET_S[purpose]}
+        if self.workers is not None:
+            kw["workers"] = self.workers
+        return OptimizerConfig.from_settings(**kw)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"quick": self.quick, "seed": self.seed,
+                "setup": None if self.setup is None else self.setup.to_dict()}

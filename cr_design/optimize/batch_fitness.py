@@ -124,12 +124,6 @@ class ReducedModelFitness:
             return evaluate_genomes(problem, config, [tuple(int(v) for v in g) for g in genomes])
         return evaluate_each(problem, config, genomes)
 
-    def __eq__(self, other: object) -> bool:
-        return isinstance(other, ReducedModelFitness)
-
-    def __hash__(self) -> int:
-        return hash(ReducedModelFitness)
-
 
 REDUCED_MODEL = ReducedModelFitness()
 """The default fitness."""

@@ -38,7 +38,7 @@ from cr_design.optimize.problem import Problem
 from cr_design.optimize.result import OptimizationResult, make_result
 from cr_design.optimize.state import Callback, Generation, Resume, RunState, check_seed, objective_E_percent
 
-__all__ = ["Callback", "Fitness", "Generation", "Resume", "RunState", "check_seed", "minimize", "run_ga"]
+__all__ = ["minimize", "run_ga"]
 
 Evaluate = Callable[[FitnessConfig, list[Genome]], list[Evaluation]]
 """Evaluates genomes with fitness settings (the fitness on the run's executor)."""

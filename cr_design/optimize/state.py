@@ -84,7 +84,7 @@ class Generation:
 
     problem: Problem
     config: OptimizerConfig
-    """The resolved config (``variant`` concrete)."""
+    """The resolved config (``fitness.variant`` concrete)."""
     seed: int
     algorithm: GeneticAlgorithm
     state: RunState

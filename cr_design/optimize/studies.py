@@ -60,7 +60,8 @@ _COMMON = {f.name for f in fields(BaseProblem)}
 _MULTI = {"monotone": "monotone_windings", "objective": "combine"}
 
 
-def study_problem(study_name: str, target_spec: str | list[str] | tuple[str, ...], **overrides):
+def study_problem(study_name: str, target_spec: str | list[str] | tuple[str, ...],
+                  **overrides: object) -> DesignProblem | MultiTargetProblem:
     """The problem of a named study for one target (DesignProblem) or several (MultiTargetProblem).
 
     Args:

@@ -42,8 +42,9 @@ def single_runs(args) -> dict:
         problem = study_problem(entry["study"], entry["target"])
         for variant in args.variants:
             for seed in args.seeds:
-                cfg = OptimizerConfig.from_settings(population=args.population, generations=10_000, budget_s=args.budget_s,
-                                                    variant=variant, workers=args.workers, min_generations=args.min_generations)
+                cfg = OptimizerConfig.from_settings(population=args.population, generations=10_000,
+                                                    budget_s=args.budget_s, variant=variant, workers=args.workers,
+                                                    min_generations=args.min_generations)
                 t0 = time.perf_counter()
                 r = optimize(problem, cfg, seed=seed, progress=False)
                 wall = time.perf_counter() - t0
@@ -110,7 +111,8 @@ def multi_run(args) -> None:
         for seed in args.seeds:
             r = optimize(study_problem("penetration-2", spec),
                          OptimizerConfig.from_settings(population=args.population, generations=10_000,
-                                                       budget_s=args.budget_s, workers=args.workers, min_generations=args.min_generations),
+                                                       budget_s=args.budget_s, workers=args.workers,
+                                                       min_generations=args.min_generations),
                          seed=seed, progress=False)
             best = r if best is None or r.E_percent < best.E_percent else best
         separate[spec] = best.E_percent

@@ -103,8 +103,9 @@ def main() -> None:
     sorted_z = z[order]
     for variant in ("w-gene", "w-sweep"):
         for seed in args.seeds:
-            r = optimize(problem, OptimizerConfig.from_settings(population=args.population, generations=args.generations,
-                                                                variant=variant, workers=args.workers), seed=seed, progress=False)
+            cfg = OptimizerConfig.from_settings(population=args.population, generations=args.generations,
+                                                variant=variant, workers=args.workers)
+            r = optimize(problem, cfg, seed=seed, progress=False)
             rank = int(np.searchsorted(sorted_z, r.z_mm2 - 1e-9 * max(1.0, r.z_mm2))) + 1
             print(f"GA {variant:7s} seed {seed}: E = {r.E_percent:.4f} % (global optimum "
                   f"{error_percent_from_z(z_best, M, L):.4f} %), z / z_opt = {r.z_mm2 / z_best:.3f}, rank {rank} of "

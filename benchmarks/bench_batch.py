@@ -31,7 +31,8 @@ from record import Record, add_json_option
 
 
 def main() -> None:
-    from cr_design.io import data_path, read_json
+    from cr_design.io import data_path
+    from cr_design.reading import read_json
     from cr_design.models import ReducedConfig, ReducedModel
     from cr_design.models.batch.solver import sweep
     from cr_design.optimize import study_problem

@@ -22,7 +22,8 @@ import time
 
 
 def _load_published() -> list[dict]:
-    from cr_design.io import data_path, read_json
+    from cr_design.io import data_path
+    from cr_design.reading import read_json
 
     return read_json(data_path("published.json"))["designs"]
 
@@ -42,8 +43,9 @@ def single_runs(args) -> dict:
         problem = study_problem(entry["study"], entry["target"])
         for variant in args.variants:
             for seed in args.seeds:
-                cfg = OptimizerConfig(population=args.population, generations=10_000, budget_s=args.budget_s,
-                                      variant=variant, workers=args.workers, min_generations=args.min_generations)
+                cfg = OptimizerConfig.from_settings(population=args.population, generations=10_000,
+                                                    budget_s=args.budget_s, variant=variant, workers=args.workers,
+                                                    min_generations=args.min_generations)
                 t0 = time.perf_counter()
                 r = optimize(problem, cfg, seed=seed, progress=False)
                 wall = time.perf_counter() - t0
@@ -109,8 +111,9 @@ def multi_run(args) -> None:
         best = None
         for seed in args.seeds:
             r = optimize(study_problem("penetration-2", spec),
-                         OptimizerConfig(population=args.population, generations=10_000, budget_s=args.budget_s,
-                                         workers=args.workers, min_generations=args.min_generations),
+                         OptimizerConfig.from_settings(population=args.population, generations=10_000,
+                                                       budget_s=args.budget_s, workers=args.workers,
+                                                       min_generations=args.min_generations),
                          seed=seed, progress=False)
             best = r if best is None or r.E_percent < best.E_percent else best
         separate[spec] = best.E_percent
@@ -122,9 +125,10 @@ def multi_run(args) -> None:
         best = None
         for seed in args.seeds:
             problem = study_problem("penetration-2", specs, monotone=monotone, objective=objective)
-            r = optimize(problem, OptimizerConfig(population=args.population, generations=10_000,
-                                                  budget_s=args.multi_budget_s, workers=args.workers,
-                                                  min_generations=args.min_generations, variant=variant),
+            r = optimize(problem, OptimizerConfig.from_settings(population=args.population, generations=10_000,
+                                                                budget_s=args.multi_budget_s, workers=args.workers,
+                                                                min_generations=args.min_generations,
+                                                                variant=variant),
                          seed=seed, progress=False)
             best = r if best is None or r.z_mm2 < best.z_mm2 else best
         ratios = [p.E_percent / separate[p.target] for p in best.poses]

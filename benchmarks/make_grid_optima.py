@@ -18,7 +18,8 @@ from pathlib import Path
 
 def main() -> int:
     from cr_design.cli import main as cli
-    from cr_design.io import data_path, dumps, read_json, write_text_atomic
+    from cr_design.io import data_path, dumps, write_text_atomic
+    from cr_design.reading import read_json
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("keys", nargs="*", help="design keys (default: all nine)")

@@ -20,7 +20,7 @@ import numpy as np
 
 from cr_design.design import Design, Discs, Groove, Pose, Rod, Tendon
 from cr_design.errors import InputError
-from cr_design.reading import read_json  # load_design's and load_setup's reader (import it from cr_design.reading)
+from cr_design.reading import read_json
 
 SCHEMA_VERSION = 1
 _DESIGN_KEYS = {"schema_version", "rod", "discs", "segments_mm", "crossings", "winding_mm", "poses", "name", "notes", "tendon"}

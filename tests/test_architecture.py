@@ -226,3 +226,49 @@ def test_references_are_used_only_by_tests():
     users = sorted(m for m, deps in graph.items() if not m.startswith("cr_design.models.reference")
                    and any(d.startswith("cr_design.models.reference") for d in deps))
     assert users == [], f"the package imports the test-only references: {users}"
+
+
+@pytest.mark.parametrize("name", sorted(_modules()))
+def test_no_private_access_across_modules(name):
+    found = private_uses(_modules()[name].read_text())
+    assert found == [], f"{name}: " + "; ".join(found)
+
+
+def _function_names() -> set[str]:
+    """The names of the package's module-level functions."""
+    return {n.name for p in _modules().values() for n in ast.parse(p.read_text()).body
+            if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef))}
+
+
+def is_dispatch(source: str, functions: set[str]) -> list[str]:
+    """Where ``source`` chooses what to run by a function's identity (``x is f``, ``f is not
+    mod.g``, f and g among ``functions``) rather than by a declared capability."""
+    found = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Compare) and any(isinstance(op, (ast.Is, ast.IsNot)) for op in node.ops):
+            operands = [node.left, *node.comparators]
+            if any(isinstance(o, ast.Constant) for o in operands):  # x is None, y is not True
+                continue
+            names = {o.id if isinstance(o, ast.Name) else o.attr for o in operands if isinstance(o, (ast.Name, ast.Attribute))}
+            if names & functions:
+                found.append(f"line {node.lineno}: {ast.unparse(node)}")
+    return sorted(set(found))
+
+
+@pytest.mark.parametrize("source, expected", [
+    ("if fitness is evaluate_batch and config.polish_starts:\n    pass", "fitness is evaluate_batch"),
+    ("ok = f is not batch_fitness.evaluate", "f is not batch_fitness.evaluate"),
+])
+def test_is_dispatch_finder_finds_it(source, expected):
+    found = is_dispatch(source, {"evaluate_batch", "evaluate"})
+    assert any(expected in line for line in found), found
+
+
+def test_is_dispatch_finder_lets_other_identities_be():
+    assert is_dispatch("if x is None or y is not True or hit[0] is not ev:\n    pass", {"evaluate"}) == []
+
+
+@pytest.mark.parametrize("name", sorted(m for m in _modules() if m.startswith("cr_design.optimize")))
+def test_no_identity_dispatch_in_the_optimizer(name):
+    found = is_dispatch(_modules()[name].read_text(), _function_names())
+    assert found == [], f"{name}: " + "; ".join(found)

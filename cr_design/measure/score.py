@@ -145,7 +145,8 @@ def published_target(design: Design, design_file: str | None = None) -> str | No
 
     A design matches by file name (``table2_circle.json``) or by equal segments and crossings.
     """
-    from cr_design.io import data_path, read_json
+    from cr_design.io import data_path
+    from cr_design.reading import read_json
 
     try:
         table = read_json(data_path("published.json"), "published designs")["designs"]

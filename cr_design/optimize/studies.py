@@ -16,7 +16,8 @@ from dataclasses import dataclass, fields
 from typing import Any
 
 from cr_design.errors import InputError
-from cr_design.optimize.problem import BaseProblem, DesignProblem, Grid, MultiTargetProblem
+from cr_design.optimize.grid import Grid
+from cr_design.optimize.problem import BaseProblem, DesignProblem, MultiTargetProblem
 
 
 @dataclass(frozen=True)
@@ -60,8 +61,8 @@ _COMMON = {f.name for f in fields(BaseProblem)}
 _MULTI = {"monotone": "monotone_windings", "objective": "combine"}
 
 
-def study_problem(study_name: str, target_spec: str | list[str] | tuple[str, ...], **overrides: Any
-                  ) -> DesignProblem | MultiTargetProblem:
+def study_problem(study_name: str, target_spec: str | list[str] | tuple[str, ...],
+                  **overrides: object) -> DesignProblem | MultiTargetProblem:
     """The problem of a named study for one target (DesignProblem) or several (MultiTargetProblem).
 
     Args:

@@ -11,7 +11,9 @@ from pathlib import Path
 import numpy as np
 
 from cr_design import io
-from cr_design.studies._results import STUDY_W_MAX_MM, Settings, best_run, optimized, optimized_runs, published
+from cr_design.studies.paper_data import STUDY_W_MAX_MM, published
+from cr_design.studies.presets import Settings
+from cr_design.studies.records import best_run, optimized, optimized_runs
 from cr_design.studies.common import StudyOutput, write_output
 from cr_design.studies.sim_to_real.measurement import calibrate, hysteresis, measured_E
 from cr_design.studies.sim_to_real.output import TargetRow, study_output

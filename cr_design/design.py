@@ -14,6 +14,7 @@ from numbers import Integral
 import numpy as np
 from numpy.typing import NDArray
 
+from cr_design.cad.fit import BuildFit, check_fit
 from cr_design.errors import InputError
 from cr_design.validate import non_negative, number, positive
 
@@ -249,6 +250,8 @@ class Design:
     """For a multi-shape design: one (target, winding) per pose; empty otherwise."""
     tendon: Tendon = field(default_factory=Tendon)
     """The tendon (its friction)."""
+    build: BuildFit = field(default_factory=BuildFit)
+    """Fits and clearances of the printed parts (the design file's optional ``build`` section)."""
 
     def __post_init__(self) -> None:
         segs = self.segments_mm
@@ -282,6 +285,9 @@ class Design:
             raise InputError("discs: expected a Discs")
         if not isinstance(self.tendon, Tendon):
             raise InputError("tendon: expected a Tendon")
+        if not isinstance(self.build, BuildFit):
+            raise InputError("build: expected a BuildFit")
+        check_fit(self.build, self.rod.diameter_mm, self.rod.groove.depth_mm if self.rod.groove else 0.0)
         if self.discs.radius_mm <= self.rod.diameter_mm / 2:
             raise InputError(
                 f"discs.radius_mm: must be > rod radius {self.rod.diameter_mm / 2:g}, got {self.discs.radius_mm:g}"

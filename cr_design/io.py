@@ -17,11 +17,12 @@ from typing import Any
 
 import numpy as np
 
+from cr_design.cad.fit import BuildFit, fit_to_dict
 from cr_design.design import Design, Discs, Groove, Pose, Rod, Tendon
 from cr_design.errors import InputError
 
 SCHEMA_VERSION = 1
-_DESIGN_KEYS = {"schema_version", "rod", "discs", "segments_mm", "crossings", "winding_mm", "poses", "name", "notes", "tendon"}
+_DESIGN_KEYS = {"schema_version", "rod", "discs", "segments_mm", "crossings", "winding_mm", "poses", "name", "notes", "tendon", "build"}
 
 
 def _check_keys(obj: dict, allowed: set[str], where: str) -> None:
@@ -78,6 +79,7 @@ def design_from_dict(obj: Any) -> Design:
         discs=_sub(Discs, obj.get("discs"), "discs"),
         poses=tuple(poses),
         tendon=_sub(Tendon, obj.get("tendon"), "tendon"),
+        build=_sub(BuildFit, obj.get("build"), "build"),
     )
 
 
@@ -104,6 +106,8 @@ def design_to_dict(design: Design) -> dict[str, Any]:
         out["discs"]["rigid"] = True
     if design.tendon.friction_coefficient != 0.0:
         out["tendon"] = {"friction_coefficient": design.tendon.friction_coefficient}
+    if fit_to_dict(design.build):
+        out["build"] = fit_to_dict(design.build)
     if rod.groove is not None:
         out["rod"]["groove"] = {"width_mm": rod.groove.width_mm, "depth_mm": rod.groove.depth_mm}
     if design.poses:

@@ -148,6 +148,9 @@ def _notes(sheet: BuildSheet, yn: float) -> list[Item]:
              f"(margin {sheet.margin_mm:.1f} mm, see build_sheet.md)"]
     notes += [f"{row.label}{' ' + row.target if row.target else ''}: w = {row.winding_mm:.3f} mm = {row.turns:.4f} pulley turns "
               f"= {row.counts} counts (r = {sheet.pulley_radius_mm:g} mm)" for row in sheet.windings[:6]]
+    if sheet.parts:
+        notes.append("printed parts (see build_sheet.md): " + ", ".join(
+            f"{p.name} x {p.quantity}" for p in sheet.parts if p.name != "plate"))
     return [Item("text", (MARGIN_MM, yn + 5.0 * i), text=text, size=2.8) for i, text in enumerate(notes)]
 
 

@@ -83,6 +83,8 @@ class BuildSheet:
     disc_positions_mm: NDArray[np.float64] = field(repr=False)
     crossing_positions_mm: NDArray[np.float64] = field(repr=False)
     tendon_sides: NDArray[np.float64] = field(repr=False)
+    parts: tuple = field(default=(), repr=False)
+    """The printed parts' files (:class:`cr_design.cad.export.PartFiles`), when ``--cad`` wrote them."""
 
     @property
     def l0_mm(self) -> float:
@@ -221,4 +223,32 @@ def to_markdown(sheet: BuildSheet) -> str:
         for a, b in zip(sheet.windings, sheet.windings[1:]):
             dw = b.winding_mm - a.winding_mm
             lines.append(f"| {a.label} -> {b.label} | {dw:.3f} | {dw / (2 * math.pi * r):.4f} | {b.counts - a.counts} |")
+    lines += _parts_markdown(sheet)
     return "\n".join(lines) + "\n"
+
+
+def _parts_markdown(sheet: BuildSheet) -> list[str]:
+    """The printed parts: files, copies, material, print orientation, and the fits they were made with."""
+    if not sheet.parts:
+        return []
+    d, fit = sheet.design, sheet.design.build
+    t = d.discs.thickness_mm
+    lines = ["", "## Printed parts", "",
+             "Each part's STEP and STL are in its print orientation (on the bed, z up; the rod's x is s); "
+             "plate.3mf holds every copy on one plate (print the TPU rod on its own); assembly.png shows the robot straight.", "",
+             "| part | copies | material | print orientation | files |", "|---|---:|---|---|---|"]
+    for row in sheet.parts:
+        lines.append(f"| {row.name} | {row.quantity} | {row.material} | {row.orientation} | {', '.join(row.files)} |")
+    key = (f"its key in the rod's {d.rod.groove.width_mm:g} x {d.rod.groove.depth_mm:g} mm axial groove" if d.rod.groove
+           else "no key: the design's rod has no axial groove (rod.groove), so glue each disc against turning")
+    lines += ["", f"Fits (the design file's `build` section): hole clearance {fit.hole_clearance_mm:g} mm, disc hole "
+              f"{fit.rod_fit_mm:+g} mm over the groove bottom, disc grooves {t + fit.hole_clearance_mm:g} mm wide and "
+              f"{fit.disc_groove_depth_mm:g} mm deep, tendon {fit.tendon_diameter_mm:g} mm in holes of {fit.tendon_hole_mm:g} mm, "
+              f"motor shaft {fit.motor_shaft_diameter_mm:g} mm (D flat {fit.motor_shaft_flat_mm:g} mm) in a bore "
+              f"{fit.shaft_fit_mm:+g} mm over it.", "",
+              f"Assembly: press each disc over the rod into its groove ({key}); the base fixture's face touches the "
+              f"base disc (at s = -{t / 2:g}); an M3 set screw holds the rod; the gearmotor slides into the pocket from below "
+              f"and the pulley onto its shaft, the main tendon in the upper groove, the antagonist below the partition; "
+              f"both tendons end in the tip fixture (knots in its counterbores), glued into the tip disc. The pulley's "
+              f"winding radius at the tendon's centre is r = {sheet.pulley_radius_mm:g} mm, as for the turns above."]
+    return lines

@@ -1,4 +1,5 @@
-"""``cr-design build DESIGN.json --out DIR``: the build sheet (Markdown) and the 1:1 drawing (SVG, PDF)."""
+"""``cr-design build DESIGN.json --out DIR [--cad]``: the build sheet (Markdown), the 1:1 drawing (SVG, PDF)
+and, with ``--cad``, the printable parts (STEP, STL, a 3MF plate, PNGs; the ``cad`` extra)."""
 
 from __future__ import annotations
 
@@ -10,11 +11,16 @@ def register(sub) -> None:
         "build", help="write the build sheet and the 1:1 drawing of a design",
         description="Write DIR/build_sheet.md (disc positions, crossing holes, tendon cut lengths, pulley turns and "
                     "encoder counts), DIR/rod.svg and DIR/rod.pdf (1:1 drawing with a 100 mm scale bar) and "
-                    "DIR/design.json. A non-empty DIR is refused unless --force.")
+                    "DIR/design.json. With --cad also DIR/cad/: a STEP and an STL per printed part (rod, disc, tip "
+                    "fixture, base fixture, pulley), one 3MF print plate and isometric PNGs (needs the cad extra). "
+                    "A non-empty DIR is refused unless --force.")
     p.add_argument("design", help="design file (JSON)")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.add_argument("--pose", type=positive_int("--pose"), metavar="K", help="only pose K of a multi-pose design (default: all)")
     p.add_argument("--force", action="store_true", help="overwrite the build files in a non-empty DIR")
+    p.add_argument("--cad", action="store_true",
+                   help="also write the printable parts into DIR/cad (pip install 'cr-design[cad]')")
+    p.add_argument("--format", metavar="LIST", help="with --cad: which of step,stl,3mf to write (default: all three)")
     add_calibration_argument(p, pulley=True)
     p.add_argument("--lead-mm", type=non_negative_float("--lead-mm"), default=150.0, metavar="MM",
                    help="tendon from the base disc to the pulley (default 150)")
@@ -26,14 +32,25 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    from dataclasses import replace
     from pathlib import Path
 
     from cr_design.buildsheet import BuildSettings, build_sheet, check_out_dir, write_build
+    from cr_design.errors import InputError
     from cr_design.io import load_design
     from cr_design.measure.score import published_target
 
     from cr_design.calibration import apply_calibration, load_calibration_files
 
+    formats = None
+    if args.format is not None and not args.cad:
+        raise InputError("--format: needs --cad")
+    if args.cad:
+        from cr_design.cad import require
+        from cr_design.cad.export import parse_formats
+
+        formats = parse_formats(args.format if args.format is not None else "step,stl,3mf")
+        require()
     design = load_design(args.design)
     check_out_dir(args.out, args.force)
     cal, model_cal = load_calibration_files(args.calibration)
@@ -48,10 +65,15 @@ def run(args) -> int:
                    f"{model_cal.winding_scale:g}")
     design = apply_calibration(design, model_cal)
     command = model_cal.commanded_winding_mm if model_cal is not None else None
-    settings = BuildSettings(lead_mm=args.lead_mm, anchor_mm=args.anchor_mm, clamp_mm=args.clamp_mm)
+    settings = BuildSettings(lead_mm=args.lead_mm, anchor_mm=args.anchor_mm, clamp_mm=args.clamp_mm,
+                             hole_diameter_mm=design.build.tendon_hole_mm)
     sheet = build_sheet(design, Path(args.design).stem, settings, cal, args.pose, calibration_source=source,
                         target=target, command=command)
-    paths = write_build(sheet, args.out, force=args.force)
+    cad_paths: list = []
+    if args.cad:
+        rows = _write_cad(design, sheet, args.out, formats, cad_paths)
+        sheet = replace(sheet, parts=tuple(rows))
+    paths = write_build(sheet, args.out, force=True) + cad_paths  # the folder was checked above
     print(f"build sheet of {args.design}: L = {design.length_mm:g} mm, {design.n_segments + 1} discs, "
           f"tendons {sheet.main_cut_mm:.0f} / {sheet.antagonist_cut_mm:.0f} mm")
     for row in sheet.windings:
@@ -59,3 +81,29 @@ def run(args) -> int:
     for p in paths:
         print(f"wrote {p}")
     return 0
+
+
+def _write_cad(design, sheet, out, formats, written: list) -> list:
+    """Make and write the printed parts, one progress line per part on stderr; returns the sheet's rows."""
+    import sys
+    import time
+
+    from cr_design.cad.export import write_parts
+    from cr_design.cad.parts import make_parts, tendon_paths
+
+    clamp, radius = sheet.settings.clamp_mm, sheet.pulley_radius_mm
+    t0 = time.perf_counter()
+    parts = make_parts(design, clamp_mm=clamp, pulley_radius_mm=radius)
+    made = time.perf_counter() - t0
+
+    def progress(part, paths) -> None:
+        nonlocal t0
+        what = f"{part.name} x {part.quantity}" if part is not None else "print plate and assembly"
+        names = ", ".join(p.name for p in paths)
+        print(f"cad: {what}: {names} ({made + time.perf_counter() - t0:.1f} s)", file=sys.stderr, flush=True)
+        written.extend(paths)
+
+    main, antagonist = tendon_paths(design, clamp, radius)
+    t0 = time.perf_counter()
+    return write_parts(parts, out, formats, on_file=progress,
+                       assembly_extras=[(main, "#1f77b4"), (antagonist, "#9467bd")])

@@ -68,12 +68,11 @@ def draw(ax, meshes: Sequence[tuple[NDArray[np.float64], NDArray[np.int64], str]
 
 
 def _figure(size: tuple[float, float]):
-    import matplotlib
+    """A figure outside pyplot (no backend is chosen or changed; saving it renders with Agg)."""
+    import mpl_toolkits.mplot3d  # noqa: F401  (registers the 3d projection)
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    fig = plt.figure(figsize=size)
+    fig = Figure(figsize=size)
     ax = fig.add_axes((0.0, 0.0, 1.0, 0.92), projection="3d")
     return fig, ax
 
@@ -103,12 +102,7 @@ def assembly_figure(parts: Sequence[Part], extras: Sequence[tuple[NDArray[np.flo
 
 
 def _save(fig, path) -> None:
-    import matplotlib.pyplot as plt
-
-    try:
-        fig.savefig(path, dpi=150, format="png", bbox_inches="tight", pad_inches=0.1)
-    finally:
-        plt.close(fig)
+    fig.savefig(path, dpi=150, format="png", bbox_inches="tight", pad_inches=0.1)
 
 
 def part_png(part: Part, path) -> None:

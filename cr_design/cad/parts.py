@@ -74,6 +74,8 @@ class Part:
     """How it lies on the bed."""
     placements: tuple[Any, ...]
     """One build123d ``Location`` per copy: print frame -> clamp frame."""
+    detail_x_mm: float | None = None
+    """For a long part: x (print frame) around which its picture shows a close-up."""
 
     @property
     def quantity(self) -> int:
@@ -291,13 +293,15 @@ def make_parts(design: Design, clamp_mm: float = 15.0, pulley_radius_mm: float =
          "axis vertical, a flange on the bed; no supports",
          lambda: (Pos(lay.pulley_x_mm, 0, lay.pulley_z0_mm),)),
     ]
+    detail = float(design.crossing_positions_mm[0]) if design.crossings else float(design.disc_positions_mm[1])
     parts = []
     for name, make, material, orientation, places in makers:
         t0 = time.perf_counter()
         solid = make()
         if not solid.is_valid:
             raise AssertionError(f"the {name} is not a valid solid")  # a geometry bug, not an input
-        part = Part(name, solid, material, orientation, tuple(Location(p) for p in places()))
+        part = Part(name, solid, material, orientation, tuple(Location(p) for p in places()),
+                    detail if name == "rod" else None)
         parts.append(part)
         if on_part is not None:
             on_part(part, time.perf_counter() - t0)

@@ -21,6 +21,8 @@ RENDER_ANGLE_RAD = 0.35
 #: Colour of each part in the pictures.
 COLOURS = {"rod": "#e8b04a", "disc": "#8c8c8c", "tip_fixture": "#4a7fc1", "base_fixture": "#7fa86a",
            "pulley": "#c15a4a"}
+#: Length of a long part's close-up, mm.
+DETAIL_MM = 20.0
 _LIGHT = np.array([0.35, -0.55, 0.76])
 #: Isometric view: elevation and azimuth, degrees.
 ISO_VIEW = (35.264, -50.0)
@@ -40,7 +42,7 @@ def _shade(tris: NDArray[np.float64], colour: str) -> NDArray[np.float64]:
     n = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
     n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
     light = _LIGHT / np.linalg.norm(_LIGHT)
-    k = 0.35 + 0.65 * np.abs(n @ light)
+    k = 0.35 + 0.65 * np.abs(n @ light)  # two-sided: tessellate() does not orient every face outward
     rgb = np.array(to_rgb(colour))
     return np.column_stack([np.clip(k[:, None] * rgb, 0, 1), np.ones(len(k))])
 
@@ -67,21 +69,29 @@ def draw(ax, meshes: Sequence[tuple[NDArray[np.float64], NDArray[np.int64], str]
     ax.set_axis_off()
 
 
-def _figure(size: tuple[float, float]):
+def _figure(size: tuple[float, float], rect: tuple[float, float, float, float] = (0.0, 0.0, 1.0, 0.92)):
     """A figure outside pyplot (no backend is chosen or changed; saving it renders with Agg)."""
     import mpl_toolkits.mplot3d  # noqa: F401  (registers the 3d projection)
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=size)
-    ax = fig.add_axes((0.0, 0.0, 1.0, 0.92), projection="3d")
+    ax = fig.add_axes(rect, projection="3d")
     return fig, ax
 
 
 def part_figure(part: Part):
     """The figure of one part as printed (a matplotlib Figure)."""
     v, f = triangles(part.solid)
-    fig, ax = _figure((6.0, 4.5))
-    draw(ax, [(v, f, COLOURS.get(part.name, "#888888"))])
+    colour = COLOURS.get(part.name, "#888888")
+    if part.detail_x_mm is None:
+        fig, ax = _figure((6.0, 4.5))
+    else:  # a long part: the whole of it above, a close-up of 20 mm around detail_x_mm below
+        fig, ax = _figure((8.0, 6.0), (0.0, 0.55, 1.0, 0.37))
+        near = np.abs(v[f].mean(axis=1)[:, 0] - part.detail_x_mm) < DETAIL_MM / 2
+        draw(fig.add_axes((0.05, 0.0, 0.9, 0.55), projection="3d"), [(v, f[near], colour)])
+        fig.text(0.5, 0.52, f"close-up: x = {part.detail_x_mm - DETAIL_MM / 2:g} .. {part.detail_x_mm + DETAIL_MM / 2:g} mm",
+                 ha="center", fontsize=8)
+    draw(ax, [(v, f, colour)])
     bb = part.solid.bounding_box()
     fig.suptitle(f"{part.name} x {part.quantity}: {bb.size.X:.1f} x {bb.size.Y:.1f} x {bb.size.Z:.1f} mm as printed",
                  fontsize=9)

@@ -259,8 +259,9 @@ def test_short_segments_cannot_be_printed():
 
     with pytest.raises(InputError, match=r"segments_mm\[1\]: printed discs of 3 mm need segments >= 4.2 mm"):
         check_buildable(Design((50.0, 4.0, 50.0)))
-    with pytest.raises(InputError, match=r"segments_mm\[1\]: .*>= 6.2 mm .*crossing hole"):
-        check_buildable(Design((50.0, 6.0, 50.0), crossings=(2,)))
+    with pytest.raises(InputError, match=r"segments_mm\[1\]: .*>= 4.8 mm \(grooves of 3.2 mm and a crossing hole\)"):
+        check_buildable(Design((50.0, 4.5, 50.0), crossings=(2,)))
+    check_buildable(Design((50.0, 5.0, 50.0), crossings=(2,)))  # the optimizer's shortest segment builds
 
 
 def test_without_the_cad_extra_cad_says_how_to_install(tmp_path, capsys, monkeypatch):

@@ -107,12 +107,12 @@ def check_buildable(design: Design) -> None:
     fit, t = design.build, design.discs.thickness_mm
     w = t + fit.hole_clearance_mm
     for i, d in enumerate(design.segments_mm):
-        need = w + 1.0
-        if i + 1 in design.crossings:
-            need = max(need, w + fit.tendon_hole_mm + 2.0)
+        crossing = i + 1 in design.crossings
+        # 1 mm of rod between two grooves; 0.3 mm either side of a crossing hole (the grids' 5 mm segments build)
+        need = max(w + 1.0, w + fit.tendon_hole_mm + 0.6) if crossing else w + 1.0
         if d < need:
             raise InputError(f"segments_mm[{i}]: printed discs of {t:g} mm need segments >= {need:g} mm "
-                             f"(grooves of {w:g} mm with 1 mm between{', and the crossing hole' if i + 1 in design.crossings else ''}), got {d:g}")
+                             f"(grooves of {w:g} mm{' and a crossing hole' if crossing else ''}), got {d:g}")
 
 
 def rod_solid(design: Design, clamp_mm: float):

@@ -167,6 +167,7 @@ def test_sheet_plate_and_pictures(sine_build):
     with zipfile.ZipFile(sine_build / "cad" / "plate.3mf") as z:
         model = z.read("3D/3dmodel.model").decode()
     assert model.count("<item ") == 1 + 7 + 1 + 1 + 1  # every copy on the plate
+    assert model.count('name="disc ') == 7 and model.count('name="rod ') == 1
     for name in (*PARTS, "assembly"):
         img = np.asarray(Image.open(sine_build / "cad" / f"{name}.png").convert("RGB"), dtype=float)
         assert (img.min(axis=2) < 200).mean() > 0.01, name  # not blank: a part was drawn

@@ -133,8 +133,10 @@ def write_parts(parts: Sequence[Part], out: str | os.PathLike, formats: Sequence
 
         def plate(tmp: str) -> None:
             mesher = Mesher()
-            for k, (p, x, y) in enumerate(plate_layout(parts)):
-                mesher.add_shape(Pos(x, y, 0) * p.solid, linear_deflection=STL_TOLERANCE_MM,
+            for k, (p, x, y) in enumerate(plate_layout(parts), start=1):
+                placed = Pos(x, y, 0) * p.solid
+                placed.label = f"{p.name} {k}"  # the object's name in the slicer
+                mesher.add_shape(placed, linear_deflection=STL_TOLERANCE_MM,
                                  angular_deflection=ANGULAR_TOLERANCE_RAD, part_number=f"{p.name}-{k}")
             mesher.write(tmp)
 

@@ -248,7 +248,7 @@ def _parts_markdown(sheet: BuildSheet) -> list[str]:
               f"{fit.shaft_fit_mm:+g} mm over it.", "",
               f"Assembly: press each disc over the rod into its groove ({key}); the base fixture's face touches the "
               f"base disc (at s = -{t / 2:g}); an M3 set screw holds the rod; the gearmotor slides into the pocket from below "
-              f"and the pulley onto its shaft, the main tendon in the upper groove, the antagonist below the partition; "
+              f"(an M3 set screw in the side holds it) and the pulley onto its shaft, the main tendon in the upper groove, the antagonist below the partition; "
               f"both tendons end in the tip fixture (knots in its counterbores), glued into the tip disc. The pulley's "
               f"winding radius at the tendon's centre is r = {sheet.pulley_radius_mm:g} mm, as for the turns above."]
     return lines

@@ -20,7 +20,8 @@ placements that put its copies into the clamp frame (:attr:`Part.placements`).
   disc's far face, with an anchor hole behind each guide hole and a counterbore for the knot.
 - Base fixture: a block whose front face touches the base disc (at s = -t/2); a keyed bore holds the
   rod's clamp length with an M3 set screw; the tendons run in two channels at y = +-R to a chamber
-  in which the pulley turns on the shaft of a Pololu micro metal gearmotor, held in a pocket below.
+  in which the pulley turns on the shaft of a Pololu micro metal gearmotor, held in a pocket below
+  by an M3 set screw in the pocket's side.
 - Pulley: two grooves for the two tendons, split by a partition so that they do not tangle (main
   tendon in the upper groove); the winding radius at the tendon's centre is the calibration's
   pulley radius, so the build sheet's turns and counts hold; a D bore for the motor shaft.
@@ -256,6 +257,8 @@ def base_fixture_solid(design: Design, clamp_mm: float, pulley_radius_mm: float)
     solid -= _box(x_p - gx, x_p + gx, -gy, gy, z_bot - 1.0, z_gear)
     solid -= _cyl((fit.motor_shaft_diameter_mm + 1.0) / 2, "z", z_gear - 1.0, z_plate + 1.0, x_p, 0.0)
     solid -= _box(x_min - 1.0, x_p, -2.5, 2.5, z_bot - 1.0, z_bot + ENCODER_ROOM_MM)
+    z_screw = z_gear - GEARBOX_LENGTH_MM - MOTOR_LENGTH_MM / 2  # an M3 set screw on the motor's can holds it up
+    solid -= _cyl(M3_TAP_MM / 2, "y", gy - 0.5, wy + 1.0, x_p, z_screw)
     return solid
 
 

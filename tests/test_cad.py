@@ -105,9 +105,9 @@ def crossing_axes(mesh, radius_mm: float) -> list[tuple[float, float, float, flo
     return [(a[0], a[1], b[0], b[1]) for a, b in zip(*centres)]
 
 
-def disc_holes(mesh, thickness_mm: float) -> tuple[tuple[float, float, float], list[tuple[float, float, float]]]:
-    """The disc's outline circle and every hole's circle (cx, cy, r) in the cut through its mid-plane."""
-    circles = [_circle(loop[:, :2]) for loop in _loops(_section(mesh, (0, 0, 1), thickness_mm / 2 + 0.0137))]
+def disc_holes(mesh, z_mm: float) -> tuple[tuple[float, float, float], list[tuple[float, float, float]]]:
+    """A flat part's outline circle and every hole's circle (cx, cy, r) in the cut at height z_mm."""
+    circles = [_circle(loop[:, :2]) for loop in _loops(_section(mesh, (0, 0, 1), z_mm))]
     circles.sort(key=lambda c: -c[2])
     return circles[0], circles[1:]
 
@@ -146,7 +146,7 @@ def test_rod_length_grooves_and_crossing_hole(sine_build):
 def test_disc_guide_holes_sit_at_R(sine_build):
     design = load_design(SINE)
     mesh = _mesh(sine_build / "cad" / "disc.stl")
-    (cx, cy, _), holes = disc_holes(mesh, design.discs.thickness_mm)
+    (cx, cy, _), holes = disc_holes(mesh, design.discs.thickness_mm / 2 + 0.0137)  # the mid-plane
     centre, *guides = sorted(holes, key=lambda c: np.hypot(c[0] - cx, c[1] - cy))
     assert np.hypot(centre[0] - cx, centre[1] - cy) < TOL_MM  # the rod's hole is concentric with the disc
     assert len(guides) == 2
@@ -190,7 +190,7 @@ def test_measurements_see_a_shifted_groove_and_hole(tmp_path):
     found = groove_centres(_mesh(tmp_path / "rod.stl"), 2.0)
     assert found[1] - 45.0 == pytest.approx(0.02, abs=0.002)
     export_stl(disc.solid, str(tmp_path / "disc.stl"), tolerance=0.005)
-    _, holes = disc_holes(_mesh(tmp_path / "disc.stl"), 3.0)
+    _, holes = disc_holes(_mesh(tmp_path / "disc.stl"), 1.5137)
     assert max(np.hypot(h[0], h[1]) for h in holes) == pytest.approx(10.02, abs=0.002)
 
 
@@ -276,3 +276,28 @@ def test_without_the_cad_extra_cad_says_how_to_install(tmp_path, capsys, monkeyp
     assert "--format: needs --cad" in capsys.readouterr().err
     assert main(["build", str(SINE), "--cad", "--format", "obj", "--out", str(out)]) == 2
     assert "--format: expected a comma-separated list of step, stl, 3mf, got 'obj'" in capsys.readouterr().err
+
+
+def test_fixtures_and_pulley_line_up_with_the_rod(sine_build, tmp_path):
+    from build123d import export_stl
+
+    from cr_design.cad.parts import make_parts
+
+    design = load_design(SINE)
+    R, t = design.discs.radius_mm, design.discs.thickness_mm
+    # tip fixture: an anchor hole behind each guide hole, at R from the plug's axis (cut through the flange)
+    (cx, cy, _), holes = disc_holes(_mesh(sine_build / "cad" / "tip_fixture.stl"), 1.9137)  # above the counterbores
+    assert sorted(round(float(np.hypot(h[0] - cx, h[1] - cy)), 2) for h in holes) == [R, R]
+    # base fixture: in a cut across its clamp block the tendon channels sit at +-R beside the rod's bore, level with it
+    base = _mesh(sine_build / "cad" / "base_fixture.stl")
+    circles = [_circle(loop[:, 1:]) for loop in _loops(_section(base, (1, 0, 0), -t / 2 - 5.0137))]
+    bore = min(circles, key=lambda c: abs(c[2] - 2.1))
+    channels = sorted((c for c in circles if c[2] < 1.0), key=lambda c: c[0])
+    assert bore[2] == pytest.approx(2.1, abs=TOL_MM)  # the rod's diameter plus the hole clearance
+    assert [round(c[0] - bore[0], 2) for c in channels] == [-R, R]
+    assert all(abs(c[1] - bore[1]) < TOL_MM for c in channels)
+    # pulley: the tendon's centre winds at the calibration's radius (core = r - tendon / 2), as the sheet's turns assume
+    pulley = next(p for p in make_parts(design, CLAMP_MM, pulley_radius_mm=8.0) if p.name == "pulley")
+    export_stl(pulley.solid, str(tmp_path / "pulley.stl"), tolerance=0.005)
+    core = max(_loops(_section(_mesh(tmp_path / "pulley.stl"), (0, 0, 1), 1.3137)), key=lambda p: np.ptp(p[:, 0]))
+    assert _circle(core[:, :2])[2] + design.build.tendon_diameter_mm / 2 == pytest.approx(8.0, abs=TOL_MM)

@@ -198,8 +198,7 @@ def test_measurements_see_a_shifted_groove_and_hole(tmp_path):
 
 def test_grooved_design_keys_its_discs_and_formats(tmp_path, capsys):
     design = load_design(data_path("designs", "table4_b0606.json"))
-    grooved = design_to_dict(design.__class__(design.segments_mm, design.crossings, design.winding_mm,
-                                              rod=Rod(groove=Groove())))
+    grooved = design_to_dict(Design(design.segments_mm, design.crossings, design.winding_mm, rod=Rod(groove=Groove())))
     path = tmp_path / "grooved.json"
     path.write_text(json.dumps(grooved))
     out = tmp_path / "b"
@@ -212,6 +211,8 @@ def test_grooved_design_keys_its_discs_and_formats(tmp_path, capsys):
     np.testing.assert_allclose(groove_centres(rod, 2.0), np.concatenate([[0.0], np.cumsum(design.segments_mm)]),
                                atol=TOL_MM)
     assert len(crossing_axes(rod, 2.0)) == 2
+    top = _section(rod, (0, 1, 0), 0.0137)[:, :, 2].max()  # the axial groove's floor, up as printed
+    assert top == pytest.approx(4.0 - 0.4, abs=TOL_MM)
     disc = _mesh(out / "cad" / "disc.stl")
     assert disc.is_watertight
     # the key reaches into the centre hole, 0.4 mm (the groove's depth) minus the clearance beyond its rim

@@ -9,6 +9,7 @@ feature moved by 0.02 mm.
 from __future__ import annotations
 
 import json
+import locale
 import sys
 import zipfile
 from pathlib import Path
@@ -27,6 +28,8 @@ CLAMP_MM = 15.0
 PARTS = ("rod", "disc", "tip_fixture", "base_fixture", "pulley")
 #: Tolerance of the measured positions, mm (the issue's 0.01 mm).
 TOL_MM = 0.01
+#: The process' locale before any part is written (writing a 3MF must not change it).
+LOCALE = locale.setlocale(locale.LC_ALL)
 
 
 @pytest.fixture(scope="module")
@@ -164,6 +167,7 @@ def test_sheet_plate_and_pictures(sine_build):
     for name, copies, material in (("rod", 1, "TPU 95A"), ("disc", 7, "Onyx"), ("pulley", 1, "PLA")):
         row = next(line for line in md.splitlines() if line.startswith(f"| {name} |"))
         assert f"| {copies} |" in row and material in row and f"cad/{name}.stl" in row and "no supports" in row
+    assert locale.setlocale(locale.LC_ALL) == LOCALE  # lib3mf's "C" locale would make text I/O ASCII
     with zipfile.ZipFile(sine_build / "cad" / "plate.3mf") as z:
         model = z.read("3D/3dmodel.model").decode()
     assert model.count("<item ") == 1 + 7 + 1 + 1 + 1  # every copy on the plate

@@ -132,13 +132,19 @@ def write_parts(parts: Sequence[Part], out: str | os.PathLike, formats: Sequence
         written.append(d / "plate.3mf")
 
         def plate(tmp: str) -> None:
-            mesher = Mesher()
-            for k, (p, x, y) in enumerate(plate_layout(parts), start=1):
-                placed = Pos(x, y, 0) * p.solid
-                placed.label = f"{p.name} {k}"  # the object's name in the slicer
-                mesher.add_shape(placed, linear_deflection=STL_TOLERANCE_MM,
-                                 angular_deflection=ANGULAR_TOLERANCE_RAD, part_number=f"{p.name}-{k}")
-            mesher.write(tmp)
+            import locale
+
+            saved = locale.setlocale(locale.LC_ALL)  # lib3mf sets the process' locale to "C" (ASCII text I/O)
+            try:
+                mesher = Mesher()
+                for k, (p, x, y) in enumerate(plate_layout(parts), start=1):
+                    placed = Pos(x, y, 0) * p.solid
+                    placed.label = f"{p.name} {k}"  # the object's name in the slicer
+                    mesher.add_shape(placed, linear_deflection=STL_TOLERANCE_MM,
+                                     angular_deflection=ANGULAR_TOLERANCE_RAD, part_number=f"{p.name}-{k}")
+                mesher.write(tmp)
+            finally:
+                locale.setlocale(locale.LC_ALL, saved)
 
         _atomic(written[-1], plate)
     written.append(d / "assembly.png")

@@ -157,7 +157,7 @@ class Shape:
 
 
 @dataclass(frozen=True)
-class Capabilities:
+class ModelCapabilities:
     """What a model can solve, declared by the model."""
 
     friction: bool

@@ -6,7 +6,7 @@ designs at once, compiled with Numba), ``reference/`` (independent references th
 and benchmarks use) and ``discretization`` (the one mesher that every model meshes with).
 
 Every model follows the `Model` protocol: a design (with its winding) in, a `Shape` out, and a
-`Capabilities` record that says which options it takes, so that callers ask it rather than
+`ModelCapabilities` record that says which options it takes, so that callers ask it rather than
 inspect it. ``simulate(design, model="reduced", **config)`` is the one-call entry point;
 ``get_model`` returns a model object whose ``solve(design)`` (and, where
 ``capabilities.sweep``, ``sweep(design, windings)``) reuse the NLP built once per topology and
@@ -21,7 +21,7 @@ from typing import Any, Protocol
 from cr_design.design import Design
 from cr_design.errors import InputError
 from cr_design.models.reduced import ReducedConfig, ReducedModel
-from cr_design.shape import Capabilities, Shape
+from cr_design.shape import ModelCapabilities, Shape
 
 #: Names accepted by :func:`get_model` and ``cr-design simulate --model``.
 MODELS = ("reduced", "exudyn")
@@ -32,7 +32,7 @@ class Model(Protocol):
 
     name: str
     """The model's name, as in `MODELS`."""
-    capabilities: Capabilities
+    capabilities: ModelCapabilities
     """Which options it takes."""
 
     def solve(self, design: Design, initial: Shape | None = None, *, direction: str = "wind") -> Shape:
@@ -69,4 +69,4 @@ def simulate(design: Design, model: str = "reduced", *, direction: str = "wind",
     return get_model(model, **config_kwargs).solve(design, direction=direction)
 
 
-__all__ = ["MODELS", "Capabilities", "Model", "ReducedConfig", "ReducedModel", "get_model", "simulate"]
+__all__ = ["MODELS", "ModelCapabilities", "Model", "ReducedConfig", "ReducedModel", "get_model", "simulate"]

@@ -58,11 +58,13 @@ class Settings:
             raise TypeError(f"purpose: expected a Purpose, got {purpose!r}")
         if self.quick and purpose is Purpose.SETUP:
             # the paper_setup study's rerun of nine targets: a smaller smoke run still
-            kw: dict[str, Any] = {"population": 8, "generations": 3, "budget_s": 1.5, "workers": 1, "polish_starts": 0,
+            kw: dict[str, Any] = {"population": 8, "generations": 3, "workers": 1, "polish_starts": 0,
                                   "variant": "w-gene"}
         elif self.quick:
-            # a smoke run: a small population for a few generations, in this process (no pool start-up)
-            kw = {"population": 16, "generations": 12, "budget_s": 5.0, "workers": 1, "polish_starts": 0}
+            # a smoke run: a small population for a few generations, in this process (no pool
+            # start-up); it stops on the generation cap alone, never on wall time, so that a quick
+            # run writes the same tables on a busy machine as on an idle one
+            kw = {"population": 16, "generations": 12, "workers": 1, "polish_starts": 0}
         else:
             kw = {"budget_s": FULL_BUDGET_S[purpose]}
         if self.workers is not None:

@@ -41,7 +41,7 @@ from cr_design.models.exudyn.friction import PieceForces, friction_pieces, frict
 from cr_design.models.exudyn.ramp import Homotopy, correct_lengths, ramp, tension_only, warm_coordinates
 from cr_design.models.exudyn.rigid import check_rigid, hold_rigid, layout
 from cr_design.failures import failure_message
-from cr_design.shape import Capabilities, Shape
+from cr_design.shape import ModelCapabilities, Shape
 from cr_design.shape_measures import centreline_distance, potential_energy_Nmm
 
 __all__ = ["ExudynConfig", "ExudynModel", "warm_coordinates"]
@@ -57,7 +57,7 @@ class ExudynModel:
     name = "exudyn"
     #: Friction on the slip branch of each solve's direction (no sweep: no sticking after a
     #: reversal), gravity, rigid discs.
-    capabilities = Capabilities(friction=True, hysteresis=False, gravity=True, rigid_discs=True, sweep=False)
+    capabilities = ModelCapabilities(friction=True, hysteresis=False, gravity=True, rigid_discs=True, sweep=False)
 
     def __init__(self, config: ExudynConfig | None = None, **kwargs: object) -> None:
         """Store the settings: an :class:`ExudynConfig` or its fields as keyword arguments.

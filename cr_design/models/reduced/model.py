@@ -55,7 +55,7 @@ from cr_design.models.reduced.outcome import solve_explained
 from cr_design.models.reduced.problem import Prepared, SolverState
 from cr_design.models.reduced.reach import past_pinch
 from cr_design.models.reduced.topology import Topology, hole_runs
-from cr_design.shape import Capabilities, Shape
+from cr_design.shape import ModelCapabilities, Shape
 
 
 class ReducedModel:
@@ -68,7 +68,7 @@ class ReducedModel:
 
     name = NAME
     #: Everything: friction with hysteresis sweeps, gravity, rigid discs.
-    capabilities = Capabilities(friction=True, hysteresis=True, gravity=True, rigid_discs=True, sweep=True)
+    capabilities = ModelCapabilities(friction=True, hysteresis=True, gravity=True, rigid_discs=True, sweep=True)
 
     def __init__(self, config: ReducedConfig | None = None) -> None:
         if config is None:

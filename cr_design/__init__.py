@@ -1,9 +1,9 @@
 """cr_design: design single-motor tendon-driven continuum robots that bend into a target curve.
 
-The package is organised around four nouns -- a :class:`~cr_design.design.Design` (what is
+The package is organised around four nouns -- a [`Design`][cr_design.design.Design] (what is
 built), a model (how it bends: the reduced CasADi model or the Exudyn model), a problem (what is
-optimized) and a result (:class:`~cr_design.shape.Shape`, an optimization result) -- joined by
-free functions. The public API (:mod:`cr_design.api`)::
+optimized) and a result ([`Shape`][cr_design.shape.Shape], an optimization result) -- joined by
+free functions. The public API ([`cr_design.api`][cr_design.api])::
 
     import cr_design as cr
 

@@ -62,7 +62,7 @@ def best_arc(target, points: int) -> ArcFit:
 
 
 def baseline_error_percent(target_spec: str, length_mm: float, points: int) -> float:
-    """E of the best constant-curvature arc for a target spec, % (see :func:`best_arc`)."""
+    """E of the best constant-curvature arc for a target spec, % (see [`best_arc`][cr_design.baseline.best_arc])."""
     from cr_design.targets import make_target
 
     return best_arc(make_target(target_spec, length_mm), points).E_percent

@@ -1,8 +1,8 @@
 """What is built: the rod, the discs and the design (segment lengths, crossings, winding).
 
 All dataclasses are frozen and validated on construction; a bad value raises
-:class:`~cr_design.errors.InputError` naming the field and the allowed range. Variants come from
-:func:`dataclasses.replace`. Units live in the field names (NOTES.md: mm, N, MPa, rad).
+[`InputError`][cr_design.errors.InputError] naming the field and the allowed range. Variants come from
+`dataclasses.replace`. Units live in the field names (NOTES.md: mm, N, MPa, rad).
 """
 
 from __future__ import annotations
@@ -191,7 +191,7 @@ class Tendon:
 
 
 def check_direction(direction: object, field_name: str = "direction") -> str:
-    """Return ``direction`` if it is one of :data:`DIRECTIONS`, else raise InputError."""
+    """Return ``direction`` if it is one of `DIRECTIONS`, else raise InputError."""
     if direction not in DIRECTIONS:
         raise InputError(f"{field_name}: expected one of {', '.join(DIRECTIONS)}, got {direction!r}")
     return str(direction)

@@ -3,7 +3,7 @@
 Kinds (`FAILURE_KINDS`):
 
 * ``"beyond reach"``: the winding asks for a tendon path shorter than the design allows (two
-  guide holes of the taut tendon meet; :mod:`cr_design.models.reduced.reach`). Not a solver problem: no
+  guide holes of the taut tendon meet; `cr_design.models.reduced.reach`). Not a solver problem: no
   equilibrium exists at that winding. Message: ``beyond the reach of this design: ...``.
 * ``"slack"``: the only equilibrium found needs a pushing tendon (negative tension) or a tendon
   longer than its length: the tendon cannot hold the shape. Message: ``slack tendon: ...``.

@@ -127,7 +127,7 @@ def load_design(path: str | os.PathLike) -> Design:
 
 
 def load_setup(path: str | os.PathLike) -> Any:
-    """Read and validate a setup file (:mod:`cr_design.setups`); errors name the file and the field."""
+    """Read and validate a setup file ([`cr_design.setups`][cr_design.setups]); errors name the file and the field."""
     from cr_design.setups import setup_from_dict
 
     return _load(path, "--setup", setup_from_dict, "--setup: ")
@@ -143,7 +143,7 @@ def _load(path: str | os.PathLike, what: str, from_dict: Callable[[Any], Any], p
 
 
 def save_setup(path: str | os.PathLike, setup: Any) -> None:
-    """Write a :class:`cr_design.setups.Setup` as JSON (atomic)."""
+    """Write a [`cr_design.setups.Setup`][cr_design.setups.Setup] as JSON (atomic)."""
     write_json(path, setup.to_dict())
 
 

@@ -54,8 +54,8 @@ def target_error(shape: Shape | None, target: Any, m: int) -> ShapeError | None:
     """z and E of a solved shape against a target at M = ``m`` representative points.
 
     Args:
-        shape: a :class:`~cr_design.shape.Shape` (or None).
-        target: a :class:`~cr_design.targets.Target` of the rod's length.
+        shape: a [`Shape`][cr_design.shape.Shape] (or None).
+        target: a [`Target`][cr_design.targets.Target] of the rod's length.
         m: M, the number of representative points.
     Returns:
         The error, or None when there is no converged shape.

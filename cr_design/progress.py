@@ -14,7 +14,7 @@ from tqdm import tqdm
 
 class _Bar(tqdm):
     """tqdm without its monitor thread: a thread in the process makes the optimizer's process pool
-    start its workers by forkserver instead of fork (:func:`cr_design.optimize.parallel.local_executor`),
+    start its workers by forkserver instead of fork ([`cr_design.optimize.parallel.local_executor`][cr_design.optimize.parallel.local_executor]),
     which costs each run seconds; the monitor only shortens a stalled bar's redraw interval."""
 
     monitor_interval = 0

@@ -1,14 +1,14 @@
 """Reading user files safely: one helper behind every reader (designs, CSVs, logs, calibrations).
 
 A user file may be anything: a spreadsheet's UTF-16 export, a binary file renamed ``.json``, a
-gigabyte log, a JSON nested ten thousand levels deep. :func:`read_text` and :func:`read_json`
-answer every such file with an :class:`~cr_design.errors.InputError` whose one line names the file
+gigabyte log, a JSON nested ten thousand levels deep. `read_text` and `read_json`
+answer every such file with an [`InputError`][cr_design.errors.InputError] whose one line names the file
 and what is wrong, so the command line exits with code 2 instead of a traceback.
 
 Accepted: UTF-8 text, with or without a byte-order mark (BOM). Refused: files over a size cap
-(:data:`MAX_TEXT_BYTES` unless the caller says otherwise), UTF-16 and UTF-32 (named as such, with
+(`MAX_TEXT_BYTES` unless the caller says otherwise), UTF-16 and UTF-32 (named as such, with
 the fix), binary files (NUL bytes), text that is not valid UTF-8 (the offset of the first bad byte
-is given), folders, unreadable paths, and JSON nested deeper than :data:`MAX_JSON_DEPTH` or with
+is given), folders, unreadable paths, and JSON nested deeper than `MAX_JSON_DEPTH` or with
 numbers Python refuses (integers of more than 4300 digits).
 """
 

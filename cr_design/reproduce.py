@@ -1,6 +1,6 @@
 """Run every study of the paper's reproduction and write ``report.md`` and ``report.html``.
 
-``reproduce(out_dir, quick=...)`` runs the studies of :mod:`cr_design.studies` in order, with a
+``reproduce(out_dir, quick=...)`` runs the studies of `cr_design.studies` in order, with a
 progress bar that names the running study, and writes into ``out_dir``::
 
     report.md, report.html     the report (tables, figures embedded in the HTML)
@@ -117,7 +117,7 @@ def _stream(conn, names: list[str], root: Path, quick: bool, workers: int | None
 
 
 def _fork_stream(names: list[str], root: Path, quick: bool, workers: int | None, setup):
-    """Start :func:`_stream` in a forked process (it inherits this one's caches: the tables' designs,
+    """Start `_stream` in a forked process (it inherits this one's caches: the tables' designs,
     their solved shapes, the models built); returns (process, receiving end)."""
     import multiprocessing as mp
 
@@ -181,12 +181,12 @@ def reproduce(out_dir: str | Path, quick: bool = False, workers: int | None = No
         out_dir: output folder (created); must be empty unless ``force``.
         quick: smoke run (few generations, small populations), a few minutes.
         workers: optimizer worker processes (None: the optimizer's default); a quick run with two
-            or more (default: all CPUs) runs :data:`SECOND_STREAM` in a second process beside the
-            other studies once the tables are done (:func:`streams`).
+            or more (default: all CPUs) runs `SECOND_STREAM` in a second process beside the
+            other studies once the tables are done (`streams`).
         force: overwrite a previous reproduction in ``out_dir``.
-        studies: run only these (names of :data:`cr_design.studies.STUDY_NAMES`); default all.
+        studies: run only these (names of `cr_design.studies.STUDY_NAMES`); default all.
         progress: draw a progress bar on stderr.
-        setup: a :class:`cr_design.setups.Setup` (R and target parameters) for every study; None:
+        setup: a [`cr_design.setups.Setup`][cr_design.setups.Setup] (R and target parameters) for every study; None:
             the defaults of NOTES.md. The ``paper_setup`` study infers its own.
     """
     names = STUDY_NAMES if studies is None else tuple(studies)

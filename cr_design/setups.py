@@ -1,16 +1,16 @@
 """A setup: the values the paper leaves unstated (guide offset R, target constants), as one object.
 
-The project's defaults (NOTES.md) are one setup (:data:`DEFAULT`: R = 10 mm, every target family
+The project's defaults (NOTES.md) are one setup (`DEFAULT`: R = 10 mm, every target family
 at its library defaults). ``data/setups/paper_inferred.json`` is another, inferred from the
 paper's nine published designs (study ``paper_setup``). ``optimize``, ``simulate`` and
 ``reproduce`` take ``--setup FILE``; a setup changes
 
-- the disc offset R of a design (:meth:`Setup.apply`; the winding keeps its value in the paper's
+- the disc offset R of a design ([`Setup.apply`][cr_design.setups.Setup.apply]; the winding keeps its value in the paper's
   convention, w L / l0, so a published design stays at the paper's winding), and
-- the parameters of a library target that its spec leaves out (:meth:`Setup.target_spec`;
+- the parameters of a library target that its spec leaves out ([`Setup.target_spec`][cr_design.setups.Setup.target_spec];
   ``circle`` becomes ``circle:turn_deg=...``; a parameter written in the spec wins).
 
-This module does no I/O: :func:`cr_design.io.load_setup` reads a setup file.
+This module does no I/O: [`cr_design.io.load_setup`][cr_design.io.load_setup] reads a setup file.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ def _finite(where: str, value: object) -> float:
 class Setup:
     """R and the target families' parameters under which designs are simulated and scored.
 
-    Build one with :meth:`create` (from plain dicts); fields hold sorted tuples so that a setup
+    Build one with [`create`][cr_design.setups.Setup.create] (from plain dicts); fields hold sorted tuples so that a setup
     is hashable.
     """
 
@@ -153,7 +153,7 @@ class Setup:
 
 
 def setup_from_dict(obj: Any, where: str = "setup") -> Setup:
-    """Validate a setup file's JSON object (see :meth:`Setup.to_dict`).
+    """Validate a setup file's JSON object (see [`Setup.to_dict`][cr_design.setups.Setup.to_dict]).
 
     Raises:
         InputError: a missing or unknown field, a wrong schema, a value out of range.

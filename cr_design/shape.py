@@ -1,6 +1,6 @@
 """The result every model returns: an immutable equilibrium shape of the robot.
 
-Both the reduced CasADi model and the Exudyn model return a :class:`Shape`; plotting, the error
+Both the reduced CasADi model and the Exudyn model return a [`Shape`][cr_design.shape.Shape]; plotting, the error
 measure, verification and the optimizer read only this object.
 """
 
@@ -38,7 +38,7 @@ class ReadOnlyDict(dict):
 
 
 def read_only(info: Mapping | None) -> ReadOnlyDict:
-    """``info`` as a :class:`ReadOnlyDict` (a copy; None gives an empty one)."""
+    """``info`` as a [`ReadOnlyDict`][cr_design.shape.ReadOnlyDict] (a copy; None gives an empty one)."""
     return info if isinstance(info, ReadOnlyDict) else ReadOnlyDict(info or {})
 
 
@@ -47,7 +47,7 @@ class WarmStart:
     """What a later solve of the same model can start from: the chain's station angles and strains.
 
     Filled by the reduced model (``theta_rad`` of its K stations; ``axial_strain`` of its K - 1
-    intervals, empty for an inextensible rod); other models leave :attr:`Shape.warm_start` None.
+    intervals, empty for an inextensible rod); other models leave [`Shape.warm_start`][cr_design.shape.Shape.warm_start] None.
     """
 
     theta_rad: NDArray[np.float64]

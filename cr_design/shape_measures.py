@@ -1,7 +1,7 @@
 """Pure measures of shapes: the centreline distance of two Shapes and a Shape's potential energy.
 
 Below the models and the verifier: the Exudyn model's wrong-equilibrium check and
-:mod:`cr_design.verify` both use them. No I/O, no model.
+[`cr_design.verify`][cr_design.verify] both use them. No I/O, no model.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """The target-curve library (NOTES.md, "Targets") and user targets from points or curvature.
 
-Every :class:`Target` is expressed in the clamp frame (starts at the origin, tangent +x, first
+Every [`Target`][cr_design.targets.Target] is expressed in the clamp frame (starts at the origin, tangent +x, first
 bends toward +y), has arc length L (the rod length) and gives its point at any arc length.
 Internally a target is a dense polyline parameterised by arc length (20 001 samples for the
 library's families, so interpolation errors are below 1e-6 L).

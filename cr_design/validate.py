@@ -1,7 +1,7 @@
 """The one set of value checks behind every validated dataclass (designs, problems, configs).
 
 Each check returns the value in its plain Python type or raises
-:class:`~cr_design.errors.InputError` with a message that names the field and what is allowed:
+[`InputError`][cr_design.errors.InputError] with a message that names the field and what is allowed:
 ``"rod.diameter_mm: must be > 0, got -1"``.
 """
 

@@ -1,6 +1,6 @@
 """Verification: the reduced model's shape against the independent Exudyn model's.
 
-:func:`compare_shapes` is pure arithmetic on two Shapes; :func:`verify` runs both models on one
+[`compare_shapes`][cr_design.verify.compare_shapes] is pure arithmetic on two Shapes; [`verify`][cr_design.verify.verify] runs both models on one
 design and compares them. The measures: the largest centreline distance at equal (undeformed) arc
 length, in mm and % of L, and where it occurs; the tip distance; the tension difference; the
 verdict against a tolerance in % of L (default 0.5 %): ``agree``, ``disagree`` (both models
@@ -75,7 +75,7 @@ class Comparison:
 def compare_shapes(reference: Shape, other: Shape, tolerance_percent: float = DEFAULT_TOLERANCE_PERCENT) -> Comparison:
     """Compare two shapes of the same design at equal arc length.
 
-    The centrelines are compared at the stations of the coarser shape (:func:`centreline_distance`).
+    The centrelines are compared at the stations of the coarser shape ([`centreline_distance`][cr_design.shape_measures.centreline_distance]).
 
     Raises:
         InputError: the shapes are of rods of different length, or the tolerance is not > 0.

@@ -1,8 +1,8 @@
 """The build sheet of a design: ``cr-design build DESIGN.json --out DIR``.
 
-:mod:`cr_design.buildsheet.sheet` computes what the sheet states (:class:`BuildSheet`) and writes its
-Markdown; :mod:`cr_design.buildsheet.drawing` lays out the 1:1 drawing and writes it as SVG and PDF.
-:func:`write_build` writes the folder.
+[`cr_design.buildsheet.sheet`][cr_design.buildsheet.sheet] computes what the sheet states ([`BuildSheet`][cr_design.buildsheet.BuildSheet]) and writes its
+Markdown; [`cr_design.buildsheet.drawing`][cr_design.buildsheet.drawing] lays out the 1:1 drawing and writes it as SVG and PDF.
+[`write_build`][cr_design.buildsheet.write_build] writes the folder.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from cr_design.buildsheet.sheet import BuildSettings, BuildSheet, build_sheet, t
 
 #: Files of a build folder.
 FILES = ("build_sheet.md", "rod.svg", "rod.pdf", "design.json")
-#: What ``--force`` overwrites in a build folder (:func:`cr_design.io.check_out_dir`'s message).
+#: What ``--force`` overwrites in a build folder ([`cr_design.io.check_out_dir`][cr_design.io.check_out_dir]'s message).
 CONTENTS = "build files"
 
 __all__ = ["BuildSettings", "BuildSheet", "FILES", "build_sheet", "to_markdown", "write_build"]

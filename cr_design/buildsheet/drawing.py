@@ -1,7 +1,7 @@
 """The 1:1 drawing of a build sheet: SVG written by hand in mm, PDF through matplotlib at true size.
 
 The drawing is a list of primitives in page millimetres (x right, y down, origin top left);
-:func:`to_svg` and :func:`save_pdf` only translate them, so both files show the same thing:
+[`to_svg`][cr_design.buildsheet.drawing.to_svg] and [`save_pdf`][cr_design.buildsheet.drawing.save_pdf] only translate them, so both files show the same thing:
 
 - a side view of the straight rod at true scale, the clamp allowance behind s = 0 dashed, each
   disc as a bar (its thickness by 2 x 1.3 R) with its two guide holes at +-R, every crossing hole

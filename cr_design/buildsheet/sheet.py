@@ -88,7 +88,7 @@ class BuildSheet:
     crossing_positions_mm: NDArray[np.float64] = field(repr=False)
     tendon_sides: NDArray[np.float64] = field(repr=False)
     parts: tuple = field(default=(), repr=False)
-    """The printed parts' files (:class:`cr_design.cad.export.PartFiles`), when ``--cad`` wrote them."""
+    """The printed parts' files (`cr_design.cad.export.PartFiles`), when ``--cad`` wrote them."""
 
     @property
     def l0_mm(self) -> float:
@@ -145,7 +145,7 @@ def build_sheet(design: Design, name: str = "design", settings: BuildSettings = 
         design: the design.
         name: its name (the design file's stem).
         settings: allowances.
-        calibration: a :class:`~cr_design.hardware.pulley.Calibration`, or ``None`` (defaults).
+        calibration: a [`Calibration`][cr_design.hardware.pulley.Calibration], or ``None`` (defaults).
         pose: only this pose (1-based) of a multi-pose design; ``None``: every pose.
         calibration_source: how to name the calibration on the sheet (e.g. its file).
         target: the target of a single-shape design (shown beside its winding), if known.

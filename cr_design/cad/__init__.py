@@ -1,10 +1,10 @@
 """Printable parts as CAD solids, from any design: ``cr-design build DESIGN --cad``.
 
-- :mod:`cr_design.cad.fit`: the fits and clearances (the design file's ``build`` section); light.
-- :mod:`cr_design.cad.parts`: the rod, the discs, the tip and base fixtures and the pulley as
+- `cr_design.cad.fit`: the fits and clearances (the design file's ``build`` section); light.
+- `cr_design.cad.parts`: the rod, the discs, the tip and base fixtures and the pulley as
   build123d solids, each in its print orientation, with its material and its place in the robot.
-- :mod:`cr_design.cad.export`: STEP, STL and one 3MF print plate, written atomically.
-- :mod:`cr_design.cad.render`: isometric PNGs of the assembly and of each part (matplotlib).
+- `cr_design.cad.export`: STEP, STL and one 3MF print plate, written atomically.
+- `cr_design.cad.render`: isometric PNGs of the assembly and of each part (matplotlib).
 
 The CAD library (build123d on OpenCascade) and trimesh come with the ``cad`` extra
 (``pip install 'cr-design[cad]'``); nothing here imports them at package import.

@@ -2,7 +2,7 @@
 
 Every file is written to a temporary name in its folder and renamed into place, so an interrupted
 run never leaves half a file and never destroys an earlier one. STL and 3MF are meshed to
-:data:`STL_TOLERANCE_MM` (chordal) and :data:`ANGULAR_TOLERANCE_RAD`; their volume is that of the
+`STL_TOLERANCE_MM` (chordal) and `ANGULAR_TOLERANCE_RAD`; their volume is that of the
 exact solid to about 0.05 %.
 """
 
@@ -69,7 +69,7 @@ def plate_layout(parts: Sequence[Part]) -> list[tuple[Part, float, float]]:
     """Every copy of every part on one print plate: (part, x, y) offsets of its print-frame solid.
 
     Rows of copies, largest first, left to right, a new row when the plate's width is used up;
-    the plate is at least :data:`PLATE_WIDTH_MM` wide, wider for a longer rod.
+    the plate is at least `PLATE_WIDTH_MM` wide, wider for a longer rod.
     """
     boxes = []
     for p in parts:
@@ -93,16 +93,16 @@ def write_parts(parts: Sequence[Part], out: str | os.PathLike, formats: Sequence
     """Write each part's STEP, STL and PNG, the print plate (3MF) and the assembly's PNG.
 
     Args:
-        parts: from :func:`cr_design.cad.parts.make_parts`.
+        parts: from `cr_design.cad.parts.make_parts`.
         out: the build folder; the files go into ``out/folder``.
-        formats: a subset of :data:`FORMATS`.
+        formats: a subset of `FORMATS`.
         folder: sub-folder name.
         on_file: called after each part with the part (``None`` for the plate and the assembly) and
             the paths just written (progress).
-        assembly_extras: polylines drawn into the assembly picture (see :func:`cr_design.cad.render.assembly_png`).
+        assembly_extras: polylines drawn into the assembly picture (see `cr_design.cad.render.assembly_png`).
 
     Returns:
-        One :class:`PartFiles` per part, then one for the plate and the assembly picture (name ``plate``).
+        One `PartFiles` per part, then one for the plate and the assembly picture (name ``plate``).
     """
     from build123d import Mesher, Pos, export_step, export_stl
 

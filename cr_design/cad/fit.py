@@ -1,9 +1,9 @@
 """Fit and clearance of the printed parts: the design file's optional ``build`` section.
 
 Every default prints on an ordinary FDM printer (0.4 mm nozzle, 0.2 mm layers). A bad value is an
-:class:`~cr_design.errors.InputError` that names the field and its allowed range
+[`InputError`][cr_design.errors.InputError] that names the field and its allowed range
 (``build.hole_clearance_mm: must be in 0..1 mm, got -1``). This module imports nothing heavy: the
-design reads it; the CAD library is needed only to make the parts (:mod:`cr_design.cad.parts`).
+design reads it; the CAD library is needed only to make the parts (`cr_design.cad.parts`).
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 Frames (mm). The *clamp frame* of NOTES.md: x = s along the straight rod (s = 0 at the base disc's
 mid-plane), y in the bending plane (the main tendon on +y at the base), z normal to it. Each part
 is made in its *print frame*, lying on the bed (z >= 0) as it should be printed, and carries the
-placements that put its copies into the clamp frame (:attr:`Part.placements`).
+placements that put its copies into the clamp frame (`Part.placements`).
 
 - Rod: x from -clamp to L (its STL keeps x = s), axis at y = 0, z = r, lying on the bed with the
   axial groove (the design's ``rod.groove``, if any) up. A circumferential groove of width t +
@@ -215,7 +215,7 @@ class BaseLayout:
 
 
 def base_layout(design: Design, clamp_mm: float) -> BaseLayout:
-    """The base fixture's key positions (see :func:`base_fixture_solid`)."""
+    """The base fixture's key positions (see `base_fixture_solid`)."""
     t = design.discs.thickness_mm
     x_back = -t / 2 - (max(clamp_mm - t / 2, 2.0) + 0.5 + 3.0)
     hp = pulley_height_mm()

@@ -1,6 +1,6 @@
 """Isometric pictures of the parts and of the assembled robot: matplotlib, no screen needed.
 
-Each solid is meshed coarsely (:data:`RENDER_TOLERANCE_MM`), its triangles shaded by a fixed light
+Each solid is meshed coarsely (`RENDER_TOLERANCE_MM`), its triangles shaded by a fixed light
 (Lambert) and drawn as one ``Poly3DCollection`` in an orthographic isometric view, so that
 matplotlib's depth sort sees every triangle of the scene at once.
 """

@@ -16,8 +16,8 @@ mass (identifiable only with gravity), and whether the fit modelled rigid discs.
 (records, points, RMS residual before and after); it is informative and not validated beyond
 being an object.
 
-The pulley calibration of ``cr-design hw calibrate`` (:mod:`cr_design.hardware.pulley`) is a
-different file; :func:`load_calibration_files` tells the two apart, so that ``hw wind`` and
+The pulley calibration of ``cr-design hw calibrate`` ([`cr_design.hardware.pulley`][cr_design.hardware.pulley]) is a
+different file; `load_calibration_files` tells the two apart, so that ``hw wind`` and
 ``build`` take either or both through ``--calibration``.
 """
 
@@ -179,7 +179,7 @@ class ModelCalibration:
 def apply_calibration(design: Design, calibration: ModelCalibration | None) -> Design:
     """The design as the calibrated model sees it: the calibration's mu, and its E, disc mass and
     rigid discs where it states them. The winding (the model's w) is unchanged; what to command on
-    the prototype for it is :meth:`ModelCalibration.commanded_winding_mm`.
+    the prototype for it is `ModelCalibration.commanded_winding_mm`.
     """
     if calibration is None:
         return design
@@ -196,7 +196,7 @@ def apply_calibration(design: Design, calibration: ModelCalibration | None) -> D
 
 def commanded_design(design: Design, calibration: ModelCalibration | None) -> Design:
     """The design with its winding and its poses' windings replaced by what to command on the
-    prototype (:meth:`ModelCalibration.commanded_winding_mm`), for the build sheet and ``hw wind``."""
+    prototype (`ModelCalibration.commanded_winding_mm`), for the build sheet and ``hw wind``."""
     if calibration is None or not calibration.maps_winding:
         return design
     c = calibration

@@ -3,14 +3,14 @@
 Every measurement record of an experiment log (``hw measure``) holds the design at its winding,
 the measured representative points (clamp frame, mm) at s_m = m L / (M + 1) and the direction in
 which the tendon last slid. For parameters theta (mu, and on request the winding offset and
-scale, E, the disc mass) the calibrated model (:func:`~cr_design.calibration.file.apply_calibration`,
+scale, E, the disc mass) the calibrated model (`apply_calibration`,
 winding ``offset + scale * w``) is solved for every record on its direction's slip branch, and
 the residuals are the model's points minus the measured ones (2 M per record, mm).
-:func:`scipy.optimize.least_squares` (trust-region reflective, bounds, a forward-difference
+`scipy.optimize.least_squares` (trust-region reflective, bounds, a forward-difference
 Jacobian with absolute steps) minimizes their sum of squares. The 95 % interval of each parameter comes from the
 Jacobian at the optimum: cov = s^2 (J^T J)^-1 with s^2 = SSR / (n - p) (the misfit counts as
 noise), widened to the cluster-robust covariance by record and by known build tolerances where
-that is larger (:mod:`cr_design.calibration.uncertainty`); ``fit.ci95_covers`` says which.
+that is larger (`cr_design.calibration.uncertainty`); ``fit.ci95_covers`` says which.
 
 Identifiability: without gravity the shape does not depend on E or the disc mass (NOTES.md), so
 they can be fitted only with ``gravity=True``; a parameter whose Jacobian column is (numerically)
@@ -35,14 +35,14 @@ from cr_design.errors import InputError
 
 #: Short names accepted by ``--fit`` -> file field names.
 ALIASES = {short: name for name, (short, _) in PARAMETERS.items()} | {name: name for name in PARAMETERS}
-#: How the records' history is modelled (:class:`FitSettings`).
+#: How the records' history is modelled (`FitSettings`).
 HISTORIES = ("sequence", "branch")
 #: Residual of a point whose model solve failed, mm (large, finite: least_squares needs finite values).
 FAILED_RESIDUAL_MM = 100.0
 
 
 def parse_parameters(text: str) -> tuple[str, ...]:
-    """``"mu,offset"`` -> file field names, in the order of :data:`PARAMETERS`; InputError naming ``--fit``."""
+    """``"mu,offset"`` -> file field names, in the order of `PARAMETERS`; InputError naming ``--fit``."""
     names = [t.strip() for t in text.split(",") if t.strip()]
     if not names:
         raise InputError("--fit: expected a comma-separated list of mu, offset, scale, E, mass")
@@ -108,7 +108,7 @@ class FitSettings:
     """What is fitted and how the model is set up."""
 
     parameters: tuple[str, ...] = ("friction_coefficient",)
-    """File field names of the fitted parameters (:data:`PARAMETERS`)."""
+    """File field names of the fitted parameters (`PARAMETERS`)."""
     rigid_discs: bool | None = None
     """Model rigid discs (True/False) in the fit, or keep each record's design (None)."""
     gravity: bool = False
@@ -124,7 +124,7 @@ class FitSettings:
     """Largest winding step of a replay, mm."""
     segment_tolerance_mm: float = 0.0
     """Known build tolerance of each d_n (+-, uniform), mm, added to the intervals (0: not covered;
-    :mod:`cr_design.calibration.uncertainty`)."""
+    `cr_design.calibration.uncertainty`)."""
     radius_tolerance_mm: float = 0.0
     """Known build tolerance of R (+-, uniform), mm, added to the intervals (0: not covered)."""
 
@@ -294,7 +294,7 @@ def fit_calibration(observations: list[Observation], settings: FitSettings = Fit
     """Fit the calibration's parameters to the observations by least squares on their points.
 
     Args:
-        observations: the measured shapes (:func:`observations_from_records`).
+        observations: the measured shapes (`observations_from_records`).
         settings: which parameters, rigid discs, gravity.
         on_evaluation: called after each model evaluation with (count, RMS mm), for progress.
 

@@ -1,4 +1,4 @@
-"""The calibration's uncertainty: what its 95 % intervals cover (:func:`cr_design.calibration.fit.fit_calibration`).
+"""The calibration's uncertainty: what its 95 % intervals cover (`cr_design.calibration.fit.fit_calibration`).
 
 Three parts, each stated in the calibration file's ``fit.ci95_covers``:
 
@@ -37,7 +37,7 @@ def half_widths(ev: Any, cal: Any, jac: NDArray[np.float64], r: NDArray[np.float
     Args:
         ev: the fit's evaluator. cal: the fitted calibration. jac, r: Jacobian and residuals at the
             optimum. names: fitted parameters; labels: their names for messages. settings: the
-            :class:`~cr_design.calibration.fit.FitSettings` (tolerances).
+            `FitSettings` (tolerances).
     """
     from scipy.stats import t as student_t
 
@@ -104,7 +104,7 @@ def tolerance_covariance(evaluator: Any, cal: Any, jac: NDArray[np.float64], r: 
     """Covariance of the fitted parameters over the build tolerances of every robot (module docstring).
 
     Args:
-        evaluator: the fit's :class:`~cr_design.calibration.fit.CalibrationResiduals` (``groups``, ``obs``,
+        evaluator: the fit's `CalibrationResiduals` (``groups``, ``obs``,
             ``perturb``, ``points``).
         cal: the fitted calibration. jac, r: at the optimum. inv: (J^T J)^-1.
         segment_tol_mm, radius_tol_mm: +- tolerance of each d_n and of R, mm (0: none).

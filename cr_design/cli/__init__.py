@@ -2,7 +2,7 @@
 
 Each sub-command lives in its own module under ``cr_design.cli`` with a ``register(subparsers)``
 function that adds its parser and sets ``func``. Bad input raises
-:class:`~cr_design.errors.InputError`; :func:`main` prints it as one line and exits with code 2.
+[`InputError`][cr_design.errors.InputError]; `main` prints it as one line and exits with code 2.
 """
 
 from __future__ import annotations

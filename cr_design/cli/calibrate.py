@@ -2,7 +2,7 @@
 
 Reads every ``measurement`` record of an experiment log (``hw measure``), fits mu (by default;
 ``--fit mu,offset,scale`` adds the winding offset and scale, ``E`` and ``mass`` need ``--gravity``)
-by least squares on the measured points (:mod:`cr_design.calibration.fit`), prints each parameter
+by least squares on the measured points (`cr_design.calibration.fit`), prints each parameter
 with its 95 % interval and the RMS point residual before and after, and writes the model
 calibration file that ``simulate``, ``verify``, ``optimize``, ``build`` and ``hw wind`` take as
 ``--calibration``. A log without measurements, too few of them, or a parameter the data cannot

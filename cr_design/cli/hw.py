@@ -3,7 +3,7 @@
 Exit codes: 0 done, 1 a hardware fault (no port, no answer, unparseable reply, stall,
 disconnect, timeout), 2 bad input (refused before anything moves), 130 interrupted (the motor
 is stopped first). Every motion of ``wind`` / ``home`` / ``calibrate`` goes into ``--log``.
-The procedures themselves live in :mod:`cr_design.hardware.procedures`; here the options are
+The procedures themselves live in `cr_design.hardware.procedures`; here the options are
 parsed, the user is asked, and the outcome is printed.
 """
 

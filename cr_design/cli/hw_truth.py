@@ -1,6 +1,6 @@
 """Truth mode of ``cr-design hw emulate``: ``--prototype DESIGN --camera DIR`` makes the emulator drive
-and photograph a synthetic prototype (:mod:`cr_design.hardware.synthetic_prototype`,
-:mod:`cr_design.hardware.camera`)."""
+and photograph a synthetic prototype (`cr_design.hardware.synthetic_prototype`,
+`cr_design.hardware.camera`)."""
 
 from __future__ import annotations
 

@@ -19,7 +19,7 @@ CROSSINGS_HELP = ("auto, none, free, free:K (K crossings placed by the optimizer
 
 def grid(option: str) -> Callable[[str], Grid]:
     """An argparse type for ``option`` (``--d-grid``): ``MIN:MAX:STEP`` (or ``MIN:MAX/STEP``) in mm,
-    a :class:`~cr_design.optimize.grid.Grid` named after the option (``d_grid``)."""
+    a [`Grid`][cr_design.optimize.grid.Grid] named after the option (``d_grid``)."""
 
     def parse(text: str) -> Grid:
         from cr_design.optimize.grid import Grid

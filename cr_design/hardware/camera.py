@@ -1,7 +1,7 @@
 """The emulator's camera: photographs the synthetic prototype
-(:mod:`cr_design.hardware.synthetic_prototype`) whenever the motor has settled at a new position.
+(`cr_design.hardware.synthetic_prototype`) whenever the motor has settled at a new position.
 
-Attached to an :class:`~cr_design.hardware.emulator.Emulator` (``hw emulate --prototype DESIGN
+Attached to an [`Emulator`][cr_design.hardware.emulator.Emulator] (``hw emulate --prototype DESIGN
 --camera DIR``), it watches the encoder; once the count has not changed for ``settle_ms`` of
 simulated time and differs from the last photo's, it moves the prototype to that winding (a sweep
 with friction and hysteresis) and writes, in a background thread so that the serial line stays
@@ -23,7 +23,7 @@ class Camera:
     """Photographs a prototype after every settled move.
 
     Args:
-        prototype: the :class:`cr_design.hardware.synthetic_prototype.Prototype`.
+        prototype: the `cr_design.hardware.synthetic_prototype.Prototype`.
         out_dir: folder for the photos.
         points: M, the number of point markers.
         calibration: the emulator's pulley (counts -> commanded winding).

@@ -8,7 +8,7 @@ On entry the driver opens the port (exclusively), checks the controller's identi
 heartbeat timeout; on exit (normal, error or Ctrl-C) it sends ``STOP``. Requests whose reply is
 lost or garbled are sent again only when that is safe (``protocol.RETRY_SAFE``, or a
 ``BAD_FRAME`` reply, which means the controller did not execute the request). Every problem is
-a :class:`HardwareError` with a one-line message and a ``kind``.
+a [`HardwareError`][cr_design.hardware.driver.HardwareError] with a one-line message and a ``kind``.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """An emulated controller behind a real pseudo-terminal (``os.openpty``), with fault injection.
 
-The emulator runs the controller logic (the Python mirror :class:`ControllerLogic`, or the C
+The emulator runs the controller logic (the Python mirror `ControllerLogic`, or the C
 firmware itself through ctypes with ``backend="firmware"``) against a model of the Pololu 3078
 gearmotor and its encoder, in simulated 1 ms ticks that follow the wall clock. The driver talks
 to it with real pyserial on the pty's slave path, exactly as it would to the board.
@@ -16,8 +16,8 @@ Faults (``fault=``):
 - ``disconnect``: the port disappears ``disconnect_after_ms`` after the first move began.
 
 Truth mode (``camera=``): the emulator drives a synthetic prototype with hidden friction, rigid
-discs and build tolerances (:mod:`cr_design.hardware.synthetic_prototype`) and photographs it
-after every settled move (:mod:`cr_design.hardware.camera`), so that ``hw wind`` + ``hw measure --photo`` measure a robot
+discs and build tolerances (`cr_design.hardware.synthetic_prototype`) and photographs it
+after every settled move (`cr_design.hardware.camera`), so that ``hw wind`` + ``hw measure --photo`` measure a robot
 that is not the model.
 """
 
@@ -129,15 +129,15 @@ class Emulator:
         fault: a fault kind (str) or a FaultConfig.
         backend: ``"python"`` (ControllerLogic) or ``"firmware"`` (the C code via ctypes).
         motor: the motor model.
-        camera: truth mode: a :class:`~cr_design.hardware.camera.Camera` photographing a synthetic
-            prototype (:mod:`cr_design.hardware.synthetic_prototype`) whenever the motor settles at a
+        camera: truth mode: a `Camera` photographing a synthetic
+            prototype (`cr_design.hardware.synthetic_prototype`) whenever the motor settles at a
             new position.
     """
 
     def __init__(self, fault: str | FaultConfig = "none", *, backend: str = "python",
                  motor: MotorModel | None = None, camera: Camera | None = None) -> None:
         self.camera = camera
-        """A :class:`cr_design.hardware.camera.Camera` that photographs the synthetic prototype
+        """A `cr_design.hardware.camera.Camera` that photographs the synthetic prototype
         after every settled move (truth mode), or None."""
         self.fault = fault if isinstance(fault, FaultConfig) else FaultConfig(kind=fault)
         self.logic = _make_logic(backend)

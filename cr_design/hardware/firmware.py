@@ -1,6 +1,6 @@
 """The real firmware logic (firmware/src/*.c) compiled for the host and loaded with ctypes.
 
-``FirmwareLogic`` has the interface of :class:`~cr_design.hardware.controller.ControllerLogic`
+``FirmwareLogic`` has the interface of `ControllerLogic`
 (``handle_line``, ``tick``), so the emulator can run the C code that goes onto the board behind
 its pseudo-terminal. It needs a source checkout (the firmware/ folder) and gcc (or ``$CC``).
 """

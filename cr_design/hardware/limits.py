@@ -65,7 +65,7 @@ def counts_range(design: Design, calibration: Calibration,
     """The allowed range in encoder counts, for the controller's ``LIM``.
 
     The design's limit rounds inward (the last count strictly below l0); a configured limit
-    rounds like :meth:`Calibration.mm_to_counts`, so that a winding equal to it is allowed.
+    rounds like [`Calibration.mm_to_counts`][cr_design.hardware.pulley.Calibration.mm_to_counts], so that a winding equal to it is allowed.
     """
     k = calibration.counts_per_mm
     edge = math.ceil(design.tendon_length_mm * k) - 1

@@ -1,9 +1,9 @@
 """One motion of the prototype, from a winding in mm to a logged outcome.
 
-:func:`move_winding` sends the soft limits and the target, waits for the motion to end, and
+[`move_winding`][cr_design.hardware.motion.move_winding] sends the soft limits and the target, waits for the motion to end, and
 appends one ``"motion"`` record to the experiment log whatever happened (reached, stall,
 disconnect, Ctrl-C), flushed and fsynced before the error goes on up. Limits are checked by the
-caller before the port is opened (:mod:`cr_design.hardware.limits`); here they only become the
+caller before the port is opened ([`cr_design.hardware.limits`][cr_design.hardware.limits]); here they only become the
 controller's ``LIM`` so that the board refuses anything beyond them too.
 """
 
@@ -67,7 +67,7 @@ def move_counts(ctl: Controller, calibration: Calibration, target_counts: int, *
                 limits_counts: tuple[int, int], timeout_s: float = 60.0,
                 log: str | os.PathLike | None = None, record: dict[str, Any] | None = None,
                 on_status=None, winding_mm: float | None = None) -> MotionResult:
-    """:func:`move_winding` with the target in encoder counts (``hw calibrate``, ``hw home``)."""
+    """[`move_winding`][cr_design.hardware.motion.move_winding] with the target in encoder counts (``hw calibrate``, ``hw home``)."""
     target = int(target_counts)
     if winding_mm is None:
         winding_mm = calibration.counts_to_mm(target)

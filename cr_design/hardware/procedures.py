@@ -1,9 +1,9 @@
 """The procedures of ``cr-design hw`` on the prototype: calibrate the pulley, go home, wind to a design.
 
-Each works on an open :class:`~cr_design.hardware.driver.Controller` (or, for a winding, plans
+Each works on an open [`Controller`][cr_design.hardware.driver.Controller] (or, for a winding, plans
 what one will be sent) and returns what happened; every motion goes through
-:func:`~cr_design.hardware.motion.move_counts` into the experiment log. The command line
-(:mod:`cr_design.cli.hw`) parses the options, opens the port, asks the user and prints.
+[`move_counts`][cr_design.hardware.motion.move_counts] into the experiment log. The command line
+(`cr_design.cli.hw`) parses the options, opens the port, asks the user and prints.
 """
 
 from __future__ import annotations
@@ -35,13 +35,13 @@ def calibrate_pulley(ctl: Controller, turns: float, measure: Callable[[float, in
     The pulley turns ``turns`` output revolutions from where it stands (soft limits one count
     beyond the turn), then ``measure(turned_revolutions, turned_counts)`` gives the tendon length
     wound in during the turn (mm; negative: paid out), from which
-    :func:`~cr_design.hardware.pulley.radius_from_measurement` finds the radius and direction.
+    [`radius_from_measurement`][cr_design.hardware.pulley.radius_from_measurement] finds the radius and direction.
     The pulley returns to its start in every case, also when ``measure`` raises or its answer
     is refused. Both motions are logged (``"calibrate"``, ``"calibrate-return"``).
 
     Args:
         ctl: an open controller.
-        turns: output revolutions to turn (positive counts), at most :data:`MAX_CALIBRATION_TURNS`.
+        turns: output revolutions to turn (positive counts), at most `MAX_CALIBRATION_TURNS`.
         measure: the length wound in, mm, given the revolutions and counts really turned.
         counts_per_rev: encoder counts per output revolution.
         timeout_s: longest time one motion may take, s.

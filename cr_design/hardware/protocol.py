@@ -14,8 +14,8 @@ Reply (controller to host)::
 
 ``seq`` is 0..255 in decimal, ``arg`` a signed 32-bit decimal integer, ``crc`` two upper-case
 hex digits: CRC-8 (polynomial 0x07, initial value 0) over the bytes between the start character
-and ``*``. Nothing here does I/O; :mod:`cr_design.hardware.driver` and
-:mod:`cr_design.hardware.emulator` move the bytes.
+and ``*``. Nothing here does I/O; [`cr_design.hardware.driver`][cr_design.hardware.driver] and
+[`cr_design.hardware.emulator`][cr_design.hardware.emulator] move the bytes.
 """
 
 from __future__ import annotations

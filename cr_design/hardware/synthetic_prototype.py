@@ -1,7 +1,7 @@
 """A synthetic prototype that is not our model: hidden friction, rigid discs, build tolerances, camera noise.
 
-"Truth mode" of the emulator (:mod:`cr_design.hardware.emulator`) and of the photo renderer
-(:mod:`cr_design.measure.render`): a :class:`Prototype` is a nominal design as it might come out
+"Truth mode" of the emulator ([`cr_design.hardware.emulator`][cr_design.hardware.emulator]) and of the photo renderer
+([`cr_design.measure.render`][cr_design.measure.render]): a `Prototype` is a nominal design as it might come out
 of the workshop. From a seed it draws, once, a hidden tendon friction coefficient mu_true (unless
 given), each segment length d_n +- 0.3 mm, the guide-hole offset R +- 0.2 mm and the rod's modulus
 E +- 10 % (uniform), and builds it with rigid discs; optionally the tendon also winds in with an
@@ -9,8 +9,8 @@ offset and a scale (slack, pulley radius). Its shape at a winding follows its hi
 since it was last straight are replayed as one sweep of the reduced model (wind branch up,
 release branch down, stick after a reversal), so the prototype has hysteresis. Its photos are rendered with camera
 noise (roll, scale and image noise, seeded per shot), then measured like any photo
-(:mod:`cr_design.measure.photo`). Nothing of the hidden truth leaks into the measurement path;
-:meth:`Prototype.truth` states it for checking afterwards.
+([`cr_design.measure.photo`][cr_design.measure.photo]). Nothing of the hidden truth leaks into the measurement path;
+`Prototype.truth` states it for checking afterwards.
 """
 
 from __future__ import annotations
@@ -174,7 +174,7 @@ class Prototype:
         return out
 
     def photograph(self, points: int, shot: int | None = None):
-        """A photo (:class:`cr_design.measure.render.Photo`) of the current shape with M markers at
+        """A photo ([`cr_design.measure.render.Photo`][cr_design.measure.render.Photo]) of the current shape with M markers at
         the nominal arc lengths s_m = m L / (M + 1), with this shot's camera noise."""
         from cr_design.measure.render import RenderSettings, render_markers_at
 

@@ -8,7 +8,7 @@ The order is the path from the base through every marker that minimizes its leng
 for turning at every marker, the turn at the base measured from the clamp's +x (the rod leaves the
 base along +x). The rod is smooth, so its own order turns little, while an order that doubles back
 (a loop whose tip comes back near its first marker, a lemniscate lobe that returns to the base)
-pays for it. Exact dynamic programme over (visited set, previous, last) for M <= :data:`EXACT_MAX`,
+pays for it. Exact dynamic programme over (visited set, previous, last) for M <= `EXACT_MAX`,
 greedy with the same costs beyond.
 """
 

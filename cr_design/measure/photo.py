@@ -76,7 +76,7 @@ class MarkerColors:
             raise InputError("marker colours: min_saturation and min_value must be in [0, 1)")
 
     def hue_deg(self, role: str) -> float:
-        """The hue of ``role`` (one of :data:`ROLES`), degrees."""
+        """The hue of ``role`` (one of `ROLES`), degrees."""
         return {"point": self.point_hue_deg, "base": self.base_hue_deg,
                 "axis": self.axis_hue_deg, "scale": self.scale_hue_deg}[role]
 
@@ -193,7 +193,7 @@ def read_photo(path: str | Path) -> tuple[NDArray[np.uint8], float | None]:
     """Read a photo into an RGB array of shape (H, W, 3) and the scale length its metadata states.
 
     The image is turned as its EXIF orientation says, so that "counter-clockwise as displayed"
-    (the clamp frame's +y, :mod:`cr_design.measure.points`) means what the user sees.
+    (the clamp frame's +y, [`cr_design.measure.points`][cr_design.measure.points]) means what the user sees.
     """
     from PIL import Image, ImageOps, UnidentifiedImageError
 
@@ -228,6 +228,6 @@ def read_photo(path: str | Path) -> tuple[NDArray[np.uint8], float | None]:
 
 
 def detect_photo(path: str | Path, colors: MarkerColors = MarkerColors(), expected_points: int | None = None) -> PixelPoints:
-    """Read a photo and detect its markers (see :func:`detect_markers`)."""
+    """Read a photo and detect its markers (see [`detect_markers`][cr_design.measure.photo.detect_markers])."""
     rgb, scale = read_photo(path)
     return detect_markers(rgb, colors, expected_points, scale, name=f"--photo {Path(path).name}")

@@ -1,6 +1,6 @@
 """One measurement from its source: pixel points (a CSV or a photo) -> clamp frame -> scored.
 
-The steps every caller shares (``cr-design hw measure`` and :func:`cr_design.measure_shape`): read the
+The steps every caller shares (``cr-design hw measure`` and [`cr_design.measure_shape`][cr_design.api.measure_shape]): read the
 points, move them into the clamp frame, simulate the design at the measured winding, score.
 """
 
@@ -23,7 +23,7 @@ def read_source(photo: str | Path | None = None, points: str | Path | None = Non
     """The pixel points of a photo with markers or of a points CSV (exactly one of them).
 
     Returns:
-        (:class:`~cr_design.measure.points.PixelPoints`, the file read).
+        ([`PixelPoints`][cr_design.measure.points.PixelPoints], the file read).
     Raises:
         InputError: neither or both given, an unreadable file, markers not found.
     """
@@ -47,8 +47,8 @@ def measure_pixels(design: Design, pixels: PixelPoints, target: Target | None = 
 
     Args:
         design: the design at the measured winding.
-        pixels: :class:`~cr_design.measure.points.PixelPoints` (from a CSV or a photo).
-        target: a :class:`~cr_design.targets.Target` of length L, or None.
+        pixels: [`PixelPoints`][cr_design.measure.points.PixelPoints] (from a CSV or a photo).
+        target: a [`Target`][cr_design.targets.Target] of length L, or None.
         scale_mm: the scale bar's length, mm (overrides the one the source states).
         mirror: flip +y (camera behind the bending plane).
         model: the model simulated for comparison (``reduced`` or ``exudyn``).

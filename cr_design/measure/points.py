@@ -5,7 +5,7 @@ A photo of the robot from a fixed camera, square to the bending plane, shows the
 which the straight rod runs, on the rod's side of the base), the two ends of a scale bar of
 known length, and the representative points on the rod. Their pixel coordinates (x to the right,
 y down, as every image tool gives them) come from a CSV (this module) or from coloured markers
-(:mod:`cr_design.measure.photo`).
+([`cr_design.measure.photo`][cr_design.measure.photo]).
 
 The CSV (ImageJ, Click Measure or any other clicking tool, exported as text)::
 
@@ -187,7 +187,7 @@ def parse_points_csv(text: str, name: str = "points CSV") -> PixelPoints:
 
     Raises:
         InputError: missing labels (base, axis, scale_start, scale_end), fewer than
-            :data:`MIN_POINTS` representative points, gaps or duplicates in p1..pM, bad numbers.
+            `MIN_POINTS` representative points, gaps or duplicates in p1..pM, bad numbers.
     """
     scale_mm = None
     rows: list[tuple[int, list[str]]] = []
@@ -254,7 +254,7 @@ def parse_points_csv(text: str, name: str = "points CSV") -> PixelPoints:
 
 
 def read_points_csv(path: str | Path) -> PixelPoints:
-    """Read a points CSV file (see :func:`parse_points_csv`)."""
+    """Read a points CSV file (see [`parse_points_csv`][cr_design.measure.points.parse_points_csv])."""
     from cr_design.reading import read_text
 
     p = Path(path)
@@ -263,7 +263,7 @@ def read_points_csv(path: str | Path) -> PixelPoints:
 
 
 def format_points_csv(points: PixelPoints) -> str:
-    """The CSV text of ``points`` (labelled; the inverse of :func:`parse_points_csv`)."""
+    """The CSV text of ``points`` (labelled; the inverse of [`parse_points_csv`][cr_design.measure.points.parse_points_csv])."""
     lines = []
     if points.scale_mm is not None:
         lines.append(f"# scale_mm = {points.scale_mm:.6g}")
@@ -281,8 +281,8 @@ def to_clamp_frame(points: PixelPoints, length_mm: float, scale_mm: float | None
     """The representative points in the clamp frame, ordered base to tip, and the transform used.
 
     Unordered points (detected markers) are put in order along the rod
-    (:func:`cr_design.measure.order.order_along_rod`); every order is checked against the rod's
-    arc spacing L / (M + 1) (:func:`cr_design.measure.order.check_spacing`).
+    (`cr_design.measure.order.order_along_rod`); every order is checked against the rod's
+    arc spacing L / (M + 1) (`cr_design.measure.order.check_spacing`).
 
     Args:
         points: the pixel points.

@@ -4,11 +4,11 @@ The scene, in the clamp frame: a grey clamp block behind the base, the rod (a da
 rod's diameter along the centreline), the discs (to scale, 2 x 1.3 R wide), the tendon, a blue
 base marker at the origin, a green axis marker on +x beyond the rod's reach (x = 1.15 L), two
 yellow scale-bar markers ``scale_mm`` apart below the robot, and a red marker at each
-representative point (:mod:`cr_design.measure.photo` names the colours). The scene is drawn with
+representative point ([`cr_design.measure.photo`][cr_design.measure.photo] names the colours). The scene is drawn with
 supersampling, mapped into the image by a similarity transform (rotation, scale, optional mirror),
 then blurred and given Gaussian noise. The true transform and marker positions come back with the
 image, so a test can compare what detection finds with what was drawn. Truth mode
-(:func:`render_markers_at`, used by :class:`cr_design.hardware.synthetic_prototype.Prototype`)
+([`render_markers_at`][cr_design.measure.render.render_markers_at], used by `cr_design.hardware.synthetic_prototype.Prototype`)
 photographs a built robot that differs from its design, with the markers where the design put them.
 """
 
@@ -111,7 +111,7 @@ class Photo:
 
 
 def render_shape(shape: Shape, points: int, settings: RenderSettings = RenderSettings()) -> Photo:
-    """A synthetic photo of a simulated :class:`~cr_design.shape.Shape` with M point markers.
+    """A synthetic photo of a simulated [`Shape`][cr_design.shape.Shape] with M point markers.
 
     Args:
         shape: the shape (centreline, discs, tendon; its design gives L, the rod and disc sizes).
@@ -129,7 +129,7 @@ def render_shape(shape: Shape, points: int, settings: RenderSettings = RenderSet
 
 
 def render_markers_at(shape: Shape, length_mm: float, points: int, settings: RenderSettings = RenderSettings()) -> Photo:
-    """Truth mode (:mod:`cr_design.hardware.synthetic_prototype`): a photo of a built robot's
+    """Truth mode (`cr_design.hardware.synthetic_prototype`): a photo of a built robot's
     ``shape`` whose M markers sit at the nominal arc lengths s_m = m ``length_mm`` / (M + 1) (where
     they were glued by the design's drawing), while rod, discs and tendon are drawn as built.
 

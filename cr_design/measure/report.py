@@ -1,6 +1,6 @@
 """The E table of an experiment log: every measurement, and a summary per design and winding.
 
-Reads only the log's records (:func:`cr_design.explog.read_records`); records of other types
+Reads only the log's records (`cr_design.explog.read_records`); records of other types
 (``motion``, ...) are counted and skipped, and a measurement record with missing fields shows
 ``-`` where a value is missing.
 """

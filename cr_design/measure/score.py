@@ -2,9 +2,9 @@
 
 M, the number of representative points, is the number of points measured; point m sits at
 s_m = m L / (M + 1) (Eq. 5), on the target and on the simulated shape alike. E is always
-:func:`cr_design.metrics.shape_error`.
+[`cr_design.metrics.shape_error`][cr_design.metrics.shape_error].
 
-A :class:`Measurement` carries everything the report and its plot need (the measured, target and
+A [`Measurement`][cr_design.measure.score.Measurement] carries everything the report and its plot need (the measured, target and
 simulated points and curves), so that ``hw report`` reads only the log and never re-runs a model.
 """
 
@@ -107,8 +107,8 @@ def score(design: Design, points_mm: NDArray[np.float64], target: Target | None 
     Args:
         design: the design at the measured winding (``design.winding_mm``).
         points_mm: the M measured representative points, base to tip, shape (M, 2), mm.
-        target: a :class:`~cr_design.targets.Target` of length L, or ``None``.
-        shape: the simulated :class:`~cr_design.shape.Shape` at the same winding, or ``None``.
+        target: a [`Target`][cr_design.targets.Target] of length L, or ``None``.
+        shape: the simulated [`Shape`][cr_design.shape.Shape] at the same winding, or ``None``.
         source: ``"points"`` or ``"photo"``.
         extra: further fields for the record.
     """

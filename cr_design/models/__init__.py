@@ -23,7 +23,7 @@ from cr_design.errors import InputError
 from cr_design.models.reduced import ReducedConfig, ReducedModel
 from cr_design.shape import ModelCapabilities, Shape
 
-#: Names accepted by :func:`get_model` and ``cr-design simulate --model``.
+#: Names accepted by [`get_model`][cr_design.models.get_model] and ``cr-design simulate --model``.
 MODELS = ("reduced", "exudyn")
 
 

@@ -8,7 +8,7 @@ Problem, config, algorithm and result are separate objects joined by one free fu
     result = optimize(problem, OptimizerConfig(termination=Termination(generations=60)), seed=1)
     result.design, result.E_percent
 
-The pipeline (:mod:`cr_design.optimize.optimizer`): a fitness that declares its capabilities, the
+The pipeline ([`cr_design.optimize.optimizer`][cr_design.optimize.optimizer]): a fitness that declares its capabilities, the
 GA, the polish (for a fitness with grid-best windings), a termination, a result.
 
 CasADi is imported only when a fitness is evaluated, never at package import.

@@ -1,15 +1,15 @@
-"""The reduced model's fitness (:class:`ReducedModelFitness`, the optimizer's default): a whole batch
+"""The reduced model's fitness (`ReducedModelFitness`, the optimizer's default): a whole batch
 of genomes at once on the batched solver where it covers the problem, else one by one.
 
-:func:`evaluate_genomes` gives exactly the fitness of :class:`cr_design.optimize.fitness.Evaluator`
+`evaluate_genomes` gives exactly the fitness of `cr_design.optimize.fitness.Evaluator`
 (z of the reduced model's equilibrium, Eq. 5) for every genome of a generation in one call of
-:func:`cr_design.models.batch.solver.sweep` per topology class: each segmentation is wound from
+[`cr_design.models.batch.solver.sweep`][cr_design.models.batch.solver.sweep] per topology class: each segmentation is wound from
 straight through the w grid (``w-gene``: up to its genes' windings; ``w-sweep``: the whole grid,
 so that the chosen windings are the grid's best, not a coarse sweep's). Whether the batched
-solver covers a problem is asked in one place, :func:`batched_solver_covers`.
+solver covers a problem is asked in one place, `batched_solver_covers`.
 
-The z table of many designs over a w grid (:func:`z_table`) is also the certified grid search's
-(:mod:`cr_design.optimize.exhaustive`). The local search after the GA is :mod:`cr_design.optimize.polish`.
+The z table of many designs over a w grid (`z_table`) is also the certified grid search's
+(`cr_design.optimize.exhaustive`). The local search after the GA is `cr_design.optimize.polish`.
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ from cr_design.optimize.problem import Problem
 def batched_solver_covers(problem: Problem) -> bool:
     """Whether the batched solver covers every design of the problem and its model: the reduced
     model without gravity, with the inextensible tendon and its antagonist
-    (:func:`cr_design.models.batch.solver.applies`), frictionless, thin discs."""
+    ([`cr_design.models.batch.solver.applies`][cr_design.models.batch.solver.applies]), frictionless, thin discs."""
     from cr_design.models.batch import solver
     from cr_design.models.reduced.config import ReducedConfig
 
@@ -49,7 +49,7 @@ def z_table(problem: Problem, designs: list[Design], w_values: np.ndarray
     """z (Eq. 5) of every design against every target of the problem at each w-grid value, shape
     (B, T, W), inf where the solve failed, and the failed solves per design, shape (B,).
 
-    Designs are grouped by their topology class (:func:`cr_design.models.batch.chain.topology_class`
+    Designs are grouped by their topology class (`cr_design.models.batch.chain.topology_class`
     at the problem's model resolution); each group is one march of the batched solver from straight
     through ``w_values`` (shape (W,), ascending, w-grid units)."""
     from cr_design.metrics import representative_arclengths
@@ -83,7 +83,7 @@ def z_table(problem: Problem, designs: list[Design], w_values: np.ndarray
 
 def evaluate_genomes(problem: Problem, config: FitnessConfig, genomes: list[Genome]) -> list[Evaluation]:
     """The fitness of every genome on the batched solver (see the module docstring); the problem
-    must be one that :func:`batched_solver_covers`."""
+    must be one that `batched_solver_covers`."""
     if not genomes:
         return []
     layout = layout_for(problem, config.variant)
@@ -109,13 +109,13 @@ def evaluate_genomes(problem: Problem, config: FitnessConfig, genomes: list[Geno
 
 
 class ReducedModelFitness:
-    """The reduced model's fitness, the optimizer's default (:class:`cr_design.optimize.fitness.Fitness`):
-    all genomes at once on the batched solver where it covers the problem (:func:`evaluate_genomes`),
+    """The reduced model's fitness, the optimizer's default ([`cr_design.optimize.fitness.Fitness`][cr_design.optimize.Fitness]):
+    all genomes at once on the batched solver where it covers the problem (`evaluate_genomes`),
     else one by one with this process's cached single-design evaluator
-    (:func:`cr_design.optimize.fitness.evaluate_each`). Stateless, so it pickles by name."""
+    (`cr_design.optimize.fitness.evaluate_each`). Stateless, so it pickles by name."""
 
     def capabilities(self, problem: Problem) -> Capabilities:
-        """Batched, with grid-best windings, exactly where :func:`batched_solver_covers` the problem."""
+        """Batched, with grid-best windings, exactly where `batched_solver_covers` the problem."""
         covered = batched_solver_covers(problem)
         return Capabilities(batched=covered, grid_best_winding=covered)
 

@@ -1,13 +1,13 @@
 """How the optimizer runs, one small frozen settings object per stage of the pipeline.
 
-* :class:`GAConfig`: the genetic algorithm (population, elitism, operators).
-* :class:`Termination`: when the GA stops (the paper's z rule and the budgets).
-* :class:`FitnessConfig`: how a genome is evaluated (variant, sweep stride, failure penalty).
-* :class:`PolishConfig`: the local search after the GA.
-* :class:`OptimizerConfig`: the four, plus the processes the evaluations run on.
+* [`GAConfig`][cr_design.optimize.config.GAConfig]: the genetic algorithm (population, elitism, operators).
+* [`Termination`][cr_design.optimize.config.Termination]: when the GA stops (the paper's z rule and the budgets).
+* [`FitnessConfig`][cr_design.optimize.config.FitnessConfig]: how a genome is evaluated (variant, sweep stride, failure penalty).
+* [`PolishConfig`][cr_design.optimize.config.PolishConfig]: the local search after the GA.
+* [`OptimizerConfig`][cr_design.optimize.config.OptimizerConfig]: the four, plus the processes the evaluations run on.
 
 ``OptimizerConfig.from_settings(population=8, generations=3, polish_starts=0)`` builds one from
-the flat names that the CLI's options and the JSON of older tools use (:data:`SETTINGS`).
+the flat names that the CLI's options and the JSON of older tools use (`SETTINGS`).
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ def _rate(name: str, v: object) -> None:
 
 @dataclass(frozen=True)
 class GAConfig:
-    """The genetic algorithm (:class:`cr_design.optimize.ga.GeneticAlgorithm`)."""
+    """The genetic algorithm ([`cr_design.optimize.ga.GeneticAlgorithm`][cr_design.optimize.ga.GeneticAlgorithm])."""
 
     population: int = 24
     """Individuals per generation."""
@@ -128,7 +128,7 @@ class FitnessConfig:
     """z given to a pose whose solve failed, mm^2. None (default): 4 M L^2, which no converged
     shape reaches (every point of the rod and of the target lies within s_m < L of the origin, so
     z < 4 M L^2); a value below that bound is raised to it
-    (:func:`cr_design.optimize.fitness.failed_solve_penalty_z`)."""
+    (`cr_design.optimize.fitness.failed_solve_penalty_z`)."""
 
     def __post_init__(self) -> None:
         choice("variant", self.variant, VARIANTS)
@@ -146,7 +146,7 @@ class FitnessConfig:
 
 @dataclass(frozen=True)
 class PolishConfig:
-    """The local search after the GA (:mod:`cr_design.optimize.polish`), run for any fitness whose
+    """The local search after the GA (`cr_design.optimize.polish`), run for any fitness whose
     w-sweep evaluates a candidate at its grid-best winding (the reduced model's on the batched
     solver). It evaluates at most twice as many designs as the GA did, within the wall-time budget."""
 
@@ -195,12 +195,12 @@ class OptimizerConfig:
 
     @classmethod
     def from_settings(cls, **settings: object) -> OptimizerConfig:
-        """The default config with the flat settings of :data:`SETTINGS` changed (``population=8``,
+        """The default config with the flat settings of `SETTINGS` changed (``population=8``,
         ``polish_starts=0``, ...); an unknown name is an InputError."""
         return cls().with_settings(**settings)
 
     def with_settings(self, **settings: object) -> OptimizerConfig:
-        """This config with the flat settings of :data:`SETTINGS` changed."""
+        """This config with the flat settings of `SETTINGS` changed."""
         unknown = sorted(set(settings) - set(SETTINGS))
         if unknown:
             raise InputError(f"config: unknown settings {unknown}; expected some of {', '.join(sorted(SETTINGS))}")
@@ -215,7 +215,7 @@ class OptimizerConfig:
         return replace(self, **{part: replace(getattr(self, part), **kw) for part, kw in parts.items()}, **top)
 
     def resolved(self, n_targets: int, batched: bool) -> OptimizerConfig:
-        """This config with ``fitness.variant="auto"`` made concrete (:meth:`FitnessConfig.resolved`)."""
+        """This config with ``fitness.variant="auto"`` made concrete ([`FitnessConfig.resolved`][cr_design.optimize.config.FitnessConfig.resolved])."""
         return replace(self, fitness=self.fitness.resolved(n_targets, batched))
 
     def to_dict(self) -> dict:
@@ -224,7 +224,7 @@ class OptimizerConfig:
 
     @classmethod
     def from_dict(cls, obj: dict) -> OptimizerConfig:
-        """Inverse of :meth:`to_dict`; unknown keys are an error."""
+        """Inverse of [`to_dict`][cr_design.optimize.config.OptimizerConfig.to_dict]; unknown keys are an error."""
         kinds = {"ga": GAConfig, "termination": Termination, "fitness": FitnessConfig, "polish": PolishConfig}
         if not isinstance(obj, dict) or set(obj) - {*kinds, "workers"}:
             raise InputError(f"config: unknown fields {sorted(set(obj) - {*kinds, 'workers'}) if isinstance(obj, dict) else obj!r}")
@@ -238,8 +238,8 @@ class OptimizerConfig:
         return cls(**parts, workers=obj.get("workers"))
 
 
-#: The flat settings of :meth:`OptimizerConfig.from_settings` (the CLI's option names): name ->
-#: (stage, field); stage None: a field of :class:`OptimizerConfig` itself.
+#: The flat settings of [`OptimizerConfig.from_settings`][cr_design.optimize.config.OptimizerConfig.from_settings] (the CLI's option names): name ->
+#: (stage, field); stage None: a field of [`OptimizerConfig`][cr_design.optimize.config.OptimizerConfig] itself.
 SETTINGS: dict[str, tuple[str | None, str]] = {
     **{f.name: ("ga", f.name) for f in fields(GAConfig)},
     **{f.name: ("termination", f.name) for f in fields(Termination)},

@@ -3,7 +3,7 @@
 Every segmentation (d_1..d_N on the d grid with sum d_n = L), every crossing choice (the fixed
 crossings, or each placement of the free ones) and every winding of the w grid is one grid point.
 The work is cut into units of up to ``chunk`` segmentations of one crossing choice; a unit is one
-call of the batched solver (:func:`cr_design.optimize.batch_fitness.z_table`, the GA's z table:
+call of the batched solver (`cr_design.optimize.batch_fitness.z_table`, the GA's z table:
 each segmentation wound from straight through the whole w grid) and returns the number of points evaluated and failed and
 its ten best points. Units are independent, so they can run in any process (a pool or a Dask
 cluster) and a run can resume from the units already done. No I/O here.
@@ -52,7 +52,7 @@ class GridPoint:
 
 @dataclass(frozen=True)
 class Unit:
-    """A piece of the grid: segmentations ``start..stop`` (in :func:`compositions` order) of one crossing choice."""
+    """A piece of the grid: segmentations ``start..stop`` (in `compositions` order) of one crossing choice."""
 
     index: int
     crossings: tuple[int, ...]

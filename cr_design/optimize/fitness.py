@@ -1,7 +1,7 @@
 """Fitness of a genome: z (Eq. 5) of the reduced-model equilibrium against the target(s).
 
-What a fitness is (:class:`Fitness`: a callable over a list of genomes that declares its
-:class:`Capabilities`) and the reduced model's single-design evaluator (:class:`Evaluator`).
+What a fitness is ([`Fitness`][cr_design.optimize.Fitness]: a callable over a list of genomes that declares its
+[`Capabilities`][cr_design.optimize.Capabilities]) and the reduced model's single-design evaluator (`Evaluator`).
 
 Two variants (``FitnessConfig.variant``):
 
@@ -17,9 +17,9 @@ Two variants (``FitnessConfig.variant``):
   the refinement use Newton only (no IPOPT fallback), so a winding the rod cannot reach costs
   milliseconds; those failures are counted with the others.
 
-A solve that does not converge is counted and given the penalty :func:`failed_solve_penalty_z`
+A solve that does not converge is counted and given the penalty `failed_solve_penalty_z`
 (4 M L^2, worse than any converged shape); it never raises.
-Evaluators are cached per process (:func:`evaluate_each`), so each pool or Dask worker builds
+Evaluators are cached per process (`evaluate_each`), so each pool or Dask worker builds
 its model (and its CasADi solvers) once.
 """
 
@@ -64,7 +64,7 @@ class Capabilities:
     (w-sweep), and a local process pool loads the batched solver's kernel."""
     grid_best_winding: bool = False
     """Its w-sweep evaluates each candidate at its grid-best winding (the whole w grid): what the
-    polish (:mod:`cr_design.optimize.polish`) needs to compare neighbouring segmentations."""
+    polish (`cr_design.optimize.polish`) needs to compare neighbouring segmentations."""
 
 
 class Fitness(Protocol):
@@ -76,13 +76,13 @@ class Fitness(Protocol):
         ...
 
     def __call__(self, problem: Problem, config: FitnessConfig, genomes: list[Genome]) -> list[Evaluation]:
-        """One :class:`Evaluation` per genome, in order."""
+        """One `Evaluation` per genome, in order."""
         ...
 
 
 @dataclass(frozen=True)
 class FunctionFitness:
-    """A plain function ``f(problem, config, genomes) -> list[Evaluation]`` as a :class:`Fitness`
+    """A plain function ``f(problem, config, genomes) -> list[Evaluation]`` as a [`Fitness`][cr_design.optimize.Fitness]
     with the capabilities given (none by default); picklable when the function is module-level."""
 
     function: Callable[[Problem, FitnessConfig, list[Genome]], list[Evaluation]]
@@ -332,6 +332,6 @@ def evaluator_for(problem: Problem, config: FitnessConfig) -> Evaluator:
 
 def evaluate_each(problem: Problem, config: FitnessConfig, genomes: list[Genome]) -> list[Evaluation]:
     """Evaluate genomes one by one with this process's cached single-design evaluator (the fallback of
-    :class:`cr_design.optimize.batch_fitness.ReducedModelFitness`)."""
+    `cr_design.optimize.batch_fitness.ReducedModelFitness`)."""
     ev = evaluator_for(problem, config)
     return [ev(tuple(g)) for g in genomes]

@@ -1,6 +1,6 @@
 """A genetic algorithm over integer genomes with a sum constraint, with ask / tell.
 
-Genome layout (:class:`GeneLayout`): ``[k_1..k_N | j_1..j_c | w_1..w_T]``.
+Genome layout ([`GeneLayout`][cr_design.optimize.ga.GeneLayout]): ``[k_1..k_N | j_1..j_c | w_1..w_T]``.
 
 * d genes ``k_n`` in ``0..k_max`` with ``sum k_n = k_sum`` exactly (so ``sum d_n = L``). Every
   operator keeps the sum: crossover is followed by a repair that moves single grid steps between
@@ -13,7 +13,7 @@ The algorithm is generational with elitism: the ``elite`` best individuals survi
 up to ``local_search`` children are not-yet-evaluated one-step neighbours of the best genome (a
 steepest-descent move inside the GA, which polishes the best design on the grid), and the rest
 are children of tournament-selected parents. All randomness comes from one
-``numpy.random.Generator``; its state is part of :meth:`GeneticAlgorithm.state_dict`, so a run
+``numpy.random.Generator``; its state is part of [`GeneticAlgorithm.state_dict`][cr_design.optimize.ga.GeneticAlgorithm.state_dict], so a run
 restored from a checkpoint continues exactly as the uninterrupted run would.
 """
 
@@ -296,7 +296,7 @@ class GeneticAlgorithm:
         }
 
     def load_state_dict(self, state: dict) -> None:
-        """Restore :meth:`state_dict` (the RNG continues where it stopped)."""
+        """Restore [`state_dict`][cr_design.optimize.ga.GeneticAlgorithm.state_dict] (the RNG continues where it stopped)."""
         self.generation = int(state["generation"])
         self.population = [tuple(int(v) for v in g) for g in state["population"]]
         self.fitness = np.asarray(state["fitness"], dtype=float)

@@ -71,7 +71,7 @@ class Grid:
 
     @classmethod
     def from_dict(cls, obj: dict, name: str) -> Grid:
-        """Inverse of :meth:`to_dict`."""
+        """Inverse of [`to_dict`][cr_design.optimize.grid.Grid.to_dict]."""
         try:
             return cls(obj["min"], obj["max"], obj["step"], name=name)
         except (KeyError, TypeError):

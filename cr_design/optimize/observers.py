@@ -1,7 +1,7 @@
 """Observers of an optimization run: the progress bar and the checkpoints, one call per generation.
 
-Both are callbacks of :func:`cr_design.optimize.optimizer.minimize` (pymoo's ``Callback``): the
-optimizer core hands them a :class:`~cr_design.optimize.optimizer.Generation` and they do the
+Both are callbacks of [`cr_design.optimize.optimizer.minimize`][cr_design.optimize.optimizer.minimize] (pymoo's ``Callback``): the
+optimizer core hands them a [`Generation`][cr_design.optimize.Generation] and they do the
 I/O, the progress bar on stderr and ``checkpoint.json`` in the run's folder.
 """
 

@@ -1,23 +1,23 @@
 """The optimizer as a pipeline (pymoo's ``minimize(problem, algorithm, termination)``; no I/O here).
 
-:func:`minimize` reads top to bottom:
+[`minimize`][cr_design.optimize.optimizer.minimize] reads top to bottom:
 
 1. **Fitness.** The fitness (default: the reduced model's,
-   :class:`~cr_design.optimize.batch_fitness.ReducedModelFitness`) declares its
-   :class:`~cr_design.optimize.fitness.Capabilities` for the problem; ``variant="auto"`` is
+   `ReducedModelFitness`) declares its
+   [`Capabilities`][cr_design.optimize.Capabilities] for the problem; ``variant="auto"`` is
    resolved from them, and a local pool is warmed for a batched fitness.
-2. **GA.** :func:`run_ga` asks the :class:`~cr_design.optimize.ga.GeneticAlgorithm` for genomes,
+2. **GA.** [`run_ga`][cr_design.optimize.optimizer.run_ga] asks the [`GeneticAlgorithm`][cr_design.optimize.ga.GeneticAlgorithm] for genomes,
    evaluates the new ones on the executor, tells the GA their fitness, and hands every callback a
-   :class:`~cr_design.optimize.state.Generation` before the first generation and after each, until
-   the :class:`~cr_design.optimize.config.Termination` gives a reason to stop.
+   [`Generation`][cr_design.optimize.Generation] before the first generation and after each, until
+   the [`Termination`][cr_design.optimize.config.Termination] gives a reason to stop.
 3. **Polish.** For a fitness whose w-sweep gives each candidate's grid-best winding,
-   :func:`~cr_design.optimize.polish.polish_stage` descends from the run's best designs on the
+   `polish_stage` descends from the run's best designs on the
    same executor, within the same wall-time budget.
-4. **Result.** :func:`~cr_design.optimize.result.make_result` decodes the best genome and
+4. **Result.** [`make_result`][cr_design.optimize.result.make_result] decodes the best genome and
    recomputes its error by fresh solves.
 
-Checkpoints and the progress bar are callbacks (:mod:`cr_design.optimize.observers`), wired in by
-:func:`cr_design.optimize.optimize`, the CLI and the studies.
+Checkpoints and the progress bar are callbacks ([`cr_design.optimize.observers`][cr_design.optimize.observers]), wired in by
+[`cr_design.optimize.optimize`][cr_design.optimize.optimize], the CLI and the studies.
 """
 
 from __future__ import annotations
@@ -51,13 +51,13 @@ def minimize(problem: Problem, config: OptimizerConfig | None = None, seed: int 
     with its recomputed error.
 
     Args:
-        problem: a :class:`DesignProblem` or :class:`MultiTargetProblem`.
+        problem: a [`DesignProblem`][cr_design.optimize.problem.DesignProblem] or [`MultiTargetProblem`][cr_design.optimize.problem.MultiTargetProblem].
         config: the stages' settings; default ``OptimizerConfig()``.
         seed: seed of the run's ``numpy.random.Generator``; the same seed gives the same result.
         executor: where evaluations run; default a local process pool over ``config.workers``
             CPUs (this process when 1). A Dask ``Client.get_executor()`` works too.
-        fitness: a :class:`~cr_design.optimize.fitness.Fitness` (default the reduced model's;
-            tests pass a cheap stand-in, :class:`~cr_design.optimize.fitness.FunctionFitness`).
+        fitness: a [`Fitness`][cr_design.optimize.Fitness] (default the reduced model's;
+            tests pass a cheap stand-in, [`FunctionFitness`][cr_design.optimize.FunctionFitness]).
             Must be picklable for process pools.
         callbacks: observers called before the first generation and after each one.
         resume: go on from a completed generation of the same problem, config and seed.

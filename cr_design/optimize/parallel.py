@@ -1,8 +1,8 @@
 """Where fitness evaluations run: this process, a local process pool, or a Dask cluster.
 
-Everything goes through :class:`concurrent.futures.Executor`. The local pool's workers (and Dask
+Everything goes through `concurrent.futures.Executor`. The local pool's workers (and Dask
 workers) keep one evaluator per problem in a module-level cache
-(:func:`cr_design.optimize.fitness.evaluator_for`), so each worker builds its CasADi solvers once.
+(`cr_design.optimize.fitness.evaluator_for`), so each worker builds its CasADi solvers once.
 """
 
 from __future__ import annotations
@@ -141,7 +141,7 @@ def chunks(items: Sequence, workers: int) -> list[list]:
 
 def evaluate_on(executor: Executor, workers: int, fitness: Callable[..., list], problem: object, config: object,
                 genomes: list) -> list:
-    """``fitness(problem, config, part)`` for the genomes split into :func:`chunks`, run on
+    """``fitness(problem, config, part)`` for the genomes split into [`chunks`][cr_design.optimize.parallel.chunks], run on
     ``executor``; the evaluations in the genomes' order."""
     futures = [executor.submit(fitness, problem, config, part) for part in chunks(genomes, workers)]
     out: list = []

@@ -2,9 +2,9 @@
 
 Every candidate is a segmentation (d, and the free crossings j) at its grid-best winding(s),
 evaluated by a fitness that declares ``grid_best_winding``
-(:class:`cr_design.optimize.fitness.Capabilities`; the reduced model's on the batched solver,
+([`cr_design.optimize.fitness.Capabilities`][cr_design.optimize.Capabilities]; the reduced model's on the batched solver,
 where a candidate costs one march through the whole w grid), in its w-sweep variant.
-:func:`polish` is the search; :func:`polish_stage` is the pipeline's stage after the GA.
+`polish` is the search; `polish_stage` is the pipeline's stage after the GA.
 
 1. **Descents.** From each start (the GA's best distinct designs), every move of one d-grid step
    from one segment to another (and of a free crossing to a neighbouring segment) is evaluated and
@@ -76,7 +76,7 @@ def _crossings_ok(problem: Problem, j: list[int]) -> bool:
 
 def kick(problem: Problem, k: tuple[int, ...], j: tuple[int, ...], rng: np.random.Generator,
          strength: int = 1) -> Point:
-    """A random perturbation of (k, j) larger than one :func:`neighbours` step: ``strength`` times
+    """A random perturbation of (k, j) larger than one `neighbours` step: ``strength`` times
     two segments of different length swapped, then 1 to ``strength`` + 1 d-grid steps moved between
     random segments; with free crossings, one crossing moved to a random free segment half of the
     time. Keeps sum k and the grid bounds."""
@@ -122,8 +122,8 @@ def polish(problem: Problem, config: FitnessConfig, starts: Genome | list[Genome
         patience: kicks in a row without an improvement that end the polish (0: descents only).
         rng: the kicks' randomness (required when ``patience`` > 0).
         evaluate_many: evaluates a list of w-sweep genomes (d genes, then crossings) with
-            :func:`sweep_settings` of ``config`` (e.g. spread over a process pool); default
-            :func:`cr_design.optimize.batch_fitness.evaluate_genomes` in this process (the
+            `sweep_settings` of ``config`` (e.g. spread over a process pool); default
+            `cr_design.optimize.batch_fitness.evaluate_genomes` in this process (the
             problem must be one the batched solver covers). The result does not depend on how
             the list is split.
 
@@ -184,7 +184,7 @@ def sweep_settings(config: FitnessConfig) -> FitnessConfig:
 
 def _descend(problem: Problem, here: Point, evaluate: Callable[[list[Point]], list[Evaluation]],
              spent: Callable[[], bool], max_rounds: int) -> tuple[Point, Evaluation]:
-    """Steepest descent over :func:`neighbours` from ``here``; where it ended and its evaluation."""
+    """Steepest descent over `neighbours` from ``here``; where it ended and its evaluation."""
     best = evaluate([here])[0]
     for _ in range(max_rounds):
         cand = neighbours(problem, *here)
@@ -201,14 +201,14 @@ def _descend(problem: Problem, here: Point, evaluate: Callable[[list[Point]], li
 def polish_stage(problem: Problem, config: FitnessConfig, settings: PolishConfig, seed: int, genome: Genome,
                  state: RunState, deadline: float | None,
                  evaluate_many: Callable[[list[Genome]], list[Evaluation]]) -> Genome:
-    """The pipeline's stage after the GA: the best genome after :func:`polish` from the run's
+    """The pipeline's stage after the GA: the best genome after `polish` from the run's
     ``settings.starts`` best distinct genomes, then kicks until ``settings.patience`` in a row find
     nothing better (``genome`` itself where all that finds nothing better, or where the problem's
     crossings are optional: their genes may be 0).
 
     The polish costs at most twice as many equilibrium solves as the GA did, and ends at
     ``deadline`` (a ``time.perf_counter()`` value); its kicks draw from their own generator,
-    seeded by ``seed``. ``evaluate_many`` evaluates w-sweep genomes with :func:`sweep_settings`
+    seeded by ``seed``. ``evaluate_many`` evaluates w-sweep genomes with `sweep_settings`
     (by a fitness with ``grid_best_winding``). ``state`` counts the polish's evaluations and
     solves, and its last generation's best E includes the polish."""
     if problem.optional_crossings or not settings.starts:

@@ -1,11 +1,11 @@
 """What is optimized: the grids, the crossings and the target(s) of a design problem.
 
-A :class:`DesignProblem` has one target; a :class:`MultiTargetProblem` has several targets that
+A [`DesignProblem`][cr_design.optimize.problem.DesignProblem] has one target; a [`MultiTargetProblem`][cr_design.optimize.problem.MultiTargetProblem] has several targets that
 one body (one set of segment lengths and crossings) must reach at one winding each. Both are
 frozen and validated on construction; a bad value raises
-:class:`~cr_design.errors.InputError` naming the field and what is allowed.
+[`InputError`][cr_design.errors.InputError] naming the field and what is allowed.
 
-Gene layout (integers; see :mod:`cr_design.optimize.ga`):
+Gene layout (integers; see [`cr_design.optimize.ga`][cr_design.optimize.ga]):
 ``[k_1..k_N, j_1..j_c, w_1..w_T]`` where ``d_n = d_min + k_n * d_step`` (with
 ``sum k_n = problem.d_index_sum`` so that ``sum d_n = L`` exactly), ``j`` are the free crossing
 segments (1-based, ``c = problem.n_free_crossings``) and ``w_t`` are indices into the w grid
@@ -32,7 +32,7 @@ from cr_design.validate import integer, number, positive
 MAX_POINTS = 1000
 #: Most values of a d or w grid (the paper's largest has 125).
 MAX_GRID_VALUES = 2000
-#: The reduced model's default station spacing, mm (:class:`cr_design.models.ReducedConfig`).
+#: The reduced model's default station spacing, mm ([`cr_design.models.ReducedConfig`][cr_design.models.ReducedConfig]).
 DEFAULT_RESOLUTION_MM = ReducedConfig.resolution_mm
 
 __all__ = ["OBJECTIVES", "WINDING_SCALES", "BaseProblem", "DesignProblem", "MultiTargetProblem", "Problem",
@@ -246,7 +246,7 @@ class BaseProblem:
         return float(w_value) * design.tendon_length_mm / self.length_mm
 
     def windings_mm(self, design: Design, w_values: NDArray[np.float64]) -> NDArray[np.float64]:
-        """:meth:`winding_mm` of many w-grid values at once (the same numbers, l0 computed once)."""
+        """[`winding_mm`][cr_design.optimize.problem.BaseProblem.winding_mm] of many w-grid values at once (the same numbers, l0 computed once)."""
         w = np.array(w_values, dtype=np.float64)
         return w if self.winding_scale == "tendon" else w * design.tendon_length_mm / self.length_mm
 

@@ -39,12 +39,12 @@ class PoseResult:
     message: str = "ok"
     """The fresh solve's message (why it failed, when it did)."""
     shape: Shape | None = field(default=None, compare=False, repr=False)
-    """The fresh solve's :class:`~cr_design.shape.Shape` (for plots; not part of the report)."""
+    """The fresh solve's [`Shape`][cr_design.shape.Shape] (for plots; not part of the report)."""
 
 
 @dataclass(frozen=True)
 class OptimizationResult:
-    """What :func:`~cr_design.optimize.optimize` returns.
+    """What [`optimize`][cr_design.optimize.optimize] returns.
 
     ``E_percent`` and ``z_mm2`` are recomputed from ``design`` by a fresh reduced-model solve (as
     ``cr-design simulate`` does), not copied from the GA's bookkeeping. For several poses,
@@ -75,7 +75,7 @@ class OptimizationResult:
     history_s: tuple[float, ...]
     """Elapsed wall time at the end of each generation, s (same length as ``history``)."""
     stop_reason: str
-    """``"z-threshold"``, ``"generations"``, ``"evaluations"`` or ``"budget"`` (:meth:`Termination.reason`)."""
+    """``"z-threshold"``, ``"generations"``, ``"evaluations"`` or ``"budget"`` ([`Termination.reason`][cr_design.optimize.config.Termination.reason])."""
     seed: int
     """The seed."""
     problem: Problem
@@ -102,7 +102,7 @@ class OptimizationResult:
 
     def to_report_dict(self) -> dict:
         """The report.json object of ``cr-design optimize``, the one JSON form of a result (read back by
-        :meth:`from_report_dict`; ``"objective"`` for several targets)."""
+        [`from_report_dict`][cr_design.optimize.result.OptimizationResult.from_report_dict]; ``"objective"`` for several targets)."""
         from cr_design.io import design_to_dict, dumps
 
         problem = json.loads(dumps(self.problem.to_dict()))
@@ -139,7 +139,7 @@ class OptimizationResult:
 
     @classmethod
     def from_report_dict(cls, obj: dict) -> OptimizationResult:
-        """Inverse of :meth:`to_report_dict` (the poses' shapes are not part of it: None).
+        """Inverse of [`to_report_dict`][cr_design.optimize.result.OptimizationResult.to_report_dict] (the poses' shapes are not part of it: None).
 
         Raises:
             KeyError, TypeError, ValueError: not such a report.

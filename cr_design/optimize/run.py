@@ -1,6 +1,6 @@
 """``optimize(problem, config, seed)``: the GA core with the usual observers wired in.
 
-:func:`optimize` is :func:`cr_design.optimize.optimizer.minimize` plus what a run on a terminal
+[`optimize`][cr_design.optimize.run.optimize] is [`cr_design.optimize.optimizer.minimize`][cr_design.optimize.optimizer.minimize] plus what a run on a terminal
 wants: a progress bar on stderr (``progress``), a checkpoint after every generation
 (``checkpoint_dir``) and resuming from one (``resume``). Further observers come in ``callbacks``.
 """
@@ -37,7 +37,7 @@ def optimize(
     """Optimize a design with the GA; return the best design and its recomputed error.
 
     Args:
-        problem: a :class:`DesignProblem` or :class:`MultiTargetProblem`.
+        problem: a [`DesignProblem`][cr_design.optimize.problem.DesignProblem] or [`MultiTargetProblem`][cr_design.optimize.problem.MultiTargetProblem].
         config: the stages' settings; default ``OptimizerConfig()``.
         seed: seed of the run's ``numpy.random.Generator``; the same seed gives the same result.
         executor: where evaluations run; default a local process pool over ``config.workers``
@@ -46,7 +46,7 @@ def optimize(
         checkpoint_dir: write ``checkpoint.json`` there after each generation.
         resume: continue from the checkpoint in ``checkpoint_dir`` (which must match problem,
             config and seed) instead of starting afresh.
-        fitness: a :class:`~cr_design.optimize.fitness.Fitness` (default the reduced model's;
+        fitness: a [`Fitness`][cr_design.optimize.Fitness] (default the reduced model's;
             tests pass a cheap stand-in). Must be picklable for process pools.
         callbacks: further observers, called before the first generation and after each one.
     """

@@ -1,5 +1,5 @@
-"""The data of a run: its bookkeeping (:class:`RunState`), where a resumed run goes on from
-(:class:`Resume`) and what a callback sees after each generation (:class:`Generation`)."""
+"""The data of a run: its bookkeeping (`RunState`), where a resumed run goes on from
+(`Resume`) and what a callback sees after each generation ([`Generation`][cr_design.optimize.Generation])."""
 
 from __future__ import annotations
 
@@ -37,7 +37,7 @@ class RunState:
 
     def to_dict(self, cache: bool = True) -> dict:
         """JSON form (checkpoints); ``cache=False`` leaves the fitness cache out (a checkpoint writer
-        encodes it entry by entry, :func:`cache_entry`, and adds it as the last key)."""
+        encodes it entry by entry, `cache_entry`, and adds it as the last key)."""
         out = {
             "history": list(self.history),
             "history_s": list(self.history_s),
@@ -52,7 +52,7 @@ class RunState:
 
     @classmethod
     def from_dict(cls, obj: dict) -> RunState:
-        """Inverse of :meth:`to_dict`."""
+        """Inverse of `to_dict`."""
         cache = {tuple(int(v) for v in g): Evaluation(float(z), tuple(float(v) for v in pz), tuple(int(v) for v in wi),
                                                       int(s), int(f))
                  for g, z, pz, wi, s, f in obj["cache"]}
@@ -61,7 +61,7 @@ class RunState:
 
 
 def cache_entry(genome: Genome, ev: Evaluation) -> list:
-    """One entry of :attr:`RunState.cache` in JSON form (read back by :meth:`RunState.from_dict`)."""
+    """One entry of `RunState.cache` in JSON form (read back by `RunState.from_dict`)."""
     return [list(genome), ev.z_mm2, list(ev.pose_z_mm2), list(ev.w_index), ev.solves, ev.failed_solves]
 
 
@@ -70,7 +70,7 @@ class Resume:
     """Where a run goes on from: the GA's state and the bookkeeping of its completed generations."""
 
     ga_state: dict
-    """:meth:`GeneticAlgorithm.state_dict` of the last completed generation."""
+    """[`GeneticAlgorithm.state_dict`][cr_design.optimize.ga.GeneticAlgorithm.state_dict] of the last completed generation."""
     state: RunState
     """The run's bookkeeping then."""
 
@@ -89,9 +89,9 @@ class Generation:
     algorithm: GeneticAlgorithm
     state: RunState
     started: bool
-    """True for the call before the first generation of this call of :func:`minimize`."""
+    """True for the call before the first generation of this call of [`minimize`][cr_design.optimize.optimizer.minimize]."""
     resumed: bool
-    """The run goes on from a :class:`Resume`."""
+    """The run goes on from a `Resume`."""
     rate_per_s: float = 0.0
     """Evaluations per second in the last generation."""
     stop_reason: str | None = None
@@ -109,7 +109,7 @@ class Generation:
 
 
 class Callback(Protocol):
-    """An observer of a run (pymoo's ``Callback``), called with each :class:`Generation`."""
+    """An observer of a run (pymoo's ``Callback``), called with each [`Generation`][cr_design.optimize.Generation]."""
 
     def __call__(self, generation: Generation) -> None: ...
 

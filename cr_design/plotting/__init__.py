@@ -1,7 +1,7 @@
 """Plotting: reads only result objects (Target, Shape, reports), never runs a model.
 
 matplotlib is imported here, never at package import; the Agg backend is used unless the user
-chose another. :func:`save_figure` writes every figure of the package, the command line's and the
+chose another. `save_figure` writes every figure of the package, the command line's and the
 studies'.
 """
 

@@ -28,8 +28,8 @@ def animate_sweep(shapes: Sequence, targets: Sequence, pose_windings_mm: Sequenc
     The target of the pose whose winding is nearest to the frame's winding is highlighted.
 
     Args:
-        shapes: converged :class:`cr_design.shape.Shape` objects of one design, one per frame.
-        targets: the pose targets (:class:`cr_design.targets.Target`), length P.
+        shapes: converged [`cr_design.shape.Shape`][cr_design.shape.Shape] objects of one design, one per frame.
+        targets: the pose targets ([`cr_design.targets.Target`][cr_design.targets.Target]), length P.
         pose_windings_mm: the winding of each pose, length P, mm.
         path: the ``.gif`` file to write.
         fps: frames per second.

@@ -14,9 +14,9 @@ def draw_family(ax, shapes: Sequence, cmap: str = "viridis", targets: Sequence =
 
     Args:
         ax: matplotlib axes.
-        shapes: :class:`cr_design.shape.Shape` objects of one design at increasing windings.
+        shapes: [`cr_design.shape.Shape`][cr_design.shape.Shape] objects of one design at increasing windings.
         cmap: colour map name.
-        targets: optional targets (:class:`cr_design.targets.Target`) drawn dashed in black.
+        targets: optional targets ([`cr_design.targets.Target`][cr_design.targets.Target]) drawn dashed in black.
         title: axes title.
     """
     import matplotlib as mpl

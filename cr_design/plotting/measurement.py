@@ -1,7 +1,7 @@
 """Plots of measurements: measured (orange) vs simulated vs target, as the paper's Figs. 8, 10, 12.
 
 Reads only measurement records of the experiment log (dicts, see
-:meth:`cr_design.measure.score.Measurement.to_record`), never runs a model.
+[`cr_design.measure.score.Measurement.to_record`][cr_design.measure.score.Measurement.to_record]), never runs a model.
 """
 
 from __future__ import annotations

@@ -15,8 +15,8 @@ def plot_optimized(shapes: Sequence, targets: Sequence, points: int, errors_perc
     """Target(s), simulated shape(s) with discs and tendon, and the M representative points.
 
     Args:
-        shapes: one :class:`~cr_design.shape.Shape` per pose.
-        targets: one :class:`~cr_design.targets.Target` per pose.
+        shapes: one [`Shape`][cr_design.shape.Shape] per pose.
+        targets: one [`Target`][cr_design.targets.Target] per pose.
         points: M, the number of representative points.
         errors_percent: E per pose, for the legend.
         title: figure title.

@@ -2,7 +2,7 @@
 12), model agreement, optimizer convergence.
 
 Every function takes plain data (targets, shapes, numbers) and returns a matplotlib figure; the
-studies save it. One style for all (:mod:`cr_design.plotting.style`).
+studies save it. One style for all (`cr_design.plotting.style`).
 """
 
 from __future__ import annotations
@@ -28,9 +28,9 @@ class ShapePanel(NamedTuple):
     title: str
     """Panel title (target and which design)."""
     target: Any
-    """The :class:`cr_design.targets.Target`."""
+    """The [`cr_design.targets.Target`][cr_design.targets.Target]."""
     reduced: Any
-    """The reduced model's :class:`cr_design.shape.Shape` (drawn with discs and tendon), or None."""
+    """The reduced model's [`cr_design.shape.Shape`][cr_design.shape.Shape] (drawn with discs and tendon), or None."""
     exudyn: Any
     """The Exudyn model's Shape (centreline overlaid), or None."""
     points: int

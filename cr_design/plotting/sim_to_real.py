@@ -14,7 +14,7 @@ def plot_overlays(rows):
     the measured points of both designs on the synthetic prototype.
 
     Args:
-        rows: :class:`cr_design.studies.sim_to_real.output.TargetRow` objects.
+        rows: `cr_design.studies.sim_to_real.output.TargetRow` objects.
     """
     from cr_design.targets import make_target
 

@@ -12,7 +12,7 @@ def plot_simulation(shapes, title: str | None = None):
     """One shape with discs, tendon and tension; or, for several, the family and tension vs winding.
 
     Args:
-        shapes: a list of :class:`~cr_design.shape.Shape` (one per winding).
+        shapes: a list of [`Shape`][cr_design.shape.Shape] (one per winding).
         title: figure title.
 
     Returns:

@@ -11,7 +11,7 @@ def plot_verification(comparison, title: str | None = None):
     at equal arc length in % of L with the tolerance.
 
     Args:
-        comparison: a :class:`~cr_design.verify.Comparison`.
+        comparison: a [`Comparison`][cr_design.verify.Comparison].
         title: figure title (for example the design file).
 
     Returns:

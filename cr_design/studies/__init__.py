@@ -1,8 +1,8 @@
 """The paper's studies, tables and figures, regenerated (``cr-design reproduce``).
 
 Each study is a function ``(out_dir, quick=False, workers=None) -> StudyOutput`` that reads only
-data/ (through :mod:`cr_design.io`), uses fixed seeds, and writes only under ``out_dir``. The thin
-scripts in the repository's ``studies/`` folder call these functions; :mod:`cr_design.reproduce`
+data/ (through [`cr_design.io`][cr_design.io]), uses fixed seeds, and writes only under ``out_dir``. The thin
+scripts in the repository's ``studies/`` folder call these functions; `cr_design.reproduce`
 runs them all and writes the report.
 """
 
@@ -53,7 +53,7 @@ def study_function(name: str) -> Callable[..., StudyOutput]:
 
 def run_study(name: str, out_dir: str | Path, quick: bool = False, workers: int | None = None,
               setup=None) -> StudyOutput:
-    """Run one study into ``out_dir`` (under ``setup``, a :class:`cr_design.setups.Setup`, if given)."""
+    """Run one study into ``out_dir`` (under ``setup``, a [`cr_design.setups.Setup`][cr_design.setups.Setup], if given)."""
     return study_function(name)(out_dir, quick=quick, workers=workers, setup=setup)
 
 

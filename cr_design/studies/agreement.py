@@ -20,7 +20,7 @@ TOLERANCE_PERCENT = 0.1
 def compare(reduced, exudyn) -> dict[str, float]:
     """Distances between two shapes of one design, in % of L, and their tensions in N.
 
-    The measure of ``cr-design verify`` (:func:`cr_design.verify.compare_shapes`: the largest
+    The measure of ``cr-design verify`` ([`cr_design.verify.compare_shapes`][cr_design.verify.compare_shapes]: the largest
     centreline distance at equal arc length, at the coarser model's stations) and the tip
     distance; NaN when either shape is missing or did not converge.
     """

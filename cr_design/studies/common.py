@@ -1,9 +1,9 @@
 """What every study produces (tables, figures, notes) and how it is written under ``out_dir``.
 
-A study returns a :class:`StudyOutput`; :func:`write_output` stores its tables as CSV and JSON
+A study returns a `StudyOutput`; `write_output` stores its tables as CSV and JSON
 (``out_dir/tables/``) and the study summary as ``out_dir/studies/<name>.json``; figures are saved
-as PNG and vector PDF by :func:`write_figure` (``out_dir/figures/``). The report
-(:mod:`cr_design.studies.report`) renders these objects only; studies never write Markdown.
+as PNG and vector PDF by `write_figure` (``out_dir/figures/``). The report
+(`cr_design.studies.report`) renders these objects only; studies never write Markdown.
 """
 
 from __future__ import annotations
@@ -130,8 +130,8 @@ class StudyOutput:
 
 
 def write_figure(fig, out_dir: str | Path, key: str, caption: str, pdf: bool = True) -> Figure:
-    """Save a study's matplotlib figure as ``figures/<key>.png`` (:data:`~cr_design.plotting.STUDY_DPI`)
-    and vector ``.pdf`` under ``out_dir`` (:func:`cr_design.plotting.save_figure`); close it."""
+    """Save a study's matplotlib figure as ``figures/<key>.png`` (`STUDY_DPI`)
+    and vector ``.pdf`` under ``out_dir`` (`cr_design.plotting.save_figure`); close it."""
     from cr_design.plotting import STUDY_DPI, save_figure
 
     save_figure(fig, Path(out_dir) / "figures" / f"{key}.png", dpi=STUDY_DPI, pdf=pdf)

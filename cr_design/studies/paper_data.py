@@ -12,7 +12,7 @@ from cr_design.design import Design
 from cr_design.optimize.studies import STUDIES
 from cr_design.setups import Setup
 
-#: The paper's three studies (NOTES.md, :data:`cr_design.optimize.STUDIES`): M, the number of
+#: The paper's three studies (NOTES.md, [`cr_design.optimize.STUDIES`][cr_design.optimize.STUDIES]): M, the number of
 #: representative points, and the largest w of the grid.
 STUDY_POINTS = {name: study.points for name, study in STUDIES.items()}
 STUDY_W_MAX_MM = {name: study.w_grid.maximum for name, study in STUDIES.items()}

@@ -2,7 +2,7 @@
 
 The paper does not state the guide offset R nor its targets' constants. This study fits one R
 shared by all designs and each family's free parameters so that the nine published designs at
-the paper's windings fit their targets best (:mod:`cr_design.studies.setup_fit`), writes the
+the paper's windings fit their targets best (`cr_design.studies.setup_fit`), writes the
 result as a setup file (``setups/paper_inferred.json``, shipped as
 ``data/setups/paper_inferred.json``), reruns our optimizer under it, and tests, for the designs
 that stay far above the paper's bound, the likeliest differences between the paper's model and
@@ -51,7 +51,7 @@ def best_winding(design, spec: str, points: int, study: str, window_mm: float | 
     """(E %, w in the paper's convention) at the best winding of the study's grid (1 mm steps).
 
     ``window_mm``: search only the grid within this distance of the design's own winding (the
-    quick run); ``config``: :class:`~cr_design.models.ReducedConfig` fields.
+    quick run); ``config``: [`ReducedConfig`][cr_design.models.ReducedConfig] fields.
     """
     from cr_design.metrics import target_error
     from cr_design.models import ReducedConfig, ReducedModel

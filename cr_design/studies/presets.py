@@ -1,5 +1,5 @@
-"""How thoroughly a reproduction runs (:class:`Settings`) and the optimizer run of each purpose
-(:class:`Purpose`): a quick smoke run or the full run under a wall-time cap."""
+"""How thoroughly a reproduction runs (`Settings`) and the optimizer run of each purpose
+(`Purpose`): a quick smoke run or the full run under a wall-time cap."""
 
 from __future__ import annotations
 

@@ -2,9 +2,9 @@
 
 Several studies need the same optimized design (Table 2 and Figures 7 and 8, for example); the
 first one that asks runs the optimizer and writes ``out_dir/results/<key>.json``, the others read
-it. The file holds the run's :class:`~cr_design.optimize.OptimizationResult` in its one JSON form
+it. The file holds the run's [`OptimizationResult`][cr_design.optimize.OptimizationResult] in its one JSON form
 (``report.json`` of ``cr-design optimize``, read back by
-:meth:`~cr_design.optimize.OptimizationResult.from_report_dict`) with the record's key, mode and
+[`from_report_dict`][cr_design.optimize.OptimizationResult.from_report_dict]) with the record's key, mode and
 wall time. A cached record is used only when it was made with the same settings (quick or full,
 seed, targets, R).
 """
@@ -90,7 +90,7 @@ class Optimized:
 
     @classmethod
     def from_dict(cls, obj: dict[str, Any]) -> Optimized:
-        """Inverse of :meth:`to_dict`."""
+        """Inverse of `to_dict`."""
         if obj.get("kind") != KIND or obj.get("schema_version") != RECORD_SCHEMA:
             raise ValueError("not a study run record of this version")
         return cls(str(obj["key"]), str(obj["study"]), bool(obj["quick"]), float(obj["wall_s"]),
@@ -126,8 +126,8 @@ def optimized(key: str, targets: str | tuple[str, ...], study: str, settings: Se
         settings: quick or full, workers.
         out_dir: the reproduction folder.
         seed: optimizer seed (default ``settings.seed``).
-        purpose: which budget of :meth:`Settings.optimizer_config` applies.
-        overrides: passed to :func:`cr_design.optimize.study_problem` (``monotone=True``, ...).
+        purpose: which budget of `Settings.optimizer_config` applies.
+        overrides: passed to [`cr_design.optimize.study_problem`][cr_design.optimize.study_problem] (``monotone=True``, ...).
 
     Under ``settings.setup`` the targets get its parameters and the problem its R (an explicit
     ``radius_mm`` override wins).
@@ -159,7 +159,7 @@ def optimized(key: str, targets: str | tuple[str, ...], study: str, settings: Se
 def optimized_runs(key: str, targets: str | tuple[str, ...], study: str, settings: Settings, out_dir: str | Path,
                    seeds: tuple[int, ...] | None = None, purpose: Purpose = Purpose.TABLE,
                    **overrides: Any) -> list[Optimized]:
-    """One :func:`optimized` run per seed (default ``settings.seeds``), in seed order."""
+    """One `optimized` run per seed (default ``settings.seeds``), in seed order."""
     return [optimized(key, targets, study, settings, out_dir, seed=s, purpose=purpose, **overrides)
             for s in (settings.seeds if seeds is None else seeds)]
 

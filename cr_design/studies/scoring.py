@@ -1,4 +1,4 @@
-"""The error of a design under one of the models, as the studies report it (:func:`evaluate`)."""
+"""The error of a design under one of the models, as the studies report it (`evaluate`)."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ class ModelScore:
     """A design simulated by one model and scored against a target."""
 
     shape: Shape | None
-    """The :class:`cr_design.shape.Shape`, or None when the model raised instead of returning one."""
+    """The [`cr_design.shape.Shape`][cr_design.shape.Shape], or None when the model raised instead of returning one."""
     E_percent: float
     """E (Eq. 6), %; NaN when the solve failed."""
     z_mm2: float

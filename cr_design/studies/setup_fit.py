@@ -70,7 +70,7 @@ class SetupFit:
 
 
 def published_cases(pubs: Sequence) -> tuple[Case, ...]:
-    """Cases from :func:`cr_design.studies.paper_data.published` records."""
+    """Cases from `cr_design.studies.paper_data.published` records."""
     return tuple(Case(p.key, p.target.partition(":")[0], p.target, p.design, p.points, p.sim_bound_E_percent)
                  for p in pubs)
 
@@ -139,7 +139,7 @@ def _defaults_vector(start: Setup | None) -> NDArray[np.float64]:
 
 
 def model_factory(config: dict | None = None) -> Callable[[], object]:
-    """A function that makes the reduced model with ``config`` (:class:`~cr_design.models.ReducedConfig` fields)."""
+    """A function that makes the reduced model with ``config`` ([`ReducedConfig`][cr_design.models.ReducedConfig] fields)."""
 
     def make():
         from cr_design.models import ReducedConfig, ReducedModel
@@ -153,10 +153,10 @@ def fit_setup(cases: Sequence[Case], start: Setup | None = None, max_nfev: int |
     """Least-squares fit of R and the families' parameters to the published designs.
 
     Args:
-        cases: the published designs (:func:`published_cases`).
+        cases: the published designs (`published_cases`).
         start: initial values (default: the project's defaults, R = 10 mm).
         max_nfev: limit on residual evaluations (None: until converged).
-        model_config: :class:`~cr_design.models.ReducedConfig` fields.
+        model_config: [`ReducedConfig`][cr_design.models.ReducedConfig] fields.
         name: name of the returned setup.
     """
     from scipy.optimize import least_squares

@@ -37,7 +37,7 @@ class TargetResult:
     paper_exudyn: ModelScore
     """The paper's design under the Exudyn model."""
     baseline_E_percent: float
-    """E of the best constant-curvature arc of length L (:mod:`cr_design.baseline`), %."""
+    """E of the best constant-curvature arc of length L ([`cr_design.baseline`][cr_design.baseline]), %."""
 
 
 def target_results(table: int, settings: Settings, out_dir: str | Path) -> list[TargetResult]:

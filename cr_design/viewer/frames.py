@@ -1,6 +1,6 @@
 """The data of the design viewer: one frame per winding of a sweep, in plain JSON-ready numbers.
 
-Pure functions: shapes (and a target) in, a dict out. :mod:`cr_design.viewer.page` turns the
+Pure functions: shapes (and a target) in, a dict out. [`cr_design.viewer.page`][cr_design.viewer.page] turns the
 dict into the HTML page; nothing here reads or writes files.
 """
 
@@ -21,7 +21,7 @@ if TYPE_CHECKING:  # pragma: no cover - only for the type hints
 #: Decimal places kept for coordinates in the page (0.001 mm, far below what a screen shows).
 COORD_DECIMALS = 3
 #: Half-length of a drawn disc across the rod, as a multiple of the guide-hole offset R (as in
-#: :func:`cr_design.plotting.shapes.draw_shape`).
+#: `cr_design.plotting.shapes.draw_shape`).
 DISC_HALF_LENGTH_PER_R = 1.3
 
 
@@ -54,8 +54,8 @@ def frame(shape: Shape, target: Target | None = None, points: int = 6) -> dict[s
     """One frame of the viewer: the shape at one winding, with its E against ``target``.
 
     Args:
-        shape: a converged :class:`~cr_design.shape.Shape`.
-        target: a :class:`~cr_design.targets.Target` of the rod's length, or None.
+        shape: a converged [`Shape`][cr_design.shape.Shape].
+        target: a [`Target`][cr_design.targets.Target] of the rod's length, or None.
         points: M, the representative points for E.
     Returns:
         ``w`` (mm), ``T`` and ``Ta`` (N), ``rod`` (K x 2 mm), ``discs`` (N + 1 of [x, y, angle rad]),
@@ -93,7 +93,7 @@ def view_data(design: Design, shapes: list[Shape], target: Target | None = None,
     Args:
         design: the design (its winding selects the frame shown first).
         shapes: the sweep's shapes, any order; those not converged are left out.
-        target: a :class:`~cr_design.targets.Target` of the rod's length, or None.
+        target: a [`Target`][cr_design.targets.Target] of the rod's length, or None.
         points: M, the representative points for E.
         title: the page's title (the design file's name).
     Returns:

@@ -23,7 +23,7 @@ def _json_for_script(data: dict[str, Any]) -> str:
 
 
 def render_page(data: dict[str, Any]) -> str:
-    """The HTML page of :func:`cr_design.viewer.frames.view_data`'s dict.
+    """The HTML page of [`cr_design.viewer.frames.view_data`][cr_design.viewer.frames.view_data]'s dict.
 
     Raises:
         ValueError: the data holds a NaN or an infinity (JSON cannot carry it).

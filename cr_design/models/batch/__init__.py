@@ -1,7 +1,7 @@
 """The batched equilibrium solver: many designs of one topology class, many windings, one call.
 
-:func:`cr_design.models.batch.solver.sweep` (see :mod:`cr_design.models.batch.solver`);
-:mod:`~cr_design.models.batch.chain` holds the batch arrays and a NumPy reference of the march,
-:mod:`~cr_design.models.batch.kernel` and :mod:`~cr_design.models.batch.sweep_kernel` the
+[`cr_design.models.batch.solver.sweep`][cr_design.models.batch.solver.sweep] (see [`cr_design.models.batch.solver`][cr_design.models.batch.solver]);
+`chain` holds the batch arrays and a NumPy reference of the march,
+`kernel` and `sweep_kernel` the
 compiled (Numba) march and continuation.
 """

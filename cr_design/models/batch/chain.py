@@ -1,6 +1,6 @@
 """The shooting system of the reduced model, vectorized over a batch of designs.
 
-The same discrete equations as the single-design fast path (:mod:`cr_design.models.reduced.shooting`,
+The same discrete equations as the single-design fast path (`cr_design.models.reduced.shooting`,
 frictionless, no gravity, inextensible tendon): the Hencky chain is marched from the clamp to the
 tip once the tendon's tension and the directions of its straight pieces are known, and the
 residuals are the free-end moment, the pieces' alignment with the marched holes and the path

@@ -1,7 +1,7 @@
 """Compiled kernel of the batched solver: the shooting march with forward-mode derivatives.
 
-The same equations as :func:`cr_design.models.reference.batch_march.march` (and so as the single-design
-fast path :func:`cr_design.models.reduced.shooting.build`), written as scalar loops that Numba compiles:
+The same equations as `cr_design.models.reference.batch_march.march` (and so as the single-design
+fast path `cr_design.models.reduced.shooting.build`), written as scalar loops that Numba compiles:
 the march carries the derivatives of every station quantity with respect to the n = V + 2
 shooting unknowns (forward mode), so that one pass gives the residual and the exact Jacobian.
 Plain NumPy needs ~50 array operations per station (about 90 us per design and residual on this
@@ -9,7 +9,7 @@ project's machine); compiled, one residual of a 150 mm rod (120 stations) costs 
 the residual with the Jacobian about 30 us. The march is latency bound (each station's angle
 waits for the previous one's): the series of the rotations is evaluated in Estrin's form, the
 strain's second fixed-point pass and the station's final rotation are applied as tiny corrections
-of the first pass's rotation (:func:`nudge`, exact to rounding), and the residual alone is
+of the first pass's rotation (`nudge`, exact to rounding), and the residual alone is
 compiled without the derivative code.
 
 Unknowns z: theta_1, T R L / EI, the directions phi_1..phi_V of the tendon's straight pieces.
@@ -39,7 +39,7 @@ def rotate(c, s, d):
 
 @njit(cache=True, inline="always", fastmath=FAST_MATH)
 def rotate_series(c, s, d):
-    """The series of :func:`rotate` (|d| <= 0.25), in Estrin's form (short dependency chains: the
+    """The series of `rotate` (|d| <= 0.25), in Estrin's form (short dependency chains: the
     march is latency bound)."""
     u = d * d
     u2 = u * u
@@ -53,7 +53,7 @@ def rotate_series(c, s, d):
 
 @njit(cache=True, inline="always", fastmath=FAST_MATH)
 def nudge(c, s, d):
-    """:func:`rotate` for a tiny d (|d| <= 1e-3: error < 1e-17; else the full rotation)."""
+    """`rotate` for a tiny d (|d| <= 1e-3: error < 1e-17; else the full rotation)."""
     if abs(d) > 1e-3:
         return rotate(c, s, d)
     return nudge_series(c, s, d)
@@ -61,7 +61,7 @@ def nudge(c, s, d):
 
 @njit(cache=True, inline="always", fastmath=FAST_MATH)
 def nudge_series(c, s, d):
-    """The short series of :func:`nudge` (|d| <= 1e-3)."""
+    """The short series of `nudge` (|d| <= 1e-3)."""
     u = d * d
     sd = d * (1.0 - u / 6.0)
     cd = 1.0 - u * (0.5 - u / 24.0)
@@ -83,7 +83,7 @@ def evaluate(z, t_main, g, vst, vside, R, a2, need_jac, r, J, W, D):
 
 @njit(cache=True, fastmath=FAST_MATH)
 def evaluate_into(z, t_main, g, vst, vside, R, a2, need_jac, r, J, W, D, P):
-    """:func:`evaluate` with its work space P (shape (6, n)) given: a residual alone allocates nothing."""
+    """`evaluate` with its work space P (shape (6, n)) given: a residual alone allocates nothing."""
     if need_jac:
         _jacobian(z, t_main, g, vst, vside, R, a2, r, J, W, D, P)
     else:
@@ -104,7 +104,7 @@ def _jacobian(z, t_main, g, vst, vside, R, a2, r, J, W, D, P):
 
 @njit(cache=True, inline="always", fastmath=FAST_MATH)
 def _march(z, t_main, g, vst, vside, R, a2, need_jac, r, J, W, D, P):
-    """The body of :func:`evaluate` (inlined, so that a constant ``need_jac`` removes the unused branch)."""
+    """The body of `evaluate` (inlined, so that a constant ``need_jac`` removes the unused branch)."""
     K = g.shape[0]
     nv = vst.shape[0] - 1
     n = nv + 2

@@ -1,18 +1,18 @@
 """The residual of a group of designs marched together (lanes), in SIMD form.
 
 One design's march is latency bound: each station's angle waits for the previous station's
-rotation. A group of :data:`NL` designs (each lane its own unknowns, target, stations and holes)
+rotation. A group of `NL` designs (each lane its own unknowns, target, stations and holes)
 is marched in one station loop whose body runs over the lanes, which the compiler turns into
 vector instructions (two AVX2 vectors for eight lanes). For that the loop body has no branch and
 every lane's data sits next to the other lanes': one flat work array per group, laid out station
-by station, quantity by quantity, lane by lane (:func:`group_work`), so that every access of the
+by station, quantity by quantity, lane by lane (`group_work`), so that every access of the
 body is at a compile-time offset from the station's row (no aliasing the compiler has to rule
 out). The tendon's force beyond a station changes only at the lane's vertices (a select in
 the loop); the rotation series of
-:func:`cr_design.models.batch.kernel.rotate` is evaluated without its large-angle branch, and a
+`cr_design.models.batch.kernel.rotate` is evaluated without its large-angle branch, and a
 station where some lane's rotation is outside the series' range is recomputed for that lane with
 the exact scalar code. The equations and the order of the operations are those of the residual of
-:func:`cr_design.models.batch.kernel.evaluate` (the same results to rounding; the Jacobian is
+`cr_design.models.batch.kernel.evaluate` (the same results to rounding; the Jacobian is
 evaluated one design at a time by that kernel).
 """
 
@@ -43,7 +43,7 @@ def group_work(n_intervals: int) -> tuple[np.ndarray, np.ndarray]:
 @njit(cache=True)
 def group_setup(g, vst, vside, R, a2, M, IM):
     """The static part of the work of a group: lane l is the design of row l of g (NL, K),
-    vst (NL, V + 1), R (NL,), a2 (NL,) (:func:`lane_setup` of every lane)."""
+    vst (NL, V + 1), R (NL,), a2 (NL,) (`lane_setup` of every lane)."""
     for l in range(NL):
         lane_setup(l, g[l], vst[l], vside, R[l], a2[l], M, IM)
 
@@ -168,7 +168,7 @@ def residual_group(Z, T, R, vst, vside, active, M, IM, P, RES):
     Args:
         Z: unknowns, shape (NL, n). T: (l0 - w) / L, (NL,). R: R / L, (NL,). vst: vertex
             stations, (NL, V + 1). vside: sides (V + 1,). active: (NL,) bool. M, IM: the group's
-            work (:func:`group_setup`). P: (NL, 6, n) work space. RES: (NL, n).
+            work (`group_setup`). P: (NL, 6, n) work space. RES: (NL, n).
     """
     K = IM.shape[1] - 1
     for l in range(NL):

@@ -1,11 +1,11 @@
 """Newton's steps of the batched solver on the inverse Jacobian, and its acceptance checks.
 
-The exact Jacobian of :func:`cr_design.models.batch.kernel.evaluate` is kept as its inverse H
+The exact Jacobian of `cr_design.models.batch.kernel.evaluate` is kept as its inverse H
 and reused through good Broyden updates (Sherman-Morrison, so that a step is a matrix-vector
-product), like the single-design :func:`cr_design.models.reduced.shooting.newton`; the iteration itself
+product), like the single-design `cr_design.models.reduced.shooting.newton`; the iteration itself
 (a failed step with an exact Jacobian halved up to 8 times) is run by the continuation
-(:mod:`cr_design.models.batch.sweep_kernel`). A converged state passes the single-design model's
-checks (:func:`check`).
+(`cr_design.models.batch.sweep_kernel`). A converged state passes the single-design model's
+checks (`check`).
 """
 from __future__ import annotations
 

@@ -3,9 +3,9 @@
 ``sweep(designs, windings_mm, sample_s_mm)`` returns, for every design and winding, the
 centreline points at the given arc lengths, the tension and a status; a failure is a status of
 that design and winding, never an exception. It solves the same discrete equations as the
-single-design reduced model (:class:`cr_design.models.ReducedModel`, frictionless, no gravity,
+single-design reduced model ([`cr_design.models.ReducedModel`][cr_design.models.ReducedModel], frictionless, no gravity,
 inextensible tendon, the default ``ReducedConfig``) to the same tolerance, so the two agree to
-rounding (tests/test_batch_solver.py: <= 1e-6 mm); :func:`applies` says whether a configuration is
+rounding (tests/test_batch_solver.py: <= 1e-6 mm); [`applies`][cr_design.models.batch.solver.applies] says whether a configuration is
 covered (otherwise use the single-design model).
 
 Cost: one compiled call per batch; in a w-sweep each further winding is one predictor and one or
@@ -54,7 +54,7 @@ class BatchSweep:
     points_mm: NDArray[np.float64]
     """Centreline points at the sample arc lengths, shape (B, W, M, 2), mm (NaN where failed)."""
     status: NDArray[np.int8]
-    """0 where converged and accepted, else a code of :data:`cr_design.models.batch.sweep_kernel.STATUS`, (B, W)."""
+    """0 where converged and accepted, else a code of `cr_design.models.batch.sweep_kernel.STATUS`, (B, W)."""
     tension_N: NDArray[np.float64]
     """Tendon tension, shape (B, W), N (NaN where failed)."""
     iterations: NDArray[np.int32]
@@ -65,7 +65,7 @@ class BatchSweep:
     """Residual evaluations without and with the Jacobian spent on each design, shape (B, 2)."""
     marches: int
     """Marches of the group of lanes (each evaluates the residual of every lane at once,
-    :data:`cr_design.models.batch.sweep_kernel.LANES` of them)."""
+    `cr_design.models.batch.sweep_kernel.LANES` of them)."""
 
     @property
     def converged(self) -> NDArray[np.bool_]:
@@ -93,10 +93,10 @@ def sweep(designs: list[Design], windings_mm: NDArray[np.float64] | list[list[fl
     """Equilibria of every design at each of its windings (continuation from the straight rod).
 
     Args:
-        designs: B designs of one topology class (:func:`cr_design.models.batch.chain.prepare`).
+        designs: B designs of one topology class (`cr_design.models.batch.chain.prepare`).
         windings_mm: shape (B, W), each row > 0, increasing, below the design's l0.
         sample_s_mm: arc lengths at which to return the centreline, shape (M,), mm (in [0, L]).
-        config: the reduced model's settings (resolution, axial, tol); must satisfy :func:`applies`.
+        config: the reduced model's settings (resolution, axial, tol); must satisfy [`applies`][cr_design.models.batch.solver.applies].
         keep_xy: also return every station's position (memory B x W x (K + 1) x 2).
         chain: the prepared batch, if the caller has it already.
         refresh: Newton takes a fresh Jacobian after a step that reduced max |r| by less than this factor.

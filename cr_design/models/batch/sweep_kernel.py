@@ -1,17 +1,17 @@
 """Compiled w-continuation of the batched solver: every design of a batch wound from straight.
 
-The designs are wound in groups of :data:`LANES` (the loop over the batch is compiled too, so a
+The designs are wound in groups of `LANES` (the loop over the batch is compiled too, so a
 batch costs one call): from the straight rod, each requested winding is reached by a predictor
 (the tangent dz/dt = J^-1 e_V+2 for the first steps, then Lagrange extrapolation through the
 last converged states, each stored after one further, unverified quasi-Newton step so that the
 extrapolation, which amplifies their errors about 2^degree times, starts from states well inside
-the tolerance) and Newton's method (Broyden updates of the inverse Jacobian, :mod:`cr_design.models.batch.newton`;
+the tolerance) and Newton's method (Broyden updates of the inverse Jacobian, `cr_design.models.batch.newton`;
 an exact Jacobian after a slow or failed step; a failed step with an exact Jacobian halved up to
 8 times).
 
 Every residual of a group is evaluated by one march of all its lanes
-(:func:`cr_design.models.batch.lanes.residual_group`, vectorized over the lanes); the Jacobians
-one design at a time (:func:`cr_design.models.batch.kernel.evaluate`). The lanes do not wait for
+(`cr_design.models.batch.lanes.residual_group`, vectorized over the lanes); the Jacobians
+one design at a time (`cr_design.models.batch.kernel.evaluate`). The lanes do not wait for
 each other: each march evaluates the point that each lane needs next (the predictor of its next
 winding or the trial point of its Newton step). A design whose Newton fails takes that winding
 again from its last state in 2, 4, 8 and 16 sub-steps (their residuals marched with the group
@@ -35,7 +35,7 @@ REFRESH = 0.3
 """Default: a step that reduces max |r| by less than this factor (and not below the tolerance) makes the
 next one take the exact Jacobian."""
 LANES = NL
-"""Designs wound together (one group: the lanes of :func:`cr_design.models.batch.lanes.residual_group`)."""
+"""Designs wound together (one group: the lanes of `cr_design.models.batch.lanes.residual_group`)."""
 _RING = 9  # converged states kept; the predictor extrapolates through up to _RING - 1 of them (degree 7:
 #            on refined states the residual after a 1 mm step is ~1e-9, against 2e-5 with degree 3)
 
@@ -292,7 +292,7 @@ def sweep_many(z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, refresh,
 @njit(cache=True)
 def _finish(q, b, w, Z, R_, H, jok, TT, ant_targets, vv, vside, RR, W, ht, hz, nh, s_idx, s_wt, L, points, status,
             tension, xy, STEP, stopped, iters, iters_w):
-    """Lane q has converged at winding w: the checks, its outputs and history (:func:`_accept`)."""
+    """Lane q has converged at winding w: the checks, its outputs and history (`_accept`)."""
     code = _accept(w, Z[q], R_[q], H[q], jok[q], TT[q], ant_targets[b, w], vv[q], vside, RR[q], W[q], ht[q], hz[q],
                    nh[q], s_idx[b], s_wt[b], L[b], points[b], tension[b], xy[b], STEP[q])
     status[b, w] = code

@@ -7,7 +7,7 @@ Exudyn works here in mm, N and s, so masses are in tonnes (1 g = 1e-6 t, density
   coordinates x, y, x', y') with EI, EA and mass per length. Clamp: x, y and y' of the first node
   are fixed (x' stays free, so the base may strain axially).
 - Nodes: every segment is cut into equal elements and every disc and every crossing midpoint is a
-  node (see :func:`make_mesh`).
+  node (see `make_mesh`).
 - Discs: rigid and perpendicular to the rod; a guide hole is a ``MarkerBodyRigid`` on the cable at
   the disc's node with lateral local position +-R (the cable maps local y along the unit normal).
 - Tendons: ``ObjectConnectorReevingSystemSprings`` through the base guide (on ground), every disc's
@@ -17,7 +17,7 @@ Exudyn works here in mm, N and s, so masses are in tonnes (1 g = 1e-6 t, density
 - Gravity: ``LoadMassProportional`` on every element and a ``LoadForceVector`` of each disc's
   weight at its node.
 
-:func:`solve_cantilever` is the same rod alone, with an end moment and/or an end force, for the
+`solve_cantilever` is the same rod alone, with an end moment and/or an end force, for the
 closed-form tests.
 """
 
@@ -61,11 +61,11 @@ class Mesh:
 
 
 def make_mesh(design: Design, element_length_mm: float = 5.0, elements_per_segment: int | None = None) -> Mesh:
-    """Equal elements per segment (the models' mesher, :mod:`cr_design.models.discretization`):
+    """Equal elements per segment (the models' mesher, [`cr_design.models.discretization`][cr_design.models.discretization]):
     ceil(d_n / h) of them (at least 2), an even number in a crossing segment so that its midpoint
     is a node; ``elements_per_segment`` fixes the count instead (rounded up to even in crossing
     segments). With rigid discs, the free part of each segment is meshed so, with nodes at every
-    disc face and centre (:mod:`cr_design.models.exudyn.rigid`)."""
+    disc face and centre ([`cr_design.models.exudyn.rigid`][cr_design.models.exudyn.rigid])."""
     if elements_per_segment is None:
         if not (math.isfinite(element_length_mm) and element_length_mm > 0):
             raise InputError(f"element_length_mm: must be a finite number > 0, got {element_length_mm!r}")
@@ -160,13 +160,13 @@ class RobotSystem:
 
         Args:
             design: the robot (segments, crossings, rod, discs).
-            mesh: node layout (:func:`make_mesh`).
+            mesh: node layout (`make_mesh`).
             axial_stiffness_N: EA of the rod, N.
             rope_stiffness_N: EA of the main and the antagonistic rope, N.
             ropes: which ropes to add (main, antagonist).
             gravity_mm_s2: gravity vector (gx, gy) in mm/s^2, or None.
             reduced_integration: ``useReducedOrderIntegration`` of the cable elements.
-            route_pair: the tendons' routes (default :func:`routes`).
+            route_pair: the tendons' routes (default `routes`).
         """
         import exudyn as exu
         from exudyn.itemInterface import (CoordinateConstraint, LoadForceVector, LoadMassProportional,

@@ -10,7 +10,7 @@ from cr_design.errors import InputError
 from cr_design.models.exudyn.build import GRAVITY_MM_S2
 from cr_design.validate import choice, flag, integer, number, positive
 
-#: Where an Exudyn solve starts (:attr:`ExudynConfig.start`).
+#: Where an Exudyn solve starts ([`ExudynConfig.start`][cr_design.models.exudyn.config.ExudynConfig.start]).
 STARTS = ("reduced", "straight")
 
 

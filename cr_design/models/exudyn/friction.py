@@ -1,6 +1,6 @@
 """Capstan friction in the Exudyn model, on Exudyn's own geometry (NOTES.md, "Friction and rigid discs").
 
-The taut tendon is the stiff reeving rope of :mod:`cr_design.models.exudyn.build` (one tension,
+The taut tendon is the stiff reeving rope of `cr_design.models.exudyn.build` (one tension,
 T_rope, and the tendon-length constraint) plus, on every straight run of the tendon after the
 first, an ``ObjectConnectorSpringDamper`` of zero stiffness with a constant force f_i between the
 same two guide markers. A run i therefore pulls its two end points toward each other with
@@ -72,7 +72,7 @@ class PieceForces:
     """One zero-stiffness spring-damper with a constant force on each run of rope ``k`` after the first."""
 
     def __init__(self, system, k: int, mesh=None) -> None:
-        """Add the connectors to ``system`` (a :class:`~cr_design.models.exudyn.build.RobotSystem`
+        """Add the connectors to ``system`` (a `RobotSystem`
         not yet solved) between the guide markers of its rope ``k``, and assemble it again."""
         from exudyn.itemInterface import ObjectConnectorSpringDamper
 
@@ -100,7 +100,7 @@ class PieceForces:
 
     def solve(self, settings, homotopy, design, direction: str, path_mm: float, rope_stiffness_N: float, config,
               info: dict) -> tuple[bool, str]:
-        """:func:`run_friction` on this rope; the piece tensions are kept in :attr:`pieces`."""
+        """[`run_friction`][cr_design.models.exudyn.friction.run_friction] on this rope; the piece tensions are kept in `pieces`."""
         ok, msg, self.pieces = run_friction(self.system, self, settings, homotopy, design, direction, path_mm,
                                             rope_stiffness_N, config, info)
         return ok, msg
@@ -108,7 +108,7 @@ class PieceForces:
 
 @dataclass(frozen=True)
 class FrictionResult:
-    """The outcome of :func:`slip_equilibrium`."""
+    """The outcome of [`slip_equilibrium`][cr_design.models.exudyn.friction.slip_equilibrium]."""
 
     ok: bool
     message: str

@@ -1,6 +1,6 @@
 """The high-fidelity model: the robot as an Exudyn ANCF multibody system, solved statically.
 
-Physics (the system is built in :mod:`cr_design.models.exudyn.build`): ANCF cable elements with
+Physics (the system is built in `cr_design.models.exudyn.build`): ANCF cable elements with
 the rod's EI, EA and mass, clamped at the base; rigid discs perpendicular to the rod with guide
 holes at +-R; each tendon a frictionless rope (one force) through its guide holes and, in a
 crossing segment, through the centreline at the midpoint; gravity on the rod and the discs.
@@ -12,17 +12,17 @@ l0 - w exactly; ``tendon="spring"`` is the paper's spring, EA = k (l0 - w). A ro
 an active-set loop drops a rope in compression and picks up a slack one that would be stretched.
 
 Solution: Newton (Exudyn's static solver) with adaptive load steps over a homotopy of the rope
-lengths and gravity (:mod:`cr_design.models.exudyn.ramp`). ``start="reduced"`` (the default):
+lengths and gravity (`cr_design.models.exudyn.ramp`). ``start="reduced"`` (the default):
 warm start from the reduced model's shape (or a given one; a few Newton steps), falling back to
 the ramp from the straight rod; ``start="straight"``: the ramp from the straight rod, and nothing
 at all from the reduced model (no warm start, no frictionless start of a friction solve). Every
 result is checked: Newton converged, each taut tendon's path (from the node coordinates,
 independent of Exudyn's rope) matches its length, and no tendon pushes. A failed check gives a
 Shape with ``converged=False`` and a message that begins with its kind (``solver failure``,
-``slack tendon``: :mod:`cr_design.models.reduced.outcome`) and names the check;
-:meth:`ExudynModel.solve` never raises. How far the equilibrium lies from another model's shape
+``slack tendon``: `cr_design.models.reduced.outcome`) and names the check;
+[`ExudynModel.solve`][cr_design.models.exudyn.model.ExudynModel.solve] never raises. How far the equilibrium lies from another model's shape
 is no check here: given one (``initial``), the distance and both potential energies go into
-``Shape.info``; :func:`cr_design.verify.verify` judges them.
+``Shape.info``; [`cr_design.verify.verify`][cr_design.verify.verify] judges them.
 """
 
 from __future__ import annotations
@@ -60,7 +60,7 @@ class ExudynModel:
     capabilities = ModelCapabilities(friction=True, hysteresis=False, gravity=True, rigid_discs=True, sweep=False)
 
     def __init__(self, config: ExudynConfig | None = None, **kwargs: object) -> None:
-        """Store the settings: an :class:`ExudynConfig` or its fields as keyword arguments.
+        """Store the settings: an [`ExudynConfig`][cr_design.models.exudyn.model.ExudynConfig] or its fields as keyword arguments.
 
         ``resolution_mm`` (the reduced model's option) sets ``element_length_mm``; ``solver`` is
         accepted and ignored; any other unknown name raises InputError.
@@ -83,7 +83,7 @@ class ExudynModel:
         """The reduced model's shape with the same physics options (None if it is unavailable).
 
         With friction: the reduced model's slip equilibrium in ``direction`` where it has one,
-        else its frictionless shape (only a warm start then; see :func:`friction_reference`).
+        else its frictionless shape (only a warm start then; see [`friction_reference`][cr_design.models.exudyn.friction.friction_reference]).
         """
         from cr_design.models.reduced.config import ReducedConfig
         from cr_design.models.reduced import ReducedModel
@@ -242,7 +242,7 @@ def _checked(shape: Shape, system: RobotSystem, q: NDArray[np.float64], avail: t
 
 def _compared(shape: Shape, reference: Shape | None, c: ExudynConfig) -> Shape:
     """Note in ``info`` how far ``shape`` lies from ``reference`` (% of L) and both potential
-    energies (N mm); a record for the verdict of :func:`cr_design.verify.verify`, never a failure."""
+    energies (N mm); a record for the verdict of [`cr_design.verify.verify`][cr_design.verify.verify], never a failure."""
     if reference is None:
         return replace(shape, info={"reference": "none", **shape.info})
     _, dist = centreline_distance(shape, reference)

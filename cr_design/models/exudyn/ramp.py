@@ -1,12 +1,12 @@
 """The load steps of the Exudyn model: the homotopy to the winding and the tendons' active set.
 
-:func:`ramp` takes the system from its start to the winding: from a start shape (another model's
-centreline, :func:`warm_coordinates`) in one full step, else (or when that fails) by adaptive load
+`ramp` takes the system from its start to the winding: from a start shape (another model's
+centreline, [`warm_coordinates`][cr_design.models.exudyn.model.warm_coordinates]) in one full step, else (or when that fails) by adaptive load
 steps from the straight rod, the rope lengths from l0 to l0 -/+ w and gravity from 0 to full
-(:class:`Homotopy`). :func:`tension_only` then drops a rope that pushes and picks up a slack one
-that would be stretched; :func:`correct_lengths` takes the stiff rope's stretch out of its
+(`Homotopy`). `tension_only` then drops a rope that pushes and picks up a slack one
+that would be stretched; `correct_lengths` takes the stiff rope's stretch out of its
 reference length (``tendon="inextensible"``). The model prefixes a failure with its kind
-(:mod:`cr_design.models.reduced.outcome`).
+(`cr_design.models.reduced.outcome`).
 """
 
 from __future__ import annotations

@@ -36,7 +36,7 @@ def rigid_mesh(design: Design, element_length_mm: float = 5.0, elements_per_segm
 
     The free part of segment n (d_n - t long) gets ceil((d_n - t) / h) >= 2 equal elements (even in
     a crossing segment; ``elements_per_segment`` fixes the count instead): the models' mesher,
-    :mod:`cr_design.models.discretization`.
+    [`cr_design.models.discretization`][cr_design.models.discretization].
 
     Raises:
         InputError: a segment is not longer than the disc thickness.

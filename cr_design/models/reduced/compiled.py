@@ -1,9 +1,9 @@
 """The CasADi functions of one topology, built once per process: IPOPT, Newton, the read-out.
 
-:class:`Compiled` builds them lazily from the topology's symbols (:mod:`cr_design.models.reduced.symbols`):
-IPOPT on the lifted NLP (:mod:`cr_design.models.reduced.lifted`), the shooting fast path
-(:mod:`cr_design.models.reduced.shooting`), the plain KKT Newton rootfinder, and the read-out of a
-solution. :func:`compiled` caches one per (topology, tolerance, iteration limit).
+`Compiled` builds them lazily from the topology's symbols (`cr_design.models.reduced.symbols`):
+IPOPT on the lifted NLP (`cr_design.models.reduced.lifted`), the shooting fast path
+(`cr_design.models.reduced.shooting`), the plain KKT Newton rootfinder, and the read-out of a
+solution. `compiled` caches one per (topology, tolerance, iteration limit).
 """
 
 from __future__ import annotations
@@ -77,19 +77,19 @@ class Compiled:
                                    [sym.X, sym.Y, sym.TH, sym.strain, vm, va, sym.l_main, sym.l_ant])
 
     def read(self, x: NDArray, p: Any) -> Readout:
-        """The :class:`Readout` of the NLP variables ``x`` at parameters ``p``."""
+        """The `Readout` of the NLP variables ``x`` at parameters ``p``."""
         return Readout.of(self.readout(x, p))
 
     def has_ipopt(self, warm: bool) -> bool:
-        """Whether :meth:`ipopt` of this kind is built already."""
+        """Whether `ipopt` of this kind is built already."""
         return warm in self._ipopt
 
     def has_shooting(self, codegen: bool) -> bool:
-        """Whether :meth:`shooting` of this kind is built already."""
+        """Whether `shooting` of this kind is built already."""
         return codegen in self._shoot
 
     def ipopt(self, warm: bool) -> Any:
-        """IPOPT on the lifted NLP (:mod:`cr_design.models.reduced.lifted`), built on first use; ``warm``
+        """IPOPT on the lifted NLP (`cr_design.models.reduced.lifted`), built on first use; ``warm``
         starts with a small barrier parameter from given multipliers."""
         if warm not in self._ipopt:
             import casadi as cs
@@ -108,13 +108,13 @@ class Compiled:
         return self._ipopt[warm]
 
     def lift(self, x: NDArray, p: Any) -> NDArray:
-        """The IPOPT variables of the chain described by ``x`` (core and delta); needs :meth:`ipopt` first."""
+        """The IPOPT variables of the chain described by ``x`` (core and delta); needs `ipopt` first."""
         return np.asarray(self._lifted[1](x, p)).ravel()
 
     def kkt_newton(self, z0: NDArray, p: NDArray) -> tuple[NDArray, bool, int]:
         """Newton's method on the full optimality conditions in (theta, u, lambda) (CasADi rootfinder).
 
-        The plain alternative to the shooting fast path (:mod:`cr_design.models.reduced.shooting`): the
+        The plain alternative to the shooting fast path (`cr_design.models.reduced.shooting`): the
         same equations with 2K + 1 unknowns and a structurally dense Jacobian; kept for the
         benchmark and as a cross-check (thin discs only: it has no rows for rigid discs). Returns
         (z, success, iterations).
@@ -150,9 +150,9 @@ class Compiled:
                              {"abstol": tol, "max_iter": 30, "error_on_fail": False, "linear_solver": "csparse"})
 
     def shooting(self, codegen: bool = False) -> tuple[Any, Any, Any]:
-        """``(residual, jacobian, full)`` of the shooting fast path (:func:`cr_design.models.reduced.shooting.build`),
+        """``(residual, jacobian, full)`` of the shooting fast path (`cr_design.models.reduced.shooting.build`),
         built on first use; ``codegen`` compiles the residual and ``full`` to C
-        (:mod:`cr_design.models.reduced.codegen`) and differentiates the compiled residual."""
+        (`cr_design.models.reduced.codegen`) and differentiates the compiled residual."""
         if codegen not in self._shoot:
             if codegen:
                 from cr_design.models.reduced import codegen as cg
@@ -180,8 +180,8 @@ _CACHE: OrderedDict[tuple, Compiled] = OrderedDict()
 
 
 def compiled(topology: Topology, tol: float, max_iter: int) -> Compiled:
-    """The cached :class:`Compiled` of a topology (built on first use in this process; at most
-    :data:`CACHE_SIZE` are kept)."""
+    """The cached `Compiled` of a topology (built on first use in this process; at most
+    `CACHE_SIZE` are kept)."""
     key = (topology, tol, max_iter)
     if key in _CACHE:
         _CACHE.move_to_end(key)

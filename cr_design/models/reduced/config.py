@@ -47,13 +47,13 @@ class ReducedConfig:
     warm_start: bool = True
     """Start from the model's previous solution of the same topology."""
     codegen: bool = False
-    """Compile the fast path to C with the system compiler (:mod:`cr_design.models.reduced.codegen`): about
+    """Compile the fast path to C with the system compiler (`cr_design.models.reduced.codegen`): about
     three times faster solves; the first use of a topology on a machine compiles for ~10-30 s,
     later ones (any process) load the cached library."""
 
     reach_check: bool = True
     """When a solve fails, follow the branch from the straight rod to w in a few steps
-    (:func:`cr_design.models.reduced.outcome.follow_branch`): a winding past the design's reach then says
+    (`cr_design.models.reduced.outcome.follow_branch`): a winding past the design's reach then says
     so, and a converged end of the branch is returned instead of the failure."""
 
     def __post_init__(self) -> None:

@@ -1,6 +1,6 @@
 """Cold start of the fast path: continuation from the straight rod (under loads, settling first).
 
-Newton's method on the shooting system (:mod:`cr_design.models.reduced.shooting`) converges only from a
+Newton's method on the shooting system (`cr_design.models.reduced.shooting`) converges only from a
 nearby start; from a cold start the equilibrium is reached by continuation, the way a robot gets
 there: under loads (gravity) the straight rod first settles under its weight at w = 0 (load factor
 0 -> 1), and is then wound to w (w in steps of at most STEP_RAD predicted change of any tendon
@@ -21,14 +21,14 @@ from cr_design.models.reduced import shooting
 #: Cold continuation: steps of at most this predicted change of any tendon angle, rad.
 STEP_RAD = 2.2
 #: The same under loads, where several stable equilibria may exist and a long step can land on
-#: another branch; also the largest step of the load continuation (:func:`settle`).
+#: another branch; also the largest step of the load continuation (`settle`).
 LOADED_STEP_RAD = 0.25
 
 Finish = Callable[[NDArray, int, Any], tuple[Any, int, str]]
 
 
 def cold(prob: Any, resid: Any, jac: Any, tol: float, finish: Finish) -> tuple[Any, int, str]:
-    """The equilibrium of ``prob`` (a :class:`cr_design.models.reduced.problem.Prepared`) by continuation.
+    """The equilibrium of ``prob`` (a `cr_design.models.reduced.problem.Prepared`) by continuation.
 
     Args:
         prob: the design at its winding; ``prob.active`` is the taut tendon.
@@ -107,7 +107,7 @@ def settle(prob: Any, resid: Any, jac: Any, z0: NDArray, J0: NDArray, tol: float
 
     This is how a robot settles before it is wound: of the several stable equilibria that
     gravity can give a long, heavy rod, the cold solve follows the one connected to the
-    straight rod, then (in :func:`cold`) winds it from there.
+    straight rod, then (in `cold`) winds it from there.
     """
     sub = prob.at_winding(0.0, prob.active)
     pw = sub.pw

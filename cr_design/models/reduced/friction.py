@@ -6,12 +6,12 @@ hole, vertices 1..V-1 the disc holes and crossing holes, vertex V the tip anchor
 and, while it slides, T_{g+1} = T_g exp(c phi_g) with c = -mu while it slides toward the motor
 (``wind``) and c = +mu toward the tip (``release``). Where it sticks (right after a reversal) the
 length of tendon beyond the guide is fixed instead, and the tension ratio may take any value in
-[exp(-mu phi_g), exp(+mu phi_g)]; see :mod:`cr_design.models.stick`.
+[exp(-mu phi_g), exp(+mu phi_g)]; see `cr_design.models.stick`.
 
 Friction is not conservative, so the equilibrium is no energy minimum: it is solved as equations
 (the rod's springs; each piece pulls its two end points toward each other with its own tension;
 the tendon-length constraint; one row per guide) by the shooting method of
-:mod:`cr_design.models.reduced.shooting` with z = (theta_1, tau_1..tau_V, phi_1..phi_V), tau_g = T_g L R / EI.
+`cr_design.models.reduced.shooting` with z = (theta_1, tau_1..tau_V, phi_1..phi_V), tau_g = T_g L R / EI.
 CasADi differentiates the tension factors exp(c phi_g) with respect to the state, so the Newton
 Jacobian is exact. Fast path: Newton from a previous friction solution or from the frictionless
 equilibrium (all tensions equal); fallback: continuation in mu from the frictionless equilibrium.
@@ -166,7 +166,7 @@ def slip(prob: Any, mu: float, sign: float, starts: list[NDArray | FrictionState
     Args:
         prob: the design at its winding. mu: friction coefficient. sign: see `cr_design.design.direction_sign`.
         starts: friction shooting states z, or converged FrictionStates (started from by
-            :func:`predicted`), to try first (e.g. a previous solution).
+            `predicted`), to try first (e.g. a previous solution).
         frictionless: ``() -> frictionless z or None``, called only when needed.
         tol: Newton's tolerance.
 

@@ -1,17 +1,17 @@
 """Stations of the Hencky bar chain and the per-design parameter arrays of the reduced model.
 
 The rod is cut into K intervals between K + 1 stations by the models' one mesher
-(:mod:`cr_design.models.discretization`, at least one interval per segment): every disc and every
+([`cr_design.models.discretization`][cr_design.models.discretization], at least one interval per segment): every disc and every
 crossing midpoint is a station.
 
-The chain (see :mod:`cr_design.models.reduced.kinematics`): station k carries a rigid link at angle
+The chain (see `cr_design.models.reduced.kinematics`): station k carries a rigid link at angle
 theta_k made of two half links, g_{k-1}/2 before and g_k/2 after the station (half links at both
 ends); a torsion spring EI/g_k joins links k and k + 1 in the middle of interval k. A disc at
 station k is perpendicular to link k.
 
 Rigid discs (``design.discs.rigid``): each disc face is a station, and the span from a face to
 the disc's station is one rigid interval (its spring infinitely stiff, so no resolution applies to
-it). The guide holes sit at the faces (:mod:`cr_design.models.reduced.topology`).
+it). The guide holes sit at the faces (`cr_design.models.reduced.topology`).
 """
 
 from __future__ import annotations
@@ -48,7 +48,7 @@ class StationGrid:
     per_segment: tuple[int, ...]
     """Intervals m_n in each segment (with rigid discs: in its free part), length N."""
     guide_index: NDArray[np.int64] | None = None
-    """Station index of each guide (:mod:`cr_design.models.reduced.topology`), shape (n_guides,); None:
+    """Station index of each guide (`cr_design.models.reduced.topology`), shape (n_guides,); None:
     the discs' stations (thin discs)."""
     rigid_intervals: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     """The rigid intervals inside the discs' spans, shape (2 N,) with rigid discs, else (0,)."""
@@ -114,7 +114,7 @@ def station_loads_N(design: Design, grid: StationGrid, direction_deg: float) -> 
 def straight_tendon_mm(design: Design, grid: StationGrid) -> float:
     """l0 of the grid's guide layout: the tendon's path from guide 0 to the anchor on the straight rod, mm.
 
-    Thin discs: :attr:`Design.tendon_length_mm`. Rigid discs: through the disc faces (the runs
+    Thin discs: [`Design.tendon_length_mm`][cr_design.design.Design.tendon_length_mm]. Rigid discs: through the disc faces (the runs
     inside the holes included), L - t without crossings.
     """
     if grid.guide_index is None:

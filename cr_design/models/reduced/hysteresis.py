@@ -1,9 +1,9 @@
 """The reduced model with capstan friction: one solve on a slip branch, and sweeps with hysteresis.
 
-A solve (:func:`solve`) returns the slip branch of its direction: every guide slides, toward the
-motor (``wind``) or toward the tip (``release``); see :mod:`cr_design.models.reduced.friction`.
+A solve (`solve`) returns the slip branch of its direction: every guide slides, toward the
+motor (``wind``) or toward the tip (``release``); see `cr_design.models.reduced.friction`.
 
-A sweep (:func:`sweep`) follows the tendon through the windings in order. Each step's direction
+A sweep (`sweep`) follows the tendon through the windings in order. Each step's direction
 comes from the change of |w| (growing: ``wind``, the taut tendon is pulled in; shrinking:
 ``release``); the first step uses the sweep's ``direction``. Along a run in one direction the
 state is path-independent, so each step is solved at its end with the current guide modes. At a

@@ -1,6 +1,6 @@
 """The NLP that IPOPT solves, in a lifted (sparse) form.
 
-The same problem as :mod:`cr_design.models.reduced.topology` describes (same energy, same constraints, same optimum),
+The same problem as `cr_design.models.reduced.topology` describes (same energy, same constraints, same optimum),
 but with the station positions and the disc poses as extra variables tied by equality
 constraints: the chain recursion ``p_{k+1} = p_k + g_k (1 + alpha u_k) (t_k + t_{k+1}) / 2`` and the
 (linear, parameter-weighted) selection of the disc and crossing stations. The tendon lengths then
@@ -33,7 +33,7 @@ def build(topology: Topology, sym: Symbols) -> tuple[dict[str, Any], Any]:
 
     Args:
         topology: the structure.
-        sym: the symbols (:func:`cr_design.models.reduced.symbols.symbols`) of the same topology (parameters,
+        sym: the symbols (`cr_design.models.reduced.symbols.symbols`) of the same topology (parameters,
             core variables, and the reference expressions used to lift a core solution).
     """
     import casadi as cs

@@ -1,19 +1,19 @@
 """The reduced spring model: static equilibrium of rod, discs and tendon as an NLP (CasADi + IPOPT).
 
 Physics (NOTES.md): a planar rod clamped at the origin along +x, bending stiffness EI and axial
-stiffness EA, discretized as a Hencky bar chain (:mod:`cr_design.models.reduced.grid`,
-:mod:`cr_design.models.reduced.kinematics`); rigid discs perpendicular to the rod at the segment
+stiffness EA, discretized as a Hencky bar chain (`cr_design.models.reduced.grid`,
+`cr_design.models.reduced.kinematics`); rigid discs perpendicular to the rod at the segment
 boundaries; a frictionless tendon made of straight chords between the guide holes at offset R,
 through the centreline at the midpoint of each crossing segment, anchored at the tip disc
 (``discs.rigid``: the rod rigid over each disc's thickness, the guide holes at the disc faces;
-:mod:`cr_design.models.reduced.topology`, :mod:`cr_design.models.reduced.grid`). The
+`cr_design.models.reduced.topology`, `cr_design.models.reduced.grid`). The
 equilibrium minimizes the rod's potential energy subject to "tendon path <= l0 - w": the tension
 is the constraint's multiplier, and a slack tendon has zero tension. The mirrored antagonistic
 tendon obeys "path <= l0 + w". Optional: gravity, a spring tendon (tension k (path - (l0 - w))).
 
 Solvers (``ReducedConfig.solver``): IPOPT on the NLP (the robust one; in the sparse lifted form
-of :mod:`cr_design.models.reduced.lifted`) and Newton's method on the same NLP's optimality conditions
-with the taut tendon's constraint active, condensed by shooting (:mod:`cr_design.models.reduced.shooting`;
+of `cr_design.models.reduced.lifted`) and Newton's method on the same NLP's optimality conditions
+with the taut tendon's constraint active, condensed by shooting (`cr_design.models.reduced.shooting`;
 the fast path of "auto" and "newton"). From a cold start the fast path starts from linear beam
 theory and continues in w. A Newton answer is accepted only if it passes the checks IPOPT's
 answer must pass (tension >= 0, both tendon constraints satisfied, no tendon piece reversed);
@@ -32,7 +32,7 @@ necessarily the same one.
 
 The reach: where two guide holes of the taut tendon meet (a straight piece of zero length), the
 discs touch; a state past it (a piece pointing backwards) is rejected. A sweep stops there
-(:meth:`ReducedModel.sweep`).
+([`ReducedModel.sweep`][cr_design.models.reduced.model.ReducedModel.sweep]).
 """
 
 from __future__ import annotations
@@ -88,7 +88,7 @@ class ReducedModel:
             initial: a previous Shape of the same topology to start from (default: this model's
                 last solution of that topology, if ``config.warm_start``).
             direction: with friction (``design.tendon.friction_coefficient`` > 0), the slip
-                branch: ``"wind"`` or ``"release"`` (:mod:`cr_design.models.reduced.hysteresis`);
+                branch: ``"wind"`` or ``"release"`` (`cr_design.models.reduced.hysteresis`);
                 without friction it changes nothing.
         """
         if not isinstance(design, Design):
@@ -108,7 +108,7 @@ class ReducedModel:
               direction: str = "wind") -> list[Shape]:
         """Equilibria at each winding, in the given order, by continuation.
 
-        With friction the sweep has hysteresis (:func:`cr_design.models.reduced.hysteresis.sweep`: each
+        With friction the sweep has hysteresis (`cr_design.models.reduced.hysteresis.sweep`: each
         step's direction from the change of |w|, the first step's from ``direction``, the tendon
         sticking after a reversal); without friction ``direction`` changes nothing and:
 

@@ -1,6 +1,6 @@
 """How the reduced model tells a winding past the reach from a lost solver, after a failed solve.
 
-The kinds of failure and their messages are the package's (:mod:`cr_design.failures`); this module
+The kinds of failure and their messages are the package's ([`cr_design.failures`][cr_design.failures]); this module
 follows the branch from the straight rod (`follow_branch`), starts a loaded solve from the
 weightless one (`from_weightless`), and joins them in `solve_explained`.
 """
@@ -25,13 +25,13 @@ def solve_explained(model: SolverHost, prob: Prepared, start: SolverState | None
     """``model``'s solve of ``prob`` that tells a winding past the reach from a lost solver.
 
     Newton's fast path first (from a given start: the usual Newton, then IPOPT); when it fails, the
-    branch from the straight rod (a warm-started Newton sweep in :data:`BRANCH_STEPS` steps, then,
+    branch from the straight rod (a warm-started Newton sweep in `BRANCH_STEPS` steps, then,
     if that neither converges nor finds the reach, in four times as many with IPOPT after
-    Newton's first failure, :func:`follow_branch`)
+    Newton's first failure, `follow_branch`)
     either converges at w, or finds the reach (two guide holes meet: "beyond the reach of this
     design"). Under gravity a branch can also end at a fold (the rod snaps through): then the
     weightless equilibrium at w is the start of the solve with the weight
-    (:func:`from_weightless`). Only when all that fails does IPOPT solve the NLP (after a cold
+    (`from_weightless`). Only when all that fails does IPOPT solve the NLP (after a cold
     start). Every try's time and iterations are summed.
     """
     first = model.solve_prepared(prob, start, fallback=start is not None)  # from a start: as ever, IPOPT included
@@ -81,7 +81,7 @@ def follow_branch(model: SolverHost, design: Design, failed: Shape, steps: int =
     """After a failed solve: the branch from the straight rod to w, in ``steps`` steps.
 
     A solve can fail because no equilibrium exists at w (past the reach: the sweep's pinch test,
-    :meth:`cr_design.models.ReducedModel.sweep`, finds where two guide holes meet) or because the
+    [`cr_design.models.ReducedModel.sweep`][cr_design.models.ReducedModel.sweep], finds where two guide holes meet) or because the
     solver lost its way; following the branch tells the two apart. Returns the branch's
     converged end (``info["branch_steps"]`` says how it was found), a "beyond the reach" Shape,
     or ``failed`` unchanged. The time of every step is added to ``solve_ms``.

@@ -1,7 +1,7 @@
 """One design prepared for the reduced model's compiled functions, and a solver state.
 
-:class:`Prepared` holds the station grid, the topology's compiled functions and the scaled
-parameter vector of one design at one winding; :class:`SolverState` is a converged solution in
+`Prepared` holds the station grid, the topology's compiled functions and the scaled
+parameter vector of one design at one winding; `SolverState` is a converged solution in
 the solvers' variables, used for warm starts and continuation.
 """
 
@@ -80,7 +80,7 @@ class Prepared:
     def first_unknown(self, theta: NDArray[np.float64]) -> float:
         """The shooting system's first unknown of a chain with station angles ``theta`` (K + 1,):
         theta_1, or with rigid discs (theta_1 = 0 there) g_0 M_1/2 / EI, estimated by the bend of
-        the first free interval (:mod:`cr_design.models.reduced.shooting`)."""
+        the first free interval (`cr_design.models.reduced.shooting`)."""
         if not self.topology.rigid:
             return float(theta[1])
         g = self.grid.spacing_mm

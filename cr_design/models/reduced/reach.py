@@ -4,8 +4,8 @@ Winding shortens the taut tendon's path to l0 - |w|. Along the equilibrium branc
 straight piece shrinks; where it reaches zero, two guide holes meet and the discs touch on the
 tendon's side. Further winding would need the holes (and the discs) to pass through each other:
 such a "crossed" state solves the model's equations but is no shape of the robot, and no larger
-|w| of the same sign is reachable on the branch. :func:`reversed_piece` recognizes a crossed
-state, :func:`past_pinch` predicts the reach in a sweep.
+|w| of the same sign is reachable on the branch. `reversed_piece` recognizes a crossed
+state, `past_pinch` predicts the reach in a sweep.
 """
 
 from __future__ import annotations
@@ -35,14 +35,14 @@ def past_pinch(pinch: list[tuple[float, float, int]], w: float) -> tuple[float, 
 def reversed_piece(prob: Any, out: Any) -> str:
     """Empty unless a tendon piece points backwards (two guide holes have passed each other).
 
-    ``prob`` is a :class:`cr_design.models.reduced.problem.Prepared`; ``out`` the
-    :class:`cr_design.models.reduced.compiled.Readout` of the state.
+    ``prob`` is a `cr_design.models.reduced.problem.Prepared`; ``out`` the
+    `cr_design.models.reduced.compiled.Readout` of the state.
 
     A straight tendon piece runs from its vertex on one disc (or crossing point) to the next one;
     it points the way the centreline goes between them (positive dot product of the two chords)
     until the two holes meet. Past that point the discs would pass through each other: the
     equilibrium is beyond the design's reach, not a shape the robot can take. The reason begins
-    with the kind ``beyond the reach of this design`` (:mod:`cr_design.models.reduced.outcome`).
+    with the kind ``beyond the reach of this design`` (`cr_design.models.reduced.outcome`).
     """
     st = prob.vertex_stations
     X, Y = out.X, out.Y

@@ -1,7 +1,7 @@
 """The fast path: Newton's method on the NLP's optimality conditions, condensed by shooting.
 
 With one taut tendon of tension T, the stationarity conditions of the Hencky chain
-(:mod:`cr_design.models.reduced.topology`) can be marched from the clamp to the tip once the loads are known:
+(`cr_design.models.reduced.topology`) can be marched from the clamp to the tip once the loads are known:
 
     M_{j+1/2} = M_{j-1/2} - t'_j . (a_j Q_j + b_j Q_{j-1}) - m_j,     theta_{j+1} = theta_j + g_j M_{j+1/2} / EI
     eps_j = (t_j + t_{j+1}) / 2 . Q_j / EA
@@ -17,7 +17,7 @@ solves exactly the discrete conditions that IPOPT solves, with V + 2 unknowns in
 eps_j depends weakly on theta_{j+1} (a factor ~ g^2 T / EA); two fixed-point passes resolve it
 to rounding error.
 
-Rigid discs (:mod:`cr_design.models.reduced.topology`): inside a disc's span the rod does not bend,
+Rigid discs (`cr_design.models.reduced.topology`): inside a disc's span the rod does not bend,
 theta_{j+1} = theta_j (the interval's compliance is 0), while the moment marches on. The first
 interval is rigid then (theta_1 = 0), so the first unknown is g_0 M_{1/2} / EI instead (which is
 theta_1 on a thin-disc rod); the tendon's vertices are the guides at the disc faces.
@@ -48,17 +48,17 @@ vertex_rows = _topo.vertex_rows
 def build(topology: _topo.Topology, readout: Any, friction: bool = False) -> tuple[Any, Any, Any]:
     """CasADi functions ``residual(z, pd, pw)``, ``jacobian(z, pd, pw)`` and ``full(z, pd, pw)``.
 
-    ``jacobian`` is None for a large topology (see :data:`SYMBOLIC_JACOBIAN_WORK`): the caller
+    ``jacobian`` is None for a large topology (see `SYMBOLIC_JACOBIAN_WORK`): the caller
     then differentiates the residual numerically.
 
-    ``friction`` builds the variant with one tension per piece (:mod:`cr_design.models.reduced.friction`):
+    ``friction`` builds the variant with one tension per piece (`cr_design.models.reduced.friction`):
     z = (theta_1, tau_1..tau_V, phi_1..phi_V) with tau_i = T_i L R / EI, the functions take a
-    fourth argument ``pf`` (:func:`cr_design.models.reduced.friction.guide_parameters`) and the residual
+    fourth argument ``pf`` (`cr_design.models.reduced.friction.guide_parameters`) and the residual
     gains one row per guide point (the slip law or, where the tendon sticks, the fixed length of
     tendon beyond it). Without ``friction`` the functions are exactly the frictionless ones.
 
     ``pd`` are the design's parameters, ``pw`` the last N_WINDING_PARAMS ones (targets and the
-    active tendon; :func:`cr_design.models.reduced.topology.parameter_vector`), so that a sweep converts the
+    active tendon; `cr_design.models.reduced.topology.parameter_vector`), so that a sweep converts the
     design's parameters once. ``full`` returns the NLP's core variables (theta_1..theta_K, u_0..u_{K-1}) of the
     marched chain followed by the outputs of the NLP's ``readout(x, p)``, so that the same
     read-out and checks apply to both solvers.
@@ -106,7 +106,7 @@ def build(topology: _topo.Topology, readout: Any, friction: bool = False) -> tup
 
 
 def guide_rows(tau: Any, phi: list[Any], pieces: list[Any], pf: Any, cs: Any) -> list[Any]:
-    """One friction residual row per guide point (CasADi expressions; :mod:`cr_design.models.reduced.friction`).
+    """One friction residual row per guide point (CasADi expressions; `cr_design.models.reduced.friction`).
 
     At guide g (between pieces g and g + 1) the tendon turns by |phi_{g+1} - phi_g|; sliding, the
     row is tau_{g+1} - tau_g exp(c_g turn) (c_g = -/+ mu); stuck, the length of tendon beyond the
@@ -267,7 +267,7 @@ def newton(resid: Any, jac: Any, z0: NDArray[np.float64], args: tuple, tol: floa
     in every angle and to max(0.5, |z_i|) in the scaled tension moments z_1..z_n_tension.
 
     Args:
-        resid, jac: ``f(z, *args)``, see :func:`build`.
+        resid, jac: ``f(z, *args)``, see `build`.
         z0: the start. args: the parameters (design part, winding part). tol: on max |r|.
         jac0: a Jacobian to start with (None: evaluate it).
 

@@ -1,10 +1,10 @@
 """The reduced model's two solvers on one prepared design: the shooting fast path and IPOPT.
 
-Each takes a :class:`~cr_design.models.reduced.problem.Prepared` design and a start
-(:class:`~cr_design.models.reduced.problem.SolverState` or None) and returns ``(state or None,
-iterations, reason of a failure)``. A state is returned only if it passes :func:`accept`: the
+Each takes a `Prepared` design and a start
+(`SolverState` or None) and returns ``(state or None,
+iterations, reason of a failure)``. A state is returned only if it passes `accept`: the
 checks every answer must pass (tension >= 0, both tendon constraints satisfied, no tendon piece
-reversed). :mod:`cr_design.models.reduced` chooses which solver runs when.
+reversed). [`cr_design.models.reduced`][cr_design.models.reduced] chooses which solver runs when.
 """
 
 from __future__ import annotations
@@ -80,7 +80,7 @@ def shoot(prob: Prepared, start: SolverState | None, config: ReducedConfig, cold
 
 
 def from_z(prob: Prepared, z: NDArray, iters: int, J: NDArray | None, codegen: bool) -> Outcome:
-    """The state of a converged shooting solution ``z``, if it passes :func:`accept`."""
+    """The state of a converged shooting solution ``z``, if it passes `accept`."""
     _, _, full = prob.comp.shooting(codegen)
     out = full(z, prob.pd, prob.pw)
     core = np.asarray(out[0]).ravel()

@@ -1,9 +1,9 @@
 """The symbolic expressions of one topology's NLP (CasADi SX), built once and shared.
 
-:func:`symbols` builds the variables, the parameters and every derived expression (chain
+`symbols` builds the variables, the parameters and every derived expression (chain
 positions, disc poses, tendon vertices and path lengths, energy) that the lifted NLP
-(:mod:`cr_design.models.reduced.lifted`), the read-out (:mod:`cr_design.models.reduced.compiled`) and the
-redistribution check (:mod:`cr_design.models.reference.redistribution`) use.
+(`cr_design.models.reduced.lifted`), the read-out (`cr_design.models.reduced.compiled`) and the
+redistribution check ([`cr_design.models.reference.redistribution`][cr_design.models.reference.redistribution]) use.
 """
 
 from __future__ import annotations

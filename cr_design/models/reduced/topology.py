@@ -8,7 +8,7 @@ Decision variables x (scaled): theta_1..theta_K (theta_0 = 0 is the clamp), u_0.
 strain eps_k = alpha u_k, alpha = sqrt(EI / (EA L^2)); only with ``axial``), and with a spring
 tendon the elongations delta (main, antagonist) >= 0.
 
-Parameters p (one vector, see :func:`parameter_vector`): the interval lengths, the one-hot
+Parameters p (one vector, see `parameter_vector`): the interval lengths, the one-hot
 selection of the guide and crossing stations (so that one NLP serves every design with the same
 number of stations), R, alpha, the station loads, the tendon's side at the guide stations, with
 rigid discs the one-hot selection of the rigid intervals, 1/k, and last the winding's part: the
@@ -108,7 +108,7 @@ N_WINDING_PARAMS = 3
 
 
 def sides(topology: Topology) -> NDArray[np.float64]:
-    """Side (+1 / -1) of the main tendon at each disc, shape (N + 1,) (:func:`cr_design.design.tendon_sides`)."""
+    """Side (+1 / -1) of the main tendon at each disc, shape (N + 1,) ([`cr_design.design.tendon_sides`][cr_design.design.tendon_sides])."""
     return tendon_sides(topology.n_segments, topology.crossings)
 
 
@@ -154,7 +154,7 @@ def parameter_vector(topology: Topology, spacing: NDArray, guide_index: NDArray,
                      radius: float, alpha: float, target_main: float, target_antagonist: float,
                      loads: NDArray, inv_stiffness: float, active: float,
                      rigid_intervals: NDArray | None = None) -> NDArray[np.float64]:
-    """The NLP parameters (all scaled by L and EI) in the order :func:`unpack` reads them.
+    """The NLP parameters (all scaled by L and EI) in the order `unpack` reads them.
 
     Args:
         spacing: g_k / L, shape (K,).
@@ -181,7 +181,7 @@ def parameter_vector(topology: Topology, spacing: NDArray, guide_index: NDArray,
 
 @dataclass(frozen=True)
 class Parameters:
-    """The named parts of the symbolic parameter vector (see :func:`parameter_vector`)."""
+    """The named parts of the symbolic parameter vector (see `parameter_vector`)."""
 
     g: list[Any]
     """Interval lengths g_k / L, K scalars."""
@@ -212,7 +212,7 @@ class Parameters:
 
 
 def unpack(topology: Topology, p: Any, cs: Any) -> Parameters:
-    """The named parts of the symbolic parameter vector ``p`` (see :func:`parameter_vector`)."""
+    """The named parts of the symbolic parameter vector ``p`` (see `parameter_vector`)."""
     k = topology.n_intervals
     nsel = topology.n_guides + len(topology.crossings)
     at = 0

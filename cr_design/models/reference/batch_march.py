@@ -34,7 +34,7 @@ class March:
 
 def march(chain: Chain, z: NDArray[np.float64], target: NDArray[np.float64], geometry: bool = False
           ) -> March | NDArray[np.float64]:
-    """The shooting residuals of every design at ``z``; with ``geometry`` the whole :class:`March`.
+    """The shooting residuals of every design at ``z``; with ``geometry`` the whole `March`.
 
     Args:
         chain: the batch. z: shooting unknowns, shape (V + 2, B). target: (l0 - w) / L, shape (B,).
@@ -82,7 +82,7 @@ def march(chain: Chain, z: NDArray[np.float64], target: NDArray[np.float64], geo
 
 def _stations(chain: Chain, theta1: NDArray, Qx: NDArray, Qy: NDArray, Gx: NDArray, Gy: NDArray
               ) -> tuple[list, list, list, list]:
-    """The station loop of :func:`march` (the single-design loop of :func:`cr_design.models.reduced.shooting.build`).
+    """The station loop of `march` (the single-design loop of `cr_design.models.reduced.shooting.build`).
 
     Returns theta_0..theta_K followed by the tip moment, cos and sin of theta_0..theta_K and the
     strains of the K intervals (lists of (B,) arrays).

@@ -37,7 +37,7 @@ _SOLVERS: dict[Topology, Any] = {}
 
 @dataclass(frozen=True, eq=False)
 class Redistribution:
-    """The outcome of :func:`redistribute` (N segments, K + 1 stations)."""
+    """The outcome of [`redistribute`][cr_design.models.reference.redistribution.redistribute] (N segments, K + 1 stations)."""
 
     converged: bool
     """Whether max |T_n - mean T| fell below the tolerance."""

@@ -1,6 +1,6 @@
 """Sim-to-real: the nine targets on a synthetic prototype that is not our model (beyond the paper).
 
-The prototype (:mod:`cr_design.hardware.synthetic_prototype`) has a hidden tendon friction mu_true
+The prototype (`cr_design.hardware.synthetic_prototype`) has a hidden tendon friction mu_true
 (one for all robots: the same tendon and discs), rigid discs, build tolerances (d_n +- 0.3 mm,
 R +- 0.2 mm, E +- 10 %) and camera noise; it is measured only through rendered photos and marker
 detection, as a real one would be. The study:
@@ -9,14 +9,14 @@ detection, as a real one would be. The study:
    the target from one photo each, wound up from the straight rod;
 2. calibrates mu from five photos of one calibration design (the circle; M = 9; windings 0.5, 0.8,
    1.0, 0.8, 0.5 of its own, so both directions and a reversal), with ``cr-design calibrate``'s fit
-   (:mod:`cr_design.calibration.fit`; the build's rigid discs and its stated tolerances are known
+   (`cr_design.calibration.fit`; the build's rigid discs and its stated tolerances are known
    facts the fit uses, the interval includes the tolerances; the records replayed in order);
 3. re-designs every target with the calibrated model (rigid discs): the robot already built is
    re-wound, and where a re-optimization is run (``reoptimize``: d_n, j and w anew by the GA under
    the calibrated mu, the build's discs, one seed) its design replaces the built one if it
    simulates better (it is then built as a new prototype with its own tolerances). The winding
    and the way to reach it are chosen on the study's grid
-   (:func:`~cr_design.studies.sim_to_real.rewind.rewind`): wound up from the straight rod (the
+   (`rewind`): wound up from the straight rod (the
    wind branch), or wound past it and released to it (the tendon sticks, then slides back: the
    release branch pulls the tip harder than the base, which the targets that curl toward the tip
    need), scored by the worst E over the calibrated mu and the ends of its
@@ -28,10 +28,10 @@ measures within 1.5 x its simulated E and at most half of the frictionless desig
 Quick mode runs the circle only, with coarser sweeps (the winding grid around its own winding in
 2 mm steps, the calibration's and the hysteresis loop's replay in 4 mm steps).
 
-The modules: :mod:`~cr_design.studies.sim_to_real.measurement` (what is done to a prototype:
-photos, E, the calibration, the hysteresis loop), :mod:`~cr_design.studies.sim_to_real.rewind`
-(the winding search), :mod:`~cr_design.studies.sim_to_real.study` (the orchestration, ``run``) and
-:mod:`~cr_design.studies.sim_to_real.output` (its tables, figures and summary).
+The modules: `measurement` (what is done to a prototype:
+photos, E, the calibration, the hysteresis loop), `rewind`
+(the winding search), `study` (the orchestration, ``run``) and
+`output` (its tables, figures and summary).
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """What the sim-to-real study does to a synthetic prototype: photograph it, measure its E, calibrate
 mu from its photos and record its hysteresis loop.
 
-The prototype is a :class:`cr_design.hardware.synthetic_prototype.Prototype`; it is known only
+The prototype is a `cr_design.hardware.synthetic_prototype.Prototype`; it is known only
 through its rendered photos and the markers detected on them, as a real robot would be.
 """
 
@@ -59,7 +59,7 @@ def calibrate(prototype, design, winding_fractions=CALIBRATION_FRACTIONS, replay
     """Fit mu to photos of ``prototype`` at the given fractions of ``design``'s winding.
 
     Args:
-        prototype: the built robot, photographed with :data:`CALIBRATION_POINTS` markers.
+        prototype: the built robot, photographed with `CALIBRATION_POINTS` markers.
         design: its nominal design (the windings are fractions of its winding).
         winding_fractions: where the photos are taken, in order (wind up, then release).
         replay_step_mm: the fit's replay step, mm.

@@ -56,7 +56,7 @@ class TargetRow:
 
     @property
     def goals_met(self) -> bool:
-        """Whether both per-target goals hold (:data:`SIM_RATIO_GOAL`, :data:`IMPROVEMENT_GOAL`)."""
+        """Whether both per-target goals hold (`SIM_RATIO_GOAL`, `IMPROVEMENT_GOAL`)."""
         return self.sim_ratio <= SIM_RATIO_GOAL and self.improvement <= IMPROVEMENT_GOAL
 
 
@@ -69,7 +69,7 @@ def study_output(rows: list[TargetRow], cal, fit, mu_true: float, loop, records,
         cal, fit: the calibration and its FitResult; ``records``: the calibration's photos.
         mu_true: the prototypes' hidden friction coefficient.
         loop: the calibration design's hysteresis loop
-            (:func:`~cr_design.studies.sim_to_real.measurement.hysteresis`).
+            (`hysteresis`).
         subset: only some of the nine targets ran (the quick run).
         wall_s: the study's wall time, s.
         reoptimized_rows: the friction-aware designs are GA re-optimizations (else re-wound robots).

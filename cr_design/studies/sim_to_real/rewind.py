@@ -2,7 +2,7 @@
 
 With friction a winding has more than one shape: wound up from the straight rod (the wind branch),
 or wound past it and released to it (the release branch, the tendon sticking after the
-reversal). :func:`rewind` tries both on a grid of windings with the reduced model and keeps the
+reversal). `rewind` tries both on a grid of windings with the reduced model and keeps the
 one with the smallest E, optionally robust over a range of friction coefficients.
 """
 
@@ -14,7 +14,7 @@ from dataclasses import replace
 import numpy as np
 from numpy.typing import NDArray
 
-#: Tops of the release approaches tried by :func:`rewind`.
+#: Tops of the release approaches tried by `rewind`.
 APPROACH_TOPS = 3
 
 
@@ -57,7 +57,7 @@ def rewind(design, target, points: int, windings_mm: NDArray[np.float64], tops: 
 
 
 def _candidates(design, target, points: int, ws: NDArray[np.float64], tops: int, k_tops: list[int] | None):
-    """{(w, top or None): (E %, Shape)} of :func:`rewind`'s candidates, and the grid indices of the tops
+    """{(w, top or None): (E %, Shape)} of `rewind`'s candidates, and the grid indices of the tops
     (``k_tops``: use these instead of choosing them)."""
     from cr_design.metrics import target_error
     from cr_design.models import get_model

@@ -1,4 +1,4 @@
-"""The sim-to-real study's orchestration (:mod:`cr_design.studies.sim_to_real`): build the
+"""The sim-to-real study's orchestration (`cr_design.studies.sim_to_real`): build the
 prototypes, measure the frictionless designs, calibrate, re-design, measure again, report."""
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ SEED = 20231018
 
 
 def run(out_dir: str | Path, quick: bool = False, workers: int | None = None, setup=None) -> StudyOutput:
-    """The sim-to-real study (:mod:`cr_design.studies.sim_to_real`); quick: the circle only, coarser
+    """The sim-to-real study (`cr_design.studies.sim_to_real`); quick: the circle only, coarser
     sweeps. ``setup`` is not used: this study runs on its emulated prototype's own truth model."""
     return run_targets(out_dir, quick, workers, keys=(CALIBRATION_DESIGN,) if quick else None)
 
@@ -97,7 +97,7 @@ def build_discs(design, cal):
 
 
 def _grid(design, study: str, quick: bool) -> np.ndarray:
-    """The windings :func:`~cr_design.studies.sim_to_real.rewind.rewind` searches, mm."""
+    """The windings `rewind` searches, mm."""
     w_max = STUDY_W_MAX_MM[study]
     if quick:  # a smoke run: 2 mm steps around the design's own winding
         return np.arange(max(1.0, round(0.4 * design.winding_mm)), min(w_max, 1.6 * design.winding_mm) + 1e-9, 2.0)

@@ -38,7 +38,7 @@ from cr_design.optimize.problem import Problem
 from cr_design.optimize.result import OptimizationResult, make_result
 from cr_design.optimize.state import Callback, Generation, Resume, RunState, check_seed, objective_E_percent
 
-__all__ = ["minimize", "run_ga"]
+__all__ = ["best_evaluated", "minimize", "run_ga"]
 
 Evaluate = Callable[[FitnessConfig, list[Genome]], list[Evaluation]]
 """Evaluates genomes with fitness settings (the fitness on the run's executor)."""
@@ -83,52 +83,94 @@ def minimize(problem: Problem, config: OptimizerConfig | None = None, seed: int 
             return evaluate_on(ex, workers, fitness, problem, settings, genomes)
 
         stop = run_ga(ga, state, problem, config.fitness, config.termination, evaluate, report, t_start)
-        best = ga.best[0]
-        if can.grid_best_winding and config.polish.starts:
+        best = best_evaluated(ga, state)
+        if can.grid_best_winding and config.polish.starts and best in state.cache:  # (not one the budget cut)
             budget = config.termination.budget_s
             sweep = sweep_settings(config.fitness)
             best = polish_stage(problem, config.fitness, config.polish, seed, best, state,
                                 None if budget is None else t_start + budget,
                                 lambda genomes: evaluate(sweep, genomes))
             state.elapsed_s = time.perf_counter() - t_start  # the run's wall time includes the polish
-    return make_result(problem, config, seed, best, state.cache[best], ga.generation, state, stop)
+    return make_result(problem, config, seed, best, state.cache.get(best) or state.unfinished[best], ga.generation,
+                       state, stop)
 
 
 def run_ga(ga: GeneticAlgorithm, state: RunState, problem: Problem, settings: FitnessConfig,
            termination: Termination, evaluate: Evaluate, report: Callable[..., None], t_start: float) -> str:
     """Generations of ``ga`` until ``termination`` gives a reason to stop (returned); ``report``
     sees the run before the first generation and after each (``started``, ``rate_per_s``,
-    ``stop_reason``). ``t_start``: the ``time.perf_counter()`` at which the run's clock started."""
+    ``stop_reason``). ``t_start``: the ``time.perf_counter()`` at which the run's clock started.
+
+    With a wall-time budget, a generation is evaluated in waves and the budget is checked after
+    each: a generation that would end past it stops there (``"budget"``), the GA stays at its
+    last complete generation and what the cut generation evaluated is kept apart
+    (``state.unfinished``), so that a checkpoint resumes exactly."""
     stop = _stop(ga, state, termination) if ga.generation else None
     report(started=True, stop_reason=stop)
+    deadline = None if termination.budget_s is None else t_start + termination.budget_s
     while stop is None:
-        rate = _generation(ga, state, problem, settings, evaluate)
+        rate, complete = _generation(ga, state, problem, settings, evaluate, deadline)
         state.elapsed_s = time.perf_counter() - t_start
-        state.history_s.append(state.elapsed_s)
-        stop = _stop(ga, state, termination)
+        if complete:
+            state.history_s.append(state.elapsed_s)
+            stop = _stop(ga, state, termination)
+        else:
+            stop = "budget"
         report(started=False, rate_per_s=rate, stop_reason=stop)
     return stop
+
+
+def best_evaluated(ga: GeneticAlgorithm, state: RunState) -> Genome:
+    """The run's best genome: the GA's (its elite keeps it) or, where a generation was cut short
+    by the budget, the best of everything evaluated (the cache holds both)."""
+    if ga.generation and all(ev.z_mm2 >= ga.best[1] for ev in state.unfinished.values()):
+        return ga.best[0]
+    pool = {**state.cache, **state.unfinished}
+    return min(pool, key=lambda g: pool[g].z_mm2)
 
 
 def _stop(ga: GeneticAlgorithm, state: RunState, termination: Termination) -> str | None:
     return termination.reason(ga.generation, ga.best[1], state.evaluations, state.elapsed_s)
 
 
+#: A wave of a generation under a wall-time budget takes about this long, s.
+WAVE_S = 0.25
+
+
 def _generation(ga: GeneticAlgorithm, state: RunState, problem: Problem, settings: FitnessConfig,
-                evaluate: Evaluate) -> float:
-    """One generation: ask, evaluate the new genomes, tell; returns evaluations per second."""
+                evaluate: Evaluate, deadline: float | None = None) -> tuple[float, bool]:
+    """One generation: ask, evaluate the new genomes, tell; (evaluations per second, whether it
+    completed). With a ``deadline`` (a ``time.perf_counter()`` value) the new genomes are
+    evaluated in waves of about `WAVE_S` seconds; past the deadline the generation ends
+    incomplete: the GA is set back to before its ask and told nothing."""
+    before = ga.state_dict() if deadline is not None else None
     genomes = ga.ask(state.cache)
     todo = list(dict.fromkeys(g for g in genomes if g not in state.cache))
     t0 = time.perf_counter()
-    for g, ev in zip(todo, evaluate(settings, todo)):
-        state.cache[g] = ev
-        state.evaluations += 1
-        state.solves += ev.solves
-        state.failed_solves += ev.failed_solves
+    new: dict[Genome, Evaluation] = {}
+    wave = len(todo) if deadline is None else min(len(todo), 2)
+    while len(new) < len(todo):
+        part = todo[len(new):len(new) + wave]
+        tw = time.perf_counter()
+        for g, ev in zip(part, evaluate(settings, part)):
+            new[g] = ev
+            state.evaluations += 1
+            state.solves += ev.solves
+            state.failed_solves += ev.failed_solves
+        done = len(new)
+        if deadline is not None and done < len(todo):
+            now = time.perf_counter()
+            if now >= deadline:
+                ga.load_state_dict(before)
+                state.unfinished = new
+                return done / max(now - t0, 1e-9), False
+            per = max(now - tw, 1e-9) / len(part)  # the next wave: about WAVE_S, never past the deadline
+            wave = max(1, min(len(todo) - done, int(min(WAVE_S, deadline - now) / per) or 1))
+    state.cache.update(new)
     rate = len(todo) / max(time.perf_counter() - t0, 1e-9)
     ga.tell(genomes, [state.cache[g].z_mm2 for g in genomes])
     state.history.append(objective_E_percent(problem, ga.best[1]))
-    return rate
+    return rate, True
 
 
 class _executor:

@@ -34,6 +34,10 @@ class RunState:
     """Solves that did not converge."""
     elapsed_s: float = 0.0
     """Wall time of the completed generations, s."""
+    unfinished: dict[Genome, Evaluation] = field(default_factory=dict)
+    """Fitness of the genomes of a generation that the wall-time budget cut short: counted above,
+    candidates for the result, but kept out of ``cache`` and of checkpoints, so that a resumed run
+    asks exactly what an uncut run asks (it evaluates them again)."""
 
     def to_dict(self, cache: bool = True) -> dict:
         """JSON form (checkpoints); ``cache=False`` leaves the fitness cache out (a checkpoint writer

@@ -1,0 +1,58 @@
+"""The wall-time budget is checked inside a generation: a slow generation stops at the budget, and
+the run resumes from its checkpoint as if it had not been cut short."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from cr_design.optimize import FunctionFitness, OptimizerConfig, minimize, study_problem
+from cr_design.optimize.checkpoint import resume_point
+from cr_design.optimize.fitness import evaluate_each
+from cr_design.optimize.observers import Checkpointer
+
+#: The w-gene path on the single-design model: a generation of 24 takes about 0.3-1 s here.
+PROBLEM = study_problem("penetration-2", "inchworm:b=0.606")
+SLOW_S = 0.03
+
+
+def slow_fitness(problem, config, genomes):
+    """The real fitness, each genome at least SLOW_S seconds (a generation far slower than the budget)."""
+    out = []
+    for g in genomes:
+        t0 = time.perf_counter()
+        out.extend(evaluate_each(problem, config, [g]))
+        time.sleep(max(0.0, SLOW_S - (time.perf_counter() - t0)))
+    return out
+
+
+SLOW = FunctionFitness(slow_fitness)
+
+
+def _config(**kw):
+    return OptimizerConfig.from_settings(population=40, generations=3, min_generations=3, workers=1,
+                                         variant="w-gene", polish_starts=0, **kw)
+
+
+def test_a_generation_slower_than_the_budget_stops_at_the_budget():
+    budget = 0.4  # a generation of 40 genomes takes at least 40 * SLOW_S = 1.2 s
+    t0 = time.perf_counter()
+    r = minimize(PROBLEM, _config(budget_s=budget), seed=3, fitness=SLOW)
+    wall = time.perf_counter() - t0
+    assert r.stop_reason == "budget"
+    assert r.generations == 0 and 0 < r.evaluations < 40
+    assert r.wall_s < budget + 0.25 + SLOW_S
+    assert wall < budget + 2.0  # the recompute of the best design included
+    assert r.E_percent < 100.0  # the best of what it evaluated, recomputed
+
+
+def test_a_run_cut_inside_a_generation_resumes_exactly(tmp_path):
+    full = minimize(PROBLEM, _config(), seed=3, fitness=SLOW)
+    cut = minimize(PROBLEM, _config(budget_s=1.5), seed=3, fitness=SLOW, callbacks=[Checkpointer(tmp_path)])
+    assert cut.stop_reason == "budget" and cut.generations < 3
+    point = resume_point(tmp_path, PROBLEM, _config(), seed=3)
+    assert point.ga_state["generation"] == cut.generations  # the GA was set back to its last complete generation
+    resumed = minimize(PROBLEM, _config(), seed=3, fitness=SLOW, resume=point)
+    assert resumed.design == full.design and resumed.E_percent == pytest.approx(full.E_percent, rel=1e-12)
+    assert resumed.history == pytest.approx(full.history, rel=1e-12)

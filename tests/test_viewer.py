@@ -178,3 +178,54 @@ def test_page_in_headless_chromium(chromium, tmp_path, capsys):
     m = re.fullmatch(r"(\d+\.\d{3}) %", e_shown)
     assert m, e_shown
     assert float(m.group(1)) == pytest.approx(expected, abs=5e-4)
+
+
+@pytest.fixture(scope="module")
+def friction_design(tmp_path_factory):
+    """The circle design with a tendon of mu = 0.2, as a file."""
+    d = json.loads(CIRCLE.read_text())
+    d["tendon"] = {**d.get("tendon", {}), "friction_coefficient": 0.2}
+    path = tmp_path_factory.mktemp("friction") / "circle_mu02.json"
+    path.write_text(json.dumps(d))
+    return path
+
+
+def test_a_wind_and_release_path_keeps_its_order_and_shows_each_piece(friction_design, tmp_path, capsys):
+    page = tmp_path / "loop.html"
+    assert main(["view", str(friction_design), "--out", str(page), "--sweep", "0:20:2,20:0:-2"]) == 0
+    assert "along the path" in capsys.readouterr().out
+    data = _page_data(page.read_text())
+    ws = [f["w"] for f in data["frames"]]
+    assert data["path"] and data["mu"] == 0.2
+    assert ws[:11] == pytest.approx(np.arange(0, 21, 2)) and ws[10:] == pytest.approx(np.arange(20, -1, -2))
+    frames = data["frames"]
+    winding = [f for f in frames[1:10]]  # 2..18 mm while winding: every guide slips, tension falls toward the tip
+    assert all(f["dir"] == "wind" and not f["stuck"] and np.all(np.diff(f["pieces"]) < 0) for f in winding)
+    assert frames[11]["dir"] == "release" and frames[11]["stuck"]  # right after the reversal the tendon sticks
+    late = frames[-3]  # 4 mm, long after the reversal: it slips toward the tip, tension rises toward it
+    assert late["dir"] == "release" and not late["stuck"] and np.all(np.diff(late["pieces"]) > 0)
+    up, down = frames[2], frames[-3]  # the same winding, 4 mm, on both branches: a hysteresis loop
+    assert up["w"] == down["w"] == 4.0 and abs(up["T"] - down["T"]) > 1e-3
+
+
+def test_a_frictionless_page_has_no_piece_chart(circle_sweep):
+    design, target, shapes = circle_sweep
+    data = view_data(design, shapes, target)
+    assert not data["path"] and all("pieces" not in f for f in data["frames"])
+
+
+def test_the_loop_page_in_headless_chromium(chromium, friction_design, tmp_path, capsys):
+    page = tmp_path / "loop.html"
+    assert main(["view", str(friction_design), "--out", str(page), "--sweep", "0:20:2,20:0:-2"]) == 0
+    data = _page_data(page.read_text())
+    with Browser(chromium, tmp_path / "profile") as b:
+        b.open(page.as_uri())
+        assert b.problems() == []
+        assert b.evaluate("getComputedStyle(document.getElementById('chartP')).display") != "none"
+        assert b.evaluate("document.querySelectorAll('#chartP rect').length") == 1 + len(data["frames"][0]["pieces"])
+        for i in (3, 12):
+            b.evaluate(f"(() => {{ const s = document.getElementById('winding'); s.value = '{i}';"
+                       " s.dispatchEvent(new Event('input')); })()")
+            assert b.evaluate("document.getElementById('dir').textContent") == data["frames"][i]["dir"]
+            assert float(b.evaluate("document.getElementById('w').textContent")) == data["frames"][i]["w"]
+        assert b.problems() == []

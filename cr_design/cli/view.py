@@ -6,7 +6,7 @@ import sys
 from pathlib import Path
 
 from cr_design.cli._common import output_path, positive_float, positive_int
-from cr_design.cli.simulate import parse_sweep, sweep_values
+from cr_design.cli.simulate import parse_sweeps, sweeps_values
 from cr_design.errors import InputError
 
 
@@ -20,8 +20,10 @@ def register(sub) -> None:
     p.add_argument("--out", required=True, metavar="HTML", help="the page to write")
     p.add_argument("--target", metavar="SPEC",
                    help="target to draw and score (E of Eq. 6); default: the first pose's target, if any")
-    p.add_argument("--sweep", type=parse_sweep, metavar="START:STOP:STEP",
-                   help="windings, mm (default: 0 to 1.25 x the design's winding in round steps)")
+    p.add_argument("--sweep", type=parse_sweeps, metavar="START:STOP:STEP[,...]",
+                   help="windings, mm (default: 0 to 1.25 x the design's winding in round steps); several "
+                        "runs are a path that the slider walks in order, e.g. 0:40:1,40:0:-1 winds and "
+                        "releases (with friction: the hysteresis loop, each piece's tension shown)")
     p.add_argument("--points", type=positive_int("--points"), default=6, metavar="M",
                    help="representative points M for E (default 6)")
     p.add_argument("--resolution", type=positive_float("--resolution"), metavar="MM",
@@ -31,15 +33,18 @@ def register(sub) -> None:
 
 
 def _windings(design, sweep):
-    """The sweep's windings, ordered from the one nearest 0 outwards (continuation order)."""
+    """(windings, path): one run ordered from the winding nearest 0 outwards (continuation order);
+    several runs in their order, a path."""
     from cr_design.viewer import default_windings
 
     if sweep is None:
-        return default_windings(design)
-    ws = sweep_values(*sweep)
-    for w in (ws[0], ws[-1]):
+        return default_windings(design), False
+    ws = sweeps_values(sweep)
+    for w in ws:
         design.check_winding(float(w), field_name="--sweep")
-    return ws if abs(ws[0]) <= abs(ws[-1]) else ws[::-1].copy()
+    if len(sweep) > 1:
+        return ws, True
+    return (ws if abs(ws[0]) <= abs(ws[-1]) else ws[::-1].copy()), False
 
 
 def run(args) -> int:
@@ -55,7 +60,7 @@ def run(args) -> int:
         from cr_design.targets import make_target
 
         target = make_target(spec, design.length_mm)
-    ws = _windings(design, args.sweep)
+    ws, path = _windings(design, args.sweep)
     kwargs = {"gravity": True} if args.gravity else {}
     if args.resolution is not None:
         kwargs["resolution_mm"] = args.resolution
@@ -67,12 +72,13 @@ def run(args) -> int:
     if bad:
         print(f"cr-design: view: left out {len(bad)} of {len(shapes)} windings that did not converge "
               f"(w = {bad[0].winding_mm:g} mm: {bad[0].message})", file=sys.stderr)
-    page = view_page(design, shapes, target, args.points, title=Path(args.design).name)
+    page = view_page(design, shapes, target, args.points, title=Path(args.design).name, path=path)
     if out.parent and not out.parent.exists():
         out.parent.mkdir(parents=True, exist_ok=True)
     write_text_atomic(out, page)
     ok = [s for s in shapes if s.converged]
     print(f"wrote {out}: {len(ok)} windings {min(s.winding_mm for s in ok):g}..{max(s.winding_mm for s in ok):g} mm"
+          + (" along the path" if path else "")
           + (f", target {spec}" if spec else "") + f", {len(page) / 1024:.0f} KiB")
     return 0
 

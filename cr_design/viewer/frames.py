@@ -59,13 +59,16 @@ def frame(shape: Shape, target: Target | None = None, points: int = 6) -> dict[s
         points: M, the representative points for E.
     Returns:
         ``w`` (mm), ``T`` and ``Ta`` (N), ``rod`` (K x 2 mm), ``discs`` (N + 1 of [x, y, angle rad]),
-        ``tendon``/``antagonist`` (P x 2 mm), ``rep`` (M x 2 mm), ``E`` (percent or None), ``z`` (mm^2).
+        ``tendon``/``antagonist`` (P x 2 mm), ``rep`` (M x 2 mm), ``E`` (percent or None), ``z`` (mm^2);
+        with friction also ``pieces`` (the taut tendon's piece tensions, base to tip, N), ``dir``
+        (the slip branch, ``"wind"`` or ``"release"``) and ``stuck`` (the guides where it sticks,
+        1-based).
     """
     err = target_error(shape, target, points) if target is not None else None
     angles = np.round(np.asarray(shape.disc_angle_rad, dtype=float), 6)
     discs = [[*xy, float(a)] for xy, a in zip(_xy(shape.disc_xy_mm), angles)]
     rep = shape.point_at(representative_arclengths(shape.length_mm, points))
-    return {
+    return {**_friction(shape),
         "w": float(shape.winding_mm),
         "T": round(float(shape.tension_N), 6),
         "Ta": round(float(shape.antagonist_tension_N), 6),
@@ -79,6 +82,16 @@ def frame(shape: Shape, target: Target | None = None, points: int = 6) -> dict[s
     }
 
 
+def _friction(shape: Shape) -> dict[str, Any]:
+    """The frame's friction read-out: the taut tendon's piece tensions, the branch, the stuck guides."""
+    if shape.design.tendon.friction_coefficient <= 0.0:
+        return {}
+    pieces = shape.segment_tensions_N if shape.winding_mm >= 0 else shape.info.get("antagonist_segment_tensions_N")
+    return {"pieces": [] if pieces is None else [round(float(v), 6) for v in pieces],
+            "dir": str(shape.info.get("direction", "wind")),
+            "stuck": [int(g) for g in shape.info.get("stuck_guides", [])]}
+
+
 def _bounds(frames: list[dict[str, Any]], target_xy: list[list[float]], margin_mm: float) -> list[float]:
     pts = [p for f in frames for key in ("rod", "tendon", "antagonist") for p in f[key]] + target_xy
     arr = np.asarray(pts, dtype=float).reshape(-1, 2)
@@ -87,24 +100,29 @@ def _bounds(frames: list[dict[str, Any]], target_xy: list[list[float]], margin_m
 
 
 def view_data(design: Design, shapes: list[Shape], target: Target | None = None, points: int = 6,
-              title: str = "design") -> dict[str, Any]:
+              title: str = "design", path: bool = False) -> dict[str, Any]:
     """Everything the viewer page draws, for the converged shapes of a sweep.
 
     Args:
         design: the design (its winding selects the frame shown first).
-        shapes: the sweep's shapes, any order; those not converged are left out.
+        shapes: the sweep's shapes, any order (``path``: in the order of the path, e.g. wind then
+            release, which the slider then walks); those not converged are left out.
         target: a [`Target`][cr_design.targets.Target] of the rod's length, or None.
         points: M, the representative points for E.
         title: the page's title (the design file's name).
+        path: keep the shapes' order (a wind-and-release path) instead of sorting them by w.
     Returns:
         A JSON-ready dict: ``title``, ``design`` (segments, crossings, rod diameter, R, disc
         thickness and drawn half-length, L, l0), ``target`` (spec, dense polyline and M points, or
-        None), ``frames`` (ascending in w), ``start`` (index of the frame nearest the design's
+        None), ``frames`` (ascending in w, or in path order), ``path``, ``mu`` (the friction
+        coefficient), ``start`` (index of the frame nearest the design's
         winding), ``bounds`` ([xmin, ymin, xmax, ymax] over every frame and the target, mm).
     Raises:
         ValueError: no shape converged.
     """
-    ok = sorted((s for s in shapes if s.converged), key=lambda s: s.winding_mm)
+    ok = [s for s in shapes if s.converged]
+    if not path:
+        ok.sort(key=lambda s: s.winding_mm)
     if not ok:
         raise ValueError("no converged shape to show")
     frames = [frame(s, target, points) for s in ok]
@@ -118,6 +136,8 @@ def view_data(design: Design, shapes: list[Shape], target: Target | None = None,
     return {
         "title": title,
         "points": points,
+        "path": bool(path),
+        "mu": design.tendon.friction_coefficient,
         "design": {
             "segments_mm": list(design.segments_mm),
             "crossings": list(design.crossings),

@@ -215,6 +215,27 @@ def check_out_dir(out: str | os.PathLike, force: bool, contents: str) -> Path:
     return p
 
 
+def write_file_atomic(path: str | os.PathLike, write: Callable[[str], object]) -> None:
+    """Call ``write(tmp)`` to write a temporary file beside ``path`` (same suffix), then give it the
+    usual permissions and rename it to ``path``: a reader never sees half a file (for writers that
+    take a file name, such as a PDF or CAD exporter).
+
+    Raises:
+        OSError: ``write`` wrote an empty file, or the file system refused.
+    """
+    p = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=p.parent, prefix=f".{p.name}.", suffix=p.suffix)
+    os.close(fd)
+    try:
+        write(tmp)
+        if os.path.getsize(tmp) == 0:
+            raise OSError(f"{p.name}: nothing was written")
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600 files
+        os.replace(tmp, p)
+    finally:
+        Path(tmp).unlink(missing_ok=True)
+
+
 def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)

@@ -28,10 +28,9 @@ def write_build(sheet: BuildSheet, out: str | os.PathLike, force: bool = False) 
     Returns:
         The paths written.
     """
-    import tempfile
 
     from cr_design.buildsheet.drawing import layout, save_pdf, to_svg
-    from cr_design.io import check_out_dir, design_to_dict, write_json, write_text_atomic
+    from cr_design.io import check_out_dir, design_to_dict, write_file_atomic, write_json, write_text_atomic
 
     p = check_out_dir(out, force, CONTENTS)
     p.mkdir(parents=True, exist_ok=True)
@@ -39,12 +38,6 @@ def write_build(sheet: BuildSheet, out: str | os.PathLike, force: bool = False) 
     paths = [p / name for name in FILES]
     write_text_atomic(paths[0], to_markdown(sheet))
     write_text_atomic(paths[1], to_svg(drawing))
-    fd, tmp = tempfile.mkstemp(dir=p, prefix=".rod.pdf.", suffix=".tmp")
-    os.close(fd)
-    try:
-        save_pdf(drawing, tmp)
-        os.replace(tmp, paths[2])
-    finally:
-        Path(tmp).unlink(missing_ok=True)
+    write_file_atomic(paths[2], lambda tmp: save_pdf(drawing, tmp))
     write_json(paths[3], {**design_to_dict(sheet.design), "name": sheet.name})
     return paths

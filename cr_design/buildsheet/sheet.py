@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cr_design.design import Design
+from cr_design.cad.fit import fit_to_dict
 from cr_design.errors import InputError
 
 if TYPE_CHECKING:  # pragma: no cover - only for the type hints
@@ -188,9 +189,12 @@ def to_markdown(sheet: BuildSheet) -> str:
               f"- Cut length: {sheet.rod_cut_mm:.1f} mm = L {d.length_mm:g} + {st.clamp_mm:g} held in the clamp "
               "(mark s = 0 where the rod leaves the clamp).", ""]
     lines += ["## Discs", "",
-              f"{d.n_segments + 1} discs, {d.discs.thickness_mm:g} mm thick, rod hole {rod.diameter_mm:g} mm, "
-              f"two guide holes of {st.hole_diameter_mm:g} mm at +-R = +-{d.discs.radius_mm:g} mm from the rod's axis, "
-              "in the bending plane. Glue each disc square to the rod with its mid-plane at s.", "",
+              f"{d.n_segments + 1} discs, {d.discs.thickness_mm:g} mm thick, "
+              + ("rod hole and fit as under Printed parts below, " if sheet.parts else f"rod hole {rod.diameter_mm:g} mm, ")
+              + f"two guide holes of {st.hole_diameter_mm:g} mm at +-R = +-{d.discs.radius_mm:g} mm from the rod's axis, "
+              "in the bending plane. "
+              + ("Press each printed disc into its groove on the rod, its mid-plane at s." if sheet.parts else
+                 "Glue each disc square to the rod with its mid-plane at s."), "",
               "| disc | s from base (mm) | segment before (mm) | main tendon | antagonist |",
               "|---:|---:|---:|:---:|:---:|"]
     for k, s in enumerate(sheet.disc_positions_mm):
@@ -245,7 +249,9 @@ def _parts_markdown(sheet: BuildSheet) -> list[str]:
         lines.append(f"| {row.name} | {row.quantity} | {row.material} | {row.orientation} | {', '.join(row.files)} |")
     key = (f"its key in the rod's {d.rod.groove.width_mm:g} x {d.rod.groove.depth_mm:g} mm axial groove" if d.rod.groove
            else "no key: the design's rod has no axial groove (rod.groove), so glue each disc against turning")
-    lines += ["", f"Fits (the design file's `build` section): hole clearance {fit.hole_clearance_mm:g} mm, disc hole "
+    source = ("the design file's `build` section" if fit_to_dict(fit) else
+              "the defaults; set them in the design file's `build` section")
+    lines += ["", f"Fits ({source}): hole clearance {fit.hole_clearance_mm:g} mm, disc hole "
               f"{fit.rod_fit_mm:+g} mm over the groove bottom, disc grooves {t + fit.hole_clearance_mm:g} mm wide and "
               f"{fit.disc_groove_depth_mm:g} mm deep, tendon {fit.tendon_diameter_mm:g} mm in holes of {fit.tendon_hole_mm:g} mm, "
               f"motor shaft {fit.motor_shaft_diameter_mm:g} mm (D flat {fit.motor_shaft_flat_mm:g} mm) in a bore "

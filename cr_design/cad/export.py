@@ -9,13 +9,13 @@ exact solid to about 0.05 %.
 from __future__ import annotations
 
 import os
-import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 from cr_design.cad.parts import Part
 from cr_design.errors import InputError
+from cr_design.io import write_file_atomic
 
 #: File formats a build can write (PNGs are always written).
 FORMATS = ("step", "stl", "3mf")
@@ -49,20 +49,6 @@ class PartFiles:
     files: tuple[str, ...]
     """Paths relative to the build folder."""
     volume_mm3: float
-
-
-def _atomic(path: Path, write: Callable[[str], object]) -> None:
-    """Call ``write(tmp)`` with a temporary file beside ``path`` (same suffix), then rename it to ``path``."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
-    os.close(fd)
-    try:
-        write(tmp)
-        if os.path.getsize(tmp) == 0:
-            raise OSError(f"{path.name}: the CAD library wrote an empty file")
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    finally:
-        Path(tmp).unlink(missing_ok=True)
 
 
 def plate_layout(parts: Sequence[Part]) -> list[tuple[Part, float, float]]:
@@ -116,13 +102,13 @@ def write_parts(parts: Sequence[Part], out: str | os.PathLike, formats: Sequence
         written = []
         if "step" in formats:
             written.append(d / f"{p.name}.step")
-            _atomic(written[-1], lambda tmp, p=p: export_step(p.solid, tmp, timestamp=STEP_TIMESTAMP))
+            write_file_atomic(written[-1], lambda tmp, p=p: export_step(p.solid, tmp, timestamp=STEP_TIMESTAMP))
         if "stl" in formats:
             written.append(d / f"{p.name}.stl")
-            _atomic(written[-1], lambda tmp, p=p: export_stl(p.solid, tmp, tolerance=STL_TOLERANCE_MM,
+            write_file_atomic(written[-1], lambda tmp, p=p: export_stl(p.solid, tmp, tolerance=STL_TOLERANCE_MM,
                                                                angular_tolerance=ANGULAR_TOLERANCE_RAD))
         written.append(d / f"{p.name}.png")
-        _atomic(written[-1], lambda tmp, p=p: part_png(p, tmp))
+        write_file_atomic(written[-1], lambda tmp, p=p: part_png(p, tmp))
         rows.append(PartFiles(p.name, p.quantity, p.material, p.orientation,
                               tuple(str(w.relative_to(root)) for w in written), float(p.solid.volume)))
         if on_file is not None:
@@ -146,9 +132,9 @@ def write_parts(parts: Sequence[Part], out: str | os.PathLike, formats: Sequence
             finally:
                 locale.setlocale(locale.LC_ALL, saved)
 
-        _atomic(written[-1], plate)
+        write_file_atomic(written[-1], plate)
     written.append(d / "assembly.png")
-    _atomic(written[-1], lambda tmp: assembly_png(parts, tmp, extras=assembly_extras))
+    write_file_atomic(written[-1], lambda tmp: assembly_png(parts, tmp, extras=assembly_extras))
     rows.append(PartFiles("plate", sum(p.quantity for p in parts), "-", "every copy of every part, as printed",
                           tuple(str(w.relative_to(root)) for w in written), sum(p.quantity * r.volume_mm3
                                                                                 for p, r in zip(parts, rows))))

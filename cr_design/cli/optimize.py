@@ -53,7 +53,7 @@ def register(subparsers) -> None:
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--workers", type=positive_int("--workers"), metavar="K", help="local processes (default: all CPUs)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (tcp://host:8786)")
-    p.add_argument("--budget-s", type=positive_float("--budget-s"), metavar="T", help="wall-time budget, s (checked after each generation)")
+    p.add_argument("--budget-s", type=positive_float("--budget-s"), metavar="T", help="wall-time budget of the search, s (checked within each generation; the polish ends with it too)")
     p.add_argument("--generations", type=positive_int("--generations"), metavar="G", help="generation budget (default 100)")
     p.add_argument("--population", type=positive_int("--population"), metavar="P", help="population size (default 24)")
     p.add_argument("--min-generations", type=int, metavar="G", help="generations before the z stop rule (default 100)")
@@ -174,9 +174,15 @@ def run(args) -> int:
     poses = "".join(f"  pose {i + 1} {p.target}: w = {p.winding_mm:.4g} mm, E = {p.E_percent:.3f} %\n"
                     for i, p in enumerate(result.poses)) if len(result.poses) > 1 else ""
     print(f"E = {result.E_percent:.3f} % (z = {result.z_mm2:.4g} mm^2) after {result.generations} generations, "
-          f"{result.evaluations} evaluations, {result.failed_solves} failed solves, {result.wall_s:.1f} s "
+          f"{result.evaluations} evaluations, {_failed_share(result)}, {result.wall_s:.1f} s "
           f"[{result.stop_reason}]\n{poses}wrote {out}/design.json, report.json, shape.png")
     return _failed_solves(result)
+
+
+def _failed_share(result) -> str:
+    """``"N of M solves failed (x %)"``: windings past a candidate's reach fail by nature in a w-sweep."""
+    share = 100.0 * result.failed_solves / result.solves if result.solves else 0.0
+    return f"{result.failed_solves} of {result.solves} solves failed ({share:.1f} %)"
 
 
 def _failed_solves(result) -> int:

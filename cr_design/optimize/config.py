@@ -65,7 +65,7 @@ class GAConfig:
 class Termination:
     """When the GA stops: at the first of the paper's rule (best z <= ``stop_z_mm2`` after at least
     ``min_generations`` generations), ``generations`` generations, ``evaluations`` distinct
-    evaluations or ``budget_s`` seconds, each checked after a generation."""
+    evaluations (checked after a generation) or ``budget_s`` seconds (checked within one)."""
 
     generations: int = 100
     """Generation budget (the run never goes past it)."""
@@ -76,7 +76,7 @@ class Termination:
     evaluations: int | None = None
     """Budget of distinct genomes evaluated (checked after each generation); None: no limit."""
     budget_s: float | None = None
-    """Wall-time budget, s (checked after each generation; the polish ends with it too); None: no
+    """Wall-time budget, s (checked within each generation; the polish ends with it too); None: no
     time limit."""
 
     def __post_init__(self) -> None:

@@ -7,10 +7,10 @@ and the same errors ([`InputError`][cr_design.errors.InputError] for bad input).
 
 The examples below run as tests (``tests/test_api.py``), from the repository root or an install.
 
-Three verbs carry a suffix (``verify_design``, ``optimize_design``, ``measure_shape``) because
-``cr_design.verify``, ``cr_design.optimize`` and ``cr_design.measure`` are modules: Python binds a
-submodule as an attribute of its package when it is imported, which would replace a function of
-the same name.
+Three verbs carry a suffix (``verify_design``, ``optimize_design``, ``measure_shape``), and the
+robustness analysis is ``robustness_report``, because ``cr_design.verify``, ``cr_design.optimize``,
+``cr_design.measure`` and ``cr_design.robustness`` are modules: Python binds a submodule as an
+attribute of its package when it is imported, which would replace a function of the same name.
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ if TYPE_CHECKING:  # pragma: no cover - only for the type hints
     from cr_design.measure.score import Measurement
     from cr_design.metrics import ShapeError
     from cr_design.optimize import OptimizationResult
+    from cr_design.robustness import RobustnessReport, Uncertainty
     from cr_design.shape import Shape
     from cr_design.targets import Target
     from cr_design.verify import Comparison
@@ -267,5 +268,60 @@ def measure_shape(design: Design, photo: PathLike | None = None, points: PathLik
     return measure_pixels(design, pixels, tgt, scale_mm, model=model, source_file=source)
 
 
-__all__ = ["build_sheet", "data_path", "load_design", "make_target", "measure_shape", "optimize_design", "save_design",
-           "simulate", "target_error", "verify_design"]
+def robustness_report(design: Design, target: str | Target, uncertainty: Uncertainty | PathLike | None = None,
+                      samples: int = 256, retune: float | None = None, seed: int = 0, *, points: int = 6,
+                      sensitivity_samples: int | None = None, per_segment: bool = False, method: str = "sobol",
+                      progress: bool = False, **options: Any) -> RobustnessReport:
+    """E of ``design`` on ``samples`` robots as built: median, P90, P95, CVaR95, worst, Sobol indices.
+
+    Args:
+        design: the nominal design at its commanded winding.
+        target: a target spec (``"circle"``) or a [`Target`][cr_design.targets.Target].
+        uncertainty: an [`Uncertainty`][cr_design.robustness.uncertainty.Uncertainty], the path of an
+            uncertainty file, or None: d_n +-0.3 mm, R +-0.2 mm, E +-10 %, mu the design's.
+        samples: robots as built (>= 2).
+        retune: None: every robot at the commanded winding; a span in mm: each robot re-wound to
+            its best winding within +- span (0.5 mm steps), as on the bench.
+        seed: the scenarios' seed.
+        points: M of E.
+        sensitivity_samples: base points of the Sobol indices' sample (a power of 2; 0: none;
+            default the largest power of 2 <= samples / 4).
+        per_segment: one index per d_n instead of one for all.
+        method: ``"sobol"`` (scrambled Sobol, default) or ``"lhs"``.
+        progress: draw a progress bar on stderr.
+        **options: fields of the reduced model's configuration (``gravity=True``, ``resolution_mm=2.5``).
+
+    Examples:
+        >>> import cr_design as cr
+        >>> from cr_design.robustness import Tolerances, Uncertainty
+        >>> design = cr.load_design(cr.data_path("designs", "table2_circle.json"))
+        >>> report = cr.robustness_report(design, "circle", Uncertainty(tolerances=Tolerances(radius_mm=0.2)),
+        ...                               samples=16, sensitivity_samples=8, resolution_mm=2.5)
+        >>> report.statistics.converged, report.statistics.worst > report.statistics.median
+        (16, True)
+        >>> [s.name for s in report.sensitivities]
+        ['R']
+    """
+    from cr_design.models import get_model
+    from cr_design.progress import Progress
+    from cr_design.robustness import Tolerances
+    from cr_design.robustness import Uncertainty as _Uncertainty
+    from cr_design.robustness.run import planned_robots, robustness
+    from cr_design.robustness.scenarios import nominal
+
+    if uncertainty is None:
+        uncertainty = _Uncertainty(tolerances=Tolerances(segment_mm=0.3, radius_mm=0.2, modulus_fraction=0.1))
+    elif not isinstance(uncertainty, _Uncertainty):
+        uncertainty = _Uncertainty.load(uncertainty)
+    spec = target if isinstance(target, str) else getattr(target, "spec", type(target).__name__)
+    tgt = make_target(target, design.length_mm) if isinstance(target, str) else target
+    model = get_model("reduced", **options)
+    total = planned_robots(nominal(design, uncertainty), uncertainty, samples, sensitivity_samples, per_segment)
+    with Progress(total, "robustness", enabled=progress) as bar:
+        return robustness(design, tgt, uncertainty, samples, retune, seed, points=points, model=model, method=method,
+                          sensitivity_samples=sensitivity_samples, per_segment=per_segment, on_robot=bar.update,
+                          target_spec=str(spec))
+
+
+__all__ = ["build_sheet", "data_path", "load_design", "make_target", "measure_shape", "optimize_design",
+           "robustness_report", "save_design", "simulate", "target_error", "verify_design"]

@@ -16,7 +16,7 @@ from cr_design.cli._common import Parser as _Parser
 from cr_design.errors import InputError
 
 #: Sub-command modules, in the order ``--help`` lists them.
-COMMANDS = ["targets", "target", "check", "simulate", "verify", "view", "optimize", "exhaustive", "build", "hw", "calibrate", "reproduce"]
+COMMANDS = ["targets", "target", "check", "simulate", "verify", "view", "optimize", "exhaustive", "build", "robustness", "hw", "calibrate", "reproduce"]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -93,7 +93,8 @@ class Scenarios:
     """The seed."""
 
     def __post_init__(self) -> None:
-        arr = np.array(self.unit, dtype=float).reshape(-1, len(self.names))
+        arr = np.array(self.unit, dtype=float)
+        arr = arr.reshape(arr.shape[0] if arr.ndim else 0, len(self.names))
         arr.setflags(write=False)
         object.__setattr__(self, "unit", arr)
 

@@ -196,7 +196,7 @@ class Uncertainty:
     def to_dict(self) -> dict[str, Any]:
         """The JSON object of an uncertainty file."""
         f = self.friction
-        friction = None if f is None else {"low": f.low, "high": f.high, "nominal": f.centre, "source": f.source}
+        friction = None if f is None else {"low": f.low, "high": f.high, "nominal": f.nominal, "source": f.source}
         return {"schema_version": SCHEMA_VERSION, "kind": KIND, "friction": friction,
                 "tolerances": {v[1]: getattr(self.tolerances, v[0]) for v in TOLERANCE_KEYS.values()}}
 
@@ -239,7 +239,7 @@ def _friction(raw: object, folder: Path | None) -> FrictionRange | None:
     extra = set(raw) - {"low", "high", "nominal", "source"}
     if extra or not {"low", "high"} <= set(raw):
         raise InputError(f"friction: expected the fields low and high (and optionally nominal), got {sorted(raw)}")
-    return FrictionRange(raw["low"], raw["high"], raw.get("nominal"))
+    return FrictionRange(raw["low"], raw["high"], raw.get("nominal"), str(raw.get("source", "range")))
 
 
 def _tolerances(raw: object) -> Tolerances:

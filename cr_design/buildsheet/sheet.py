@@ -89,6 +89,11 @@ class BuildSheet:
     tendon_sides: NDArray[np.float64] = field(repr=False)
     parts: tuple = field(default=(), repr=False)
     """The printed parts' files (`cr_design.cad.export.PartFiles`), when ``--cad`` wrote them."""
+    tolerances: object = field(default=None, repr=False)
+    """The tolerances that matter ([`ToleranceAdvice`][cr_design.buildsheet.tolerances.ToleranceAdvice]),
+    when ``build`` was given an uncertainty; None: the sheet has no such section."""
+    tolerance_source: str = ""
+    """Where that uncertainty came from (its flags or file), as the sheet names it."""
 
     @property
     def l0_mm(self) -> float:
@@ -227,6 +232,10 @@ def to_markdown(sheet: BuildSheet) -> str:
         for a, b in zip(sheet.windings, sheet.windings[1:]):
             dw = b.winding_mm - a.winding_mm
             lines.append(f"| {a.label} -> {b.label} | {dw:.3f} | {dw / (2 * math.pi * r):.4f} | {b.counts - a.counts} |")
+    if sheet.tolerances is not None:
+        from cr_design.buildsheet.tolerances import markdown
+
+        lines += markdown(sheet.tolerances, sheet.tolerance_source)
     lines += _parts_markdown(sheet)
     return "\n".join(lines) + "\n"
 

@@ -4,6 +4,7 @@ and, with ``--cad``, the printable parts (STEP, STL, a 3MF plate, PNGs; the ``ca
 from __future__ import annotations
 
 from cr_design.cli._common import add_calibration_argument, non_negative_float, positive_int
+from cr_design.cli.robustness import add_uncertainty_arguments
 
 
 def register(sub) -> None:
@@ -26,6 +27,9 @@ def register(sub) -> None:
                    help="tendon from the base disc to the pulley (default 150)")
     p.add_argument("--anchor-mm", type=non_negative_float("--anchor-mm"), default=30.0, metavar="MM",
                    help="tendon for the knots at tip and pulley (default 30)")
+    p.add_argument("--target", metavar="SPEC",
+                   help="with an uncertainty: the target of the tolerance section (default: the published design's)")
+    add_uncertainty_arguments(p, samples=False)
     p.add_argument("--clamp-mm", type=non_negative_float("--clamp-mm"), default=15.0, metavar="MM",
                    help="rod length held in the clamp (default 15)")
     p.set_defaults(func=run)
@@ -69,6 +73,8 @@ def run(args) -> int:
                              hole_diameter_mm=design.build.tendon_hole_mm)
     sheet = build_sheet(design, Path(args.design).stem, settings, cal, args.pose, calibration_source=source,
                         target=target, command=command)
+    if args.uncertainty or args.tolerance or args.friction_range:
+        sheet = _with_tolerances(sheet, design, args, target)
     cad_paths: list = []
     if args.cad:
         rows = _write_cad(design, sheet, args.out, formats, cad_paths)
@@ -78,9 +84,37 @@ def run(args) -> int:
           f"tendons {sheet.main_cut_mm:.0f} / {sheet.antagonist_cut_mm:.0f} mm")
     for row in sheet.windings:
         print(f"  {row.label}: w = {row.winding_mm:.3f} mm = {row.turns:.4f} turns = {row.counts} counts")
+    if sheet.tolerances is not None:
+        a = sheet.tolerances
+        what = ("no ranking: " + a.note) if a.parameter is None else (
+            f"most important {a.parameter} (given {a.given:g}; " +
+            (a.note if a.needed is None else f"loosest that keeps P95 <= 1.5 x nominal E: {a.needed:.3g}") + ")")
+        print(f"  tolerances: {what}")
     for p in paths:
         print(f"wrote {p}")
     return 0
+
+
+def _with_tolerances(sheet, design, args, published):
+    """The sheet with its section "Tolerances that matter" (``--tolerance``, ``--uncertainty``)."""
+    from dataclasses import replace
+
+    from cr_design.buildsheet.tolerances import tolerance_advice
+    from cr_design.cli.robustness import uncertainty_from_args
+    from cr_design.errors import InputError
+    from cr_design.targets import make_target
+
+    spec = args.target or published
+    if spec is None:
+        raise InputError("--target: the tolerance section needs the design's target (this design is not a published one)")
+    if design.poses:
+        raise InputError("--tolerance/--uncertainty: a multi-pose design; give one pose's design")
+    unc = uncertainty_from_args(args, design)
+    given = [f"--{k.replace('_', '-')} {v}" for k, v in (("uncertainty", args.uncertainty),
+                                                       ("friction_range", args.friction_range),
+                                                       ("tolerance", args.tolerance)) if v]
+    advice = tolerance_advice(design, make_target(spec, design.length_mm), unc, seed=args.seed)
+    return replace(sheet, tolerances=advice, tolerance_source=f"{' '.join(given)} (target {spec})")
 
 
 def _write_cad(design, sheet, out, formats, written: list) -> list:

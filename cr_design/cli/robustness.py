@@ -28,9 +28,9 @@ def non_negative_int(name: str):
     return parse
 
 
-def add_uncertainty_arguments(p) -> None:
-    """``--uncertainty``, ``--friction-range``, ``--tolerance``, ``--samples``, ``--seed`` (every
-    command that takes uncertainty: ``robustness``, ``build``)."""
+def add_uncertainty_arguments(p, samples: bool = True) -> None:
+    """``--uncertainty``, ``--friction-range``, ``--tolerance``, ``--seed`` and (``samples``)
+    ``--samples`` (every command that takes uncertainty: ``robustness``, ``build``)."""
     p.add_argument("--uncertainty", metavar="FILE",
                    help="uncertainty file (JSON, docs/how-to/robustness.md); the flags below override its values")
     p.add_argument("--friction-range", metavar="LO:HI",
@@ -40,8 +40,9 @@ def add_uncertainty_arguments(p) -> None:
                    help="uniform +- tolerances: d=MM (each d_n), R=MM, E=FRACTION, t=MM (disc thickness), "
                         "mass=FRACTION (disc mass), offset=MM and scale=FRACTION (the winding: offset + scale * w); "
                         f"keys not given are 0 (default without --uncertainty: {DEFAULT_TOLERANCES})")
-    p.add_argument("--samples", type=positive_int("--samples"), default=256, metavar="N",
-                   help="robots as built (>= 2; default 256)")
+    if samples:
+        p.add_argument("--samples", type=positive_int("--samples"), default=256, metavar="N",
+                       help="robots as built (>= 2; default 256)")
     p.add_argument("--seed", type=non_negative_int("--seed"), default=0, metavar="S",
                    help="seed of the scenarios (default 0)")
 
@@ -92,7 +93,7 @@ def uncertainty_from_args(args, design=None):
         unc = replace(unc, tolerances=Tolerances.parse(args.tolerance, unc.tolerances))
     if args.friction_range is not None:
         unc = replace(unc, friction=FrictionRange.parse(args.friction_range))
-    elif unc.friction is None and getattr(args, "calibration", None):
+    elif unc.friction is None and isinstance(getattr(args, "calibration", None), str):
         unc = replace(unc, friction=FrictionRange.from_calibration(args.calibration))
     return unc
 

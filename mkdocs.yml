@@ -30,6 +30,7 @@ nav:
       - Verify in Exudyn: how-to/verify.md
       - View the winding: how-to/view.md
       - Build the prototype: how-to/build.md
+      - Check a design on robots as built: how-to/robustness.md
       - Drive the motor: how-to/drive.md
       - Calibrate the pulley: how-to/calibrate.md
       - Measure the shape: how-to/measure.md
@@ -43,6 +44,7 @@ nav:
       - Models: reference/models.md
       - Verification: reference/verify.md
       - Optimizer: reference/optimize.md
+      - Robustness: reference/robustness.md
       - Build sheet: reference/buildsheet.md
       - Measurement: reference/measure.md
       - Hardware: reference/hardware.md

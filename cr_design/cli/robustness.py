@@ -9,7 +9,7 @@ from cr_design.cli._common import output_path, positive_float, positive_int
 from cr_design.errors import InputError
 
 #: The tolerances used when none are given (neither ``--uncertainty`` nor ``--tolerance``): a
-#: printed robot (issue 24): d_n +-0.3 mm, R +-0.2 mm, E +-10 %.
+#: printed robot: d_n +-0.3 mm, R +-0.2 mm, E +-10 %.
 DEFAULT_TOLERANCES = "d=0.3,R=0.2,E=0.1"
 
 

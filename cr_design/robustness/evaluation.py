@@ -3,8 +3,8 @@
 `evaluate` takes a list of as-built designs (and, to re-wind them, each one's windings to try)
 and returns their E against one target, with each failure recorded as an outcome, never raised.
 It runs on the single-design model today (the reduced model, one warm-started solve per robot,
-or one warm-started ``sweep`` over a robot's windings when it is re-wound); the batched solver of
-issue 23 can take its place behind the same signature without touching the statistics
+or one warm-started ``sweep`` over a robot's windings when it is re-wound); a batched solver
+(many designs in one solve, ``cr_design.models.batch``) can take its place behind the same signature without touching the statistics
 ([`cr_design.robustness.analysis`][cr_design.robustness.analysis]).
 """
 

@@ -2,7 +2,7 @@
 
 It runs on the single-design model today (`cr_design.robustness.evaluation.evaluate`, one
 warm-started reduced-model solve per robot, one warm-started sweep per re-wound robot); the
-batched physics of issue 23 can replace that one function.
+batched physics (many designs in one solve) can replace that one function.
 """
 
 from __future__ import annotations

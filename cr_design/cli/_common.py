@@ -61,14 +61,22 @@ def finite_float(name: str):
 
 def positive_int(name: str):
     """An argparse type: an integer >= 1."""
+    return _integer(name, 1)
 
+
+def non_negative_int(name: str):
+    """An argparse type: an integer >= 0."""
+    return _integer(name, 0)
+
+
+def _integer(name: str, low: int):
     def parse(text: str) -> int:
         try:
             v = int(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{name} must be an integer, got {text!r}") from None
-        if v < 1:
-            raise argparse.ArgumentTypeError(f"{name} must be >= 1, got {v}")
+        if v < low:
+            raise argparse.ArgumentTypeError(f"{name} must be >= {low}, got {v}")
         return v
 
     return parse

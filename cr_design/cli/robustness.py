@@ -2,30 +2,14 @@
 
 from __future__ import annotations
 
-import argparse
 import sys
 
-from cr_design.cli._common import output_path, positive_float, positive_int
+from cr_design.cli._common import non_negative_int, output_path, positive_float, positive_int
 from cr_design.errors import InputError
 
 #: The tolerances used when none are given (neither ``--uncertainty`` nor ``--tolerance``): a
 #: printed robot: d_n +-0.3 mm, R +-0.2 mm, E +-10 %.
 DEFAULT_TOLERANCES = "d=0.3,R=0.2,E=0.1"
-
-
-def non_negative_int(name: str):
-    """An argparse type: an integer >= 0."""
-
-    def parse(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be an integer >= 0, got {text!r}") from None
-        if v < 0:
-            raise argparse.ArgumentTypeError(f"{name} must be an integer >= 0, got {v}")
-        return v
-
-    return parse
 
 
 def add_uncertainty_arguments(p, samples: bool = True) -> None:

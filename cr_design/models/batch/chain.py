@@ -75,8 +75,10 @@ def topology_class(design: Design, resolution_mm: float, axial: bool = True) -> 
     return Topology(design.n_segments, design.crossings, grid.n_intervals, axial, False, True)
 
 
-def prepare(designs: list[Design], resolution_mm: float = 1.25, axial: bool = True) -> Chain:
+def prepare(designs: list[Design], resolution_mm: float = 1.25, axial: bool = True, friction: bool = False) -> Chain:
     """The batch arrays of ``designs``, which must share one topology class.
+
+    ``friction``: the designs may carry capstan friction (for :mod:`cr_design.models.batch.friction`).
 
     Raises:
         InputError: an empty batch, or designs of different classes.
@@ -84,7 +86,10 @@ def prepare(designs: list[Design], resolution_mm: float = 1.25, axial: bool = Tr
     if not designs:
         raise InputError("designs: the batch is empty")
     for i, d in enumerate(designs):
-        if d.tendon.friction_coefficient != 0.0 or d.discs.rigid:
+        if friction and d.discs.rigid:
+            raise InputError(f"designs[{i}]: the batched friction solver covers thin discs (discs.rigid = false); "
+                             "use ReducedModel")
+        if not friction and (d.tendon.friction_coefficient != 0.0 or d.discs.rigid):
             raise InputError(f"designs[{i}]: the batched solver covers the frictionless model with thin discs "
                              "(tendon.friction_coefficient = 0, discs.rigid = false); use ReducedModel")
     grids = [station_grid(d, resolution_mm) for d in designs]

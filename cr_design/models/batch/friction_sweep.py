@@ -1,0 +1,261 @@
+"""Compiled continuation of the batched solver with capstan friction, one design at a time.
+
+Every design is wound from the straight rod through its windings (increasing |w|) on one slip
+branch: each winding's predictor extrapolates through the last converged states (Lagrange, as in
+:mod:`cr_design.models.batch.sweep_kernel`; the tangent dz/dt = J^-1 e_len after a failure), and
+Newton's method corrects it on the inverse Jacobian with good Broyden updates
+(:mod:`cr_design.models.batch.newton`; an exact Jacobian after a slow or failed step, a failed
+step with an exact Jacobian halved up to 8 times). A winding whose Newton fails is taken again from
+the last state in 2, 4, 8 and 16 sub-steps. A converged state passes the single-design friction
+model's checks (:func:`check`: every piece's tension >= -tol, the slack tendon no longer than its
+length, no piece of either tendon reversed) or the design stops there: every larger |w| is past
+its reach (status PAST).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from cr_design.models.batch.friction_kernel import evaluate
+from cr_design.models.batch.kernel import invert
+from cr_design.models.batch.newton import (ANTAGONIST_LONG, NEGATIVE_TENSION, NO_CONVERGENCE, OK, PAST, REVERSED,
+                                           broyden, maxabs, newton_step)
+
+_RING = 9  # converged states kept (the predictor's degree is at most _RING - 2)
+_LEVELS = 5  # a winding in 1 step, else in 2, 4, 8 and 16 sub-steps from the last state
+_MAX_STEPS = 16  # Newton steps per (sub-)step
+
+
+@njit(cache=True)
+def _lagrange(t, ht, hz, nh, z):
+    """z = the Lagrange extrapolation to t through the last min(nh, _RING - 1) states of the ring."""
+    m = min(nh, _RING - 1)
+    n = z.shape[0]
+    z[:] = 0.0
+    for i in range(m):
+        ti = ht[(nh - 1 - i) % _RING]
+        c = 1.0
+        for k in range(m):
+            if k != i:
+                tk = ht[(nh - 1 - k) % _RING]
+                c *= (t - tk) / (ti - tk)
+        for q in range(n):
+            z[q] += c * hz[(nh - 1 - i) % _RING, q]
+
+
+@njit(cache=True, inline="always")
+def _limit(z, step, nv):
+    """Scale ``step`` down to |step_i| <= 0.5 (the tensions' to max(0.5, |z_i|))."""
+    big = 0.0
+    for i in range(step.shape[0]):
+        lim = max(0.5, abs(z[i])) if 1 <= i <= nv else 0.5
+        big = max(big, abs(step[i]) / lim)
+    if big > 1.0:
+        for i in range(step.shape[0]):
+            step[i] /= big
+
+
+@njit(cache=True)
+def newton(z, t, g, vst, vside, R, a2, cg, stuck, beyond, tol, refresh, H, jok, r, W, D, cnt):
+    """Newton's method from z (overwritten) at target t; jok[0]: whether H holds (an update of) the
+    inverse Jacobian at z. Returns (converged, steps); r holds the residual at z."""
+    n = z.shape[0]
+    nv = (n - 1) // 2
+    Jn, step, zn, rn, V = np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n), np.empty((2, n))
+    if jok[0]:
+        evaluate(z, t, g, vst, vside, R, a2, cg, stuck, beyond, False, r, Jn, W, D)
+        cnt[0] += 1
+        exact = False
+    else:
+        evaluate(z, t, g, vst, vside, R, a2, cg, stuck, beyond, True, r, Jn, W, D)
+        cnt[1] += 1
+        jok[0] = exact = invert(Jn, H)
+        if not exact:
+            return False, 0
+    norm = maxabs(r)
+    for it in range(_MAX_STEPS):
+        if not np.isfinite(norm):
+            return False, it
+        if norm <= tol:
+            return True, it
+        if not jok[0]:
+            evaluate(z, t, g, vst, vside, R, a2, cg, stuck, beyond, True, r, Jn, W, D)
+            cnt[1] += 1
+            jok[0] = exact = invert(Jn, H)
+            norm = maxabs(r)
+            if not exact or not np.isfinite(norm):
+                return False, it
+        if not newton_step(H, r, step):
+            if exact:
+                return False, it
+            jok[0] = False
+            continue
+        _limit(z, step, nv)
+        moved = False
+        nn = norm
+        for _ in range(9 if exact else 1):
+            for i in range(n):
+                zn[i] = z[i] + step[i]
+            evaluate(zn, t, g, vst, vside, R, a2, cg, stuck, beyond, False, rn, Jn, W, D)
+            cnt[0] += 1
+            nn = maxabs(rn)
+            if np.isfinite(nn) and (nn < norm or nn <= tol):
+                moved = True
+                break
+            for i in range(n):
+                step[i] *= 0.5
+        if not moved:
+            if exact:
+                return False, it + 1
+            jok[0] = False
+            continue
+        if nn > max(refresh * norm, tol) or not broyden(H, step, rn, r, V):
+            jok[0] = False
+        exact = False
+        z[:] = zn
+        r[:] = rn
+        norm = nn
+    if norm <= tol:  # the last step's residual: W holds its geometry
+        return True, _MAX_STEPS
+    return False, _MAX_STEPS
+
+
+@njit(cache=True)
+def check(z, t_other, vst, vside, R, W, tol):
+    """The single-design friction model's acceptance of a converged state (geometry in W): a status
+    code (:func:`cr_design.models.reduced.friction.accept`: the taut tendon's pieces pull, the slack one
+    is not longer than its length t_other, no piece of either tendon reversed)."""
+    nv = vst.shape[0] - 1
+    for v in range(nv):
+        if z[1 + v] < -tol:
+            return NEGATIVE_TENSION
+    C, S, X, Y = W[1], W[2], W[4], W[5]
+    path = 0.0
+    for v in range(1, nv + 1):
+        a, b = vst[v - 1], vst[v]
+        cx, cy = X[b] - X[a], Y[b] - Y[a]
+        for sign in (1.0, -1.0):
+            oa, ob = sign * vside[v - 1] * R, sign * vside[v] * R
+            dx = (X[b] - ob * S[b]) - (X[a] - oa * S[a])
+            dy = (Y[b] + ob * C[b]) - (Y[a] + oa * C[a])
+            if dx * cx + dy * cy <= 0.0:
+                return REVERSED
+            if sign < 0.0:
+                path += math.sqrt(dx * dx + dy * dy)
+    if path > t_other + tol:
+        return ANTAGONIST_LONG
+    return OK
+
+
+@njit(cache=True)
+def sweep_slip(z0, targets, others, g, vst, vside, R, a2, cg, tol, refresh, s_idx, s_wt, L,
+               points, status, tension, iters, xy, cnt):
+    """Every design b wound from straight (z0[b], target t0 = targets[b, 0]) through targets[b, 1:]
+    (decreasing) on the slip branch of the guide laws cg[b] (V - 1,).
+
+    Args:
+        z0: straight starts (B, n). targets: the taut tendon's length / L, the straight rod's
+            first (B, W + 1). others: the slack tendon's length / L (B, W). g: (B, K). vst:
+            (B, V + 1). vside: the taut tendon's sides per design (B, V + 1). R, a2, L: (B,).
+            cg: (B, V - 1). s_idx, s_wt: sample stations and weights (B, M).
+        points: (B, W, M, 2) mm. status, iters: (B, W). tension: tau / R per piece (B, W, V).
+        xy: (B, W, K + 1, 2) mm if it has W columns. cnt: residuals and Jacobians per design (B, 2).
+    """
+    nb, n, K, nw = z0.shape[0], z0.shape[1], g.shape[1], targets.shape[1] - 1
+    nv = (n - 1) // 2
+    W, D = np.zeros((6, K + 1)), np.zeros((6, K + 1, n))
+    H, Hsave, Jn, r = np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n)), np.zeros(n)
+    z, zl, zp, step = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
+    ht, hz = np.zeros(_RING), np.zeros((_RING, n))
+    jok = np.zeros(1, dtype=np.bool_)
+    zero = np.zeros(max(nv - 1, 0))
+    for b in range(nb):
+        gb, vb, sb, Rb, ab, cb = g[b], vst[b], vside[b], R[b], a2[b], cg[b]
+        z[:] = z0[b]
+        evaluate(z, targets[b, 0], gb, vb, sb, Rb, ab, cb, zero, zero, True, r, Jn, W, D)
+        cnt[b, 1] += 1
+        jok[0] = invert(Jn, H)
+        ht[0] = targets[b, 0]
+        hz[0] = z
+        nh = 1
+        stopped = False
+        for w in range(nw):
+            if stopped:
+                status[b, w] = PAST
+                continue
+            t_end = targets[b, w + 1]
+            t_last = ht[(nh - 1) % _RING]
+            zl[:] = hz[(nh - 1) % _RING]
+            Hsave[:] = H
+            jsave = jok[0]
+            ok = False
+            spent = 0
+            for level in range(_LEVELS):
+                parts = 1 << level
+                z[:] = zl
+                H[:] = Hsave
+                jok[0] = jsave
+                ok = True
+                for part in range(1, parts + 1):
+                    tt = t_end if part == parts else t_last + (t_end - t_last) * part / parts
+                    dt = (t_end - t_last) / parts
+                    if nh >= 3 and level == 0:
+                        _lagrange(tt, ht, hz, nh, zp)
+                    else:  # the tangent dz/dt = J^-1 e_len at the current state
+                        if not jok[0]:
+                            evaluate(z, tt - dt, gb, vb, sb, Rb, ab, cb, zero, zero, True, r, Jn, W, D)
+                            cnt[b, 1] += 1
+                            jok[0] = invert(Jn, H)
+                        for i in range(n):
+                            zp[i] = z[i] + (dt * H[i, nv + 1] if jok[0] else 0.0)
+                    z[:] = zp
+                    conv, its = newton(z, tt, gb, vb, sb, Rb, ab, cb, zero, zero, tol, refresh, H, jok, r, W, D,
+                                       cnt[b])
+                    spent += its
+                    if conv:
+                        for v in range(nv):
+                            if z[1 + v] < 0.0:
+                                conv = False
+                    if not conv:
+                        ok = False
+                        break
+                if ok:
+                    break
+            iters[b, w] = spent
+            if not ok:
+                status[b, w] = NO_CONVERGENCE
+                stopped = True
+                continue
+            code = check(z, others[b, w], vb, sb, Rb, W, tol)
+            status[b, w] = code
+            if code != OK:
+                stopped = True
+                continue
+            _record(b, w, z, r, H, jok, t_end, ht, hz, nh, step, W, s_idx[b], s_wt[b], L[b], Rb, points, tension, xy)
+            nh += 1
+
+
+@njit(cache=True)
+def _record(b, w, z, r, H, jok, t, ht, hz, nh, step, W, s_idx, s_wt, L, R, points, tension, xy):
+    """A converged and accepted winding: the history (with one more unverified Newton step: the
+    predictor amplifies its errors) and the outputs."""
+    n = z.shape[0]
+    nv = (n - 1) // 2
+    ht[nh % _RING] = t
+    hz[nh % _RING] = z
+    if jok[0] and newton_step(H, r, step) and maxabs(step) < 1e-6:
+        for i in range(n):
+            hz[nh % _RING, i] += step[i]
+    for v in range(nv):
+        tension[b, w, v] = z[1 + v] / R
+    X, Y = W[4], W[5]
+    for m in range(s_idx.shape[0]):
+        i, f = s_idx[m], s_wt[m]
+        points[b, w, m, 0] = (X[i] + (X[i + 1] - X[i]) * f) * L
+        points[b, w, m, 1] = (Y[i] + (Y[i + 1] - Y[i]) * f) * L
+    if xy.shape[1] == points.shape[1]:
+        for k in range(X.shape[0]):
+            xy[b, w, k, 0] = X[k] * L
+            xy[b, w, k, 1] = Y[k] * L

@@ -42,39 +42,55 @@ def evaluate(z, target, g, vst, vside, R, a2, cg, stuck, beyond, need_jac, r, J,
             length beyond each stuck guide (V - 1,). W: (6, K + 1) work space, filled with
             theta, cos, sin, strain, x, y of the stations. D: (6, K + 1, n) their derivatives.
     """
+    evaluate_into(z, target, g, vst, vside, R, a2, cg, stuck, beyond, need_jac, r, J, W, D, work(z.shape[0]))
+
+
+@njit(cache=True)
+def work(n):
+    """The work space of :func:`evaluate_into` for n unknowns: (P (8, V + 2), Q (4, V + 2, n), E (10 + V, n))."""
+    nv = (n - 1) // 2
+    return np.zeros((8, nv + 2)), np.zeros((4, nv + 2, n)), np.zeros((10 + nv, n))
+
+
+@njit(cache=True, fastmath=FAST_MATH)
+def evaluate_into(z, target, g, vst, vside, R, a2, cg, stuck, beyond, need_jac, r, J, W, D, wk):
+    """:func:`evaluate` with its work space ``wk`` (:func:`work`) given: nothing is allocated."""
     if need_jac:
-        _jacobian(z, target, g, vst, vside, R, a2, cg, stuck, beyond, r, J, W, D)
+        _jacobian(z, target, g, vst, vside, R, a2, cg, stuck, beyond, r, J, W, D, wk)
     else:
-        _residual(z, target, g, vst, vside, R, a2, cg, stuck, beyond, r, J, W, D)
+        _residual(z, target, g, vst, vside, R, a2, cg, stuck, beyond, r, J, W, D, wk)
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def _residual(z, target, g, vst, vside, R, a2, cg, stuck, beyond, r, J, W, D):
+def _residual(z, target, g, vst, vside, R, a2, cg, stuck, beyond, r, J, W, D, wk):
     """The residual alone (the march compiled without its derivative code)."""
-    _march(z, target, g, vst, vside, R, a2, cg, stuck, beyond, False, r, J, W, D)
+    _march(z, target, g, vst, vside, R, a2, cg, stuck, beyond, False, r, J, W, D, wk)
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def _jacobian(z, target, g, vst, vside, R, a2, cg, stuck, beyond, r, J, W, D):
+def _jacobian(z, target, g, vst, vside, R, a2, cg, stuck, beyond, r, J, W, D, wk):
     """Residual and Jacobian."""
-    _march(z, target, g, vst, vside, R, a2, cg, stuck, beyond, True, r, J, W, D)
+    _march(z, target, g, vst, vside, R, a2, cg, stuck, beyond, True, r, J, W, D, wk)
 
 
 @njit(cache=True, inline="always", fastmath=FAST_MATH)
-def _march(z, target, g, vst, vside, R, a2, cg, stuck, beyond, need_jac, r, J, W, D):
+def _march(z, target, g, vst, vside, R, a2, cg, stuck, beyond, need_jac, r, J, W, D, wk):
     """The body of :func:`evaluate` (inlined, so that a constant ``need_jac`` removes the unused branch)."""
     K = g.shape[0]
     nv = vst.shape[0] - 1
     n = 2 * nv + 1
     ph = 1 + nv  # index of phi_1 in z
-    m = n if need_jac else 0
-    ux, uy, T = np.empty(nv), np.empty(nv), np.empty(nv)
-    fx, fy, qsx, qsy = np.empty(nv + 1), np.empty(nv + 1), np.empty(nv + 2), np.empty(nv + 2)
-    ln = np.empty(nv)
-    dfx, dfy, dqsx, dqsy = np.zeros((nv + 1, m)), np.zeros((nv + 1, m)), np.zeros((nv + 2, m)), np.zeros((nv + 2, m))
-    dln = np.empty((nv, m))
-    dth, dc, ds, dmom, dbase = np.zeros(m), np.zeros(m), np.zeros(m), np.zeros(m), np.empty(m)
-    dqx, dqy, de, dlev, dnxt = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+    P, Q, E = wk
+    ux, uy, T, fx, fy, qsx, qsy, ln = P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7]
+    dfx, dfy, dqsx, dqsy = Q[0], Q[1], Q[2], Q[3]
+    dth, dc, ds, dmom, dbase, dqx, dqy, de, dlev, dnxt = E[0], E[1], E[2], E[3], E[4], E[5], E[6], E[7], E[8], E[9]
+    dln = E[10:]
+    if need_jac:
+        for v in range(nv + 2):
+            for i in range(n):
+                dfx[v, i] = dfy[v, i] = dqsx[v, i] = dqsy[v, i] = 0.0
+        for i in range(n):
+            dth[i] = dc[i] = ds[i] = dmom[i] = 0.0
     for v in range(nv):
         ux[v] = math.cos(z[ph + v])
         uy[v] = math.sin(z[ph + v])

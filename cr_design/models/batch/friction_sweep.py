@@ -18,7 +18,7 @@ import math
 import numpy as np
 from numba import njit
 
-from cr_design.models.batch.friction_kernel import evaluate
+from cr_design.models.batch.friction_kernel import evaluate_into, work
 from cr_design.models.batch.kernel import invert
 from cr_design.models.batch.newton import (ANTAGONIST_LONG, NEGATIVE_TENSION, NO_CONVERGENCE, OK, PAST, REVERSED,
                                            broyden, maxabs, newton_step)
@@ -58,18 +58,26 @@ def _limit(z, step, nv):
 
 
 @njit(cache=True)
-def newton(z, t, g, vst, vside, R, a2, cg, stuck, beyond, tol, refresh, H, jok, r, W, D, cnt):
+def newton_work(n):
+    """The work space of :func:`newton` for n unknowns."""
+    return np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n), np.empty((2, n))
+
+
+@njit(cache=True)
+def newton(z, t, g, vst, vside, R, a2, cg, stuck, beyond, tol, refresh, H, jok, r, W, D, cnt, wk, nk):
     """Newton's method from z (overwritten) at target t; jok[0]: whether H holds (an update of) the
-    inverse Jacobian at z. Returns (converged, steps); r holds the residual at z."""
+    inverse Jacobian at z. Returns (converged, steps); r holds the residual at z, W its geometry.
+    wk: the march's work (:func:`cr_design.models.batch.friction_kernel.work`), nk: Newton's
+    (:func:`newton_work`)."""
     n = z.shape[0]
     nv = (n - 1) // 2
-    Jn, step, zn, rn, V = np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n), np.empty((2, n))
+    Jn, step, zn, rn, V = nk
     if jok[0]:
-        evaluate(z, t, g, vst, vside, R, a2, cg, stuck, beyond, False, r, Jn, W, D)
+        evaluate_into(z, t, g, vst, vside, R, a2, cg, stuck, beyond, False, r, Jn, W, D, wk)
         cnt[0] += 1
         exact = False
     else:
-        evaluate(z, t, g, vst, vside, R, a2, cg, stuck, beyond, True, r, Jn, W, D)
+        evaluate_into(z, t, g, vst, vside, R, a2, cg, stuck, beyond, True, r, Jn, W, D, wk)
         cnt[1] += 1
         jok[0] = exact = invert(Jn, H)
         if not exact:
@@ -81,7 +89,7 @@ def newton(z, t, g, vst, vside, R, a2, cg, stuck, beyond, tol, refresh, H, jok, 
         if norm <= tol:
             return True, it
         if not jok[0]:
-            evaluate(z, t, g, vst, vside, R, a2, cg, stuck, beyond, True, r, Jn, W, D)
+            evaluate_into(z, t, g, vst, vside, R, a2, cg, stuck, beyond, True, r, Jn, W, D, wk)
             cnt[1] += 1
             jok[0] = exact = invert(Jn, H)
             norm = maxabs(r)
@@ -98,7 +106,7 @@ def newton(z, t, g, vst, vside, R, a2, cg, stuck, beyond, tol, refresh, H, jok, 
         for _ in range(9 if exact else 1):
             for i in range(n):
                 zn[i] = z[i] + step[i]
-            evaluate(zn, t, g, vst, vside, R, a2, cg, stuck, beyond, False, rn, Jn, W, D)
+            evaluate_into(zn, t, g, vst, vside, R, a2, cg, stuck, beyond, False, rn, Jn, W, D, wk)
             cnt[0] += 1
             nn = maxabs(rn)
             if np.isfinite(nn) and (nn < norm or nn <= tol):
@@ -171,10 +179,11 @@ def sweep_slip(z0, targets, others, g, vst, vside, R, a2, cg, tol, refresh, s_id
     ht, hz = np.zeros(_RING), np.zeros((_RING, n))
     jok = np.zeros(1, dtype=np.bool_)
     zero = np.zeros(max(nv - 1, 0))
+    wk, nk = work(n), newton_work(n)
     for b in range(nb):
         gb, vb, sb, Rb, ab, cb = g[b], vst[b], vside[b], R[b], a2[b], cg[b]
         z[:] = z0[b]
-        evaluate(z, targets[b, 0], gb, vb, sb, Rb, ab, cb, zero, zero, True, r, Jn, W, D)
+        evaluate_into(z, targets[b, 0], gb, vb, sb, Rb, ab, cb, zero, zero, True, r, Jn, W, D, wk)
         cnt[b, 1] += 1
         jok[0] = invert(Jn, H)
         ht[0] = targets[b, 0]
@@ -205,14 +214,14 @@ def sweep_slip(z0, targets, others, g, vst, vside, R, a2, cg, tol, refresh, s_id
                         _lagrange(tt, ht, hz, nh, zp)
                     else:  # the tangent dz/dt = J^-1 e_len at the current state
                         if not jok[0]:
-                            evaluate(z, tt - dt, gb, vb, sb, Rb, ab, cb, zero, zero, True, r, Jn, W, D)
+                            evaluate_into(z, tt - dt, gb, vb, sb, Rb, ab, cb, zero, zero, True, r, Jn, W, D, wk)
                             cnt[b, 1] += 1
                             jok[0] = invert(Jn, H)
                         for i in range(n):
                             zp[i] = z[i] + (dt * H[i, nv + 1] if jok[0] else 0.0)
                     z[:] = zp
                     conv, its = newton(z, tt, gb, vb, sb, Rb, ab, cb, zero, zero, tol, refresh, H, jok, r, W, D,
-                                       cnt[b])
+                                       cnt[b], wk, nk)
                     spent += its
                     if conv:
                         for v in range(nv):

@@ -1,0 +1,164 @@
+"""The batched solver with capstan friction (cr_design.models.batch.friction) against the single-design
+reduced model's friction solves and sweeps, on both slip branches and for both taut tendons."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from cr_design.design import Design
+from cr_design.errors import InputError
+from cr_design.io import data_path, load_design
+from cr_design.models import ReducedConfig, ReducedModel
+from cr_design.models.batch import chain as ch
+from cr_design.models.batch import friction_kernel
+from cr_design.models.batch.friction import sweep_slip
+from cr_design.models.batch.newton import NO_CONVERGENCE, OK, PAST, REVERSED
+from cr_design.models.reduced import friction as reduced_friction
+from cr_design.models.reduced.problem import Prepared
+
+MM, REL = 1e-6, 1e-6  # the agreement asked for: centreline (mm), piece tensions (relative)
+MODEL = ReducedModel(ReducedConfig())  # one model: its CasADi functions are built once per topology
+PUBLISHED = sorted(data_path("designs").glob("*.json"))
+
+
+def _with_mu(design: Design, mu: float, w: float = 0.0) -> Design:
+    return replace(design, winding_mm=w, tendon=replace(design.tendon, friction_coefficient=mu))
+
+
+def _taut_tensions(shape, w):
+    """The reduced model's piece tensions of the taut tendon (the antagonist's where w < 0)."""
+    return np.asarray(shape.segment_tensions_N if w > 0 else shape.info["antagonist_segment_tensions_N"])
+
+
+def _agree(design, ws, direction, s):
+    """Batched sweep vs cold single-design solves at each winding: (max deviation mm, max relative
+    tension deviation, converged by both, statuses)."""
+    res = sweep_slip([design], np.asarray(ws)[None], s, direction)
+    dev = tdev = 0.0
+    both = []
+    for i, w in enumerate(ws):
+        shape = MODEL.solve(replace(design, winding_mm=float(w)), direction=direction)
+        both.append((shape.converged, bool(res.converged[0, i])))
+        if shape.converged and res.converged[0, i]:
+            dev = max(dev, float(np.abs(shape.point_at(s) - res.points_mm[0, i]).max()))
+            ref = _taut_tensions(shape, w)
+            tdev = max(tdev, float(np.abs(res.tension_N[0, i] / ref - 1.0).max()))
+    return dev, tdev, both, res.status[0]
+
+
+@pytest.mark.parametrize("segments,crossings,w", [((50.0, 15.0, 20.0, 25.0, 30.0, 40.0), (), 30.0),
+                                                  ((25.0, 25.0, 45.0, 35.0, 20.0), (2, 4), -20.0)])
+@pytest.mark.parametrize("stuck", [False, True])
+def test_kernel_equals_the_reduced_friction_system(segments, crossings, w, stuck):
+    """Residual and forward-mode Jacobian of the compiled friction march equal the CasADi friction
+    shooting functions of the reduced model at an arbitrary point (slip and stick rows; main tendon
+    and antagonist)."""
+    d = _with_mu(Design(segments_mm=segments, crossings=crossings), 0.2, w)
+    prob = Prepared(d, ReducedConfig())
+    resid, jac, _ = reduced_friction.functions(prob)
+    c = ch.prepare([d], friction=True)
+    nv = len(c.vertex_side) - 1
+    n, k = 2 * nv + 1, c.topology.n_intervals
+    rng = np.random.default_rng(1)
+    z = rng.normal(0.0, 0.3, n)
+    z[1:1 + nv] = rng.uniform(0.2, 0.5, nv)
+    signs = rng.choice([-1.0, 1.0], nv - 1)
+    held = (np.arange(nv - 1) % 2 == 0) * 1.0 if stuck else np.zeros(nv - 1)
+    beyond = rng.uniform(0.1, 0.5, nv - 1)
+    pf = reduced_friction.guide_parameters(signs, 0.2, held, beyond)
+    r_ref = np.asarray(resid(z, prob.pd, prob.pw, pf)).ravel()
+    j_ref = np.asarray(jac(z, prob.pd, prob.pw, pf))
+    r, J = np.zeros(n), np.zeros((n, n))
+    target = prob.targets[0] if w > 0 else prob.targets[1]
+    friction_kernel.evaluate(z, target, c.spacing[:, 0].copy(), c.vertex_station[:, 0].copy(),
+                             np.sign(w) * c.vertex_side, float(c.radius[0]), float(c.alpha[0] ** 2), 0.2 * signs,
+                             held, beyond, True, r, J, np.zeros((6, k + 1)), np.zeros((6, k + 1, n)))
+    assert np.abs(r - r_ref).max() <= 1e-12 * max(1.0, float(np.abs(r_ref).max()))
+    assert np.abs(J - j_ref).max() <= 1e-10 * max(1.0, float(np.abs(j_ref).max()))
+
+
+@pytest.mark.parametrize("path", PUBLISHED, ids=lambda p: p.stem)
+def test_published_designs_agree_with_cold_single_design_solves(path):
+    """Each published design (mu = 0.2), wound on both slip branches with either tendon taut, agrees
+    with cold single-design solves to 1e-6 mm and 1e-6 relative on every piece's tension."""
+    base = load_design(path)
+    s = np.linspace(0.0, base.length_mm, 7)
+    w = base.winding_mm
+    for direction in ("wind", "release"):
+        for sign in (1.0, -1.0):
+            ws = sign * np.array([0.3, 0.7, 1.0]) * w
+            dev, tdev, both, _ = _agree(_with_mu(base, 0.2), ws, direction, s)
+            assert all(b == (True, True) for b in both), (direction, sign, both)
+            assert dev <= MM and tdev <= REL, (direction, sign, dev, tdev)
+
+
+@settings(max_examples=20, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(cuts=st.lists(st.integers(0, 20), min_size=4, max_size=4),
+       crossings=st.sampled_from([(), (3,), (2, 4)]), mu=st.floats(0.05, 0.4), direction=st.sampled_from(["wind", "release"]),
+       sign=st.sampled_from([1.0, -1.0]))
+def test_random_designs_agree(cuts, crossings, mu, direction, sign):
+    """Random segmentations of a 150 mm rod (5 mm grid), 0-2 crossings, mu in [0.05, 0.4], both slip
+    branches and both tendons: every winding that either solver converges, both converge, and they
+    agree to 1e-6 mm and 1e-6 relative."""
+    parts = np.diff(np.concatenate([[0], np.sort(cuts), [20]]))  # 5 segments of >= 10 mm, 150 mm in all
+    d = _with_mu(Design(segments_mm=tuple(float(v) for v in 5.0 * (2 + parts)), crossings=crossings), mu)
+    ws = sign * np.array([4.0, 12.0, 25.0, 40.0])
+    dev, tdev, both, status = _agree(d, ws, direction, np.linspace(0.0, 150.0, 7))
+    for (single, batched), code in zip(both, status):
+        assert single == batched or code == PAST, (both, status)
+    assert dev <= MM and tdev <= REL, (dev, tdev)
+
+
+@pytest.mark.parametrize("direction", ["wind", "release"])
+def test_monotonic_sweeps_equal_the_reduced_sweep(direction):
+    """A row of growing |w| is the reduced model's wind sweep; for release, its sweep of the reversed
+    row (|w| falling, one slip branch) read backwards."""
+    d = _with_mu(Design(segments_mm=(45.0, 10.0, 20.0, 50.0, 30.0, 25.0), crossings=(4,)), 0.3)
+    ws = np.arange(2.0, 50.0, 4.0)
+    s = np.linspace(0.0, 180.0, 9)
+    res = sweep_slip([d], ws[None], s, direction)
+    shapes = MODEL.sweep(d, ws if direction == "wind" else ws[::-1], direction=direction)
+    shapes = shapes if direction == "wind" else shapes[::-1]
+    assert res.converged.all() and all(sh.converged for sh in shapes)
+    dev = max(float(np.abs(sh.point_at(s) - res.points_mm[0, i]).max()) for i, sh in enumerate(shapes))
+    tdev = max(float(np.abs(res.tension_N[0, i] / sh.segment_tensions_N - 1).max()) for i, sh in enumerate(shapes))
+    assert dev <= MM and tdev <= REL
+    assert np.all(np.diff(res.tension_N[0, -1]) < 0) == (direction == "wind")  # the capstan law's sign
+
+
+@pytest.mark.parametrize("direction,ws,why", [("wind", (20.0, 60.0, 90.0, 100.0, 110.0, 130.0), NO_CONVERGENCE),
+                                              ("release", (20.0, 60.0, 90.0, 100.0, 105.0, 110.0), REVERSED)])
+def test_past_the_reach_fails_in_both(direction, ws, why):
+    """Wound past its reach (at mu = 0.2 about 92 mm winding, 100-105 mm releasing, against more
+    than 130 mm without friction), a design fails in both solvers at the same windings: the batch
+    says why at the first (releasing: a piece reversed, as the reduced model says; winding: no
+    convergence, as the reduced model's Newton) and marks every larger winding PAST, where the
+    reduced model finds a piece reversed."""
+    d = _with_mu(Design(segments_mm=(50.0, 15.0, 20.0, 25.0, 30.0, 40.0)), 0.2)
+    ws = np.array(ws)
+    res = sweep_slip([d], ws[None], [0.0, 180.0], direction)
+    single = [MODEL.solve(replace(d, winding_mm=float(w)), direction=direction) for w in ws]
+    ok = [sh.converged for sh in single]
+    first = ok.index(False)
+    assert ok == [True] * first + [False] * (len(ws) - first) and first >= 3
+    assert list(res.converged[0]) == ok
+    assert res.status[0, first] == why
+    assert np.all(res.status[0, first + 1:] == PAST) and all("reach" in sh.message for sh in single[first + 1:])
+
+
+def test_bad_input_is_refused():
+    """Rigid discs, mixed signs in a row and a non-monotonic |w| are refused with the field's name."""
+    d = _with_mu(Design(segments_mm=(50.0, 15.0, 20.0, 25.0, 30.0, 40.0)), 0.2)
+    with pytest.raises(InputError, match="rigid"):
+        sweep_slip([replace(d, discs=replace(d.discs, rigid=True))], [[5.0]], [0.0])
+    for ws in ([[5.0, -6.0]], [[5.0, 4.0]], [[0.0, 4.0]]):
+        with pytest.raises(InputError, match="windings_mm"):
+            sweep_slip([d], ws, [0.0])
+    with pytest.raises(InputError, match="direction"):
+        sweep_slip([d], [[5.0]], [0.0], "up")
+    assert sweep_slip([d], [[5.0]], [0.0]).status[0, 0] == OK

@@ -6,7 +6,11 @@ topology class) is wound through the study's whole w grid:
 
 * single: ``ReducedModel.sweep`` (the warm-started continuation the GA's w-sweep uses) on a few
   segmentations;
-* batched: :func:`cr_design.models.batch.solver.sweep` on ``--batch`` segmentations in one call.
+* batched: :func:`cr_design.models.batch.solver.sweep` on ``--batch`` segmentations in one call;
+* friction wind / release: the same segmentations with capstan friction ``--mu`` on the wind and
+  on the release slip branch (:func:`cr_design.models.batch.friction.sweep_slip`), the deviation
+  against ``ReducedModel.sweep`` (wind) and ``ReducedModel.solve`` (release) of ``--single-friction``
+  of them (centreline, mm; piece tensions, relative).
 
 Printed per study: equilibria, CPU seconds (``time.process_time``) and wall seconds, equilibria per
 CPU second (one process, one core: the figure that the machine's load distorts least), the work
@@ -17,6 +21,7 @@ too: this project's machine has two cores shared by several users, so figures va
 
     python benchmarks/bench_batch.py                 # 400 segmentations per study, 3 single sweeps
     python benchmarks/bench_batch.py --batch 2000 --single 5
+    python benchmarks/bench_batch.py --mu 0               # without the friction rows
 """
 
 from __future__ import annotations
@@ -32,19 +37,24 @@ def main() -> None:
     from cr_design.io import data_path, read_json
     from cr_design.models import ReducedConfig, ReducedModel
     from cr_design.models.batch.solver import sweep
+    from cr_design.models.batch.friction import sweep_slip
     from cr_design.optimize import study_problem
     from cr_design.optimize.exhaustive import compositions
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--batch", type=int, default=400, help="segmentations per study in the batched run")
     ap.add_argument("--single", type=int, default=3, help="segmentations per study swept by the single-design model")
+    ap.add_argument("--mu", type=float, default=0.2, help="friction coefficient of the friction rows (0: none)")
+    ap.add_argument("--single-friction", type=int, default=1,
+                    help="segmentations per study and branch solved by the single-design friction model")
     args = ap.parse_args()
     published = read_json(data_path("published.json"), "published.json")
     print(f"cpus {os.cpu_count()}, load average {os.getloadavg()[0]:.2f} (1 process)")
     print(f"{'study / target':34s} {'solver':8s} {'equilibria':>10s} {'cpu s':>7s} {'wall s':>7s} {'eq/cpu s':>8s} "
           f"{'res/eq':>6s} {'jac/eq':>6s} {'march':>6s} {'failed':>6s} {'max dev mm':>10s}")
     seen = set()
-    totals = {"single": [0, 0.0, 0.0], "batched": [0, 0.0, 0.0]}
+    totals = {"single": [0, 0.0, 0.0], "batched": [0, 0.0, 0.0], "friction wind": [0, 0.0, 0.0],
+              "friction release": [0, 0.0, 0.0]}
     for entry in _designs(published):
         study, target, seg, crossings = entry
         key = (study, crossings)
@@ -89,11 +99,46 @@ def main() -> None:
               f"{failed_single:6d}")
         print(f"{'':34s} {'batched':8s} {n_b:10d} {cb:7.2f} {tb:7.2f} {n_b / cb:8.0f} {ev[0]:6.2f} "
               f"{ev[1]:6.2f} {marches:6.3f} {int((~res.converged).sum()):6d} {dev:10.2e}", flush=True)
+        if args.mu > 0.0:
+            _friction_rows(designs, ws, s, args, totals, sweep_slip, model)
     for name, (n, c, t) in totals.items():
+        if n == 0:
+            continue
         print(f"all studies, {name}: {n} equilibria in {t:.1f} s wall = {n / t:.0f} equilibria/s/core; "
               f"{c:.1f} s of CPU = {n / c:.0f} equilibria per CPU second")
     print(f"speed-up {totals['batched'][0] / totals['batched'][1] / (totals['single'][0] / totals['single'][1]):.1f}x; "
           f"load average now {os.getloadavg()[0]:.2f}")
+
+
+def _friction_rows(designs, ws, s, args, totals, sweep_slip, model) -> None:
+    """The friction rows of a study: both slip branches batched, and their deviation from the
+    single-design friction model on ``args.single_friction`` segmentations."""
+    from dataclasses import replace
+
+    fr = [replace(d, tendon=replace(d.tendon, friction_coefficient=args.mu)) for d in designs]
+    sweep_slip(fr[:1], ws[:1], s)  # compile / load the kernel
+    for direction in ("wind", "release"):
+        t0, c0 = time.perf_counter(), time.process_time()
+        res = sweep_slip(fr, ws, s, direction)
+        tb, cb = time.perf_counter() - t0, time.process_time() - c0
+        dev = tdev = 0.0
+        for b in range(min(args.single_friction, len(fr))):
+            if direction == "wind":
+                shapes = model.sweep(fr[b], ws[b], direction="wind")
+            else:
+                shapes = [model.solve(replace(fr[b], winding_mm=float(w)), direction="release") for w in ws[b]]
+            for w, sh in enumerate(shapes):
+                if sh.converged and res.converged[b, w]:
+                    dev = max(dev, float(np.abs(sh.point_at(s) - res.points_mm[b, w]).max()))
+                    tdev = max(tdev, float(np.abs(res.tension_N[b, w] / sh.segment_tensions_N - 1.0).max()))
+        n = ws.size
+        key = f"friction {direction}"
+        totals[key][0] += n
+        totals[key][1] += cb
+        totals[key][2] += tb
+        ev = res.evaluations.sum(axis=0) / n
+        print(f"{'':34s} {'fr ' + direction:8s} {n:10d} {cb:7.2f} {tb:7.2f} {n / cb:8.0f} {ev[0]:6.2f} {ev[1]:6.2f} "
+              f"{'':>6s} {int((~res.converged).sum()):6d} {dev:10.2e} (tension rel {tdev:.1e})", flush=True)
 
 
 def _designs(published):

@@ -26,6 +26,7 @@ from cr_design.models.batch.newton import (ANTAGONIST_LONG, NEGATIVE_TENSION, NO
 _RING = 9  # converged states kept (the predictor's degree is at most _RING - 2)
 _LEVELS = 5  # a winding in 1 step, else in 2, 4, 8 and 16 sub-steps from the last state
 _MAX_STEPS = 16  # Newton steps per (sub-)step
+_STRAIGHT = 1e-8  # a turn below this, rad, is straight through (its sign is rounding)
 
 
 @njit(cache=True)
@@ -242,8 +243,23 @@ def sweep_slip(z0, targets, others, g, vst, vside, R, a2, cg, tol, refresh, s_id
             if code != OK:
                 stopped = True
                 continue
+            if _kinked(z, hz[(nh - 1) % _RING], nv):
+                nh = 0  # the history starts afresh: no extrapolation across a kink of the solution path
             _record(b, w, z, r, H, jok, t_end, ht, hz, nh, step, W, s_idx[b], s_wt[b], L[b], Rb, points, tension, xy)
             nh += 1
+
+
+@njit(cache=True)
+def _kinked(z, last, nv):
+    """Whether a turn phi_{g+1} - phi_g changed sign from ``last`` to ``z``: the slip law's
+    exp(c |turn|) has a kink there, across which the predictor's polynomial would extrapolate badly
+    (a turn that stays zero, as at a crossing hole on the centreline, changes its sign by rounding)."""
+    ph = 1 + nv
+    for gi in range(nv - 1):
+        a, b = z[ph + gi + 1] - z[ph + gi], last[ph + gi + 1] - last[ph + gi]
+        if a * b < 0.0 and max(abs(a), abs(b)) > _STRAIGHT:
+            return True
+    return False
 
 
 @njit(cache=True)

@@ -128,7 +128,8 @@ def test_monotonic_sweeps_equal_the_reduced_sweep(direction):
     dev = max(float(np.abs(sh.point_at(s) - res.points_mm[0, i]).max()) for i, sh in enumerate(shapes))
     tdev = max(float(np.abs(res.tension_N[0, i] / sh.segment_tensions_N - 1).max()) for i, sh in enumerate(shapes))
     assert dev <= MM and tdev <= REL
-    assert np.all(np.diff(res.tension_N[0, -1]) < 0) == (direction == "wind")  # the capstan law's sign
+    fall = -np.diff(res.tension_N[0, -1]) * (1.0 if direction == "wind" else -1.0)  # the capstan law's sign:
+    assert np.all(fall >= -1e-9) and np.any(fall > 1e-3)  # winding, the tension falls toward the tip
 
 
 @pytest.mark.parametrize("direction,ws,why", [("wind", (20.0, 60.0, 90.0, 100.0, 110.0, 130.0), NO_CONVERGENCE),

@@ -115,6 +115,33 @@ def test_random_designs_agree(cuts, crossings, mu, direction, sign):
 
 
 @pytest.mark.parametrize("direction", ["wind", "release"])
+def test_a_batch_in_lanes_equals_one_design_at_a_time_and_the_single_model(direction):
+    """Eleven designs of one class (more than a group of lanes), each its own mu and taut tendon:
+    the lanes' continuation equals the one-design-at-a-time one and cold single-design solves."""
+    rng = np.random.default_rng(3)
+    designs, rows = [], []
+    for b in range(11):
+        cuts = np.sort(rng.integers(0, 21, 4))
+        seg = 5.0 * (2 + np.diff(np.concatenate([[0], cuts, [20]])))
+        designs.append(_with_mu(Design(segments_mm=tuple(float(v) for v in seg), crossings=(2, 4)),
+                                float(rng.uniform(0.05, 0.4))))
+        rows.append((1.0 if b % 2 else -1.0) * np.array([3.0, 9.0, 18.0, 30.0]))
+    s = np.linspace(0.0, 150.0, 7)
+    lanes = sweep_slip(designs, np.array(rows), s, direction)
+    one = sweep_slip(designs, np.array(rows), s, direction, lanes=0)
+    assert lanes.converged.sum() >= 40 and np.array_equal(lanes.status, one.status)
+    ok = lanes.converged
+    assert np.abs(lanes.points_mm[ok] - one.points_mm[ok]).max() <= 1e-9
+    for b in (0, 5, 10):
+        for i, w in enumerate(rows[b]):
+            shape = MODEL.solve(replace(designs[b], winding_mm=float(w)), direction=direction)
+            assert shape.converged == ok[b, i]
+            if ok[b, i]:
+                assert np.abs(shape.point_at(s) - lanes.points_mm[b, i]).max() <= MM
+                assert np.abs(lanes.tension_N[b, i] / _taut_tensions(shape, w) - 1.0).max() <= REL
+
+
+@pytest.mark.parametrize("direction", ["wind", "release"])
 def test_monotonic_sweeps_equal_the_reduced_sweep(direction):
     """A row of growing |w| is the reduced model's wind sweep; for release, its sweep of the reversed
     row (|w| falling, one slip branch) read backwards."""

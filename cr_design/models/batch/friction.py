@@ -31,7 +31,9 @@ from numpy.typing import NDArray
 from cr_design.design import Design, direction_sign
 from cr_design.errors import InputError
 from cr_design.models.batch.chain import Chain, prepare
+from cr_design.models.batch.friction_lanes import sweep_lanes
 from cr_design.models.batch.friction_sweep import sweep_slip as _sweep_slip
+from cr_design.models.batch.lanes import NL
 from cr_design.models.batch.newton import OK, STATUS
 from cr_design.models.batch.solver import applies
 from cr_design.models.batch.sweep_kernel import REFRESH
@@ -85,7 +87,7 @@ def straight_start(chain: Chain, sides: NDArray[np.float64]) -> NDArray[np.float
 def sweep_slip(designs: list[Design], windings_mm: NDArray[np.float64] | list[list[float]],
                sample_s_mm: NDArray[np.float64] | list[float], direction: str = "wind",
                config: ReducedConfig | None = None, keep_xy: bool = False, chain: Chain | None = None,
-               refresh: float = REFRESH) -> FrictionSweep:
+               refresh: float = REFRESH, lanes: int = NL) -> FrictionSweep:
     """Friction equilibria of every design at each of its windings on the slip branch ``direction``.
 
     Args:
@@ -98,6 +100,9 @@ def sweep_slip(designs: list[Design], windings_mm: NDArray[np.float64] | list[li
         keep_xy: also return every station's position (memory B x W x (K + 1) x 2).
         chain: the prepared batch (``prepare(..., friction=True)``), if the caller has it already.
         refresh: Newton takes a fresh Jacobian after a step that reduced max |r| by less than this factor.
+        lanes: designs wound together, their residuals marched at once
+            (:mod:`cr_design.models.batch.friction_lanes`, 1..NL); 0: one design at a time
+            (:mod:`cr_design.models.batch.friction_sweep`, the reference of the same continuation).
     Raises:
         InputError: a configuration or design the kernel does not cover, or bad windings / arc lengths.
     """
@@ -142,9 +147,16 @@ def sweep_slip(designs: list[Design], windings_mm: NDArray[np.float64] | list[li
     iters = np.zeros(ws.shape, dtype=np.int32)
     xy = np.zeros((nb, ws.shape[1] if keep_xy else 0, k + 1, 2))
     cnt = np.zeros((nb, 2), dtype=np.int64)
-    _sweep_slip(straight_start(chain, sides), targets, others, np.ascontiguousarray(chain.spacing.T),
-                np.ascontiguousarray(chain.vertex_station.T), np.ascontiguousarray(sides), chain.radius,
-                chain.alpha**2, cg, config.tol, float(refresh), idx, wt, L, points, status, tension, iters, xy, cnt)
+    z0, g, vst = straight_start(chain, sides), np.ascontiguousarray(chain.spacing.T), np.ascontiguousarray(
+        chain.vertex_station.T)
+    if lanes <= 0:
+        _sweep_slip(z0, targets, others, g, vst, np.ascontiguousarray(sides), chain.radius, chain.alpha**2, cg,
+                    config.tol, float(refresh), idx, wt, L, points, status, tension, iters, xy, cnt)
+    else:
+        marches = np.zeros(1, dtype=np.int64)
+        sweep_lanes(z0, targets[:, 0].copy(), np.ascontiguousarray(targets[:, 1:]), others, g, vst,
+                    np.ascontiguousarray(sides), chain.radius, chain.alpha**2, cg, config.tol, float(refresh), idx, wt,
+                    L, points, status, tension, iters, xy, cnt, marches, min(int(lanes), NL))
     ei = np.array([d.rod.bending_stiffness_Nmm2 for d in designs])
     tension = tension * (ei / L**2)[:, None, None]
     return FrictionSweep(ws, direction, points, status, tension, iters, xy if keep_xy else None, cnt)

@@ -23,31 +23,33 @@ from cr_design.models.batch.kernel import invert
 from cr_design.models.batch.newton import (ANTAGONIST_LONG, NEGATIVE_TENSION, NO_CONVERGENCE, OK, PAST, REVERSED,
                                            broyden, maxabs, newton_step)
 
-_RING = 9  # converged states kept (the predictor's degree is at most _RING - 2)
-_LEVELS = 5  # a winding in 1 step, else in 2, 4, 8 and 16 sub-steps from the last state
+RING = 9
+"""Converged states kept (the predictor's degree is at most RING - 2)."""
+LEVELS = 5
+"""A winding in 1 step, else in 2, 4, 8 and 16 sub-steps from the last state."""
 _MAX_STEPS = 16  # Newton steps per (sub-)step
 _STRAIGHT = 1e-8  # a turn below this, rad, is straight through (its sign is rounding)
 
 
 @njit(cache=True)
-def _lagrange(t, ht, hz, nh, z):
-    """z = the Lagrange extrapolation to t through the last min(nh, _RING - 1) states of the ring."""
-    m = min(nh, _RING - 1)
+def lagrange(t, ht, hz, nh, z):
+    """z = the Lagrange extrapolation to t through the last min(nh, RING - 1) states of the ring."""
+    m = min(nh, RING - 1)
     n = z.shape[0]
     z[:] = 0.0
     for i in range(m):
-        ti = ht[(nh - 1 - i) % _RING]
+        ti = ht[(nh - 1 - i) % RING]
         c = 1.0
         for k in range(m):
             if k != i:
-                tk = ht[(nh - 1 - k) % _RING]
+                tk = ht[(nh - 1 - k) % RING]
                 c *= (t - tk) / (ti - tk)
         for q in range(n):
-            z[q] += c * hz[(nh - 1 - i) % _RING, q]
+            z[q] += c * hz[(nh - 1 - i) % RING, q]
 
 
 @njit(cache=True, inline="always")
-def _limit(z, step, nv):
+def limit(z, step, nv):
     """Scale ``step`` down to |step_i| <= 0.5 (the tensions' to max(0.5, |z_i|))."""
     big = 0.0
     for i in range(step.shape[0]):
@@ -101,7 +103,7 @@ def newton(z, t, g, vst, vside, R, a2, cg, stuck, beyond, tol, refresh, H, jok, 
                 return False, it
             jok[0] = False
             continue
-        _limit(z, step, nv)
+        limit(z, step, nv)
         moved = False
         nn = norm
         for _ in range(9 if exact else 1):
@@ -177,7 +179,7 @@ def sweep_slip(z0, targets, others, g, vst, vside, R, a2, cg, tol, refresh, s_id
     W, D = np.zeros((6, K + 1)), np.zeros((6, K + 1, n))
     H, Hsave, Jn, r = np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n)), np.zeros(n)
     z, zl, zp, step = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
-    ht, hz = np.zeros(_RING), np.zeros((_RING, n))
+    ht, hz = np.zeros(RING), np.zeros((RING, n))
     jok = np.zeros(1, dtype=np.bool_)
     zero = np.zeros(max(nv - 1, 0))
     wk, nk = work(n), newton_work(n)
@@ -196,13 +198,13 @@ def sweep_slip(z0, targets, others, g, vst, vside, R, a2, cg, tol, refresh, s_id
                 status[b, w] = PAST
                 continue
             t_end = targets[b, w + 1]
-            t_last = ht[(nh - 1) % _RING]
-            zl[:] = hz[(nh - 1) % _RING]
+            t_last = ht[(nh - 1) % RING]
+            zl[:] = hz[(nh - 1) % RING]
             Hsave[:] = H
             jsave = jok[0]
             ok = False
             spent = 0
-            for level in range(_LEVELS):
+            for level in range(LEVELS):
                 parts = 1 << level
                 z[:] = zl
                 H[:] = Hsave
@@ -212,7 +214,7 @@ def sweep_slip(z0, targets, others, g, vst, vside, R, a2, cg, tol, refresh, s_id
                     tt = t_end if part == parts else t_last + (t_end - t_last) * part / parts
                     dt = (t_end - t_last) / parts
                     if nh >= 3 and level == 0:
-                        _lagrange(tt, ht, hz, nh, zp)
+                        lagrange(tt, ht, hz, nh, zp)
                     else:  # the tangent dz/dt = J^-1 e_len at the current state
                         if not jok[0]:
                             evaluate_into(z, tt - dt, gb, vb, sb, Rb, ab, cb, zero, zero, True, r, Jn, W, D, wk)
@@ -243,14 +245,14 @@ def sweep_slip(z0, targets, others, g, vst, vside, R, a2, cg, tol, refresh, s_id
             if code != OK:
                 stopped = True
                 continue
-            if _kinked(z, hz[(nh - 1) % _RING], nv):
+            if kinked(z, hz[(nh - 1) % RING], nv):
                 nh = 0  # the history starts afresh: no extrapolation across a kink of the solution path
-            _record(b, w, z, r, H, jok, t_end, ht, hz, nh, step, W, s_idx[b], s_wt[b], L[b], Rb, points, tension, xy)
+            record(b, w, z, r, H, jok, t_end, ht, hz, nh, step, W, s_idx[b], s_wt[b], L[b], Rb, points, tension, xy)
             nh += 1
 
 
 @njit(cache=True)
-def _kinked(z, last, nv):
+def kinked(z, last, nv):
     """Whether a turn phi_{g+1} - phi_g changed sign from ``last`` to ``z``: the slip law's
     exp(c |turn|) has a kink there, across which the predictor's polynomial would extrapolate badly
     (a turn that stays zero, as at a crossing hole on the centreline, changes its sign by rounding)."""
@@ -263,16 +265,16 @@ def _kinked(z, last, nv):
 
 
 @njit(cache=True)
-def _record(b, w, z, r, H, jok, t, ht, hz, nh, step, W, s_idx, s_wt, L, R, points, tension, xy):
+def record(b, w, z, r, H, jok, t, ht, hz, nh, step, W, s_idx, s_wt, L, R, points, tension, xy):
     """A converged and accepted winding: the history (with one more unverified Newton step: the
     predictor amplifies its errors) and the outputs."""
     n = z.shape[0]
     nv = (n - 1) // 2
-    ht[nh % _RING] = t
-    hz[nh % _RING] = z
+    ht[nh % RING] = t
+    hz[nh % RING] = z
     if jok[0] and newton_step(H, r, step) and maxabs(step) < 1e-6:
         for i in range(n):
-            hz[nh % _RING, i] += step[i]
+            hz[nh % RING, i] += step[i]
     for v in range(nv):
         tension[b, w, v] = z[1 + v] / R
     X, Y = W[4], W[5]

@@ -246,3 +246,108 @@ def export(M, l, W):
         W[2, j] = M[o + _S * NL]
         W[4, j] = M[o + _X * NL]
         W[5, j] = M[o + _Y * NL]
+
+
+@njit(cache=True, inline="always", fastmath=FAST_MATH)
+def _forces_friction(z, R, P):
+    """:func:`_forces` with one tension per piece (z = theta_1, tau_1..tau_V, phi_1..phi_V;
+    :mod:`cr_design.models.batch.friction_kernel`): each piece pulls its two end points together."""
+    nv = (z.shape[0] - 1) // 2
+    ux, uy, fx, fy, qsx, qsy = P[0], P[1], P[2], P[3], P[4], P[5]
+    for v in range(nv):
+        ux[v] = math.cos(z[1 + nv + v])
+        uy[v] = math.sin(z[1 + nv + v])
+    fx[0] = fy[0] = 0.0
+    for v in range(1, nv + 1):
+        tn = z[1 + v] / R if v < nv else 0.0
+        nx = ux[v] if v < nv else 0.0
+        ny = uy[v] if v < nv else 0.0
+        tp = z[v] / R
+        fx[v] = tn * nx - tp * ux[v - 1]
+        fy[v] = tn * ny - tp * uy[v - 1]
+    qsx[nv + 1] = qsy[nv + 1] = 0.0
+    for v in range(nv, 0, -1):
+        qsx[v] = qsx[v + 1] + fx[v]
+        qsy[v] = qsy[v + 1] + fy[v]
+
+
+@njit(cache=True, fastmath=FAST_MATH)
+def residual_group_friction(Z, T, R, vst, vside, active, M, IM, P, RES, CG):
+    """:func:`residual_group` of the friction shooting system on a slip branch (the residual of
+    :func:`cr_design.models.batch.friction_kernel.evaluate` without stuck guides).
+
+    Args:
+        Z: unknowns, shape (NL, 2 V + 1). T: the taut tendon's length / L, (NL,). R: R / L, (NL,).
+            vst: vertex stations, (NL, V + 1). vside: each lane's taut tendon's sides, (NL, V + 1)
+            (lane_setup with the same). active: (NL,) bool. M, IM: the group's work. P: (NL, 6, n)
+            work space. RES: (NL, n). CG: the slip law's c_g per lane and guide, (NL, V - 1).
+    """
+    K = IM.shape[1] - 1
+    for l in range(NL):
+        if not active[l]:
+            o = ROW + l
+            M[o + _TH * NL] = M[o + _C * NL] = M[o + _S * NL] = M[o + _MOM * NL] = 0.0
+            continue
+        Pl = P[l]
+        _forces_friction(Z[l], R[l], Pl)
+        M[_QX * NL + l] = Pl[4, 1]
+        M[_QY * NL + l] = Pl[5, 1]
+        for v in range(1, vst.shape[1]):
+            j = vst[l, v]
+            if IM[l, j] == v:
+                o = j * ROW + l
+                M[o + _FX * NL] = Pl[2, v]
+                M[o + _FY * NL] = Pl[3, v]
+                M[o + _VQX * NL] = Pl[4, v + 1]
+                M[o + _VQY * NL] = Pl[5, v + 1]
+        th = Z[l, 0]
+        c, s = math.cos(th), math.sin(th)
+        g0, a2 = M[_G * NL + l], M[_A2 * NL + l]
+        e = a2 * (0.5 * (1.0 + c) * M[_QX * NL + l] + 0.5 * s * M[_QY * NL + l])
+        M[_EPS * NL + l] = e
+        h = 0.5 * g0 * (1.0 + e)
+        o = ROW + l
+        M[o + _TH * NL], M[o + _C * NL], M[o + _S * NL], M[o + _MOM * NL] = th, c, s, th / g0
+        M[o + _X * NL] = M[_X * NL + l] + h * (M[_C * NL + l] + c)
+        M[o + _Y * NL] = M[_Y * NL + l] + h * (M[_S * NL + l] + s)
+    nl = IM.shape[0]
+    for jm in range(K - 1):
+        nbad = 0
+        for l in range(nl):
+            nbad += _station(M, jm, l, False)
+        if nbad > 0:
+            for l in range(NL):
+                if active[l] and _station(M, jm, l, False):
+                    _station(M, jm, l, True)
+    nv = vst.shape[1] - 1
+    for l in range(NL):
+        if not active[l]:
+            continue
+        o = K * ROW + l
+        p = o - ROW
+        c, s = M[o + _C * NL], M[o + _S * NL]
+        b = 0.5 * M[p + _G * NL] * (1.0 + M[p + _EPS * NL])
+        lev = s * M[p + _QX * NL] - c * M[p + _QY * NL]
+        base = M[o + _MOM * NL] + b * lev
+        base += M[o + _ARM * NL] * (s * M[o + _FY * NL] + c * M[o + _FX * NL])
+        r = RES[l]
+        z = Z[l]
+        r[0] = base
+        ux, uy = P[l, 0], P[l, 1]
+        length = 0.0
+        st = vst[l, 0]
+        off = vside[l, 0] * R[l]
+        q = st * ROW + l
+        px, py = M[q + _X * NL] - off * M[q + _S * NL], M[q + _Y * NL] + off * M[q + _C * NL]
+        for v in range(1, nv + 1):
+            offv = vside[l, v] * R[l]
+            q = vst[l, v] * ROW + l
+            qxv, qyv = M[q + _X * NL] - offv * M[q + _S * NL], M[q + _Y * NL] + offv * M[q + _C * NL]
+            cx, cy = qxv - px, qyv - py
+            r[v] = ux[v - 1] * cy - uy[v - 1] * cx
+            length += math.sqrt(cx * cx + cy * cy)
+            px, py = qxv, qyv
+        r[nv + 1] = length - T[l]
+        for gi in range(nv - 1):
+            d = z[2 + nv + gi] - z[1 + nv + gi]
+            r[nv + 2 + gi] = z[2 + gi] - z[1 + gi] * math.exp(CG[l, gi] * abs(d))

@@ -137,7 +137,7 @@ def _friction_rows(designs, ws, s, args, totals, sweep_slip, model) -> None:
         totals[key][1] += cb
         totals[key][2] += tb
         ev = res.evaluations.sum(axis=0) / n
-        print(f"{'':34s} {'fr ' + direction:8s} {n:10d} {cb:7.2f} {tb:7.2f} {n / cb:8.0f} {ev[0]:6.2f} {ev[1]:6.2f} "
+        print(f"{'':34s} {'fr ' + direction[:4]:8s} {n:10d} {cb:7.2f} {tb:7.2f} {n / cb:8.0f} {ev[0]:6.2f} {ev[1]:6.2f} "
               f"{'':>6s} {int((~res.converged).sum()):6d} {dev:10.2e} (tension rel {tdev:.1e})", flush=True)
 
 

@@ -17,6 +17,7 @@ from cr_design.models import ReducedConfig, ReducedModel
 from cr_design.models.batch import chain as ch
 from cr_design.models.batch import friction_kernel
 from cr_design.models.batch.friction import sweep_slip
+from cr_design.models.batch.hysteresis import sweep_path
 from cr_design.models.batch.newton import NO_CONVERGENCE, OK, PAST, REVERSED
 from cr_design.models.reduced import friction as reduced_friction
 from cr_design.models.reduced.problem import Prepared
@@ -190,3 +191,30 @@ def test_bad_input_is_refused():
     with pytest.raises(InputError, match="direction"):
         sweep_slip([d], [[5.0]], [0.0], "up")
     assert sweep_slip([d], [[5.0]], [0.0]).status[0, 0] == OK
+
+
+LOOP = np.concatenate([np.arange(2.0, 42.0, 2.0), np.arange(38.0, 0.0, -2.0), np.arange(4.0, 30.0, 2.0)])
+
+
+@pytest.mark.parametrize("segments,crossings,mu,row", [
+    ((50.0, 15.0, 20.0, 25.0, 30.0, 40.0), (), 0.2, LOOP),
+    ((25.0, 25.0, 45.0, 35.0, 20.0), (2, 4), 0.3, -LOOP),
+    ((45.0, 10.0, 20.0, 50.0, 30.0, 25.0), (4,), 0.1, np.array([10.0, 25.0, 24.0, 12.0, 0.0, -8.0, -30.0, -29.0, -15.0, -22.0]))])
+def test_loops_with_reversals_equal_the_reduced_sweep(segments, crossings, mu, row):
+    """Wind-release-wind loops (and a path through the straight rod to the antagonist): every
+    winding, the guides stuck after each reversal and the piece tensions equal the reduced model's
+    hysteresis sweep (1e-6 mm, 1e-6 relative); the loop is one (release differs from wind)."""
+    d = _with_mu(Design(segments_mm=segments, crossings=crossings), mu)
+    s = np.linspace(0.0, d.length_mm, 9)
+    res, stuck = sweep_path([d], row[None], s, "wind")
+    shapes = MODEL.sweep(d, row, direction="wind")
+    assert res.converged.all() and all(sh.converged for sh in shapes)
+    for i, (w, sh) in enumerate(zip(row, shapes)):
+        assert np.abs(sh.point_at(s) - res.points_mm[0, i]).max() <= MM
+        if w != 0.0:
+            assert np.abs(res.tension_N[0, i] / _taut_tensions(sh, w) - 1.0).max() <= REL
+        assert [g + 1 for g in np.flatnonzero(stuck[0, i])] == sorted(sh.info.get("stuck_guides", []))
+    assert stuck.any()
+    up = {w: i for i, w in enumerate(row[:len(row) // 2])}
+    back = [(up[w], i) for i, w in enumerate(row) if i > len(row) // 2 and w in up]
+    assert not back or max(float(np.abs(res.points_mm[0, a] - res.points_mm[0, b]).max()) for a, b in back) > 0.1

@@ -10,7 +10,9 @@ topology class) is wound through the study's whole w grid:
 * friction wind / release: the same segmentations with capstan friction ``--mu`` on the wind and
   on the release slip branch (:func:`cr_design.models.batch.friction.sweep_slip`), the deviation
   against ``ReducedModel.sweep`` (wind) and ``ReducedModel.solve`` (release) of ``--single-friction``
-  of them (centreline, mm; piece tensions, relative).
+  of them (centreline, mm; piece tensions, relative);
+* friction loop: ``--loops`` of them wound up the w grid and back down (stick after the reversal,
+  :func:`cr_design.models.batch.hysteresis.sweep_path`), against ``ReducedModel.sweep`` of the same path.
 
 Printed per study: equilibria, CPU seconds (``time.process_time``) and wall seconds, equilibria per
 CPU second (one process, one core: the figure that the machine's load distorts least), the work
@@ -47,6 +49,7 @@ def main() -> None:
     ap.add_argument("--mu", type=float, default=0.2, help="friction coefficient of the friction rows (0: none)")
     ap.add_argument("--single-friction", type=int, default=1,
                     help="segmentations per study and branch solved by the single-design friction model")
+    ap.add_argument("--loops", type=int, default=100, help="segmentations per study wound up and back (friction loop row)")
     args = ap.parse_args()
     published = read_json(data_path("published.json"), "published.json")
     print(f"cpus {os.cpu_count()}, load average {os.getloadavg()[0]:.2f} (1 process)")
@@ -54,7 +57,7 @@ def main() -> None:
           f"{'res/eq':>6s} {'jac/eq':>6s} {'march':>6s} {'failed':>6s} {'max dev mm':>10s}")
     seen = set()
     totals = {"single": [0, 0.0, 0.0], "batched": [0, 0.0, 0.0], "friction wind": [0, 0.0, 0.0],
-              "friction release": [0, 0.0, 0.0]}
+              "friction release": [0, 0.0, 0.0], "friction loop": [0, 0.0, 0.0]}
     for entry in _designs(published):
         study, target, seg, crossings = entry
         key = (study, crossings)
@@ -139,6 +142,29 @@ def _friction_rows(designs, ws, s, args, totals, sweep_slip, model) -> None:
         ev = res.evaluations.sum(axis=0) / n
         print(f"{'':34s} {'fr ' + direction[:4]:8s} {n:10d} {cb:7.2f} {tb:7.2f} {n / cb:8.0f} {ev[0]:6.2f} {ev[1]:6.2f} "
               f"{'':>6s} {int((~res.converged).sum()):6d} {dev:10.2e} (tension rel {tdev:.1e})", flush=True)
+    _loop_row(fr[:args.loops], np.concatenate([ws, ws[:, -2::-1]], axis=1)[:args.loops], s, args, totals, model)
+
+
+def _loop_row(fr, ws, s, args, totals, model) -> None:
+    """The friction loop row: up the w grid and back down, with hysteresis."""
+    from cr_design.models.batch.hysteresis import sweep_path
+
+    sweep_path(fr[:1], ws[:1, :3], s)  # compile / load the kernel
+    t0, c0 = time.perf_counter(), time.process_time()
+    res, _ = sweep_path(fr, ws, s)
+    tb, cb = time.perf_counter() - t0, time.process_time() - c0
+    dev = tdev = 0.0
+    for b in range(min(args.single_friction, len(fr))):
+        for w, sh in enumerate(model.sweep(fr[b], ws[b], direction="wind")):
+            if sh.converged and res.converged[b, w]:
+                dev = max(dev, float(np.abs(sh.point_at(s) - res.points_mm[b, w]).max()))
+                tdev = max(tdev, float(np.abs(res.tension_N[b, w] / sh.segment_tensions_N - 1.0).max()))
+    n = ws.size
+    for i, v in enumerate((n, cb, tb)):
+        totals["friction loop"][i] += v
+    ev = res.evaluations.sum(axis=0) / n
+    print(f"{'':34s} {'fr loop':8s} {n:10d} {cb:7.2f} {tb:7.2f} {n / cb:8.0f} {ev[0]:6.2f} {ev[1]:6.2f} "
+          f"{'':>6s} {int((~res.converged).sum()):6d} {dev:10.2e} (tension rel {tdev:.1e})", flush=True)
 
 
 def _designs(published):

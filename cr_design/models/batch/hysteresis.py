@@ -200,6 +200,7 @@ def _walk(p: _Path, row: NDArray, direction: str):
             if step_dir != prev_dir:  # a reversal: the tendon sticks at every guide
                 stuck, beyond = np.ones(p.nv - 1), p.beyond(z, hist[-1][0])
                 hist = hist[-1:]
+                p.jok[0] = False  # another system: its Jacobian
             code, zn, modes = _advance(p, w, z, hist, signs, stuck, beyond)
             if code == OK:
                 z, (signs, stuck) = zn, modes
@@ -216,7 +217,6 @@ def _advance(p: _Path, w: float, z: NDArray, hist: list, signs: NDArray, stuck: 
         (wa, za), (wb, zb) = hist[-2:]
         z0 = zb + (w - wb) / (wb - wa) * (zb - za)
     sg, st = signs.copy(), stuck.copy()
-    p.jok[0] = False
     code = p.solve(z0, w, sg, st, beyond)
     w_last = hist[-1][0]
     if code == OK or abs(w - w_last) < 1e-9:

@@ -17,8 +17,10 @@ model's monotonic sweep: ``ReducedModel.sweep(design, row, direction="wind")``, 
 A failure is a status of that design and winding, never an exception; after one, every larger
 |w| of the row is PAST (the reach of the design, as in :mod:`cr_design.models.batch.solver`).
 Sweeps with reversals (the tendon sticking at the guides, :mod:`cr_design.models.reduced.hysteresis`)
-are not covered: the kernel has the stick rows (:mod:`cr_design.models.batch.friction_kernel`), the
-continuation does not switch guide modes yet.
+are :func:`cr_design.models.batch.hysteresis.sweep_path`.
+
+Rigid discs, gravity and the spring tendon are not covered (:func:`cr_design.models.batch.solver.applies`
+and :func:`cr_design.models.batch.chain.prepare` refuse them).
 """
 
 from __future__ import annotations

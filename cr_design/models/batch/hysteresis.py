@@ -134,7 +134,8 @@ def sweep_path(designs: list[Design], windings_mm: NDArray[np.float64] | list[li
         direction: the first step's (``wind`` or ``release``).
     Returns:
         The sweep (a failed step leaves the state where it was, as the reduced model does: the
-        next winding starts from the last converged one) and the stuck guides after each winding,
+        next winding starts from the last converged one; its iterations are not counted, zeros;
+        its evaluations are) and the stuck guides after each winding,
         shape (B, W, V - 1) bool.
     Raises:
         InputError: a configuration or design the kernel does not cover, or bad windings.

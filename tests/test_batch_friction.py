@@ -218,3 +218,25 @@ def test_loops_with_reversals_equal_the_reduced_sweep(segments, crossings, mu, r
     up = {w: i for i, w in enumerate(row[:len(row) // 2])}
     back = [(up[w], i) for i, w in enumerate(row) if i > len(row) // 2 and w in up]
     assert not back or max(float(np.abs(res.points_mm[0, a] - res.points_mm[0, b]).max()) for a, b in back) > 0.1
+
+
+@settings(max_examples=8, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(cuts=st.lists(st.integers(0, 20), min_size=4, max_size=4), crossings=st.sampled_from([(), (3,), (2, 4)]),
+       mu=st.floats(0.05, 0.4), top=st.floats(8.0, 35.0), sign=st.sampled_from([1.0, -1.0]),
+       direction=st.sampled_from(["wind", "release"]))
+def test_random_loops_agree(cuts, crossings, mu, top, sign, direction):
+    """Random designs wound up to a random top, back and up again (either first direction, either
+    tendon): every winding that either converges, both converge, to 1e-6 mm, 1e-6 relative and
+    the same stuck guides."""
+    parts = np.diff(np.concatenate([[0], np.sort(cuts), [20]]))
+    d = _with_mu(Design(segments_mm=tuple(float(v) for v in 5.0 * (2 + parts)), crossings=crossings), mu)
+    up = np.linspace(1.0, top, 8)
+    row = sign * np.concatenate([up, up[-2::-1], up[1:5]])
+    s = np.linspace(0.0, 150.0, 7)
+    res, stuck = sweep_path([d], row[None], s, direction)
+    for i, (w, sh) in enumerate(zip(row, MODEL.sweep(d, row, direction=direction))):
+        assert sh.converged == res.converged[0, i], (i, w, sh.message, res.message(0, i))
+        if sh.converged:
+            assert np.abs(sh.point_at(s) - res.points_mm[0, i]).max() <= MM
+            assert np.abs(res.tension_N[0, i] / _taut_tensions(sh, w) - 1.0).max() <= REL
+            assert [g + 1 for g in np.flatnonzero(stuck[0, i])] == sorted(sh.info.get("stuck_guides", []))

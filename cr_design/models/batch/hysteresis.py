@@ -86,6 +86,7 @@ class _Path:
         self.W, self.D, self.cnt = np.zeros((6, k + 1)), np.zeros((6, k + 1, n)), np.zeros(2, dtype=np.int64)
         self.wk, self.nk = work(n), newton_work(n)
         self.chain, self.b = chain, b
+        self.ramps: dict[tuple[float, float], list[tuple[float, NDArray]]] = {}
 
     def solve(self, z: NDArray, w: float, signs: NDArray, stuck: NDArray, beyond: NDArray) -> int:
         sides = np.sign(w) * self.side0
@@ -94,14 +95,23 @@ class _Path:
                       self.D, self.cnt, self.wk, self.nk)
 
     def slip_branch(self, w: float, sign: float) -> tuple[int, NDArray]:
-        """The slip branch ``sign`` at w, from the straight rod in steps of at most _RAMP_MM."""
+        """The slip branch ``sign`` at w, from the straight rod in steps of at most _RAMP_MM (resumed
+        from the furthest state of an earlier ramp of the same branch below |w|: a slip branch does
+        not depend on the path that reached it)."""
         sides = np.sign(w) * self.side0
-        z = straight_start(self.chain.take(np.array([self.b])), sides[None, :])[0]
+        ramp = self.ramps.setdefault((float(np.sign(w)), sign), [])  # (w, z) of increasing |w|
+        below = [e for e in ramp if abs(e[0]) <= abs(w)]
+        hist = below[-2:]
+        if hist:
+            w_from, z = hist[-1][0], hist[-1][1].copy()
+        else:
+            w_from, z = 0.0, straight_start(self.chain.take(np.array([self.b])), sides[None, :])[0]
+        if w_from == w:
+            return self.solve(z, w, np.full(self.nv - 1, sign), np.zeros(self.nv - 1), np.zeros(self.nv - 1)), z
         self.jok[0] = False
         signs, stuck, beyond = np.full(self.nv - 1, sign), np.zeros(self.nv - 1), np.zeros(self.nv - 1)
-        steps = int(np.ceil(abs(w) / _RAMP_MM))
-        hist: list[tuple[float, NDArray]] = []
-        for wi in np.sign(w) * abs(w) * np.arange(1, steps + 1) / steps:
+        steps = int(np.ceil(abs(w - w_from) / _RAMP_MM))
+        for wi in w_from + (w - w_from) * np.arange(1, steps + 1) / steps:
             if len(hist) == 2:
                 (wa, za), (wb, zb) = hist
                 z = zb + (wi - wb) / (wb - wa) * (zb - za)
@@ -109,6 +119,8 @@ class _Path:
             if code != OK:
                 return code, z
             hist = [*hist[-1:], (float(wi), z.copy())]
+            if not ramp or abs(wi) > abs(ramp[-1][0]):
+                ramp.append(hist[-1])
         return OK, z
 
     def beyond(self, z: NDArray, w: float) -> NDArray:

@@ -191,6 +191,10 @@ def test_bad_input_is_refused():
     with pytest.raises(InputError, match="direction"):
         sweep_slip([d], [[5.0]], [0.0], "up")
     assert sweep_slip([d], [[5.0]], [0.0]).status[0, 0] == OK
+    for ws, s, direction, field in (([[5.0, 200.0]], [0.0], "wind", "windings_mm"), ([[5.0]], [-1.0], "wind", "sample_s_mm"),
+                                    ([[5.0]], [0.0], "up", "direction")):
+        with pytest.raises(InputError, match=field):
+            sweep_path([d], ws, s, direction)
 
 
 LOOP = np.concatenate([np.arange(2.0, 42.0, 2.0), np.arange(38.0, 0.0, -2.0), np.arange(4.0, 30.0, 2.0)])

@@ -162,6 +162,8 @@ def sweep_path(designs: list[Design], windings_mm: NDArray[np.float64] | list[li
     if ws.shape[0] != chain.size or not np.all(np.isfinite(ws)) or np.any(np.abs(ws) >= chain.l0_mm[:, None]):
         raise InputError(f"windings_mm: expected {chain.size} rows of finite windings with |w| below l0")
     s = np.asarray(sample_s_mm, dtype=float).ravel()
+    if len(s) == 0 or np.any(~np.isfinite(s)) or np.any(s < 0) or np.any(s > chain.length_mm.min() + 1e-9):
+        raise InputError("sample_s_mm: expected arc lengths in [0, L] mm")
     nb, nw, nv = chain.size, ws.shape[1], len(chain.vertex_side) - 1
     points = np.full((nb, nw, len(s), 2), np.nan)
     status = np.zeros((nb, nw), dtype=np.int8)

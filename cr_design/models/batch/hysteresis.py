@@ -32,6 +32,7 @@ from cr_design.models.reduced.config import ReducedConfig
 from cr_design.models.reduced.hysteresis import MAX_HALVINGS, SLIP_TOL
 
 _RAMP_MM = 2.0  # the largest winding step on the way from the straight rod to a run's first winding
+_DEGREE = 4  # the predictor's largest degree (through the last states solved in the same guide modes)
 
 
 @njit(cache=True)
@@ -218,19 +219,29 @@ def _walk(p: _Path, row: NDArray, direction: str):
                 p.jok[0] = False  # another system: its Jacobian
             code, zn, modes = _advance(p, w, z, hist, signs, stuck, beyond)
             if code == OK:
+                same = np.array_equal(modes[0], signs) and np.array_equal(modes[1], stuck)
                 z, (signs, stuck) = zn, modes
-                hist = [*hist[-1:], (w, zn.copy())]
+                hist = [*(hist[-_DEGREE:] if same else hist[-1:]), (w, zn.copy())]  # one mode set
             yield i, w, zn, modes[1], code
         prev_w, prev_dir = w, step_dir
+
+
+def _predict(hist: list[tuple[float, NDArray]], w: float) -> NDArray:
+    """The Lagrange extrapolation to w through the states of ``hist`` (distinct windings)."""
+    z = np.zeros_like(hist[-1][1])
+    for i, (wi, zi) in enumerate(hist):
+        c = 1.0
+        for k, (wk, _) in enumerate(hist):
+            if k != i:
+                c *= (w - wk) / (wi - wk)
+        z += c * zi
+    return z
 
 
 def _advance(p: _Path, w: float, z: NDArray, hist: list, signs: NDArray, stuck: NDArray, beyond: NDArray):
     """One step from the last state to w in the current modes; on failure in halvings of the step
     (:func:`cr_design.models.reduced.hysteresis._advance`). (status, state, (signs, stuck))."""
-    z0 = z.copy()
-    if len(hist) >= 2 and hist[-2][0] != hist[-1][0]:
-        (wa, za), (wb, zb) = hist[-2:]
-        z0 = zb + (w - wb) / (wb - wa) * (zb - za)
+    z0 = _predict(hist, w) if len({h[0] for h in hist}) == len(hist) else z.copy()
     sg, st = signs.copy(), stuck.copy()
     code = p.solve(z0, w, sg, st, beyond)
     w_last = hist[-1][0]

@@ -49,7 +49,8 @@ def main() -> None:
     ap.add_argument("--mu", type=float, default=0.2, help="friction coefficient of the friction rows (0: none)")
     ap.add_argument("--single-friction", type=int, default=1,
                     help="segmentations per study and branch solved by the single-design friction model")
-    ap.add_argument("--loops", type=int, default=100, help="segmentations per study wound up and back (friction loop row)")
+    ap.add_argument("--loops", type=int, default=100,
+                    help="segmentations per study wound up and back (friction loop row)")
     args = ap.parse_args()
     published = read_json(data_path("published.json"), "published.json")
     print(f"cpus {os.cpu_count()}, load average {os.getloadavg()[0]:.2f} (1 process)")
@@ -140,7 +141,8 @@ def _friction_rows(designs, ws, s, args, totals, sweep_slip, model) -> None:
         totals[key][1] += cb
         totals[key][2] += tb
         ev = res.evaluations.sum(axis=0) / n
-        print(f"{'':34s} {'fr ' + direction[:4]:8s} {n:10d} {cb:7.2f} {tb:7.2f} {n / cb:8.0f} {ev[0]:6.2f} {ev[1]:6.2f} "
+        print(f"{'':34s} {'fr ' + direction[:4]:8s} {n:10d} {cb:7.2f} {tb:7.2f} {n / cb:8.0f} {ev[0]:6.2f} "
+              f"{ev[1]:6.2f} "
               f"{'':>6s} {int((~res.converged).sum()):6d} {dev:10.2e} (tension rel {tdev:.1e})", flush=True)
     _loop_row(fr[:args.loops], np.concatenate([ws, ws[:, -2::-1]], axis=1)[:args.loops], s, args, totals, model)
 

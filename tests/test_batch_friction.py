@@ -100,7 +100,8 @@ def test_published_designs_agree_with_cold_single_design_solves(path):
 
 @settings(max_examples=20, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(cuts=st.lists(st.integers(0, 20), min_size=4, max_size=4),
-       crossings=st.sampled_from([(), (3,), (2, 4)]), mu=st.floats(0.05, 0.4), direction=st.sampled_from(["wind", "release"]),
+       crossings=st.sampled_from([(), (3,), (2, 4)]), mu=st.floats(0.05, 0.4),
+       direction=st.sampled_from(["wind", "release"]),
        sign=st.sampled_from([1.0, -1.0]))
 def test_random_designs_agree(cuts, crossings, mu, direction, sign):
     """Random segmentations of a 150 mm rod (5 mm grid), 0-2 crossings, mu in [0.05, 0.4], both slip
@@ -191,8 +192,8 @@ def test_bad_input_is_refused():
     with pytest.raises(InputError, match="direction"):
         sweep_slip([d], [[5.0]], [0.0], "up")
     assert sweep_slip([d], [[5.0]], [0.0]).status[0, 0] == OK
-    for ws, s, direction, field in (([[5.0, 200.0]], [0.0], "wind", "windings_mm"), ([[5.0]], [-1.0], "wind", "sample_s_mm"),
-                                    ([[5.0]], [0.0], "up", "direction")):
+    for ws, s, direction, field in (([[5.0, 200.0]], [0.0], "wind", "windings_mm"),
+                                    ([[5.0]], [-1.0], "wind", "sample_s_mm"), ([[5.0]], [0.0], "up", "direction")):
         with pytest.raises(InputError, match=field):
             sweep_path([d], ws, s, direction)
 
@@ -203,7 +204,8 @@ LOOP = np.concatenate([np.arange(2.0, 42.0, 2.0), np.arange(38.0, 0.0, -2.0), np
 @pytest.mark.parametrize("segments,crossings,mu,row", [
     ((50.0, 15.0, 20.0, 25.0, 30.0, 40.0), (), 0.2, LOOP),
     ((25.0, 25.0, 45.0, 35.0, 20.0), (2, 4), 0.3, -LOOP),
-    ((45.0, 10.0, 20.0, 50.0, 30.0, 25.0), (4,), 0.1, np.array([10.0, 25.0, 24.0, 12.0, 0.0, -8.0, -30.0, -29.0, -15.0, -22.0]))])
+    ((45.0, 10.0, 20.0, 50.0, 30.0, 25.0), (4,), 0.1,
+     np.array([10.0, 25.0, 24.0, 12.0, 0.0, -8.0, -30.0, -29.0, -15.0, -22.0]))])
 def test_loops_with_reversals_equal_the_reduced_sweep(segments, crossings, mu, row):
     """Wind-release-wind loops (and a path through the straight rod to the antagonist): every
     winding, the guides stuck after each reversal and the piece tensions equal the reduced model's

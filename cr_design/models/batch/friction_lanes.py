@@ -82,7 +82,8 @@ def sweep_lanes(z0, t0, targets, ant_targets, g, vst, vside, R, a2, cg, tol, ref
                     gg[q], vv[q], ss[q], cc[q], RR[q], aa[q] = g[b], vst[b], vside[b], cg[b], R[b], a2[b]
                     lane_setup(q, gg[q], vv[q], ss[q], RR[q], aa[q], M, IM)
                     Z[q] = z0[b]
-                    evaluate_into(Z[q], t0[b], gg[q], vv[q], ss[q], RR[q], aa[q], cc[q], zero, zero, True, R_[q], Jn, W[q], D, wk)
+                    evaluate_into(Z[q], t0[b], gg[q], vv[q], ss[q], RR[q], aa[q], cc[q], zero, zero, True, R_[q], Jn,
+                                  W[q], D, wk)
                     jok[q, 0] = invert(Jn, H[q])
                     ht[q, 0] = t0[b]
                     hz[q, 0] = Z[q]
@@ -127,8 +128,8 @@ def sweep_lanes(z0, t0, targets, ant_targets, g, vst, vside, R, a2, cg, tol, ref
                                 ZN[q, i] = Z[q, i] + dt * H[q, i, nv + 1]
                         if not jok[q, 0]:  # an exact Jacobian at the predictor (this lane alone)
                             Z[q] = ZN[q]
-                            evaluate_into(Z[q], TT[q], gg[q], vv[q], ss[q], RR[q], aa[q], cc[q], zero, zero, True, R_[q], Jn,
-                                          W[q], D, wk)
+                            evaluate_into(Z[q], TT[q], gg[q], vv[q], ss[q], RR[q], aa[q], cc[q], zero, zero, True,
+                                          R_[q], Jn, W[q], D, wk)
                             cnt[b, 1] += 1
                             jok[q, 0] = exact[q] = invert(Jn, H[q])
                             fresh[q] = False
@@ -156,8 +157,8 @@ def sweep_lanes(z0, t0, targets, ant_targets, g, vst, vside, R, a2, cg, tol, ref
                             continue
                         while phase[q] == _STEP:
                             if not jok[q, 0]:  # an exact Jacobian at Z (this lane alone)
-                                evaluate_into(Z[q], TT[q], gg[q], vv[q], ss[q], RR[q], aa[q], cc[q], zero, zero, True, R_[q],
-                                              Jn, W[q], D, wk)
+                                evaluate_into(Z[q], TT[q], gg[q], vv[q], ss[q], RR[q], aa[q], cc[q], zero, zero,
+                                              True, R_[q], Jn, W[q], D, wk)
                                 cnt[b, 1] += 1
                                 fresh[q] = False
                                 jok[q, 0] = exact[q] = invert(Jn, H[q])

@@ -210,7 +210,8 @@ def _walk(p: _Path, row: NDArray, direction: str):
             code, zn = p.slip_branch(w, direction_sign(step_dir))
             if code == OK:
                 z, hist = zn, [(w, zn.copy())]
-                signs, stuck, beyond = np.full(p.nv - 1, direction_sign(step_dir)), np.zeros(p.nv - 1), np.zeros(p.nv - 1)
+                signs = np.full(p.nv - 1, direction_sign(step_dir))
+                stuck, beyond = np.zeros(p.nv - 1), np.zeros(p.nv - 1)
             yield i, w, zn, np.zeros(p.nv - 1), code
         else:
             if step_dir != prev_dir:  # a reversal: the tendon sticks at every guide

@@ -116,6 +116,21 @@ def test_random_designs_agree(cuts, crossings, mu, direction, sign):
     assert dev <= MM and tdev <= REL, (dev, tdev)
 
 
+def test_without_friction_every_piece_carries_the_frictionless_tension():
+    """mu = 0 is the frictionless model exactly: on either branch every piece carries the tension of
+    the reduced model's frictionless solve, and the centreline is its centreline."""
+    d = _with_mu(Design(segments_mm=(25.0, 25.0, 45.0, 35.0, 20.0), crossings=(2, 4)), 0.0)
+    ws = np.array([5.0, 20.0, 40.0])
+    s = np.linspace(0.0, 150.0, 7)
+    for direction in ("wind", "release"):
+        res = sweep_slip([d], ws[None], s, direction)
+        for i, w in enumerate(ws):
+            shape = MODEL.solve(replace(d, winding_mm=float(w)))
+            assert res.converged[0, i] and shape.converged
+            assert np.abs(shape.point_at(s) - res.points_mm[0, i]).max() <= MM
+            assert np.abs(res.tension_N[0, i] / shape.tension_N - 1.0).max() <= REL
+
+
 @pytest.mark.parametrize("direction", ["wind", "release"])
 def test_a_batch_in_lanes_equals_one_design_at_a_time_and_the_single_model(direction):
     """Eleven designs of one class (more than a group of lanes), each its own mu and taut tendon:

@@ -1,7 +1,10 @@
 """The batched equilibrium solver: many designs of one topology class, many windings, one call.
 
 [`cr_design.models.batch.solver.sweep`][cr_design.models.batch.solver.sweep] (see [`cr_design.models.batch.solver`][cr_design.models.batch.solver]);
-`chain` holds the batch arrays and a NumPy reference of the march,
+`chain` holds the batch arrays (the NumPy reference of the march is `cr_design.models.reference.batch_march`),
 `kernel` and `sweep_kernel` the
-compiled (Numba) march and continuation.
+compiled (Numba) march and continuation. Capstan friction (thin discs, no gravity, inextensible
+tendon, either tendon taut): `cr_design.models.batch.friction.sweep_slip` on a slip branch
+(`friction_kernel`, `friction_lanes`),
+`cr_design.models.batch.hysteresis.sweep_path` along a path with reversals.
 """

@@ -10,7 +10,12 @@ from __future__ import annotations
 
 import pytest
 
-from cr_design.optimize import OptimizerConfig, optimize, study_problem
+from cr_design.optimize import FunctionFitness, OptimizerConfig, optimize, study_problem
+from cr_design.optimize.fitness import evaluate_each
+
+#: The single-design (CasADi) fitness, one genome at a time: since the batched solver took over
+#: friction, the default fitness no longer runs this path for the friction case, so it is asked for.
+SINGLE_DESIGN = FunctionFitness(evaluate_each)
 
 CASES = {
     # the batched w-sweep fitness, then the polish (descents and kicks)
@@ -49,7 +54,8 @@ CASES = {
 def test_a_seeded_run_ends_where_it_ended_before(name):
     (study, target, overrides), settings, want = CASES[name]
     problem = study_problem(study, target, **overrides)
-    r = optimize(problem, OptimizerConfig.from_settings(**settings), seed=0, progress=False)
+    fitness = SINGLE_DESIGN if "friction" in name else None
+    r = optimize(problem, OptimizerConfig.from_settings(**settings), seed=0, progress=False, fitness=fitness)
     assert r.design.segments_mm == want["segments_mm"] and r.design.crossings == want["crossings"]
     assert r.design.winding_mm == pytest.approx(want["winding_mm"], rel=1e-12)
     assert r.E_percent == pytest.approx(want["E_percent"], rel=1e-12)

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from cr_design.errors import InputError
+from cr_design.design import Discs
 from cr_design.optimize import (
     Capabilities,
     FitnessConfig,
@@ -21,6 +22,7 @@ from cr_design.optimize import (
     study_problem,
 )
 from cr_design.optimize.batch_fitness import REDUCED_MODEL, batched_solver_covers, evaluate_genomes, z_table
+from cr_design.optimize.fitness import evaluate_each
 from cr_design.optimize.grid import Grid
 from tests.test_optimize_pinned import CASES
 
@@ -54,10 +56,38 @@ def test_a_fitness_without_grid_best_windings_gets_no_polish(default_run):
 
 def test_the_reduced_fitness_declares_the_batch_where_the_batched_solver_covers_the_problem():
     friction = study_problem("plain", "circle", friction_coefficient=0.1)
-    assert batched_solver_covers(PLAIN) and not batched_solver_covers(friction)
+    rigid = study_problem("plain", "circle", friction_coefficient=0.1, disc_template=Discs(rigid=True))
+    weight = study_problem("plain", "circle", gravity=True)
+    assert batched_solver_covers(PLAIN) and batched_solver_covers(friction)  # friction on its slip branch
+    assert not batched_solver_covers(rigid) and not batched_solver_covers(weight)
     assert REDUCED_MODEL.capabilities(PLAIN) == Capabilities(batched=True, grid_best_winding=True)
-    assert REDUCED_MODEL.capabilities(friction) == Capabilities()
-    assert OptimizerConfig().resolved(1, REDUCED_MODEL.capabilities(friction).batched).fitness.variant == "w-gene"
+    assert REDUCED_MODEL.capabilities(friction) == Capabilities(batched=True, grid_best_winding=True)
+    assert REDUCED_MODEL.capabilities(rigid) == Capabilities()
+    assert OptimizerConfig().resolved(1, REDUCED_MODEL.capabilities(rigid).batched).fitness.variant == "w-gene"
+
+
+@pytest.mark.parametrize("direction", ["wind", "release"])
+def test_the_batched_friction_fitness_is_the_single_design_friction_fitness(direction):
+    """The same genomes scored on the batched friction sweep and one by one on the CasADi friction
+    solve (w as a gene: one cold solve at the gene's winding) give the same z."""
+    problem = study_problem("plain", "circle", friction_coefficient=0.2, direction=direction)
+    config = FitnessConfig(variant="w-gene")
+    rng = np.random.default_rng(1)
+    from cr_design.optimize.fitness import layout_for
+    from cr_design.optimize.ga import GeneticAlgorithm
+    from cr_design.optimize.config import GAConfig
+
+    ga = GeneticAlgorithm(layout_for(problem, "w-gene"), GAConfig(population=8), rng)
+    genomes = [tuple(int(v) for v in g) for g in ga.ask()]
+    batched = evaluate_genomes(problem, config, genomes)
+    single = evaluate_each(problem, config, genomes)
+    compared = 0
+    for b, s in zip(batched, single):
+        assert b.w_index == s.w_index
+        if np.isfinite(s.z_mm2) and s.failed_solves == 0:
+            assert b.z_mm2 == pytest.approx(s.z_mm2, rel=1e-6, abs=1e-9)
+            compared += 1
+    assert compared >= 4
 
 
 @pytest.mark.parametrize("generation, z, evaluations, elapsed, reason", [

@@ -34,26 +34,32 @@ from cr_design.optimize.problem import Problem
 def batched_solver_covers(problem: Problem) -> bool:
     """Whether the batched solver covers every design of the problem and its model: the reduced
     model without gravity, with the inextensible tendon and its antagonist
-    ([`cr_design.models.batch.solver.applies`][cr_design.models.batch.solver.applies]), frictionless, thin discs."""
+    ([`cr_design.models.batch.solver.applies`][cr_design.models.batch.solver.applies]), thin discs;
+    with capstan friction, on the problem's slip branch
+    ([`cr_design.models.batch.friction.sweep_slip`][cr_design.models.batch.friction.sweep_slip])."""
     from cr_design.models.batch import solver
     from cr_design.models.reduced.config import ReducedConfig
 
     if not solver.applies(ReducedConfig(**problem.model_options)):
         return False
     d = problem.base_design([0] * problem.n_segments, list(range(1, problem.n_free_crossings + 1)))
-    return d.tendon.friction_coefficient == 0.0 and not d.discs.rigid
+    return not d.discs.rigid
 
 
 def z_table(problem: Problem, designs: list[Design], w_values: np.ndarray
             ) -> tuple[np.ndarray, np.ndarray]:
     """z (Eq. 5) of every design against every target of the problem at each w-grid value, shape
-    (B, T, W), inf where the solve failed, and the failed solves per design, shape (B,).
+    (B, T, W), inf where the solve failed, and the failed solves per design, shape (B,). With
+    friction each design is wound on the problem's slip branch (``problem.direction``): the state
+    of one slip branch does not depend on the path along it, so each z is that of the friction
+    solve at its winding.
 
     Designs are grouped by their topology class (`cr_design.models.batch.chain.topology_class`
     at the problem's model resolution); each group is one march of the batched solver from straight
     through ``w_values`` (shape (W,), ascending, w-grid units)."""
     from cr_design.metrics import representative_arclengths
     from cr_design.models.batch.chain import topology_class
+    from cr_design.models.batch.friction import sweep_slip
     from cr_design.models.batch.solver import sweep
     from cr_design.models.reduced.config import ReducedConfig
     from cr_design.targets import make_target
@@ -70,7 +76,10 @@ def z_table(problem: Problem, designs: list[Design], w_values: np.ndarray
     for idx in groups.values():
         ds = [designs[i] for i in idx]
         ws = np.array([problem.windings_mm(d, w_values) for d in ds])
-        res = sweep(ds, ws, s, config)
+        if any(d.tendon.friction_coefficient > 0.0 for d in ds):  # each wound up its grid on the slip branch
+            res = sweep_slip(ds, ws, s, problem.direction, config)
+        else:
+            res = sweep(ds, ws, s, config)
         # one contiguous row per (design, target, winding): the sum's order, and so its last bits,
         # do not depend on how many designs share the batch (a process pool splits it differently)
         diff = np.ascontiguousarray(res.points_mm[:, None] - targets[None, :, None]).reshape(-1, 2 * s.size)

@@ -87,6 +87,9 @@ def test_cli_writes_the_optimum_and_resumes(tmp_path, capsys):
     (["exhaustive", "--target", "sine", "--study", "penetration-1", "--crossings", "upto:2"], "--crossings"),
     (["exhaustive", "--target", "circle", "--study", "nope"], "--study"),
     (["exhaustive", "--resume", "/nonexistent/cr-design-run"], "--resume"),
+    (["exhaustive", "--target", "circle", "--study", "plain", "--friction", "1.5"], "--friction"),
+    (["exhaustive", "--target", "circle", "--study", "plain", "--friction", "0.2", "--direction", "up"], "--direction"),
+    (["exhaustive", "--target", "circle", "--study", "plain", "--direction", "release"], "--direction"),
 ])
 def test_cli_bad_input_is_one_line(argv, field, tmp_path, capsys):
     assert main([*argv, "--out", str(tmp_path / "o")] if "--resume" not in argv else argv) == 2

@@ -39,3 +39,22 @@ def test_the_optimum_is_on_the_grid_and_its_E_recomputes(key):
     assert shape.converged, shape.message
     err = target_error(shape, make_target(entry["target"], problem.length_mm), problem.points)
     assert err.E_percent == pytest.approx(entry["E_percent"], rel=5e-4)  # the 0.05 %
+
+
+FRICTION_OPTIMA = read_json(data_path("grid_optima.json"), "grid_optima.json").get("friction_optima", {})
+
+
+@pytest.mark.parametrize("key", sorted(FRICTION_OPTIMA))
+def test_a_friction_optimum_recomputes_by_a_cold_single_design_friction_solve(key):
+    entry = FRICTION_OPTIMA[key]
+    problem = study_problem(entry["study"], entry["target"], friction_coefficient=entry["friction_coefficient"],
+                            direction=entry["direction"])
+    d = problem.base_design([problem.d_grid.index_of(v) for v in entry["segments_mm"]],
+                            [] if problem.crossings != "free" else entry["crossings"])
+    assert d.tendon.friction_coefficient == entry["friction_coefficient"]
+    assert entry["evaluated"] > 100_000 and entry["failed"] >= 0
+    shape = ReducedModel(ReducedConfig(warm_start=False)).solve(d.with_winding(entry["winding_mm"]),
+                                                                direction=entry["direction"])
+    assert shape.converged, shape.message
+    err = target_error(shape, make_target(entry["target"], problem.length_mm), problem.points)
+    assert err.E_percent == pytest.approx(entry["E_percent"], rel=1e-6)

@@ -27,6 +27,9 @@ def register(subparsers) -> None:
     p.add_argument("--segments", type=positive_int("--segments"), metavar="N", help="number of segments N")
     p.add_argument("--d-grid", type=grid("--d-grid"), metavar="MIN:MAX:STEP", help="segment-length grid, mm")
     p.add_argument("--w-grid", type=grid("--w-grid"), metavar="MIN:MAX:STEP", help="winding grid, mm")
+    p.add_argument("--friction", type=float, metavar="MU",
+                   help="every grid point under capstan friction mu (0..1), thin discs (default 0)")
+    p.add_argument("--direction", metavar="DIR", help="with --friction: the slip branch, wind (default) or release")
     p.add_argument("--workers", type=positive_int("--workers"), metavar="K", help="local processes (default: all CPUs)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (tcp://host:8786)")
     p.add_argument("--chunk", type=positive_int("--chunk"), default=500, metavar="S",
@@ -43,8 +46,20 @@ def _problem(args):
 
     if not args.target:
         raise InputError("--target: required (give one target spec, e.g. --target circle)")
+    friction = {}
+    if args.direction is not None and args.friction is None:
+        raise InputError("--direction: only with --friction")
+    if args.friction is not None:
+        from cr_design.design import Tendon, check_direction
+
+        try:
+            Tendon(args.friction)
+        except InputError as exc:
+            raise InputError(str(exc).replace("tendon.friction_coefficient", "--friction")) from None
+        friction = {"friction_coefficient": args.friction,
+                    "direction": check_direction(args.direction or "wind", "--direction")}
     return study_problem(args.study, args.target, n_segments=args.segments, d_grid=args.d_grid,
-                         w_grid=args.w_grid, **crossing_settings(args.crossings))
+                         w_grid=args.w_grid, **crossing_settings(args.crossings), **friction)
 
 
 def _start(args):
@@ -165,7 +180,7 @@ def _report(problem, best, evaluated, failed, total, wall, n_w, ran, n_units):
                      "w_grid_value": problem.w_grid.value(p.w_index), "winding_mm": d.winding_mm,
                      "z_mm2": p.z_mm2, "E_percent": error_percent_from_z(p.z_mm2, M, L)})
     design = _point_design(problem, best[0])
-    shape = ReducedModel(ReducedConfig(warm_start=False)).solve(design)
+    shape = ReducedModel(ReducedConfig(warm_start=False)).solve(design, direction=problem.direction)
     err = target_error(shape, make_target(problem.target, L), M)
     report = {
         "schema_version": 1, "target": problem.target, "study": problem.study,

@@ -36,7 +36,7 @@ def batched_solver_covers(problem: Problem) -> bool:
     model without gravity, with the inextensible tendon and its antagonist
     ([`cr_design.models.batch.solver.applies`][cr_design.models.batch.solver.applies]), thin discs;
     with capstan friction, on the problem's slip branch
-    ([`cr_design.models.batch.friction.sweep_slip`][cr_design.models.batch.friction.sweep_slip])."""
+    (`cr_design.models.batch.friction.sweep_slip`)."""
     from cr_design.models.batch import solver
     from cr_design.models.reduced.config import ReducedConfig
 

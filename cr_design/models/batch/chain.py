@@ -110,3 +110,24 @@ def prepare(designs: list[Design], resolution_mm: float = 1.25, axial: bool = Tr
     return Chain(topo, np.diff(s, axis=0) / L, stations, np.array([r <= n for r in rows]), vertex_side,
                  np.array([d.discs.radius_mm for d in designs]) / L, alpha, L,
                  np.array([d.tendon_length_mm for d in designs]), s)
+
+
+def sample_stations(chain: Chain, sample_s_mm: NDArray[np.float64] | list[float]
+                    ) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.float64]]:
+    """Where the sample arc lengths fall on each design's stations: (s, shape (M,), mm; the interval
+    of each sample, shape (B, M); its linear weight in that interval, shape (B, M)).
+
+    Raises:
+        InputError: no sample, or one outside [0, L] of the shortest design.
+    """
+    s = np.asarray(sample_s_mm, dtype=float).ravel()
+    if len(s) == 0 or np.any(~np.isfinite(s)) or np.any(s < 0) or np.any(s > chain.length_mm.min() + 1e-9):
+        raise InputError("sample_s_mm: expected arc lengths in [0, L] mm")
+    k, nb = chain.topology.n_intervals, chain.size
+    idx = np.empty((nb, len(s)), dtype=np.int64)
+    wt = np.empty((nb, len(s)))
+    for b in range(nb):
+        sb = chain.s_mm[:, b]
+        i = np.clip(np.searchsorted(sb, s, side="right") - 1, 0, k - 1)
+        idx[b], wt[b] = i, (s - sb[i]) / (sb[i + 1] - sb[i])
+    return s, idx, wt

@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 
 from cr_design.design import Design, direction_sign
 from cr_design.errors import InputError
-from cr_design.models.batch.chain import Chain, prepare
+from cr_design.models.batch.chain import Chain, prepare, sample_stations
 from cr_design.models.batch.friction_lanes import sweep_lanes
 from cr_design.models.batch.friction_sweep import sweep_slip as _sweep_slip
 from cr_design.models.batch.lanes import NL
@@ -127,16 +127,8 @@ def sweep_slip(designs: list[Design], windings_mm: NDArray[np.float64] | list[li
     mu = np.array([d.tendon.friction_coefficient for d in designs])
     if np.any(mu < 0) or not np.all(np.isfinite(mu)):
         raise InputError("designs: tendon.friction_coefficient must be >= 0")
-    s = np.asarray(sample_s_mm, dtype=float).ravel()
-    if len(s) == 0 or np.any(~np.isfinite(s)) or np.any(s < 0) or np.any(s > chain.length_mm.min() + 1e-9):
-        raise InputError("sample_s_mm: expected arc lengths in [0, L] mm")
+    s, idx, wt = sample_stations(chain, sample_s_mm)
     k = chain.topology.n_intervals
-    idx = np.empty((nb, len(s)), dtype=np.int64)
-    wt = np.empty((nb, len(s)))
-    for b in range(nb):
-        sb = chain.s_mm[:, b]
-        i = np.clip(np.searchsorted(sb, s, side="right") - 1, 0, k - 1)
-        idx[b], wt[b] = i, (s - sb[i]) / (sb[i + 1] - sb[i])
     L = chain.length_mm
     sides = row_sign * chain.vertex_side[None, :]  # the taut tendon's sides: the antagonist's where w < 0
     nv = len(chain.vertex_side) - 1

@@ -13,15 +13,13 @@ its reach (status PAST).
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
 from cr_design.models.batch.friction_kernel import evaluate_into, work
 from cr_design.models.batch.kernel import invert
-from cr_design.models.batch.newton import (ANTAGONIST_LONG, NEGATIVE_TENSION, NO_CONVERGENCE, OK, PAST, REVERSED,
-                                           broyden, maxabs, newton_step)
+from cr_design.models.batch.newton import (NEGATIVE_TENSION, NO_CONVERGENCE, OK, PAST, broyden, check_pieces, maxabs,
+                                           newton_step)
 
 RING = 9
 """Converged states kept (the predictor's degree is at most RING - 2)."""
@@ -142,22 +140,7 @@ def check(z, t_other, vst, vside, R, W, tol):
     for v in range(nv):
         if z[1 + v] < -tol:
             return NEGATIVE_TENSION
-    C, S, X, Y = W[1], W[2], W[4], W[5]
-    path = 0.0
-    for v in range(1, nv + 1):
-        a, b = vst[v - 1], vst[v]
-        cx, cy = X[b] - X[a], Y[b] - Y[a]
-        for sign in (1.0, -1.0):
-            oa, ob = sign * vside[v - 1] * R, sign * vside[v] * R
-            dx = (X[b] - ob * S[b]) - (X[a] - oa * S[a])
-            dy = (Y[b] + ob * C[b]) - (Y[a] + oa * C[a])
-            if dx * cx + dy * cy <= 0.0:
-                return REVERSED
-            if sign < 0.0:
-                path += math.sqrt(dx * dx + dy * dy)
-    if path > t_other + tol:
-        return ANTAGONIST_LONG
-    return OK
+    return check_pieces(t_other, vst, vside, R, W, tol)
 
 
 @njit(cache=True)

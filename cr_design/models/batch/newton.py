@@ -93,6 +93,15 @@ def check(z, t_ant, vst, vside, R, W):
     """The single-design model's acceptance of a converged state (geometry in W): a status code."""
     if z[1] / R < -ACCEPT_TOL:
         return NEGATIVE_TENSION
+    return check_pieces(t_ant, vst, vside, R, W, ACCEPT_TOL)
+
+
+@njit(cache=True)
+def check_pieces(t_other, vst, vside, R, W, tol):
+    """The geometric part of the acceptance, shared by the frictionless and the friction solvers:
+    no straight piece of either tendon reversed (two guide holes passed each other), and the slack
+    tendon (the one on the other side, the sides ``-vside``) not longer than its length
+    ``t_other`` (scaled): a status code."""
     C, S, X, Y = W[1], W[2], W[4], W[5]
     nv = vst.shape[0] - 1
     path = 0.0
@@ -107,6 +116,6 @@ def check(z, t_ant, vst, vside, R, W):
                 return REVERSED
             if sign < 0.0:
                 path += math.sqrt(dx * dx + dy * dy)
-    if path > t_ant + ACCEPT_TOL:
+    if path > t_other + tol:
         return ANTAGONIST_LONG
     return OK

@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 
 from cr_design.design import Design
 from cr_design.errors import InputError
-from cr_design.models.batch.chain import Chain, prepare
+from cr_design.models.batch.chain import Chain, prepare, sample_stations
 from cr_design.models.batch.sweep_kernel import OK, REFRESH, STATUS, sweep_many
 from cr_design.models.reduced.config import ReducedConfig
 
@@ -116,16 +116,8 @@ def sweep(designs: list[Design], windings_mm: NDArray[np.float64] | list[list[fl
         raise InputError("windings_mm: every row must be finite, > 0 and increasing")
     if np.any(ws >= chain.l0_mm[:, None]):
         raise InputError("windings_mm: every winding must be below the design's tendon path l0")
-    s = np.asarray(sample_s_mm, dtype=float).ravel()
-    if len(s) == 0 or np.any(~np.isfinite(s)) or np.any(s < 0) or np.any(s > chain.length_mm.min() + 1e-9):
-        raise InputError("sample_s_mm: expected arc lengths in [0, L] mm")
+    s, idx, wt = sample_stations(chain, sample_s_mm)
     k = chain.topology.n_intervals
-    idx = np.empty((nb, len(s)), dtype=np.int64)
-    wt = np.empty((nb, len(s)))
-    for b in range(nb):
-        sb = chain.s_mm[:, b]
-        i = np.clip(np.searchsorted(sb, s, side="right") - 1, 0, k - 1)
-        idx[b], wt[b] = i, (s - sb[i]) / (sb[i + 1] - sb[i])
     L = chain.length_mm
     t0 = chain.l0_mm / L
     targets = (chain.l0_mm[:, None] - ws) / L[:, None]

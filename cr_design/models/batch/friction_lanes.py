@@ -16,7 +16,8 @@ import numpy as np
 from numba import njit
 
 from cr_design.models.batch.friction_kernel import evaluate_into, work
-from cr_design.models.batch.friction_sweep import LEVELS, RING, check, kinked, lagrange, limit, record
+from cr_design.models.batch.friction_sweep import check, kinked, limit, record
+from cr_design.models.batch.sweep_kernel import LEVELS, RING, lagrange
 from cr_design.models.batch.kernel import invert
 from cr_design.models.batch.lanes import NL, ROW, export, lane_setup, residual_group_friction
 from cr_design.models.batch.newton import NO_CONVERGENCE, OK, PAST, broyden, maxabs, newton_step

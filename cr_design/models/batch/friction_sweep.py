@@ -20,30 +20,11 @@ from cr_design.models.batch.friction_kernel import evaluate_into, work
 from cr_design.models.batch.kernel import invert
 from cr_design.models.batch.newton import (NEGATIVE_TENSION, NO_CONVERGENCE, OK, PAST, broyden, check_pieces, maxabs,
                                            newton_step)
+# the frictionless continuation's sub-step levels, ring of converged states and predictor
+from cr_design.models.batch.sweep_kernel import LEVELS, RING, lagrange
 
-RING = 9
-"""Converged states kept (the predictor's degree is at most RING - 2)."""
-LEVELS = 5
-"""A winding in 1 step, else in 2, 4, 8 and 16 sub-steps from the last state."""
 _MAX_STEPS = 16  # Newton steps per (sub-)step
 _STRAIGHT = 1e-8  # a turn below this, rad, is straight through (its sign is rounding)
-
-
-@njit(cache=True)
-def lagrange(t, ht, hz, nh, z):
-    """z = the Lagrange extrapolation to t through the last min(nh, RING - 1) states of the ring."""
-    m = min(nh, RING - 1)
-    n = z.shape[0]
-    z[:] = 0.0
-    for i in range(m):
-        ti = ht[(nh - 1 - i) % RING]
-        c = 1.0
-        for k in range(m):
-            if k != i:
-                tk = ht[(nh - 1 - k) % RING]
-                c *= (t - tk) / (ti - tk)
-        for q in range(n):
-            z[q] += c * hz[(nh - 1 - i) % RING, q]
 
 
 @njit(cache=True, inline="always")

@@ -36,25 +36,25 @@ REFRESH = 0.3
 next one take the exact Jacobian."""
 LANES = NL
 """Designs wound together (one group: the lanes of `cr_design.models.batch.lanes.residual_group`)."""
-_RING = 9  # converged states kept; the predictor extrapolates through up to _RING - 1 of them (degree 7:
+RING = 9  # converged states kept; the predictor extrapolates through up to RING - 1 of them (degree 7:
 #            on refined states the residual after a 1 mm step is ~1e-9, against 2e-5 with degree 3)
 
 
 @njit(cache=True)
-def _lagrange(t, ht, hz, nh, z):
-    """z = the Lagrange extrapolation to t through the last min(nh, _RING - 1) states of the ring."""
-    m = min(nh, _RING - 1)
+def lagrange(t, ht, hz, nh, z):
+    """z = the Lagrange extrapolation to t through the last min(nh, RING - 1) states of the ring."""
+    m = min(nh, RING - 1)
     n = z.shape[0]
     z[:] = 0.0
     for i in range(m):
-        ti = ht[(nh - 1 - i) % _RING]
+        ti = ht[(nh - 1 - i) % RING]
         c = 1.0
         for k in range(m):
             if k != i:
-                tk = ht[(nh - 1 - k) % _RING]
+                tk = ht[(nh - 1 - k) % RING]
                 c *= (t - tk) / (ti - tk)
         for q in range(n):
-            z[q] += c * hz[(nh - 1 - i) % _RING, q]
+            z[q] += c * hz[(nh - 1 - i) % RING, q]
 
 
 @njit(cache=True)
@@ -64,12 +64,12 @@ def _accept(w, z, r, H, jok, t_end, t_ant, vst, vside, R, W, ht, hz, nh, s_idx, 
     if code != OK:
         return code
     n = z.shape[0]
-    ht[nh % _RING] = t_end
-    hz[nh % _RING] = z
+    ht[nh % RING] = t_end
+    hz[nh % RING] = z
     if jok[0]:  # one more (unverified) step for the history: the predictor amplifies its errors
         if newton_step(H, r, step) and maxabs(step) < 1e-6:
             for i in range(n):
-                hz[nh % _RING, i] += step[i]
+                hz[nh % RING, i] += step[i]
     tension[w] = z[1]
     X, Y = W[4], W[5]
     for m in range(s_idx.shape[0]):
@@ -87,7 +87,7 @@ def _accept(w, z, r, H, jok, t_end, t_ant, vst, vside, R, W, ht, hz, nh, s_idx, 
 # step from Z (R_ = r(Z)), march Z + STEP (a new or a halved step), give up the level (more sub-steps),
 # or wait for the march of its predictor or of its trial point
 _BEGIN, _PART, _STEP, _MOVE, _FAIL, _PREDICTOR, _TRIAL, _DONE = 0, 1, 2, 3, 4, 5, 6, 7
-_LEVELS = 5  # a winding in 1 step, else in 2, 4, 8 and 16 sub-steps from the last state
+LEVELS = 5  # a winding in 1 step, else in 2, 4, 8 and 16 sub-steps from the last state
 
 
 @njit(cache=True)
@@ -118,7 +118,7 @@ def sweep_many(z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, refresh,
                                np.zeros((NL, n)), np.zeros((NL, n)))
     jok = np.zeros((NL, 1), dtype=np.bool_)  # whether H[q] is (an update of) the inverse Jacobian at lane q's state
     jsave, stopped = np.zeros(NL, dtype=np.bool_), np.zeros(NL, dtype=np.bool_)
-    ht, hz, nh = np.zeros((NL, _RING)), np.zeros((NL, _RING, n)), np.ones(NL, dtype=np.int64)
+    ht, hz, nh = np.zeros((NL, RING)), np.zeros((NL, RING, n)), np.ones(NL, dtype=np.int64)
     TT, norms = np.zeros(NL), np.zeros(NL)
     LS = np.zeros((8, NL), dtype=np.int64)  # per lane: design, phase, winding, iterations (of this Newton, of the
     lane_b, phase, wq, its, iters_w, tries, level, part = LS[0], LS[1], LS[2], LS[3], LS[4], LS[5], LS[6], LS[7]
@@ -156,21 +156,21 @@ def sweep_many(z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, refresh,
                             status[b, w:] = PAST
                             phase[q] = _DONE
                             break
-                        Z[q] = ZL[q] = hz[q, (nh[q] - 1) % _RING]
+                        Z[q] = ZL[q] = hz[q, (nh[q] - 1) % RING]
                         Hsave[q] = H[q]
                         jsave[q] = jok[q, 0]
                         iters_w[q] = level[q] = 0
                         part[q] = 1
                         phase[q] = _PART
                     elif phase[q] == _PART:
-                        t_last, t_end = ht[q, (nh[q] - 1) % _RING], targets[b, w]
+                        t_last, t_end = ht[q, (nh[q] - 1) % RING], targets[b, w]
                         parts = 1 << level[q]
                         TT[q] = t_end if part[q] == parts else t_last + (t_end - t_last) * part[q] / parts
                         exact[q] = False
                         its[q] = 0
                         phase[q] = _PREDICTOR
                         if nh[q] >= 3 and level[q] == 0:
-                            _lagrange(TT[q], ht[q], hz[q], nh[q], ZN[q])
+                            lagrange(TT[q], ht[q], hz[q], nh[q], ZN[q])
                         else:  # the tangent predictor dz/dt = J^-1 e_n, J at the last state
                             if not jok[q, 0]:
                                 evaluate_into(Z[q], TT[q] - (t_end - t_last) / parts, gg[q], vv[q], vside, RR[q], aa[q],
@@ -239,7 +239,7 @@ def sweep_many(z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, refresh,
                         phase[q] = _TRIAL
                     else:  # _FAIL: the next level's sub-steps from the last state, else no convergence
                         level[q] += 1
-                        if level[q] == _LEVELS:
+                        if level[q] == LEVELS:
                             status[b, w] = NO_CONVERGENCE
                             iters[b, w] = iters_w[q]
                             stopped[q] = True

@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 
 from cr_design.cli._common import announce_first_compile, positive_int
-from cr_design.cli.problem_args import check_out, crossing_settings, crossings, grid
+from cr_design.cli.problem_args import check_out, crossing_settings, crossings, friction_coefficient, grid
 from cr_design.errors import InputError
 
 
@@ -50,13 +50,9 @@ def _problem(args):
     if args.direction is not None and args.friction is None:
         raise InputError("--direction: only with --friction")
     if args.friction is not None:
-        from cr_design.design import Tendon, check_direction
+        from cr_design.design import check_direction
 
-        try:
-            Tendon(args.friction)
-        except InputError as exc:
-            raise InputError(str(exc).replace("tendon.friction_coefficient", "--friction")) from None
-        friction = {"friction_coefficient": args.friction,
+        friction = {"friction_coefficient": friction_coefficient(args.friction),
                     "direction": check_direction(args.direction or "wind", "--direction")}
     return study_problem(args.study, args.target, n_segments=args.segments, d_grid=args.d_grid,
                          w_grid=args.w_grid, **crossing_settings(args.crossings), **friction)

@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 
 from cr_design.cli._common import announce_first_compile, non_negative_float, positive_float, positive_int
-from cr_design.cli.problem_args import check_out, crossing_settings, crossings, grid
+from cr_design.cli.problem_args import check_out, crossing_settings, crossings, friction_coefficient, grid
 from cr_design.errors import InputError
 
 OUTPUTS = ("design.json", "report.json", "shape.png", "convergence.png", "checkpoint.json")
@@ -120,14 +120,7 @@ def _friction(args) -> float | None:
 
         _, cal = load_calibration_files(args.calibration, pulley=False)
         return cal.friction_coefficient
-    if args.friction is not None:
-        from cr_design.design import Tendon
-
-        try:
-            return Tendon(args.friction).friction_coefficient
-        except InputError as exc:
-            raise InputError(str(exc).replace("tendon.friction_coefficient", "--friction")) from None
-    return None
+    return None if args.friction is None else friction_coefficient(args.friction)
 
 
 def run(args) -> int:

@@ -1,5 +1,5 @@
 """The options that state a design problem, shared by ``cr-design optimize`` and ``exhaustive``:
-the grids, the crossings, and the run folder they write."""
+the grids, the crossings, friction, and the run folder they write."""
 
 from __future__ import annotations
 
@@ -73,3 +73,14 @@ def check_out(out: Path, force: bool) -> None:
         raise InputError(f"--out: {str(out)!r} exists and is not a folder")
     if out.is_dir() and any(out.iterdir()) and not force:
         raise InputError(f"--out: {str(out)!r} exists and is not empty; use --force to overwrite it or --resume to continue")
+
+
+def friction_coefficient(mu: float) -> float:
+    """``--friction`` checked as the tendon's friction coefficient (one line naming the option)."""
+    from cr_design.design import Tendon
+
+    try:
+        return Tendon(mu).friction_coefficient
+    except InputError as exc:
+        raise InputError(str(exc).replace("tendon.friction_coefficient", "--friction")) from None
+

@@ -165,7 +165,7 @@ def _generation(ga: GeneticAlgorithm, state: RunState, problem: Problem, setting
                 state.unfinished = new
                 return done / max(now - t0, 1e-9), False
             per = max(now - tw, 1e-9) / len(part)  # the next wave: about WAVE_S, never past the deadline
-            wave = max(1, min(len(todo) - done, int(min(WAVE_S, deadline - now) / per) or 1))
+            wave = max(1, min(len(todo) - done, int(min(WAVE_S, deadline - now) / per)))
     state.cache.update(new)
     rate = len(todo) / max(time.perf_counter() - t0, 1e-9)
     ga.tell(genomes, [state.cache[g].z_mm2 for g in genomes])

@@ -1,6 +1,6 @@
 """Optimizer convergence: best E per generation, several seeds.
 
-Usage: `python studies/convergence.py OUT_DIR [--quick] [--workers K]` (the logic lives in :mod:`cr_design.studies`).
+Usage: `python studies/convergence.py OUT_DIR [--quick] [--workers K]` (the logic lives in `cr_design.studies`).
 """
 
 from __future__ import annotations

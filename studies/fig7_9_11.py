@@ -1,6 +1,6 @@
 """Figures 7, 9 and 11: target, reduced and Exudyn shapes, discs and tendon to scale, points, inflections.
 
-Usage: `python studies/fig7_9_11.py OUT_DIR [--quick] [--workers K]` (the logic lives in :mod:`cr_design.studies`).
+Usage: `python studies/fig7_9_11.py OUT_DIR [--quick] [--workers K]` (the logic lives in `cr_design.studies`).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Figures 8, 10 and 12: shape error E per target (ours, the paper's design under our model, the bound).
 
-Usage: `python studies/fig8_10_12.py OUT_DIR [--quick] [--workers K]` (the logic lives in :mod:`cr_design.studies`).
+Usage: `python studies/fig8_10_12.py OUT_DIR [--quick] [--workers K]` (the logic lives in `cr_design.studies`).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Gait: one inchworm body for three poses, its animation and shape family.
 
-Usage: `python studies/gait.py OUT_DIR [--quick] [--workers K]` (the logic lives in :mod:`cr_design.studies`).
+Usage: `python studies/gait.py OUT_DIR [--quick] [--workers K]` (the logic lives in `cr_design.studies`).
 """
 
 from __future__ import annotations

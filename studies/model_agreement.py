@@ -1,6 +1,6 @@
 """Model agreement: reduced vs Exudyn on every published and optimized design.
 
-Usage: `python studies/model_agreement.py OUT_DIR [--quick] [--workers K]` (the logic lives in :mod:`cr_design.studies`).
+Usage: `python studies/model_agreement.py OUT_DIR [--quick] [--workers K]` (the logic lives in `cr_design.studies`).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """The paper's unstated setup (R, target constants) inferred from its nine published designs.
 
-Usage: `python studies/paper_setup.py OUT_DIR [--quick] [--workers K] [--setup FILE]` (the logic lives in :mod:`cr_design.studies`).
+Usage: `python studies/paper_setup.py OUT_DIR [--quick] [--workers K] [--setup FILE]` (the logic lives in `cr_design.studies`).
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Sim-to-real (beyond the paper): frictionless designs on a synthetic prototype with hidden friction,
 calibration of mu from five photos, friction-aware designs and their measured E.
 
-Usage: `python studies/sim_to_real.py OUT_DIR [--quick] [--workers K]` (the logic lives in :mod:`cr_design.studies`).
+Usage: `python studies/sim_to_real.py OUT_DIR [--quick] [--workers K]` (the logic lives in `cr_design.studies`).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Table 2 (plain study): our optimized designs for circle, clothoid, lemniscate next to the paper's.
 
-Usage: `python studies/table2.py OUT_DIR [--quick] [--workers K]` (the logic lives in :mod:`cr_design.studies`).
+Usage: `python studies/table2.py OUT_DIR [--quick] [--workers K]` (the logic lives in `cr_design.studies`).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Table 3 (penetration (i) study): two half circles, sine, h_f.
 
-Usage: `python studies/table3.py OUT_DIR [--quick] [--workers K]` (the logic lives in :mod:`cr_design.studies`).
+Usage: `python studies/table3.py OUT_DIR [--quick] [--workers K]` (the logic lives in `cr_design.studies`).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Table 4 (penetration (ii) study): the three inchworm poses.
 
-Usage: `python studies/table4.py OUT_DIR [--quick] [--workers K]` (the logic lives in :mod:`cr_design.studies`).
+Usage: `python studies/table4.py OUT_DIR [--quick] [--workers K]` (the logic lives in `cr_design.studies`).
 """
 
 from __future__ import annotations

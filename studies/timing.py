@@ -1,6 +1,6 @@
 """Timing: the speed figures of the models and the optimizer as a table.
 
-Usage: `python studies/timing.py OUT_DIR [--quick] [--workers K]` (the logic lives in :mod:`cr_design.studies`).
+Usage: `python studies/timing.py OUT_DIR [--quick] [--workers K]` (the logic lives in `cr_design.studies`).
 """
 
 from __future__ import annotations

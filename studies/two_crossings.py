@@ -1,6 +1,6 @@
 """Beyond the paper: the penetration (i) targets optimized with two free crossings.
 
-Usage: `python studies/two_crossings.py OUT_DIR [--quick] [--workers K]` (the logic lives in :mod:`cr_design.studies`).
+Usage: `python studies/two_crossings.py OUT_DIR [--quick] [--workers K]` (the logic lives in `cr_design.studies`).
 """
 
 from __future__ import annotations

@@ -54,3 +54,14 @@ def test_refit_finds_the_best_circle_turn():
             assert ev.errors(other)[0] >= e_best - 1e-6
         turns.append(best)
     assert turns[0] > turns[1] + 10.0
+
+
+def test_stop_reason_is_words_for_every_least_squares_status():
+    """The report says why the fit stopped in words, never scipy's raw message; an unknown code is named."""
+    from cr_design.studies.setup_fit import stop_reason
+
+    for status in (-1, 0, 1, 2, 3, 4):
+        assert "status" not in stop_reason(status) and stop_reason(status)
+    assert stop_reason(0).startswith("the fit stopped")
+    assert stop_reason(2).startswith("converged")
+    assert "status 7" in stop_reason(7)

@@ -67,6 +67,23 @@ class SetupFit:
     """E of each case at the optimum, %."""
     evaluations: int
     message: str
+    """Why the fit stopped, in words (`stop_reason`)."""
+
+
+#: Why ``scipy.optimize.least_squares`` stopped, by its ``status``, in the words of a report.
+STOP_REASONS = {
+    -1: "the fit could not start (improper input)",
+    0: "the fit stopped at its evaluation limit",
+    1: "converged: the gradient is below its tolerance",
+    2: "converged: the objective changes less than its tolerance",
+    3: "converged: the parameters change less than their tolerance",
+    4: "converged: the objective and the parameters change less than their tolerances",
+}
+
+
+def stop_reason(status: int) -> str:
+    """Why the fit stopped, from ``least_squares``' ``status`` (an unknown code is named as such)."""
+    return STOP_REASONS.get(status, f"the fit stopped (least_squares status {status})")
 
 
 def published_cases(pubs: Sequence) -> tuple[Case, ...]:
@@ -181,7 +198,7 @@ def fit_setup(cases: Sequence[Case], start: Setup | None = None, max_nfev: int |
     setup = Setup.create(name, best.radius_mm, {f: dict(p) for f, p in best.targets},
                          dict(zip(names, (float(v) for v in sigma))), note)
     return SetupFit(setup, names, tuple(float(v) for v in sol.x), tuple(float(v) for v in sigma),
-                    float(np.sum(sol.fun**2)), ev.errors(setup), ev.evaluations, str(sol.message))
+                    float(np.sum(sol.fun**2)), ev.errors(setup), ev.evaluations, stop_reason(int(sol.status)))
 
 
 def _jacobian(fun: Callable, x: NDArray[np.float64], f0: NDArray[np.float64], lo: NDArray[np.float64],

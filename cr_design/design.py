@@ -16,7 +16,26 @@ from numpy.typing import NDArray
 
 from cr_design.cad.fit import BuildFit, check_fit
 from cr_design.errors import InputError
+from cr_design.tendons import (
+    DIRECTIONS,
+    MAX_FRICTION_COEFFICIENT,
+    TENDON_KINDS,
+    Tendon,
+    TendonRoute,
+    check_routes,
+    check_windings,
+    route_length_mm,
+    tendon_path_straight_mm,
+    check_direction,
+    direction_sign,
+    tendon_sides,
+)
 from cr_design.validate import non_negative, number, positive
+
+__all__ = [
+    "DIRECTIONS", "MAX_FRICTION_COEFFICIENT", "TENDON_KINDS", "Design", "Discs", "Groove", "Pose", "Rod", "Tendon",
+    "TendonRoute", "check_direction", "direction_sign", "tendon_path_straight_mm", "tendon_sides",
+]
 
 #: Most segments of a design (a solve of 50 segments takes a few seconds; the paper uses 5-6).
 MAX_SEGMENTS = 50
@@ -24,21 +43,6 @@ MAX_SEGMENTS = 50
 MIN_SEGMENT_MM = 1.0
 #: Standard gravity in m/s^2 (weights are computed in N from masses in g and densities in g/cm^3).
 GRAVITY_M_S2 = 9.81
-
-
-def tendon_sides(n_segments: int, crossings: tuple[int, ...]) -> NDArray[np.float64]:
-    """Side (+1 = +y, -1 = -y) of the main tendon at discs 0..N, shape (N + 1,): the one rule.
-
-    The tendon starts on +y at the clamp and changes side in each crossing segment j (between
-    discs j - 1 and j), so disc j and the discs after it until the next crossing are on the other side.
-    """
-    sides = np.ones(n_segments + 1)
-    side = 1.0
-    for n in range(1, n_segments + 1):
-        if n in crossings:
-            side = -side
-        sides[n] = side
-    return sides
 
 
 @dataclass(frozen=True)
@@ -160,83 +164,25 @@ class Discs:
         return self.mass_g * 1e-3 * GRAVITY_M_S2
 
 
-#: Directions in which the tendon slides through its guides: toward the motor while winding up
-#: (``"wind"``) or toward the tip while releasing (``"release"``). They matter only with friction.
-DIRECTIONS = ("wind", "release")
-
-#: The largest friction coefficient a design may state (tendon on disc / rod, dry).
-MAX_FRICTION_COEFFICIENT = 1.0
-
-#: How a model treats the tendon's elasticity (``ReducedConfig.tendon``, ``ExudynConfig.tendon``):
-#: ``"inextensible"`` (its path length is a constraint) or ``"spring"`` (tension k (path - length)).
-TENDON_KINDS = ("inextensible", "spring")
-
-
-@dataclass(frozen=True)
-class Tendon:
-    """The tendon (NOTES.md: "Friction and rigid discs"): its capstan friction at the guide points."""
-
-    friction_coefficient: float = 0.0
-    """Coulomb friction coefficient mu between tendon and guides (disc holes, crossing holes);
-    0 is the frictionless model. At a guide point where the tendon turns by phi, the tensions of
-    the pieces before and after differ by the factor exp(mu phi)."""
-
-    def __post_init__(self) -> None:
-        mu = non_negative("tendon.friction_coefficient", self.friction_coefficient)
-        if mu > MAX_FRICTION_COEFFICIENT:
-            raise InputError(
-                f"tendon.friction_coefficient: must be in 0..{MAX_FRICTION_COEFFICIENT:g}, got {mu:g}"
-            )
-        object.__setattr__(self, "friction_coefficient", mu)
-
-
-def check_direction(direction: object, field_name: str = "direction") -> str:
-    """Return ``direction`` if it is one of `DIRECTIONS`, else raise InputError."""
-    if direction not in DIRECTIONS:
-        raise InputError(f"{field_name}: expected one of {', '.join(DIRECTIONS)}, got {direction!r}")
-    return str(direction)
-
-
-def direction_sign(direction: str) -> float:
-    """c / mu of the capstan slip law T_{i+1} = T_i exp(c phi_i) (NOTES.md): -1 for ``wind`` (the
-    tension falls toward the tip), +1 for ``release``.
-
-    Raises:
-        InputError: ``direction`` is not one of `DIRECTIONS`.
-    """
-    return -1.0 if check_direction(direction) == "wind" else 1.0
-
-
 @dataclass(frozen=True)
 class Pose:
-    """One target shape of a multi-shape design and the winding that reaches it."""
+    """One target shape of a multi-shape design and the winding (one per motor) that reaches it."""
 
     target: str
     """Target spec, as on the command line (``inchworm:b=0.606``)."""
-    winding_mm: float
-    """Winding w for this pose, mm."""
+    winding_mm: float = 0.0
+    """Winding w for this pose, mm (with several motors: the first motor's, from ``windings_mm``)."""
+    windings_mm: tuple[float, ...] = ()
+    """One winding per motor, mm. With one motor (length 0 or 1) ``winding_mm`` is the key and this
+    is ``(winding_mm,)``; with several, this is the key and ``winding_mm`` its first entry."""
 
     def __post_init__(self) -> None:
         if not isinstance(self.target, str) or not self.target:
             raise InputError("poses[].target: expected a non-empty target spec string")
-        object.__setattr__(self, "winding_mm", number("poses[].winding_mm", self.winding_mm))
-
-
-def tendon_path_straight_mm(
-    segments_mm: NDArray[np.float64] | tuple[float, ...], crossings: tuple[int, ...], radius_mm: float
-) -> float:
-    """Tendon path length l0 from the base guide hole to the tip anchor on the straight rod, mm.
-
-    A plain segment contributes its length d_n; a crossing segment j, where the tendon runs from
-    one guide hole through the centreline at the segment's midpoint to the opposite hole,
-    contributes sqrt(d_j^2 + (2R)^2) (the paper's Eq. 2 without the winding factor).
-    """
-    d = np.asarray(segments_mm, dtype=float)
-    total = float(d.sum())
-    for j in crossings:
-        dj = float(d[j - 1])
-        total += math.hypot(dj, 2.0 * radius_mm) - dj
-    return total
+        ws = check_windings(self.windings_mm, len(tuple(self.windings_mm)), "poses[].windings_mm")
+        w = number("poses[].winding_mm", ws[0] if len(ws) > 1 else self.winding_mm)
+        object.__setattr__(self, "winding_mm", w)
+        object.__setattr__(self, "windings_mm", ws if len(ws) > 1 else (w,))
 
 
 @dataclass(frozen=True)
@@ -262,6 +208,12 @@ class Design:
     """The tendon (its friction)."""
     build: BuildFit = field(default_factory=BuildFit)
     """Fits and clearances of the printed parts (the design file's optional ``build`` section)."""
+    tendons: tuple[TendonRoute, ...] = ()
+    """Several tendons (at most 4), each with its own route and motor; empty: the legacy tendon from
+    ``crossings``, ``tendon`` and ``winding_mm`` (with its antagonist, ``config.antagonist``)."""
+    windings_mm: tuple[float, ...] = ()
+    """One winding per motor, mm. With one motor ``winding_mm`` is the key and this is
+    ``(winding_mm,)``; with several this is the key (empty: all 0) and ``winding_mm`` its first entry."""
 
     def __post_init__(self) -> None:
         segs = self.segments_mm
@@ -289,6 +241,7 @@ class Design:
         if len(set(checked)) != len(checked):
             raise InputError(f"crossings: duplicate index in {checked}")
         object.__setattr__(self, "crossings", tuple(sorted(checked)))
+        self._check_routes(n)
         if not isinstance(self.rod, Rod):
             raise InputError("rod: expected a Rod")
         if not isinstance(self.discs, Discs):
@@ -302,15 +255,34 @@ class Design:
             raise InputError(
                 f"discs.radius_mm: must be > rod radius {self.rod.diameter_mm / 2:g}, got {self.discs.radius_mm:g}"
             )
-        w = number("winding_mm", self.winding_mm)
-        object.__setattr__(self, "winding_mm", w)
-        self.check_winding(w, field_name="winding_mm")
+        k = self.n_motors
+        if k == 1:
+            if len(tuple(self.windings_mm)) > 1:
+                raise InputError(f"windings_mm: this design has 1 motor, got {len(tuple(self.windings_mm))} windings")
+            ws = (number("winding_mm", self.winding_mm),)
+        else:
+            ws = check_windings(self.windings_mm or (0.0,) * k, k)
+        object.__setattr__(self, "winding_mm", ws[0])
+        object.__setattr__(self, "windings_mm", ws)
+        self.check_windings(ws, "winding_mm" if k == 1 else "windings_mm")
         poses = tuple(self.poses)
-        for p in poses:
+        for i, p in enumerate(poses):
             if not isinstance(p, Pose):
                 raise InputError("poses: expected a list of {target, winding_mm} objects")
-            self.check_winding(p.winding_mm, field_name="poses[].winding_mm")
+            if len(p.windings_mm) != k:
+                raise InputError(f"poses[{i}].windings_mm: expected {k} windings (one per motor), got {len(p.windings_mm)}")
+            self.check_windings(p.windings_mm, f"poses[{i}].winding_mm" if k == 1 else f"poses[{i}].windings_mm")
         object.__setattr__(self, "poses", poses)
+
+    def _check_routes(self, n: int) -> None:
+        if not isinstance(self.tendon, Tendon) or not isinstance(self.discs, Discs) or not isinstance(self.rod, Rod):
+            return  # reported below with the field's name
+        if self.tendons and self.crossings:
+            raise InputError("crossings: with tendons given, each tendon lists its own (tendons[i].crossings)")
+        r, mu = self.discs.radius_mm, self.tendon.friction_coefficient
+        tendons, routes = check_routes(self.tendons, n, r, self.rod.diameter_mm / 2, mu)
+        object.__setattr__(self, "tendons", tendons)
+        object.__setattr__(self, "_routes", routes or (TendonRoute(r, self.crossings, n, mu, 0),))
 
     # -- derived quantities ------------------------------------------------------------------
     @property
@@ -333,6 +305,16 @@ class Design:
         """Arc length of each crossing midpoint (the hole through the rod), shape (len(crossings),)."""
         s = self.disc_positions_mm
         return np.array([0.5 * (s[j - 1] + s[j]) for j in self.crossings], dtype=float)
+
+    @property
+    def routes(self) -> tuple[TendonRoute, ...]:
+        """The effective tendon routes, defaults filled in (the legacy tendon: one route at +R, end N, motor 0)."""
+        return self._routes  # type: ignore[attr-defined, no-any-return]
+
+    @property
+    def n_motors(self) -> int:
+        """K, the number of motors (1 for the legacy tendon)."""
+        return 1 + max((t.motor for t in self.tendons), default=0)
 
     @property
     def n_tendon_pieces(self) -> int:
@@ -364,9 +346,26 @@ class Design:
                 f"{field_name}: |w| must be < the tendon path length l0 = {l0:.3f} mm, got {winding_mm:g}"
             )
 
+    def check_windings(self, windings_mm: tuple[float, ...], field_name: str = "windings_mm") -> None:
+        """Raise InputError unless each motor's |w_k| is below the path length l0 of each of its tendons."""
+        if not self.tendons:
+            return self.check_winding(windings_mm[0], field_name)
+        for route in self.routes:
+            w, l0 = windings_mm[route.motor], route_length_mm(self.segments_mm, route)
+            if not abs(w) < l0:
+                raise InputError(f"{field_name}[{route.motor}]: |w| must be < its tendons' path length l0 = {l0:.3f} mm, got {w:g}")
+        return None
+
     def with_winding(self, winding_mm: float) -> Design:
-        """The same robot at another winding."""
+        """The same robot at another winding (one motor; several: `with_windings`)."""
+        if self.n_motors > 1:
+            raise InputError(f"winding_mm: this design has {self.n_motors} motors; give windings_mm")
         return replace(self, winding_mm=winding_mm)
+
+    def with_windings(self, windings_mm: tuple[float, ...]) -> Design:
+        """The same robot at other windings, one per motor, mm (any number of motors)."""
+        ws = tuple(windings_mm)
+        return replace(self, winding_mm=ws[0] if len(ws) == 1 else self.winding_mm, windings_mm=ws)
 
     def at_pose(self, pose: int) -> Design:
         """The same robot at the winding of pose ``pose`` (1-based, as ``--pose K``)."""
@@ -374,8 +373,11 @@ class Design:
             raise InputError("--pose: this design has no poses")
         if not 1 <= pose <= len(self.poses):
             raise InputError(f"--pose: must be in 1..{len(self.poses)}, got {pose}")
-        return replace(self, winding_mm=self.poses[pose - 1].winding_mm)
+        return self.with_windings(self.poses[pose - 1].windings_mm)
 
     def mirrored(self) -> Design:
-        """The design with the winding reversed (it bends into the mirror image about the x axis)."""
-        return replace(self, winding_mm=-self.winding_mm, poses=())
+        """The mirror image about the x axis: the winding reversed (several tendons: the offsets)."""
+        if not self.tendons:
+            return replace(self, winding_mm=-self.winding_mm, poses=())
+        routes = tuple(replace(t, offset_mm=-r.offset_mm) for t, r in zip(self.tendons, self.routes))
+        return replace(self, tendons=routes, poses=())

@@ -19,12 +19,15 @@ from typing import Any
 import numpy as np
 
 from cr_design.cad.fit import BuildFit, fit_to_dict
-from cr_design.design import Design, Discs, Groove, Pose, Rod, Tendon
+from cr_design.design import Design, Discs, Groove, Pose, Rod, Tendon, TendonRoute
 from cr_design.errors import InputError
 from cr_design.reading import read_json
+from cr_design.tendons import MAX_TENDONS
 
 SCHEMA_VERSION = 1
-_DESIGN_KEYS = {"schema_version", "rod", "discs", "segments_mm", "crossings", "winding_mm", "poses", "name", "notes", "tendon", "build"}
+_DESIGN_KEYS = {"schema_version", "rod", "discs", "segments_mm", "crossings", "winding_mm", "poses", "name", "notes", "tendon", "build",
+                "tendons", "windings_mm"}
+_TENDON_KEYS = {"offset_mm", "crossings", "end_disc", "friction_coefficient", "motor"}
 
 
 def _check_keys(obj: dict, allowed: set[str], where: str) -> None:
@@ -67,22 +70,56 @@ def design_from_dict(obj: Any) -> Design:
     poses_raw = obj.get("poses", [])
     if not isinstance(poses_raw, list):
         raise InputError("poses: expected a list of {target, winding_mm} objects")
+    tendons = _tendons(obj.get("tendons", []))
+    several = len({t.motor for t in tendons}) > 1
+    key = "windings_mm" if several else "winding_mm"
     poses = []
     for i, p in enumerate(poses_raw):
-        if not isinstance(p, dict) or set(p) - {"target", "winding_mm"} or not {"target", "winding_mm"} <= set(p):
-            raise InputError(f"poses[{i}]: expected an object with exactly 'target' and 'winding_mm'")
-        poses.append(Pose(p["target"], p["winding_mm"]))
-    winding = obj.get("winding_mm", poses[0].winding_mm if poses else 0.0)
+        if not isinstance(p, dict) or set(p) != {"target", key}:
+            raise InputError(f"poses[{i}]: expected an object with exactly 'target' and '{key}'")
+        w = p[key]
+        if several and not isinstance(w, list):
+            raise InputError(f"poses[{i}].windings_mm: expected a list of windings in mm (one per motor)")
+        poses.append(Pose(p["target"], windings_mm=tuple(w)) if several else Pose(p["target"], w))
+    if several and "winding_mm" in obj:
+        raise InputError("winding_mm: this design has several motors; give windings_mm (one per motor)")
+    if not several and "windings_mm" in obj:
+        raise InputError("windings_mm: this design has one motor; give winding_mm")
+    ws = obj.get("windings_mm", list(poses[0].windings_mm) if poses else [])
+    if not isinstance(ws, list):
+        raise InputError("windings_mm: expected a list of windings in mm (one per motor)")
     return Design(
         segments_mm=tuple(segs),
         crossings=tuple(cross),
-        winding_mm=winding,
+        winding_mm=obj.get("winding_mm", poses[0].winding_mm if poses else 0.0),
         rod=_sub(Rod, obj.get("rod"), "rod"),
         discs=_sub(Discs, obj.get("discs"), "discs"),
         poses=tuple(poses),
         tendon=_sub(Tendon, obj.get("tendon"), "tendon"),
         build=_sub(BuildFit, obj.get("build"), "build"),
+        tendons=tendons,
+        windings_mm=tuple(ws) if several else (),
     )
+
+
+def _tendons(raw: Any) -> tuple[TendonRoute, ...]:
+    """The ``tendons`` list of a design file; errors name ``tendons[i].field``."""
+    if not isinstance(raw, list):
+        raise InputError(f"tendons: expected a list of tendon objects, got {type(raw).__name__}")
+    if len(raw) > MAX_TENDONS:
+        raise InputError(f"tendons: at most {MAX_TENDONS} tendons, got {len(raw)}")
+    out = []
+    for i, t in enumerate(raw):
+        if not isinstance(t, dict):
+            raise InputError(f"tendons[{i}]: expected an object, got {type(t).__name__}")
+        _check_keys(t, _TENDON_KEYS, f"tendons[{i}].")
+        if not isinstance(t.get("crossings", []), list):
+            raise InputError(f"tendons[{i}].crossings: expected a list of 1-based segment indices")
+        try:
+            out.append(TendonRoute(**{k: tuple(v) if k == "crossings" else v for k, v in t.items()}))
+        except InputError as exc:
+            raise InputError(str(exc).replace("tendons[]", f"tendons[{i}]", 1)) from None
+    return tuple(out)
 
 
 def design_to_dict(design: Design) -> dict[str, Any]:
@@ -102,8 +139,15 @@ def design_to_dict(design: Design) -> dict[str, Any]:
         },
         "segments_mm": [_num(v) for v in design.segments_mm],
         "crossings": list(design.crossings),
-        "winding_mm": _num(design.winding_mm),
     }
+    if design.tendons:
+        del out["crossings"]
+        out["tendons"] = [_tendon_to_dict(t) for t in design.tendons]
+    several = design.n_motors > 1
+    if several:
+        out["windings_mm"] = [_num(w) for w in design.windings_mm]
+    else:
+        out["winding_mm"] = _num(design.winding_mm)
     if design.discs.rigid:
         out["discs"]["rigid"] = True
     if design.tendon.friction_coefficient != 0.0:
@@ -113,7 +157,23 @@ def design_to_dict(design: Design) -> dict[str, Any]:
     if rod.groove is not None:
         out["rod"]["groove"] = {"width_mm": rod.groove.width_mm, "depth_mm": rod.groove.depth_mm}
     if design.poses:
-        out["poses"] = [{"target": p.target, "winding_mm": _num(p.winding_mm)} for p in design.poses]
+        out["poses"] = [
+            {"target": p.target, "windings_mm": [_num(w) for w in p.windings_mm]} if several
+            else {"target": p.target, "winding_mm": _num(p.winding_mm)}
+            for p in design.poses
+        ]
+    return out
+
+
+def _tendon_to_dict(t: TendonRoute) -> dict[str, Any]:
+    """One entry of ``tendons``: the fields given (``None``: the design's default, left out)."""
+    out: dict[str, Any] = {} if t.offset_mm is None else {"offset_mm": _num(t.offset_mm)}
+    out["crossings"] = list(t.crossings)
+    if t.end_disc is not None:
+        out["end_disc"] = t.end_disc
+    if t.friction_coefficient is not None:
+        out["friction_coefficient"] = t.friction_coefficient
+    out["motor"] = t.motor
     return out
 
 

@@ -43,7 +43,7 @@ def batched_solver_covers(problem: Problem) -> bool:
     if not solver.applies(ReducedConfig(**problem.model_options)):
         return False
     d = problem.base_design([0] * problem.n_segments, list(range(1, problem.n_free_crossings + 1)))
-    return not d.discs.rigid
+    return not d.discs.rigid and not d.tendons  # several tendons: the single-design solver only (issue 25)
 
 
 def z_table(problem: Problem, designs: list[Design], w_values: np.ndarray

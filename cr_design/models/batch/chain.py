@@ -86,6 +86,8 @@ def prepare(designs: list[Design], resolution_mm: float = 1.25, axial: bool = Tr
     if not designs:
         raise InputError("designs: the batch is empty")
     for i, d in enumerate(designs):
+        if d.tendons:
+            raise InputError(f"designs[{i}]: the batched solver covers one tendon (no tendons list); use ReducedModel")
         if friction and d.discs.rigid:
             raise InputError(f"designs[{i}]: the batched friction solver covers thin discs (discs.rigid = false); "
                              "use ReducedModel")

@@ -318,12 +318,13 @@ class Design:
 
     @property
     def n_tendon_pieces(self) -> int:
-        """Number of straight tendon pieces between guide points, base to tip: N + crossings.
+        """Number of straight pieces of the (first) tendon between guide points, base to tip: N + crossings.
 
         A crossing splits its segment into two pieces (guide hole -> hole through the rod ->
         guide hole).
         """
-        return self.n_segments + len(self.crossings)
+        r = self.routes[0]
+        return int(r.end_disc) + len(r.crossings)  # type: ignore[arg-type]
 
     @property
     def tendon_length_mm(self) -> float:

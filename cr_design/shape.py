@@ -108,11 +108,25 @@ class Shape:
 
     warm_start: WarmStart | None = None
     """The model's own start for a later solve from this shape (``solve(design, initial=shape)``)."""
+    tendon_tensions_N: NDArray[np.float64] | None = None
+    """Several tendons (``design.tendons``): the tension of each route's first piece (at its motor),
+    shape (T,), N (0 when slack); ``None`` for one tendon (see `tensions_N`)."""
+    tendon_vertices_mm: tuple[NDArray[np.float64], ...] | None = None
+    """Several tendons: each route's vertices, base guide to its end disc, shapes (P_t, 2), mm."""
+    tendon_piece_tensions_N: tuple[NDArray[np.float64], ...] | None = None
+    """Several tendons: each route's piece tensions, base to its end, shapes (P_t - 1,), N."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "info", read_only(self.info))
+        for name in ("tendon_vertices_mm", "tendon_piece_tensions_N"):
+            value = getattr(self, name)
+            if value is not None:
+                arrs = tuple(np.array(a, dtype=float) for a in value)
+                for a in arrs:
+                    a.setflags(write=False)
+                object.__setattr__(self, name, arrs)
         for name in ("s_mm", "x_mm", "y_mm", "disc_xy_mm", "disc_angle_rad", "tendon_xy_mm", "antagonist_xy_mm",
-                     "segment_tensions_N"):
+                     "segment_tensions_N", "tendon_tensions_N"):
             value = getattr(self, name)
             if value is None:
                 continue
@@ -149,6 +163,13 @@ class Shape:
         if self.segment_tensions_N is not None:
             return self.segment_tensions_N
         return np.full(self.design.n_tendon_pieces, float(self.tension_N))
+
+    @property
+    def tensions_N(self) -> NDArray[np.float64]:
+        """The tension of each route of ``design.routes``, shape (T,), N (one tendon: ``(tension_N,)``)."""
+        if self.tendon_tensions_N is not None:
+            return self.tendon_tensions_N
+        return np.array([float(self.tension_N)])
 
     @property
     def tip_mm(self) -> NDArray[np.float64]:

@@ -45,9 +45,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from cr_design.design import Design, check_direction
+from cr_design.design import Design, Tendon, check_direction
 from cr_design.errors import InputError
-from cr_design.models.reduced import hysteresis, shooting, solvers
+from cr_design.models.reduced import hysteresis, several_solve, shooting, solvers
 from cr_design.models.reduced.assemble import NAME, beyond_reach, shape_of
 from cr_design.models.reduced.config import ReducedConfig
 from cr_design.models.reduced.memory import WarmStarts
@@ -78,6 +78,7 @@ class ReducedModel:
         self.config = config
         self._frictionless = WarmStarts()  # topology -> last solution
         self._friction = WarmStarts()  # (topology, direction) -> last friction state
+        self._several_memory: dict = {}  # several tendons: design -> (windings, last solution)
 
     # -- public API ---------------------------------------------------------------------------
     def solve(self, design: Design, initial: Shape | None = None, *, direction: str = "wind") -> Shape:
@@ -94,6 +95,8 @@ class ReducedModel:
         if not isinstance(design, Design):
             raise InputError(f"design: expected a Design, got {type(design).__name__}")
         check_direction(direction)
+        if design.tendons:
+            return self._several(design, direction, initial)
         prob = Prepared(design, self.config)
         start = self.state_from_shape(prob, initial) if initial is not None else None
         if start is None:
@@ -129,6 +132,9 @@ class ReducedModel:
         ``info["reach_winding_mm"]`` (where the piece vanishes) and ``info["min_path_mm"]``
         (l0 - |reach|). Failures anywhere else are reported as they are.
         """
+        if design.tendons:
+            return [self._several(design.with_windings(tuple(np.atleast_1d(w))), direction, None)
+                    for w in np.asarray(windings_mm, dtype=float).reshape(-1, design.n_motors)]
         ws = np.asarray(windings_mm, dtype=float).ravel()
         for w in ws:
             design.check_winding(float(w), field_name="windings_mm")
@@ -179,6 +185,18 @@ class ReducedModel:
                 i = int(np.argmin(pieces))
                 pinch = [*pinch[-1:], (w, float(pieces[i]), i)]
         return shapes
+
+    def _several(self, design: Design, direction: str, initial: Shape | None) -> Shape:
+        """Several tendons (`cr_design.models.reduced.several`); one route at +R to the tip on motor 0,
+        wound (w >= 0), is the legacy tendon and solved as it, so its result is the legacy one exactly."""
+        r = design.routes[0]
+        if len(design.routes) == 1 and r.offset_mm == design.discs.radius_mm and r.end_disc == design.n_segments \
+                and design.winding_mm >= 0.0:
+            legacy = replace(design, tendons=(), crossings=r.crossings, tendon=Tendon(r.friction_coefficient))
+            shape = self.solve(legacy, None if initial is None or initial.design.tendons else initial, direction=direction)
+            return replace(shape, design=design, tendon_tensions_N=np.array([shape.tension_N]),
+                           tendon_vertices_mm=(shape.tendon_xy_mm,), tendon_piece_tensions_N=(shape.piece_tensions_N,))
+        return several_solve.solve(design, self.config, direction, self._several_memory, initial)
 
     def state_of(self, design: Design) -> SolverState | None:
         """The remembered solution of the design's topology (the next solve's warm start), if any."""

@@ -153,20 +153,20 @@ def routes(design: Design, mesh: Mesh) -> tuple[Route, Route]:
 class RobotSystem:
     """One design assembled as an Exudyn system (built once per solve; cheap: a few ms)."""
 
-    def __init__(self, design: Design, mesh: Mesh, *, axial_stiffness_N: float, rope_stiffness_N: tuple[float, float],
-                 ropes: tuple[bool, bool], gravity_mm_s2: tuple[float, float] | None,
-                 reduced_integration: int = 0, route_pair: tuple[Route, Route] | None = None) -> None:
+    def __init__(self, design: Design, mesh: Mesh, *, axial_stiffness_N: float, rope_stiffness_N: tuple[float, ...],
+                 ropes: tuple[bool, ...], gravity_mm_s2: tuple[float, float] | None,
+                 reduced_integration: int = 0, route_pair: tuple[Route, ...] | None = None) -> None:
         """Build the system.
 
         Args:
             design: the robot (segments, crossings, rod, discs).
             mesh: node layout (`make_mesh`).
             axial_stiffness_N: EA of the rod, N.
-            rope_stiffness_N: EA of the main and the antagonistic rope, N.
-            ropes: which ropes to add (main, antagonist).
+            rope_stiffness_N: EA of the main and the antagonistic rope (several tendons: of each), N.
+            ropes: which ropes to add (main, antagonist; several tendons: each route's).
             gravity_mm_s2: gravity vector (gx, gy) in mm/s^2, or None.
             reduced_integration: ``useReducedOrderIntegration`` of the cable elements.
-            route_pair: the tendons' routes (default `routes`).
+            route_pair: the tendons' routes (default `routes`; several tendons: one per route).
         """
         import exudyn as exu
         from exudyn.itemInterface import (CoordinateConstraint, LoadForceVector, LoadMassProportional,
@@ -214,7 +214,7 @@ class RobotSystem:
         self.routes = route_pair or routes(design, mesh)
         self.ropes: list[int | None] = []
         self.rope_markers: list[list[int]] = []  # the guide markers of each rope, base to tip
-        self.reference_lengths: list[float | None] = [None, None]
+        self.reference_lengths: list[float | None] = [None] * len(self.routes)
         for k, route in enumerate(self.routes):
             if not ropes[k]:
                 self.ropes.append(None)

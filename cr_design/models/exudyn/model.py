@@ -35,6 +35,7 @@ from numpy.typing import NDArray
 
 from cr_design.design import Design, Tendon, check_direction
 from cr_design.errors import InputError
+from cr_design.models.exudyn import several
 from cr_design.models.exudyn.build import Mesh, RobotSystem, hermite_points, make_mesh, static_settings
 from cr_design.models.exudyn.config import ExudynConfig
 from cr_design.models.exudyn.friction import PieceForces, friction_pieces, friction_reference
@@ -118,6 +119,8 @@ class ExudynModel:
             kind) when Newton failed or a check failed. Never raises on solver failure.
         """
         check_direction(direction)
+        if design.discs.rigid and design.tendons:
+            raise InputError("discs.rigid: several tendons are modelled with thin discs (discs.rigid = false)")
         if design.discs.rigid:
             check_rigid(design)
         t_start = time.perf_counter()
@@ -132,6 +135,8 @@ class ExudynModel:
             info["reference_ms"] = 1e3 * (time.perf_counter() - t0)
         reference = initial if initial is not None and initial.converged else None
         start = reference if warm else None
+        if design.tendons:  # several tendons: one rope each (cr_design.models.exudyn.several)
+            return _compared(several.solve(design, self.config, start, direction, t_start, info), reference, self.config)
         if start is not None and start.segment_tensions_N is not None:
             start = self._frictionless_start(design, info) or start
         try:

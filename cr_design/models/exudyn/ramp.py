@@ -84,7 +84,7 @@ def ramp(design: Design, system: RobotSystem, state: Homotopy, start_shape: Shap
 
 
 def tension_only(design: Design, system: RobotSystem, state: Homotopy, active: list[bool],
-                  avail: tuple[float, float], c: ExudynConfig) -> tuple[bool, str, int]:
+                  avail: tuple[float, ...], c: ExudynConfig) -> tuple[bool, str, int]:
     """Tension only: drop a rope that pushes, pick up a slack one that would be stretched (changes
     ``active``); returns (ok, message, active-set changes)."""
     ok, msg, swaps = True, "ok", 0
@@ -92,8 +92,8 @@ def tension_only(design: Design, system: RobotSystem, state: Homotopy, active: l
     while ok and swaps < 4:
         q = system.coordinates()
         changed = False
-        now = [system.reference_lengths[k] or system.routes[k].length(q) for k in (0, 1)]
-        for k in (0, 1):
+        now = [system.reference_lengths[k] or system.routes[k].length(q) for k in range(len(active))]
+        for k in range(len(active)):
             if system.ropes[k] is None:
                 continue
             if active[k] and system.rope_force(k) < 0.0:
@@ -110,15 +110,15 @@ def tension_only(design: Design, system: RobotSystem, state: Homotopy, active: l
 
 
 def correct_lengths(design: Design, system: RobotSystem, state: Homotopy, settings: object, active: list[bool],
-                     avail: tuple[float, float], rope_ea: tuple[float, float]) -> tuple[bool, str]:
+                     avail: tuple[float, ...], rope_ea: tuple[float, ...]) -> tuple[bool, str]:
     """Inextensible tendon: shorten each stiff rope by its stretch so that its path is l0 -/+ w."""
     ok, msg = True, "ok"
     for _ in range(3):
         q = system.coordinates()
-        err = max((abs(system.routes[k].length(q) - avail[k]) for k in (0, 1) if active[k]), default=0.0)
+        err = max((abs(system.routes[k].length(q) - avail[k]) for k in range(len(active)) if active[k]), default=0.0)
         if err < 1e-9 * design.length_mm:
             break
-        for k in (0, 1):
+        for k in range(len(active)):
             if active[k]:
                 system.set_rope(k, avail[k] / (1.0 + system.rope_force(k) / rope_ea[k]))
         ok, n, msg = system.solve_static(settings)
@@ -145,7 +145,7 @@ class Homotopy:
             if self.steps >= self.config.load_steps:
                 return False, f"not converged: {self.steps} load steps used, reached {lam:.4g} of the load"
             nxt = min(1.0, lam + step)
-            for k in (0, 1):
+            for k in range(len(active)):
                 if active[k]:
                     self.system.set_rope(k, start[k] + nxt * (target[k] - start[k]))
                 else:

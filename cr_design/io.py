@@ -341,6 +341,11 @@ def shape_to_dict(shape: Any) -> dict[str, Any]:
         "iterations": int(shape.iterations),
         "solve_ms": float(shape.solve_ms),
     }
+    if shape.tendon_tensions_N is not None:  # several tendons: each route's tension, pieces and vertices
+        out["windings_mm"] = [float(w) for w in shape.design.windings_mm]
+        out["tendon_tensions_N"] = [float(t) for t in shape.tendon_tensions_N]
+        out["tendon_piece_tensions_N"] = [[float(t) for t in p] for p in shape.tendon_piece_tensions_N or ()]
+        out["tendon_vertices_mm"] = [np.asarray(v).tolist() for v in shape.tendon_vertices_mm or ()]
     if shape.info:
         out["info"] = dict(shape.info)
     return out

@@ -66,7 +66,9 @@ class Comparison:
     (design.n_tendon_pieces,), N (the same as the tension difference without friction)."""
     piece_tension_difference_percent: float = 0.0
     """Largest |difference| of a piece's tension, % of the reference's largest piece tension
-    (0 when both tendons are slack)."""
+    (0 when both tendons are slack); several tendons: over every tendon's pieces."""
+    tendon_tension_difference_N: NDArray[np.float64] | None = None
+    """Several tendons: other - reference of each route's tension, shape (T,), N (None for one tendon)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "info", read_only(self.info))
@@ -105,10 +107,21 @@ def compare_shapes(reference: Shape, other: Shape, tolerance_percent: float = DE
         if not agree:
             verdict += _energies(reference, other)
     dpiece = np.asarray(other.piece_tensions_N, dtype=float) - np.asarray(reference.piece_tensions_N, dtype=float)
-    scale = float(np.max(np.abs(reference.piece_tensions_N), initial=0.0))
-    dpiece_pct = 100.0 * float(np.max(np.abs(dpiece), initial=0.0)) / scale if scale > 0 else 0.0
+    ref_pieces, all_d = [reference.piece_tensions_N], [dpiece]
+    dtendon = None
+    if reference.tendon_piece_tensions_N is not None and other.tendon_piece_tensions_N is not None:
+        dtendon = other.tensions_N - reference.tensions_N  # several tendons: per tendon
+        ref_pieces = list(reference.tendon_piece_tensions_N)
+        all_d = [o - r for o, r in zip(other.tendon_piece_tensions_N, reference.tendon_piece_tensions_N)]
+        verdict += "; tension per tendon " + ", ".join(
+            f"{r:.4f} / {o:.4f} N" for r, o in zip(reference.tensions_N, other.tensions_N)) + \
+            f" ({reference.model} / {other.model})"
+    scale = max(float(np.max(np.abs(p), initial=0.0)) for p in ref_pieces)
+    big = max(float(np.max(np.abs(d), initial=0.0)) for d in all_d)
+    dpiece_pct = 100.0 * big / scale if scale > 0 else 0.0
     return Comparison(reference, other, s, dist, max_mm, pct, float(s[k]), tip, dt, dta, float(tolerance_percent),
-                      agree, verdict, piece_tension_difference_N=dpiece, piece_tension_difference_percent=dpiece_pct)
+                      agree, verdict, piece_tension_difference_N=dpiece, piece_tension_difference_percent=dpiece_pct,
+                      tendon_tension_difference_N=dtendon)
 
 
 def _energies(reference: Shape, other: Shape) -> str:
@@ -150,7 +163,7 @@ def verify(design: Design, tolerance_percent: float = DEFAULT_TOLERANCE_PERCENT,
     choice("--start", start, STARTS)
     physics = dict(gravity=gravity, gravity_direction_deg=gravity_direction_deg)
     reduced_model = get_model("reduced", **physics, **(reduced_options or {}))
-    if design.tendon.friction_coefficient > 0:
+    if any(r.friction_coefficient for r in design.routes):
         reduced = friction_reference(reduced_model, design, direction)
     else:
         reduced = reduced_model.solve(design)
@@ -180,6 +193,9 @@ def comparison_to_dict(c: Comparison) -> dict[str, Any]:
         "piece_tension_difference_N": [float(t) for t in c.piece_tension_difference_N],
         "piece_tension_difference_percent": c.piece_tension_difference_percent,
         "antagonist_tension_difference_N": c.antagonist_tension_difference_N,
+        **({} if c.tendon_tension_difference_N is None else {
+            "tendon_tension_difference_N": [float(t) for t in c.tendon_tension_difference_N],
+            "friction_coefficients": [float(r.friction_coefficient) for r in c.reference.design.routes]}),
         "agree": bool(c.agree),
         "verdict": c.verdict,
         "info": dict(c.info),

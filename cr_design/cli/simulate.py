@@ -213,7 +213,7 @@ def _start(args) -> str:
 
 
 def _solve(model, design, direction: str):
-    if not model.capabilities.friction and (design.tendon.friction_coefficient > 0.0 or direction != "wind"):
+    if not model.capabilities.friction and (any(r.friction_coefficient for r in design.routes) or direction != "wind"):
         raise InputError(f"--model {model.name}: this model has no friction (--direction, "
                          "tendon.friction_coefficient); use --model reduced")
     return model.solve(design, direction=direction)
@@ -256,10 +256,17 @@ def _summary(shapes, out, errors=None) -> None:
     if len(shapes) == 1:
         s = shapes[0]
         print(f"model       {s.model}", file=out)
-        print(f"winding     {s.winding_mm:g} mm", file=out)
+        several = s.tendon_tensions_N is not None and bool(s.design.tendons)
+        print(f"winding     {' '.join(f'{w:g}' for w in s.design.windings_mm)} mm"
+              f"{' (one per motor)' if s.design.n_motors > 1 else ''}", file=out)
         print(f"converged   {'yes' if s.converged else 'no'} ({s.message})", file=out)
-        print(f"tension     {s.tension_N:.4f} N (antagonist {s.antagonist_tension_N:.4f} N)", file=out)
-        if s.segment_tensions_N is not None:
+        if several:  # one line per tendon: its motor and its tension
+            for t, (r, tn) in enumerate(zip(s.design.routes, s.tensions_N)):
+                print(f"tendon {t}    {tn:.4f} N (motor {r.motor}, offset {r.offset_mm:g} mm, ends at disc {r.end_disc})",
+                      file=out)
+        else:
+            print(f"tension     {s.tension_N:.4f} N (antagonist {s.antagonist_tension_N:.4f} N)", file=out)
+        if s.segment_tensions_N is not None and not several:
             print(f"pieces      {' '.join(f'{t:.4f}' for t in s.segment_tensions_N)} N, base to tip "
                   f"(mu = {s.design.tendon.friction_coefficient:g}, {s.info.get('direction', 'wind')})", file=out)
         print(f"tip         x = {s.tip_mm[0]:.3f} mm, y = {s.tip_mm[1]:.3f} mm, "

@@ -146,7 +146,7 @@ def shape_of(prep: SeveralPrepared, v: NDArray, w: NDArray, taut: NDArray, ok: b
     paths = np.asarray(read[4]).ravel() * L
     verts = [np.asarray(read[5 + t]).T * L for t in range(len(prep.layout))]
     tau = v[prep.topology.n_core:] if ok else np.zeros(sum(prep.topology.pieces))
-    pieces = [np.maximum(tau[sl], 0.0) * fs for sl in prep.piece_slices()]
+    pieces = [np.maximum(tau[sl], 0.0) * fs * float(t) for sl, t in zip(prep.piece_slices(), taut)]  # slack: 0
     tensions = np.array([p[0] for p in pieces])
     friction = any(r.friction_coefficient for r in prep.design.routes)
     di = prep.grid.disc_index

@@ -96,7 +96,8 @@ class ExudynModel:
         if c.reduced_resolution_mm is not None:
             opts["resolution_mm"] = c.reduced_resolution_mm
         model = ReducedModel(ReducedConfig(**opts))
-        return friction_reference(model, design, direction) if design.tendon.friction_coefficient > 0 else model.solve(design)
+        friction = any(r.friction_coefficient for r in design.routes)
+        return friction_reference(model, design, direction) if friction else model.solve(design)
 
     # -- solve ---------------------------------------------------------------------------------
     def solve(self, design: Design, initial: Shape | None = None, *, direction: str = "wind") -> Shape:

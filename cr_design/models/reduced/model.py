@@ -111,6 +111,9 @@ class ReducedModel:
               direction: str = "wind") -> list[Shape]:
         """Equilibria at each winding, in the given order, by continuation.
 
+        Several tendons (``design.tendons``): ``windings_mm`` holds one row of K windings per step
+        (K = ``design.n_motors``), each solved on the slip branch of ``direction`` from the last.
+
         With friction the sweep has hysteresis (`cr_design.models.reduced.hysteresis.sweep`: each
         step's direction from the change of |w|, the first step's from ``direction``, the tendon
         sticking after a reversal); without friction ``direction`` changes nothing and:

@@ -4,7 +4,7 @@
   build tolerances) and its file;
 - [`scenarios`][cr_design.robustness.scenarios]: seeded QMC scenarios and the as-built designs;
 - [`evaluation`][cr_design.robustness.evaluation]: E of a list of as-built designs (the one place
-  that solves; the single-design model today);
+  that solves; batched where the batched solver covers the robots);
 - [`analysis`][cr_design.robustness.analysis]: statistics and Sobol indices;
 - [`run`][cr_design.robustness.run]: the analysis of one design (``cr-design robustness``,
   ``cr.robustness_report``), [`report`][cr_design.robustness.report]: its result.

@@ -2,10 +2,19 @@
 
 `evaluate` takes a list of as-built designs (and, to re-wind them, each one's windings to try)
 and returns their E against one target, with each failure recorded as an outcome, never raised.
-It runs on the single-design model today (the reduced model, one warm-started solve per robot,
-or one warm-started ``sweep`` over a robot's windings when it is re-wound); a batched solver
-(many designs in one solve, ``cr_design.models.batch``) can take its place behind the same signature without touching the statistics
-([`cr_design.robustness.analysis`][cr_design.robustness.analysis]).
+Where the batched solver covers the model and the robots (`cr_design.models.batch`: the reduced
+model without gravity, inextensible tendon and its antagonist,
+[`cr_design.models.batch.solver.applies`][cr_design.models.batch.solver.applies]; robots of
+one topology class whose discs ``cr_design.models.batch.chain.prepare`` accepts, each with its
+own friction coefficient), the robots are solved together: one call of
+[`cr_design.models.batch.solver.sweep`][cr_design.models.batch.solver.sweep] (frictionless) or
+[`cr_design.models.batch.friction.sweep_slip`][cr_design.models.batch.friction.sweep_slip]
+(capstan friction, the ``wind`` slip branch, as the single-design model's solve and increasing
+sweep) per topology class, each robot wound from straight through its windings. Everything else
+(rigid discs while the batch refuses them, gravity, a spring tendon, another model, a winding
+row the batch cannot take) runs on the single-design model, one warm-started solve (or
+``sweep`` over its windings) per robot. Both give the same E to rounding
+(tests/test_robustness_batched.py).
 """
 
 from __future__ import annotations
@@ -24,6 +33,8 @@ from cr_design.metrics import target_error
 
 #: The outcome of a robot whose E was computed.
 OK = "ok"
+#: Robots solved together in one batched call at most (bounds the memory of the station positions).
+BATCH_CHUNK = 128
 
 
 @dataclass(frozen=True, eq=False)
@@ -47,7 +58,7 @@ class Outcomes:
 
 def evaluate(designs: Sequence[Design], target: Any, points: int, model: Any,
              windings_mm: Sequence[NDArray[np.float64]] | None = None,
-             on_robot: Callable[[int], None] | None = None) -> Outcomes:
+             on_robot: Callable[[int], None] | None = None, batched: bool = True) -> Outcomes:
     """E (Eq. 6) of each design against ``target`` at M = ``points`` representative points.
 
     Args:
@@ -59,7 +70,9 @@ def evaluate(designs: Sequence[Design], target: Any, points: int, model: Any,
         windings_mm: None: each robot at its own winding. Else, per robot, the windings to try
             (shape (W,), increasing, mm): E is the best over them (a re-wound robot), found with
             one ``sweep`` when the model has one.
-        on_robot: called with 1 after each robot (a progress bar).
+        on_robot: called with the number of robots done since the last call (a progress bar).
+        batched: solve on the batched solver where it covers the robots (module docstring);
+            False: every robot on the single-design model.
 
     Returns:
         The `Outcomes`, in the order of ``designs``.
@@ -69,19 +82,26 @@ def evaluate(designs: Sequence[Design], target: Any, points: int, model: Any,
     if not model.capabilities.friction and any(d.tendon.friction_coefficient > 0 for d in designs):
         raise InputError(f"--model {model.name}: this model has no friction; use --model reduced")
     n = len(designs)
+    rows = [np.array([d.winding_mm]) if windings_mm is None else np.asarray(windings_mm[i], dtype=float)
+            for i, d in enumerate(designs)]
     e, w = np.full(n, np.nan), np.full(n, np.nan)
     best = np.full(n, -1, dtype=np.int64)
-    kinds: list[str] = []
-    for i, design in enumerate(designs):
-        shapes = [model.solve(design)] if windings_mm is None else _sweep(model, design, windings_mm[i])
+    kinds: list[str] = ["solver failure"] * n
+    single = list(range(n))
+    config = _batch_config(model) if batched else None
+    if config is not None:
+        single = _evaluate_batched(designs, rows, target, points, config, e, w, best, kinds, on_robot)
+    for i in single:
+        design = designs[i]
+        shapes = [model.solve(design)] if windings_mm is None else _sweep(model, design, rows[i])
         scores = [target_error(s, target, points) for s in shapes]
         ok = [k for k, s in enumerate(scores) if s is not None]
         if ok:
             k = min(ok, key=lambda j: scores[j].E_percent)
             e[i], w[i], best[i] = scores[k].E_percent, shapes[k].winding_mm, k
-            kinds.append(OK)
+            kinds[i] = OK
         else:  # the first failure's kind (a re-wound robot: its commanded winding's, if that failed)
-            kinds.append(failure_kind(shapes[len(shapes) // 2]) or "solver failure")
+            kinds[i] = failure_kind(shapes[len(shapes) // 2]) or "solver failure"
         if on_robot is not None:
             on_robot(1)
     return Outcomes(e, tuple(kinds), w, best)
@@ -93,3 +113,80 @@ def _sweep(model: Any, design: Design, ws: NDArray[np.float64]) -> list:
     if model.capabilities.sweep:
         return model.sweep(start, ws)
     return [model.solve(design.with_winding(float(v))) for v in ws]
+
+
+def _batch_config(model: Any) -> Any:
+    """The model's `ReducedConfig` where the batched solver covers it, else None."""
+    from cr_design.models.batch import solver
+    from cr_design.models.reduced.config import ReducedConfig
+
+    cfg = getattr(model, "config", None)
+    if getattr(model, "name", None) != "reduced" or not isinstance(cfg, ReducedConfig) or not solver.applies(cfg):
+        return None
+    return cfg
+
+
+def _evaluate_batched(designs: Sequence[Design], rows: list[NDArray[np.float64]], target: Any, points: int,
+                      config: Any, e: NDArray[np.float64], w: NDArray[np.float64], best: NDArray[np.int64],
+                      kinds: list[str], on_robot: Callable[[int], None] | None) -> list[int]:
+    """Fill in the robots the batched solver covers, grouped by topology class and row length;
+    return the indices of the others (for the single-design model)."""
+    from cr_design.models.batch.chain import prepare, topology_class
+
+    s, t_xy = target.representative_points(points)
+    groups: dict[tuple, list[int]] = {}
+    rest = []
+    for i, (d, ws) in enumerate(zip(designs, rows)):
+        if ws.size == 0 or not np.all(ws > 0) or np.any(np.diff(ws) <= 0) or np.any(ws >= d.tendon_length_mm):
+            rest.append(i)  # a row the batch does not take (through zero, not increasing): single-design
+            continue
+        key = (topology_class(d, config.resolution_mm, config.axial), ws.size, d.tendon.friction_coefficient > 0)
+        groups.setdefault(key, []).append(i)
+    for (_, _, friction), idx in groups.items():
+        for c in range(0, len(idx), BATCH_CHUNK):
+            part = idx[c:c + BATCH_CHUNK]
+            ds = [designs[i] for i in part]
+            try:  # the batch's own refusal (rigid discs today) is the one predicate of what it covers
+                chain = prepare(ds, config.resolution_mm, config.axial, friction=friction)
+            except InputError:
+                rest.extend(part)
+                continue
+            _score_batch(ds, np.stack([rows[i] for i in part]), chain, friction, config, s, t_xy, target.length_mm,
+                         part, e, w, best, kinds)
+            if on_robot is not None:
+                on_robot(len(part))
+    return sorted(rest)
+
+
+def _score_batch(ds: list[Design], ws: NDArray[np.float64], chain: Any, friction: bool, config: Any,
+                 s: NDArray[np.float64], t_xy: NDArray[np.float64], length_mm: float, part: list[int],
+                 e: NDArray[np.float64], w: NDArray[np.float64], best: NDArray[np.int64], kinds: list[str]) -> None:
+    """E of one batch of robots (B, rows ws of shape (B, W)) into the outputs at ``part``."""
+    from cr_design.failures import classify
+    from cr_design.models.batch.friction import sweep_slip
+    from cr_design.models.batch.newton import PAST
+    from cr_design.models.batch.solver import sweep
+
+    # every station, so that each robot is sampled at the target's arc lengths on its own stations,
+    # clamped to its own length as Shape.point_at does (a robot as built may be shorter than L)
+    if friction:
+        res = sweep_slip(ds, ws, [0.0], "wind", config, keep_xy=True, chain=chain)
+    else:
+        res = sweep(ds, ws, [0.0], config, keep_xy=True, chain=chain)
+    m = len(s)
+    for b, i in enumerate(part):
+        st = chain.s_mm[:, b]
+        ok = res.converged[b]
+        if not ok.any():
+            mid = ws.shape[1] // 2
+            code = int(res.status[b, mid])
+            kinds[i] = "beyond reach" if code == PAST else classify(res.message(b, mid))
+            continue
+        xy = res.xy_mm[b]  # (W, K + 1, 2)
+        px = np.stack([np.interp(s, st, xy[k, :, 0]) for k in range(xy.shape[0])])
+        py = np.stack([np.interp(s, st, xy[k, :, 1]) for k in range(xy.shape[0])])
+        z = np.sum((px - t_xy[:, 0]) ** 2 + (py - t_xy[:, 1]) ** 2, axis=1)
+        z = np.where(ok & np.isfinite(z), z, np.inf)
+        k = int(np.argmin(z))
+        e[i] = 100.0 * np.sqrt(z[k] / (m * length_mm**2))
+        w[i], best[i], kinds[i] = ws[b, k], k, OK

@@ -1,8 +1,7 @@
 """The robustness analysis of one design: scenarios -> robots as built -> E -> statistics, sensitivities.
 
-It runs on the single-design model today (`cr_design.robustness.evaluation.evaluate`, one
-warm-started reduced-model solve per robot, one warm-started sweep per re-wound robot); the
-batched physics (many designs in one solve) can replace that one function.
+Every solve is `cr_design.robustness.evaluation.evaluate`'s: on the batched solver where it covers
+the model and the robots, else one warm-started reduced-model solve (or sweep, re-wound) per robot.
 """
 
 from __future__ import annotations

@@ -28,6 +28,7 @@ from cr_design.api import (  # noqa: E402
     make_target,
     measure_shape,
     optimize_design,
+    optimize_robust_design,
     robustness_report,
     save_design,
     simulate,
@@ -40,5 +41,5 @@ from cr_design.errors import InputError  # noqa: E402
 __all__ = [
     "Design", "Discs", "InputError", "Pose", "Rod", "__version__",
     "build_sheet", "data_path", "load_design", "make_target", "measure_shape", "optimize_design",
-    "robustness_report", "save_design", "simulate", "target_error", "verify_design",
+    "optimize_robust_design", "robustness_report", "save_design", "simulate", "target_error", "verify_design",
 ]

@@ -205,6 +205,70 @@ def optimize_design(target: str | list[str], study: str = "plain", *, seed: int 
     return _optimize(problem, config, seed=seed, progress=progress)
 
 
+def optimize_robust_design(target: str, uncertainty: Uncertainty | PathLike | None = None,
+                           measure: str = "cvar:0.95", samples: int = 32, retune: float | None = None,
+                           study: str = "plain", *, seed: int = 0, scenario_seed: int = 0,
+                           fresh_samples: int = 256, generations: int | None = None,
+                           population: int | None = None, budget_s: float | None = None, workers: int | None = 1,
+                           base: Design | None = None, progress: bool = False,
+                           **settings: Any) -> OptimizationResult:
+    """Design a robot whose E stays low on the robot as built: the GA and the polish minimize a risk
+    measure of E over ``samples`` robots as built (the same robots for every candidate), and the
+    winner is re-scored on ``fresh_samples`` new ones (``result.robust``: both scores).
+
+    Args:
+        target: a target spec.
+        uncertainty: an [`Uncertainty`][cr_design.robustness.uncertainty.Uncertainty], the path of an
+            uncertainty file, or None: d_n +-0.3 mm, R +-0.2 mm, E +-10 %, mu the problem's. With
+            a friction range the design is optimized (and its nominal E computed) at the range's
+            nominal mu.
+        measure: ``mean``, ``pXX`` (``p90``), ``cvar:A`` (``cvar:0.95``) or ``worst`` of E.
+        samples: robots as built each candidate is scored on (>= 2).
+        retune: None: every robot at the design's winding; a span in mm: each robot re-wound to its
+            own best winding within +- span (0.5 mm steps); the design keeps its nominal winding.
+        study: the paper's preset (``plain``, ``penetration-1``, ``penetration-2``).
+        seed: the GA's seed.
+        scenario_seed: the scenarios' seed (the fresh re-score uses another).
+        fresh_samples: robots of the winner's fresh re-score (0: none).
+        generations, population, budget_s, workers: as [`optimize_design`][cr_design.api.optimize_design].
+        base: a design whose rod, discs (rigidity included) and tendon the optimized design keeps.
+        progress: draw a progress bar on stderr.
+        **settings: any problem setting of [`study_problem`][cr_design.optimize.studies.study_problem].
+
+    Examples:
+        >>> import cr_design as cr
+        >>> from cr_design.robustness import FrictionRange, Tolerances, Uncertainty
+        >>> u = Uncertainty(FrictionRange(0.1, 0.3), Tolerances(segment_mm=0.3, radius_mm=0.2))
+        >>> result = cr.optimize_robust_design("circle", u, "cvar:0.95", samples=8, retune=10.0,
+        ...                                    generations=2, population=6, fresh_samples=16, polish_starts=0)
+        >>> result.design.tendon.friction_coefficient, result.robust.fresh.samples, result.robust.fresh.seed != 0
+        (0.2, 16, True)
+    """
+    from cr_design.optimize import OptimizerConfig, study_problem
+    from cr_design.optimize import optimize as _optimize
+    from cr_design.optimize.config import SETTINGS
+    from cr_design.optimize.robust import RobustConfig
+    from cr_design.optimize.robust_fitness import RobustFitness
+    from cr_design.robustness import Tolerances
+    from cr_design.robustness import Uncertainty as _Uncertainty
+
+    if uncertainty is None:
+        uncertainty = _Uncertainty(tolerances=Tolerances(segment_mm=0.3, radius_mm=0.2, modulus_fraction=0.1))
+    elif not isinstance(uncertainty, _Uncertainty):
+        uncertainty = _Uncertainty.load(uncertainty)
+    ga = {k: settings.pop(k) for k in list(settings) if k in SETTINGS}
+    given = dict(generations=generations, population=population, budget_s=budget_s, workers=workers, **ga)
+    config = OptimizerConfig.from_settings(**{k: v for k, v in given.items() if v is not None or k == "workers"})
+    if base is not None:
+        settings = {"rod": base.rod, "disc_template": base.discs, "tendon": base.tendon,
+                    "radius_mm": base.discs.radius_mm, **settings}
+    if uncertainty.friction is not None:
+        settings.setdefault("friction_coefficient", uncertainty.friction.centre)
+    robust = RobustConfig(uncertainty, measure, samples, retune, seed=scenario_seed, fresh_samples=fresh_samples)
+    problem = study_problem(study, target, **settings)
+    return _optimize(problem, config, seed=seed, progress=progress, fitness=RobustFitness(robust))
+
+
 def build_sheet(design: Design, name: str = "design", out: PathLike | None = None, force: bool = False,
                 calibration: Calibration | None = None) -> BuildSheet:
     """The build sheet of ``design``: disc positions, crossing holes, cut lengths, pulley turns.
@@ -324,4 +388,4 @@ def robustness_report(design: Design, target: str | Target, uncertainty: Uncerta
 
 
 __all__ = ["build_sheet", "data_path", "load_design", "make_target", "measure_shape", "optimize_design",
-           "robustness_report", "save_design", "simulate", "target_error", "verify_design"]
+           "optimize_robust_design", "robustness_report", "save_design", "simulate", "target_error", "verify_design"]

@@ -65,6 +65,9 @@ class Capabilities:
     grid_best_winding: bool = False
     """Its w-sweep evaluates each candidate at its grid-best winding (the whole w grid): what the
     polish (`cr_design.optimize.polish`) needs to compare neighbouring segmentations."""
+    rescores: bool = False
+    """It re-scores the run's result: its ``rescore(result) -> result`` is the pipeline's last
+    stage (the robust fitness's winner on a fresh sample, `cr_design.optimize.robust_fitness`)."""
 
 
 class Fitness(Protocol):

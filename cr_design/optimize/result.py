@@ -13,6 +13,7 @@ from cr_design.optimize.config import OptimizerConfig
 from cr_design.optimize.fitness import Evaluation, layout_for
 from cr_design.optimize.ga import Genome
 from cr_design.optimize.problem import Problem, design_with_poses
+from cr_design.optimize.robust import RobustSummary
 from cr_design.optimize.state import RunState
 from cr_design.shape import Shape
 
@@ -82,6 +83,9 @@ class OptimizationResult:
     """The problem."""
     config: OptimizerConfig
     """The optimizer config (resolved: ``variant`` is concrete)."""
+    robust: RobustSummary | None = None
+    """A robust run's winner on its scenarios and on a fresh sample
+    ([`RobustSummary`][cr_design.optimize.robust.RobustSummary]); None for a nominal run."""
 
     @property
     def failed_poses(self) -> list[tuple[int, PoseResult]]:
@@ -130,6 +134,8 @@ class OptimizationResult:
         }
         if len(self.poses) > 1 or self.design.poses:
             out["objective"] = self.problem.objective
+        if self.robust is not None:
+            out["robust"] = self.robust.to_dict()
         out["poses"] = [
             {"target": p.target, "E_percent": p.E_percent, "z_mm2": p.z_mm2, "winding_mm": p.winding_mm,
              "w_grid_value": p.w_grid_value, "converged": p.converged, "message": p.message}
@@ -159,6 +165,7 @@ class OptimizationResult:
             history=tuple(float(v) for v in obj["history"]), history_s=tuple(float(v) for v in obj["history_s"]),
             stop_reason=str(obj["stop_reason"]), seed=int(obj["seed"]), problem=problem_from_dict(obj["problem"]),
             config=OptimizerConfig.from_dict(obj["config"]),
+            robust=RobustSummary.from_dict(obj["robust"]) if obj.get("robust") else None,
         )
 
 

@@ -47,7 +47,9 @@ def optimize(
         resume: continue from the checkpoint in ``checkpoint_dir`` (which must match problem,
             config and seed) instead of starting afresh.
         fitness: a [`Fitness`][cr_design.optimize.Fitness] (default the reduced model's;
-            tests pass a cheap stand-in). Must be picklable for process pools.
+            tests pass a cheap stand-in; robust optimization:
+            [`RobustFitness`][cr_design.optimize.robust_fitness.RobustFitness], whose result is
+            re-scored on a fresh sample). Must be picklable for process pools.
         callbacks: further observers, called before the first generation and after each one.
     """
     fitness = fitness or REDUCED_MODEL
@@ -60,5 +62,7 @@ def optimize(
         start = resume_point(checkpoint_dir, problem, config, seed)
     observers: list[Callback] = [Checkpointer(checkpoint_dir)] if checkpoint_dir is not None else []
     with ProgressBar(config.termination.generations, enabled=progress) as bar:
-        return minimize(problem, config, seed, executor=executor, fitness=fitness,
-                        callbacks=[*observers, bar, *callbacks], resume=start)
+        result = minimize(problem, config, seed, executor=executor, fitness=fitness,
+                          callbacks=[*observers, bar, *callbacks], resume=start)
+    # the last stage: a fitness that declares it re-scores the result (the robust one: on a fresh sample)
+    return fitness.rescore(result) if fitness.capabilities(problem).rescores else result

@@ -85,12 +85,12 @@ def robustness(design: Design, target: Any, uncertainty: Uncertainty, samples: i
     model = model if model is not None else get_model("reduced")
     base = scenarios.nominal(design, uncertainty)
     params = scenarios.parameters(base, uncertainty)
-    grid = _grid(base, retune, step_mm)
-    nom = _score(model, target, points, [base], [(0.0, 1.0)], grid, on_robot)
+    grid = retune_grid(base, retune, step_mm)
+    nom = score(model, target, points, [base], [(0.0, 1.0)], grid, on_robot)
     scen = scenarios.draw(base, uncertainty, samples, seed, method)
     robots = scenarios.robots(base, uncertainty, scen)
     maps = [scenarios.winding_map(params, u) for u in scen.unit]
-    out = _score(model, target, points, robots, maps, grid, on_robot)
+    out = score(model, target, points, robots, maps, grid, on_robot)
     stats = analysis.statistics(out.E_percent, out.kinds)
     n_s = 0 if not params else (default_sensitivity_samples(samples) if sensitivity_samples is None
                                 else sensitivity_samples)
@@ -101,7 +101,7 @@ def robustness(design: Design, target: Any, uncertainty: Uncertainty, samples: i
         grouping = analysis.groups(names, kinds, per_segment)
         a, b, mixed = analysis.saltelli_points(n_s, len(params), grouping, seed + 1)
         units = np.vstack([a, b, *mixed])
-        res = _score(model, target, points, [scenarios.as_built(base, params, u) for u in units],
+        res = score(model, target, points, [scenarios.as_built(base, params, u) for u in units],
                      [scenarios.winding_map(params, u) for u in units], grid, on_robot)
         e = res.E_percent
         sens, note = analysis.sensitivities(e[:n_s], e[n_s:2 * n_s], e[2 * n_s:].reshape(len(grouping), n_s),
@@ -117,27 +117,41 @@ def robustness(design: Design, target: Any, uncertainty: Uncertainty, samples: i
         at_span_edge=edge, wall_s=time.perf_counter() - t0, cpu_s=time.process_time() - c0)
 
 
-def _grid(design: Design, retune: float | None, step_mm: float) -> NDArray[np.float64] | None:
-    """The commanded windings of a re-wound robot (None: the commanded winding only)."""
+def retune_grid(design: Design, retune: float | None, step_mm: float, strict: bool = True
+                ) -> NDArray[np.float64] | None:
+    """The commanded windings of a re-wound robot: the design's winding +- ``retune`` in steps of
+    ``step_mm``, on the side of the design's winding (a winding through zero would wind the other
+    tendon); None: the commanded winding only (``retune`` None). ``strict``: an InputError where
+    the span reaches past the tendon path l0, else those windings are left out."""
     if retune is None:
         return None
     k = int(np.floor(retune / step_mm + 1e-9))
     grid = design.winding_mm + step_mm * np.arange(-k, k + 1)
+    if design.winding_mm != 0.0:
+        grid = grid[np.sign(grid) == np.sign(design.winding_mm)]
+    if not strict:
+        return grid[np.abs(grid) < design.tendon_length_mm]
     for w in (grid[0], grid[-1]):
         design.check_winding(float(w), field_name="--retune (the design's winding +- the span)")
     return grid
 
 
-def _score(model: Any, target: Any, points: int, robots: list[Design], maps: list[tuple[float, float]],
-           grid: NDArray[np.float64] | None, on_robot: Callable[[int], None] | None) -> Outcomes:
+def score(model: Any, target: Any, points: int, robots: list[Design], maps: list[tuple[float, float]],
+          grid: NDArray[np.float64] | None, on_robot: Callable[[int], None] | None = None) -> Outcomes:
     """`evaluate` the robots, each re-wound over ``grid`` (commanded, mapped by its offset and scale)."""
     if grid is None:
         return evaluate(robots, target, points, model, on_robot=on_robot)
-    windings = []
+    return evaluate(robots, target, points, model, rewinding_rows(robots, maps, grid), on_robot=on_robot)
+
+
+def rewinding_rows(robots: list[Design], maps: list[tuple[float, float]], grid: NDArray[np.float64]
+                   ) -> list[NDArray[np.float64]]:
+    """Each robot's windings for the commanded ``grid`` (offset + scale * grid, |w| below its l0), mm."""
+    rows = []
     for d, (offset, scale) in zip(robots, maps):
         ws = offset + scale * grid
-        windings.append(ws[np.abs(ws) < d.tendon_length_mm])
-    return evaluate(robots, target, points, model, windings, on_robot=on_robot)
+        rows.append(ws[np.abs(ws) < d.tendon_length_mm])
+    return rows
 
 
 def _describe(model: Any) -> str:

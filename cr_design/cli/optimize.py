@@ -50,6 +50,7 @@ def register(subparsers) -> None:
     p.add_argument("--setup", metavar="FILE",
                    help="setup file (e.g. data/setups/paper_inferred.json): its R (unless --radius) and its "
                         "target parameters (where a target spec leaves them out)")
+    add_robust_arguments(p)
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--workers", type=positive_int("--workers"), metavar="K", help="local processes (default: all CPUs)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (tcp://host:8786)")
@@ -68,6 +69,70 @@ def register(subparsers) -> None:
     p.add_argument("--force", action="store_true", help="overwrite an existing output folder")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
+
+
+# -- robust optimization (issue 24): its flags and its fitness, in this one block ------------------
+ROBUST_FLAGS = ("samples", "uncertainty", "friction_range", "tolerance", "retune", "scenario_seed")
+
+
+def add_robust_arguments(p) -> None:
+    """``--robust`` and the flags of the uncertainty it minimizes over."""
+    p.add_argument("--robust", metavar="MEASURE",
+                   help="minimize a risk measure of E over robots as built instead of the nominal E: mean, p90 "
+                        "(any pXX), cvar:0.95 (any level) or worst; the winner is re-scored on 256 fresh robots "
+                        "(report.json 'robust')")
+    p.add_argument("--samples", type=positive_int("--samples"), metavar="N",
+                   help="--robust: robots as built each candidate is scored on, the same for every candidate "
+                        "(default 32)")
+    p.add_argument("--uncertainty", metavar="FILE",
+                   help="--robust: uncertainty file (JSON, docs/how-to/robustness.md); the flags below override it")
+    p.add_argument("--friction-range", metavar="LO:HI",
+                   help="--robust: mu uniform on LO..HI; the design is optimized at its midpoint (default: mu fixed "
+                        "at --friction, or a --calibration file's 95 %% interval)")
+    p.add_argument("--tolerance", metavar="KEY=VALUE,...",
+                   help="--robust: uniform +- tolerances d=MM, R=MM, E=FRACTION, t=MM, mass=FRACTION, offset=MM, "
+                        "scale=FRACTION (default without --uncertainty: d=0.3,R=0.2,E=0.1)")
+    p.add_argument("--retune", nargs="?", const=10.0, type=float, metavar="SPAN_MM",
+                   help="--robust: each robot re-wound to its own best winding within +-SPAN of the design's "
+                        "(default 10 mm, 0.5 mm steps); the design keeps its nominal winding")
+    p.add_argument("--scenario-seed", type=int, metavar="S", help="--robust: seed of the scenarios (default 0)")
+
+
+def robust_fitness(args):
+    """The [`RobustFitness`][cr_design.optimize.robust_fitness.RobustFitness] of ``--robust`` (None
+    without it), every flag checked by name."""
+    if args.robust is None:
+        given = [f for f in ROBUST_FLAGS if getattr(args, f) is not None]
+        if given:
+            raise InputError(f"--{given[0].replace('_', '-')}: needs --robust MEASURE")
+        return None
+    from cr_design.cli.robustness import uncertainty_from_args
+    from cr_design.optimize.robust import RiskMeasure, RobustConfig
+    from cr_design.optimize.robust_fitness import RobustFitness
+
+    if args.resume:
+        raise InputError("--robust: a robust run cannot be resumed; start it again")
+    if args.friction is not None and args.friction_range is not None:
+        raise InputError("--friction-range: give either --friction (mu fixed) or --friction-range, not both")
+    if args.retune is not None and not (0 < args.retune < float("inf")):
+        raise InputError(f"--retune: the span must be a finite number > 0 mm, got {args.retune:g}")
+    if args.samples is not None and args.samples < 2:
+        raise InputError(f"--samples: must be >= 2, got {args.samples}")
+    if args.scenario_seed is not None and args.scenario_seed < 0:
+        raise InputError(f"--scenario-seed: must be >= 0, got {args.scenario_seed}")
+    measure = RiskMeasure.parse(args.robust, "--robust")
+    unc = uncertainty_from_args(args)
+    return RobustFitness(RobustConfig(unc, measure, args.samples or 32, args.retune, seed=args.scenario_seed or 0))
+
+
+def _robust_line(result) -> str:
+    r = result.robust
+    if r is None:
+        return ""
+    fresh = "" if r.fresh is None else (f", fresh {r.fresh.risk_percent:.3f} % ({r.fresh.samples} robots, seed "
+                                        f"{r.fresh.seed}; P95 {r.fresh.statistics['p95']:.3f} %)")
+    return f"robust {r.config.measure.name} of E: in-sample {r.in_sample.risk_percent:.3f} % ({r.in_sample.samples} robots){fresh}\n"
+# -- end of the robust block -------------------------------------------------------------------
 
 
 def _config_overrides(args) -> dict:
@@ -113,6 +178,10 @@ def _friction(args) -> float | None:
         from cr_design.design import check_direction
 
         check_direction(args.direction, "--direction")
+    if args.friction_range is not None:  # --robust: the design's nominal mu is the range's midpoint
+        from cr_design.robustness import FrictionRange
+
+        return FrictionRange.parse(args.friction_range).centre
     if args.calibration is not None:
         if args.friction is not None:
             raise InputError("--calibration: give either --friction or --calibration, not both")
@@ -128,6 +197,7 @@ def run(args) -> int:
 
     if args.seed < 0:
         raise InputError(f"--seed: must be >= 0, got {args.seed}")
+    fitness = robust_fitness(args)
     if args.resume:
         from cr_design.optimize.checkpoint import load_run
 
@@ -152,6 +222,8 @@ def run(args) -> int:
 
     if REDUCED_MODEL.capabilities(problem).batched:
         announce_first_compile()
+    if fitness is not None:
+        fitness.capabilities(problem)  # a problem robust optimization does not take: one line, before the run
     if args.scheduler:
         from cr_design.optimize.parallel import dask_executor
 
@@ -159,16 +231,16 @@ def run(args) -> int:
             # with an executor given, workers only sets how the evaluations are chunked
             result = optimize(problem, config.with_settings(workers=n_threads), seed, executor=executor,
                               progress=not args.no_progress,
-                              checkpoint_dir=_mkdir(out), resume=resume)
+                              checkpoint_dir=_mkdir(out), resume=resume, fitness=fitness)
     else:
         result = optimize(problem, config, seed, progress=not args.no_progress, checkpoint_dir=_mkdir(out),
-                          resume=resume)
+                          resume=resume, fitness=fitness)
     write_outputs(out, result)
     poses = "".join(f"  pose {i + 1} {p.target}: w = {p.winding_mm:.4g} mm, E = {p.E_percent:.3f} %\n"
                     for i, p in enumerate(result.poses)) if len(result.poses) > 1 else ""
     print(f"E = {result.E_percent:.3f} % (z = {result.z_mm2:.4g} mm^2) after {result.generations} generations, "
           f"{result.evaluations} evaluations, {_failed_share(result)}, {result.wall_s:.1f} s "
-          f"[{result.stop_reason}]\n{poses}wrote {out}/design.json, report.json, shape.png")
+          f"[{result.stop_reason}]\n{poses}{_robust_line(result)}wrote {out}/design.json, report.json, shape.png")
     return _failed_solves(result)
 
 

@@ -1,0 +1,132 @@
+"""Robust optimization against the nominal design on robots as built (issue 24's goals), in one run.
+
+The plain circle on a base design (rigid 3 mm discs by default: data/designs/base_rigid.json where
+it exists, else the published circle's hardware with ``discs.rigid = true``):
+
+* nominal: ``cr-design optimize --target circle --study plain --friction 0.2 --base-design BASE``
+  (the reduced model's fitness at mu = 0.2);
+* robust, before calibration: ``... --friction-range 0.1:0.3 --tolerance d=0.3,R=0.2,E=0.1
+  --robust cvar:0.95 --retune`` (``--samples`` scenarios per candidate);
+* robust, after calibration: the same with mu in 0.19-0.21.
+
+Each design is then scored on the same 256 fresh robots as built (another seed than the
+optimizer's), each re-wound to its own best winding within +-10 mm (0.5 mm steps), with mu in
+0.1-0.3 and in 0.19-0.21: median and P95 of E. Goals: robust P95 <= 0.7x the nominal's and <= 1.0 %
+before calibration, the robust run <= 120 s; after calibration P95 <= 0.35 %. Printed with wall
+and CPU seconds and the load average (two cores shared by several users).
+
+    python benchmarks/bench_robust.py                       # rigid discs (the issue's setting)
+    python benchmarks/bench_robust.py --thin                # thin discs (the batched solver today)
+    python benchmarks/bench_robust.py --json benchmarks/results/bench_robust.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from dataclasses import replace
+
+from record import ROOT, Record, add_json_option
+
+
+def _base(args):
+    from cr_design.io import load_design
+
+    if args.base_design:
+        return load_design(args.base_design), args.base_design
+    if args.thin:
+        return load_design(ROOT / "data" / "designs" / "table2_circle.json"), "table2_circle.json (thin discs)"
+    rigid = ROOT / "data" / "designs" / "base_rigid.json"
+    if rigid.exists():
+        return load_design(rigid), "data/designs/base_rigid.json"
+    d = load_design(ROOT / "data" / "designs" / "table2_circle.json")
+    return replace(d, discs=replace(d.discs, rigid=True)), "table2_circle.json with rigid 3 mm discs"
+
+
+def main() -> None:
+    from cr_design.optimize import OptimizerConfig, optimize, study_problem
+    from cr_design.optimize.robust import RobustConfig
+    from cr_design.optimize.robust_fitness import RobustFitness, score_design
+    from cr_design.robustness import FrictionRange, Tolerances, Uncertainty
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--base-design", metavar="FILE", help="base design (default: rigid 3 mm discs, see above)")
+    ap.add_argument("--thin", action="store_true", help="thin discs (the published circle's hardware)")
+    ap.add_argument("--samples", type=int, default=32, help="scenarios per candidate of the robust runs")
+    ap.add_argument("--generations", type=int, default=100, help="GA generations of every run")
+    ap.add_argument("--population", type=int, default=24, help="GA population of every run")
+    ap.add_argument("--budget-s", type=float, default=None, help="wall-time budget of each run, s")
+    ap.add_argument("--workers", type=int, default=None, help="processes (default: all CPUs)")
+    ap.add_argument("--seed", type=int, default=0, help="the GA's seed")
+    ap.add_argument("--fresh", type=int, default=256, help="fresh robots of the comparison")
+    add_json_option(ap)
+    args = ap.parse_args()
+    rec = Record("bench_robust", "Robust optimization: the circle on robots as built")
+    base, base_name = _base(args)
+    tol = Tolerances(segment_mm=0.3, radius_mm=0.2, modulus_fraction=0.1)
+    before = Uncertainty(FrictionRange(0.1, 0.3), tol)
+    after = Uncertainty(FrictionRange(0.19, 0.21), tol)
+    hardware = {"rod": base.rod, "disc_template": base.discs, "tendon": base.tendon, "radius_mm": base.discs.radius_mm}
+    problem = study_problem("plain", "circle", friction_coefficient=0.2, **hardware)
+    settings = {"generations": args.generations, "population": args.population, "budget_s": args.budget_s,
+                "workers": args.workers}
+    config = OptimizerConfig.from_settings(**{k: v for k, v in settings.items() if v is not None or k == "workers"})
+    print(f"base: {base_name}; load average {os.getloadavg()[0]:.2f}")
+
+    def run(name, fitness):
+        t0, c0 = time.perf_counter(), _cpu()
+        result = optimize(problem, config, args.seed, fitness=fitness, progress=False)
+        wall, cpu = time.perf_counter() - t0, _cpu() - c0
+        d = result.design
+        print(f"{name}: d = {', '.join(f'{v:g}' for v in d.segments_mm)} mm, w = {d.winding_mm:.4g} mm, nominal E = "
+              f"{result.E_percent:.3f} %, {wall:.1f} s wall, {cpu:.1f} CPU s, load {os.getloadavg()[0]:.2f}")
+        return result, wall, cpu
+
+    fresh_seed = RobustConfig(before).rescore_seed
+    rows = {}
+    runs = [("nominal (mu = 0.2)", None, None),
+            ("robust before calibration (mu 0.1-0.3)", before, before),
+            ("robust after calibration (mu 0.19-0.21)", after, after)]
+    for name, unc, _ in runs:
+        fit = None if unc is None else RobustFitness(RobustConfig(unc, "cvar:0.95", args.samples, 10.0,
+                                                                  fresh_samples=0))
+        result, wall, cpu = run(name, fit)
+        scores = {}
+        for label, u in (("mu 0.1-0.3", before), ("mu 0.19-0.21", after)):
+            s = score_design(result.design, problem, RobustConfig(u, "cvar:0.95", 2, 10.0), args.fresh, fresh_seed)
+            scores[label] = s.statistics
+            print(f"  {args.fresh} fresh robots, {label}, re-wound: median {s.statistics['median']:.3f} %, "
+                  f"P95 {s.statistics['p95']:.3f} % ({s.statistics['converged']} converged)")
+        rows[name] = (result, wall, cpu, scores)
+        note = (f"d = {', '.join(f'{v:g}' for v in result.design.segments_mm)} mm, w = {result.design.winding_mm:.4g} mm; "
+                f"{wall:.1f} s wall, {cpu:.1f} CPU s, load {os.getloadavg()[0]:.2f} at its end")
+        rec.figure(f"{name}: nominal E", result.E_percent, "%", note)
+        for label, st in scores.items():
+            rec.figure(f"{name}: {label}, re-wound: P95 (median)", st["p95"], "%",
+                       f"median {st['median']:.3f} %, {st['converged']} of {st['robots']} converged")
+    nom = rows[runs[0][0]][3]
+    rob_b, wall_b = rows[runs[1][0]][3], rows[runs[1][0]][1]
+    rob_a = rows[runs[2][0]][3]
+    ratio = rob_b["mu 0.1-0.3"]["p95"] / nom["mu 0.1-0.3"]["p95"]
+    goals = [("robust before calibration: P95 / nominal's P95 (goal <= 0.7)", ratio, ""),
+             ("robust before calibration: P95 (goal <= 1.0 %)", rob_b["mu 0.1-0.3"]["p95"], "%"),
+             ("robust before calibration: run wall time (goal <= 120 s)", wall_b, "s"),
+             ("robust after calibration: P95 (goal <= 0.35 %)", rob_a["mu 0.19-0.21"]["p95"], "%"),
+             ("nominal after calibration: P95 (issue: 0.45 %)", nom["mu 0.19-0.21"]["p95"], "%")]
+    for label, value, unit in goals:
+        print(f"{label}: {value:.3f} {unit}")
+        rec.figure(label, value, unit, f"base {base_name}; {args.samples} scenarios per candidate, "
+                                       f"{args.population} x {args.generations}")
+    rec.write(args.json)
+
+
+def _cpu() -> float:
+    import resource
+
+    own, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+if __name__ == "__main__":
+    main()

@@ -182,10 +182,13 @@ def _score_batch(ds: list[Design], ws: NDArray[np.float64], chain: Any, friction
             code = int(res.status[b, mid])
             kinds[i] = "beyond reach" if code == PAST else classify(res.message(b, mid))
             continue
+        # np.interp on the robot's stations, for all its windings at once: clamped past its ends
+        sc = np.clip(s, st[0], st[-1])
+        j = np.clip(np.searchsorted(st, sc, side="right") - 1, 0, len(st) - 2)
+        f = ((sc - st[j]) / (st[j + 1] - st[j]))[None, :, None]
         xy = res.xy_mm[b]  # (W, K + 1, 2)
-        px = np.stack([np.interp(s, st, xy[k, :, 0]) for k in range(xy.shape[0])])
-        py = np.stack([np.interp(s, st, xy[k, :, 1]) for k in range(xy.shape[0])])
-        z = np.sum((px - t_xy[:, 0]) ** 2 + (py - t_xy[:, 1]) ** 2, axis=1)
+        p = xy[:, j] * (1.0 - f) + xy[:, j + 1] * f  # (W, M, 2)
+        z = np.sum((p - t_xy[None]) ** 2, axis=(1, 2))
         z = np.where(ok & np.isfinite(z), z, np.inf)
         k = int(np.argmin(z))
         e[i] = 100.0 * np.sqrt(z[k] / (m * length_mm**2))

@@ -12,7 +12,10 @@ topology class) is wound through the study's whole w grid:
   against ``ReducedModel.sweep`` (wind) and ``ReducedModel.solve`` (release) of ``--single-friction``
   of them (centreline, mm; piece tensions, relative);
 * friction loop: ``--loops`` of them wound up the w grid and back down (stick after the reversal,
-  :func:`cr_design.models.batch.hysteresis.sweep_path`), against ``ReducedModel.sweep`` of the same path.
+  :func:`cr_design.models.batch.hysteresis.sweep_path`), against ``ReducedModel.sweep`` of the same path;
+* rigid, rigid friction wind / release: the same segmentations with rigid discs ``--rigid-mm``
+  thick (the guides at the disc faces), frictionless and with friction ``--mu`` on both slip
+  branches, against cold ``ReducedModel.solve`` of the first one at every fourth winding.
 
 Printed per study: equilibria, CPU seconds (``time.process_time``) and wall seconds, equilibria per
 CPU second (one process, one core: the figure that the machine's load distorts least), the work
@@ -53,6 +56,8 @@ def main() -> None:
     ap.add_argument("--mu", type=float, default=0.2, help="friction coefficient of the friction rows (0: none)")
     ap.add_argument("--single-friction", type=int, default=1,
                     help="segmentations per study and branch solved by the single-design friction model")
+    ap.add_argument("--rigid-mm", type=float, default=3.0,
+                    help="disc thickness of the rigid-disc rows (frictionless and friction wind / release; 0: none)")
     ap.add_argument("--loops", type=int, default=100,
                     help="segmentations per study wound up and back (friction loop row)")
     args = ap.parse_args()
@@ -63,7 +68,8 @@ def main() -> None:
           f"{'res/eq':>6s} {'jac/eq':>6s} {'march':>6s} {'failed':>6s} {'max dev mm':>10s}")
     seen = set()
     totals = {"single": [0, 0.0, 0.0], "batched": [0, 0.0, 0.0], "friction wind": [0, 0.0, 0.0],
-              "friction release": [0, 0.0, 0.0], "friction loop": [0, 0.0, 0.0]}
+              "friction release": [0, 0.0, 0.0], "friction loop": [0, 0.0, 0.0], "rigid": [0, 0.0, 0.0],
+              "rigid friction wind": [0, 0.0, 0.0], "rigid friction release": [0, 0.0, 0.0]}
     for entry in _designs(published):
         study, target, seg, crossings = entry
         key = (study, crossings)
@@ -115,6 +121,8 @@ def main() -> None:
         rec.figure(f"{label}: largest centreline deviation, batched vs single", float(dev), "mm")
         if args.mu > 0.0:
             _friction_rows(designs, ws, s, args, totals, sweep_slip, model)
+        if args.rigid_mm > 0.0:
+            _rigid_rows(designs, ws, s, args, totals, sweep, sweep_slip)
     for name, (n, c, t) in totals.items():
         if n == 0:
             continue
@@ -160,6 +168,40 @@ def _friction_rows(designs, ws, s, args, totals, sweep_slip, model) -> None:
               f"{ev[1]:6.2f} "
               f"{'':>6s} {int((~res.converged).sum()):6d} {dev:10.2e} (tension rel {tdev:.1e})", flush=True)
     _loop_row(fr[:args.loops], np.concatenate([ws, ws[:, -2::-1]], axis=1)[:args.loops], s, args, totals, model)
+
+
+def _rigid_rows(designs, ws, s, args, totals, sweep, sweep_slip) -> None:
+    """The rigid-disc rows of a study (discs ``args.rigid_mm`` thick): frictionless, and with
+    friction ``args.mu`` on both slip branches; the deviation against cold single-design solves
+    of the first segmentation at every fourth winding."""
+    from dataclasses import replace
+
+    from cr_design.models import ReducedConfig, ReducedModel
+
+    rd = [replace(d, discs=replace(d.discs, rigid=True, thickness_mm=args.rigid_mm)) for d in designs]
+    fr = [replace(d, tendon=replace(d.tendon, friction_coefficient=args.mu)) for d in rd]
+    runs = [("rigid", rd, None)] + ([("rigid friction wind", fr, "wind"), ("rigid friction release", fr, "release")]
+                                    if args.mu > 0.0 else [])
+    for key, ds, direction in runs:
+        solve = (lambda d_, w_, s_: sweep(d_, w_, s_)) if direction is None else (
+            lambda d_, w_, s_, direction=direction: sweep_slip(d_, w_, s_, direction))
+        solve(ds[:1], ws[:1], s)  # compile / load the kernel
+        t0, c0 = time.perf_counter(), time.process_time()
+        res = solve(ds, ws, s)
+        tb, cb = time.perf_counter() - t0, time.process_time() - c0
+        dev = 0.0
+        model = ReducedModel(ReducedConfig())
+        for w in range(0, ws.shape[1], 4):
+            sh = model.solve(replace(ds[0], winding_mm=float(ws[0, w])), direction=direction or "wind")
+            if sh.converged and res.converged[0, w]:
+                dev = max(dev, float(np.abs(sh.point_at(s) - res.points_mm[0, w]).max()))
+        n = ws.size
+        for i, v in enumerate((n, cb, tb)):
+            totals[key][i] += v
+        ev = res.evaluations.sum(axis=0) / n
+        label = "rigid" if direction is None else "rg " + direction[:4]
+        print(f"{'':34s} {label:8s} {n:10d} {cb:7.2f} {tb:7.2f} {n / cb:8.0f} {ev[0]:6.2f} {ev[1]:6.2f} "
+              f"{'':>6s} {int((~res.converged).sum()):6d} {dev:10.2e}", flush=True)
 
 
 def _loop_row(fr, ws, s, args, totals, model) -> None:

@@ -76,7 +76,7 @@ def test_kernel_equals_the_reduced_friction_system(segments, crossings, w, stuck
     j_ref = np.asarray(jac(z, prob.pd, prob.pw, pf))
     r, J = np.zeros(n), np.zeros((n, n))
     target = prob.targets[0] if w > 0 else prob.targets[1]
-    friction_kernel.evaluate(z, target, c.spacing[:, 0].copy(), c.vertex_station[:, 0].copy(),
+    friction_kernel.evaluate(z, target, c.spacing[:, 0].copy(), c.compliant[:, 0].copy(), c.vertex_station[:, 0].copy(),
                              np.sign(w) * c.vertex_side, float(c.radius[0]), float(c.alpha[0] ** 2), 0.2 * signs,
                              held, beyond, True, r, J, np.zeros((6, k + 1)), np.zeros((6, k + 1, n)))
     assert np.abs(r - r_ref).max() <= 1e-12 * max(1.0, float(np.abs(r_ref).max()))
@@ -197,10 +197,11 @@ def test_past_the_reach_fails_in_both(direction, ws, why):
 
 
 def test_bad_input_is_refused():
-    """Rigid discs, mixed signs in a row and a non-monotonic |w| are refused with the field's name."""
+    """A batch of thin and rigid discs, mixed signs in a row and a non-monotonic |w| are refused
+    with the field's name."""
     d = _with_mu(Design(segments_mm=(50.0, 15.0, 20.0, 25.0, 30.0, 40.0)), 0.2)
     with pytest.raises(InputError, match="rigid"):
-        sweep_slip([replace(d, discs=replace(d.discs, rigid=True))], [[5.0]], [0.0])
+        sweep_slip([d, replace(d, discs=replace(d.discs, rigid=True))], [[5.0], [5.0]], [0.0])
     for ws in ([[5.0, -6.0]], [[5.0, 4.0]], [[0.0, 4.0]]):
         with pytest.raises(InputError, match="windings_mm"):
             sweep_slip([d], ws, [0.0])

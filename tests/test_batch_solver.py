@@ -44,8 +44,9 @@ def test_march_and_kernel_equal_the_single_design_shooting_system(segments, cros
     r_np = batch_march.march(c, z[:, None], np.array([t]))[:, 0]
     k = c.topology.n_intervals
     r, J = np.zeros(n), np.zeros((n, n))
-    kernel.evaluate(z, t, c.spacing[:, 0].copy(), c.vertex_station[:, 0].copy(), c.vertex_side, float(c.radius[0]),
-                    float(c.alpha[0] ** 2), True, r, J, np.zeros((6, k + 1)), np.zeros((6, k + 1, n)))
+    kernel.evaluate(z, t, c.spacing[:, 0].copy(), c.compliant[:, 0].copy(), c.vertex_station[:, 0].copy(),
+                    c.vertex_side, float(c.radius[0]), float(c.alpha[0] ** 2), True, r, J, np.zeros((6, k + 1)),
+                    np.zeros((6, k + 1, n)))
     scale = max(1.0, float(np.abs(r_ref).max()))
     assert np.abs(r_np - r_ref).max() <= 1e-12 * scale
     assert np.abs(r - r_ref).max() <= 1e-12 * scale
@@ -131,8 +132,9 @@ def test_lanes_march_several_designs_to_the_same_residual_as_one_at_a_time():
     t = np.array([0.9, 0.85, 0.95])
     lane = np.arange(NL) % nb  # the group: the three designs, repeated
     g, vst = np.ascontiguousarray(c.spacing.T)[lane], np.ascontiguousarray(c.vertex_station.T)[lane]
+    gc = np.ascontiguousarray(c.compliant.T)[lane]
     M, IM = group_work(k)
-    group_setup(g, vst, c.vertex_side, c.radius[lane], (c.alpha**2)[lane], M, IM)
+    group_setup(g, gc, vst, c.vertex_side, c.radius[lane], (c.alpha**2)[lane], M, IM)
     res = np.full((NL, n), 7.0)
     active = np.zeros(NL, dtype=np.bool_)
     active[[2, 0]] = True
@@ -140,7 +142,7 @@ def test_lanes_march_several_designs_to_the_same_residual_as_one_at_a_time():
     assert (res[~active] == 7.0).all()
     for b in (0, 2):
         r = np.zeros(n)
-        kernel.evaluate(z[b], t[b], g[b], vst[b], c.vertex_side, float(c.radius[b]), float(c.alpha[b] ** 2), False, r,
+        kernel.evaluate(z[b], t[b], g[b], gc[b], vst[b], c.vertex_side, float(c.radius[b]), float(c.alpha[b] ** 2), False, r,
                         np.zeros((n, n)), np.zeros((6, k + 1)), np.zeros((6, k + 1, n)))
         assert np.abs(res[b] - r).max() <= 1e-13 * max(1.0, float(np.abs(r).max()))
 

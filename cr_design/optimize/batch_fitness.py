@@ -34,16 +34,13 @@ from cr_design.optimize.problem import Problem
 def batched_solver_covers(problem: Problem) -> bool:
     """Whether the batched solver covers every design of the problem and its model: the reduced
     model without gravity, with the inextensible tendon and its antagonist
-    ([`cr_design.models.batch.solver.applies`][cr_design.models.batch.solver.applies]), thin discs;
-    with capstan friction, on the problem's slip branch
+    ([`cr_design.models.batch.solver.applies`][cr_design.models.batch.solver.applies]), thin or
+    rigid discs; with capstan friction, on the problem's slip branch
     (`cr_design.models.batch.friction.sweep_slip`)."""
     from cr_design.models.batch import solver
     from cr_design.models.reduced.config import ReducedConfig
 
-    if not solver.applies(ReducedConfig(**problem.model_options)):
-        return False
-    d = problem.base_design([0] * problem.n_segments, list(range(1, problem.n_free_crossings + 1)))
-    return not d.discs.rigid
+    return solver.applies(ReducedConfig(**problem.model_options))
 
 
 def z_table(problem: Problem, designs: list[Design], w_values: np.ndarray

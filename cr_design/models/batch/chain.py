@@ -8,9 +8,13 @@ length. Every array carries the batch on its last axis, so that one pass of the 
 serves B designs at once. All quantities are scaled like the NLP's (lengths by L, forces by
 EI / L^2).
 
-A batch is one topology class: the same number of segments N, the same crossings and the same
+A batch is one topology class: the same number of segments N, the same crossings, the same
 number of stations K (for example every segmentation of a study on a grid that the station
-spacing divides). Where discs and crossing holes sit differs per design.
+spacing divides) and thin or rigid discs. Where discs and crossing holes sit differs per design.
+
+Rigid discs (`cr_design.models.reduced.topology`): the guides are the disc faces, the 2 N
+intervals inside the discs' spans have compliance 0 (``compliant`` holds g_k times the
+compliance), and the runs of the tendon inside the holes are no pieces of their own (``hole_run``).
 """
 
 from __future__ import annotations
@@ -22,8 +26,8 @@ from numpy.typing import NDArray
 
 from cr_design.design import Design
 from cr_design.errors import InputError
-from cr_design.models.reduced.grid import station_grid
-from cr_design.models.reduced.topology import Topology, scale_alpha, sides
+from cr_design.models.reduced.grid import station_grid, straight_tendon_mm
+from cr_design.models.reduced.topology import Topology, guide_sides, hole_runs, scale_alpha
 from cr_design.models.reduced.shooting import vertex_rows
 
 
@@ -51,6 +55,10 @@ class Chain:
     """Tendon path on the straight rod, shape (B,), mm."""
     s_mm: NDArray[np.float64]
     """Undeformed arc length of the stations, shape (K + 1, B), mm."""
+    compliant: NDArray[np.float64]
+    """g_k / L times the interval's compliance (1 where the rod bends, 0 inside a rigid disc), shape (K, B)."""
+    hole_run: NDArray[np.bool_]
+    """Whether the straight run v of the tendon lies inside a rigid disc's hole (no piece), shape (V,)."""
 
     @property
     def size(self) -> int:
@@ -66,13 +74,18 @@ class Chain:
         """The sub-batch of the designs ``idx``."""
         return Chain(self.topology, self.spacing[:, idx], self.vertex_station[:, idx], self.vertex_disc,
                      self.vertex_side, self.radius[idx], self.alpha[idx], self.length_mm[idx], self.l0_mm[idx],
-                     self.s_mm[:, idx])
+                     self.s_mm[:, idx], self.compliant[:, idx], self.hole_run)
+
+    @property
+    def base_guide(self) -> NDArray[np.float64]:
+        """x / L of guide 0 on the straight clamp (0; with rigid discs the base disc's face), shape (B,)."""
+        return self.spacing[0] - self.compliant[0]
 
 
 def topology_class(design: Design, resolution_mm: float, axial: bool = True) -> Topology:
     """The batch class of ``design`` (frictionless, no spring tendon, with the antagonist)."""
     grid = station_grid(design, resolution_mm)
-    return Topology(design.n_segments, design.crossings, grid.n_intervals, axial, False, True)
+    return Topology(design.n_segments, design.crossings, grid.n_intervals, axial, False, True, design.discs.rigid)
 
 
 def prepare(designs: list[Design], resolution_mm: float = 1.25, axial: bool = True, friction: bool = False) -> Chain:
@@ -86,30 +99,34 @@ def prepare(designs: list[Design], resolution_mm: float = 1.25, axial: bool = Tr
     if not designs:
         raise InputError("designs: the batch is empty")
     for i, d in enumerate(designs):
-        if friction and d.discs.rigid:
-            raise InputError(f"designs[{i}]: the batched friction solver covers thin discs (discs.rigid = false); "
-                             "use ReducedModel")
-        if not friction and (d.tendon.friction_coefficient != 0.0 or d.discs.rigid):
-            raise InputError(f"designs[{i}]: the batched solver covers the frictionless model with thin discs "
-                             "(tendon.friction_coefficient = 0, discs.rigid = false); use ReducedModel")
+        if not friction and d.tendon.friction_coefficient != 0.0:
+            raise InputError(f"designs[{i}]: the batched frictionless solver covers tendon.friction_coefficient = 0;"
+                             " use the batched friction sweep or ReducedModel")
     grids = [station_grid(d, resolution_mm) for d in designs]
-    topo = Topology(designs[0].n_segments, designs[0].crossings, grids[0].n_intervals, axial, False, True)
+    d0 = designs[0]
+    topo = Topology(d0.n_segments, d0.crossings, grids[0].n_intervals, axial, False, True, d0.discs.rigid)
     for i, (d, g) in enumerate(zip(designs, grids)):
-        if (d.n_segments, d.crossings, g.n_intervals) != (topo.n_segments, topo.crossings, topo.n_intervals):
-            raise InputError(f"designs[{i}]: N = {d.n_segments}, crossings {d.crossings}, K = {g.n_intervals}"
-                             f" differ from the batch's {topo.n_segments}, {topo.crossings}, {topo.n_intervals}")
+        if (d.n_segments, d.crossings, g.n_intervals, d.discs.rigid) != (topo.n_segments, topo.crossings,
+                                                                         topo.n_intervals, topo.rigid):
+            raise InputError(f"designs[{i}]: N = {d.n_segments}, crossings {d.crossings}, K = {g.n_intervals}, "
+                             f"discs.rigid = {d.discs.rigid} differ from the batch's {topo.n_segments}, "
+                             f"{topo.crossings}, {topo.n_intervals}, {topo.rigid}")
     L = np.array([d.length_mm for d in designs])
     rows = vertex_rows(topo)
-    stations = np.stack([np.concatenate([g.disc_index, g.crossing_index])[rows] for g in grids], axis=1)
-    n = topo.n_segments
-    disc_side = sides(topo)
-    vertex_side = np.array([disc_side[r] if r <= n else 0.0 for r in rows])
+    stations = np.stack([np.concatenate([g.guides, g.crossing_index])[rows] for g in grids], axis=1)
+    ng = topo.n_guides
+    side = guide_sides(topo)
+    vertex_side = np.array([side[r] if r < ng else 0.0 for r in rows])
     alpha = np.array([scale_alpha(d.rod.bending_stiffness_Nmm2, d.rod.axial_stiffness_N, d.length_mm)
                       if axial else 0.0 for d in designs])
     s = np.stack([g.s_mm for g in grids], axis=1)
-    return Chain(topo, np.diff(s, axis=0) / L, stations, np.array([r <= n for r in rows]), vertex_side,
+    spacing = np.diff(s, axis=0) / L
+    compliant = spacing.copy()
+    for b, g in enumerate(grids):
+        compliant[g.rigid_intervals, b] = 0.0
+    return Chain(topo, spacing, stations, np.array([r < ng for r in rows]), vertex_side,
                  np.array([d.discs.radius_mm for d in designs]) / L, alpha, L,
-                 np.array([d.tendon_length_mm for d in designs]), s)
+                 np.array([straight_tendon_mm(d, g) for d, g in zip(designs, grids)]), s, compliant, hole_runs(topo))
 
 
 def sample_stations(chain: Chain, sample_s_mm: NDArray[np.float64] | list[float]

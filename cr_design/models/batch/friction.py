@@ -19,8 +19,10 @@ A failure is a status of that design and winding, never an exception; after one,
 Sweeps with reversals (the tendon sticking at the guides, `cr_design.models.reduced.hysteresis`)
 are `cr_design.models.batch.hysteresis.sweep_path`.
 
-Rigid discs, gravity and the spring tendon are not covered ([`cr_design.models.batch.solver.applies`][cr_design.models.batch.solver.applies]
-and `cr_design.models.batch.chain.prepare` refuse them).
+Rigid discs (the guides at the disc faces; `cr_design.models.batch.chain`) are covered: the
+runs inside the holes carry their own tensions and guide laws in the kernel, as in the reduced
+model, and the returned tensions are those of the pieces (the runs outside the holes). Gravity
+and the spring tendon are not ([`cr_design.models.batch.solver.applies`][cr_design.models.batch.solver.applies] refuses them).
 """
 
 from __future__ import annotations
@@ -56,7 +58,7 @@ class FrictionSweep:
     """0 where converged and accepted, else a code of `cr_design.models.batch.newton.STATUS`, (B, W)."""
     tension_N: NDArray[np.float64]
     """Tension of each piece of the taut tendon (the antagonist's where w < 0), base to tip,
-    shape (B, W, V), N (NaN where failed)."""
+    shape (B, W, P), N (NaN where failed); P = V, or with rigid discs the runs outside the holes."""
     iterations: NDArray[np.int32]
     """Newton iterations spent on each winding, shape (B, W)."""
     xy_mm: NDArray[np.float64] | None
@@ -93,7 +95,7 @@ def sweep_slip(designs: list[Design], windings_mm: NDArray[np.float64] | list[li
     """Friction equilibria of every design at each of its windings on the slip branch ``direction``.
 
     Args:
-        designs: B designs of one topology class (thin discs; any friction coefficient >= 0).
+        designs: B designs of one topology class (thin or rigid discs; any friction coefficient >= 0).
         windings_mm: shape (B, W); each row non-zero, of one sign, |w| increasing and below l0.
         sample_s_mm: arc lengths at which to return the centreline, shape (M,), mm (in [0, L]).
         direction: ``wind`` (c = -mu at every guide) or ``release`` (c = +mu).
@@ -143,14 +145,15 @@ def sweep_slip(designs: list[Design], windings_mm: NDArray[np.float64] | list[li
     cnt = np.zeros((nb, 2), dtype=np.int64)
     z0, g, vst = straight_start(chain, sides), np.ascontiguousarray(chain.spacing.T), np.ascontiguousarray(
         chain.vertex_station.T)
+    gc = np.ascontiguousarray(chain.compliant.T)
     if lanes <= 0:
-        _sweep_slip(z0, targets, others, g, vst, np.ascontiguousarray(sides), chain.radius, chain.alpha**2, cg,
+        _sweep_slip(z0, targets, others, g, gc, vst, np.ascontiguousarray(sides), chain.radius, chain.alpha**2, cg,
                     config.tol, float(refresh), idx, wt, L, points, status, tension, iters, xy, cnt)
     else:
         marches = np.zeros(1, dtype=np.int64)
-        sweep_lanes(z0, targets[:, 0].copy(), np.ascontiguousarray(targets[:, 1:]), others, g, vst,
+        sweep_lanes(z0, targets[:, 0].copy(), np.ascontiguousarray(targets[:, 1:]), others, g, gc, vst,
                     np.ascontiguousarray(sides), chain.radius, chain.alpha**2, cg, config.tol, float(refresh), idx, wt,
                     L, points, status, tension, iters, xy, cnt, marches, min(int(lanes), NL))
     ei = np.array([d.rod.bending_stiffness_Nmm2 for d in designs])
-    tension = tension * (ei / L**2)[:, None, None]
+    tension = tension[:, :, ~chain.hole_run] * (ei / L**2)[:, None, None]
     return FrictionSweep(ws, direction, points, status, tension, iters, xy if keep_xy else None, cnt)

@@ -30,19 +30,19 @@ from cr_design.models.batch.kernel import FAST_MATH, nudge, rotate
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def evaluate(z, target, g, vst, vside, R, a2, cg, stuck, beyond, need_jac, r, J, W, D):
+def evaluate(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, need_jac, r, J, W, D):
     """Residual ``r`` (n,) at ``z`` and, with ``need_jac``, the Jacobian ``J`` (n, n).
 
     Args:
         z: unknowns (n,) = (theta_1, tau_1..tau_V, phi_1..phi_V). target: the taut tendon's
-            length / L, (l0 - |w|) / L. g: g_k / L (K,). vst: vertex stations (V + 1,).
+            length / L, (l0 - |w|) / L. g: g_k / L (K,). gc: g_k / L times the compliance (K,). vst: (V + 1,).
             vside: the taut tendon's side at each vertex, 0 at a crossing (V + 1,). R: R / L.
             a2: alpha^2 (0: inextensible rod). cg: the slip law's c_g per guide (V - 1,).
             stuck: 1.0 where the tendon sticks at the guide (V - 1,). beyond: frozen scaled
             length beyond each stuck guide (V - 1,). W: (6, K + 1) work space, filled with
             theta, cos, sin, strain, x, y of the stations. D: (6, K + 1, n) their derivatives.
     """
-    evaluate_into(z, target, g, vst, vside, R, a2, cg, stuck, beyond, need_jac, r, J, W, D, work(z.shape[0]))
+    evaluate_into(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, need_jac, r, J, W, D, work(z.shape[0]))
 
 
 @njit(cache=True)
@@ -53,28 +53,28 @@ def work(n):
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def evaluate_into(z, target, g, vst, vside, R, a2, cg, stuck, beyond, need_jac, r, J, W, D, wk):
+def evaluate_into(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, need_jac, r, J, W, D, wk):
     """`evaluate` with its work space ``wk`` (`work`) given: nothing is allocated."""
     if need_jac:
-        _jacobian(z, target, g, vst, vside, R, a2, cg, stuck, beyond, r, J, W, D, wk)
+        _jacobian(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, r, J, W, D, wk)
     else:
-        _residual(z, target, g, vst, vside, R, a2, cg, stuck, beyond, r, J, W, D, wk)
+        _residual(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, r, J, W, D, wk)
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def _residual(z, target, g, vst, vside, R, a2, cg, stuck, beyond, r, J, W, D, wk):
+def _residual(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, r, J, W, D, wk):
     """The residual alone (the march compiled without its derivative code)."""
-    _march(z, target, g, vst, vside, R, a2, cg, stuck, beyond, False, r, J, W, D, wk)
+    _march(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, False, r, J, W, D, wk)
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def _jacobian(z, target, g, vst, vside, R, a2, cg, stuck, beyond, r, J, W, D, wk):
+def _jacobian(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, r, J, W, D, wk):
     """Residual and Jacobian."""
-    _march(z, target, g, vst, vside, R, a2, cg, stuck, beyond, True, r, J, W, D, wk)
+    _march(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, True, r, J, W, D, wk)
 
 
 @njit(cache=True, inline="always", fastmath=FAST_MATH)
-def _march(z, target, g, vst, vside, R, a2, cg, stuck, beyond, need_jac, r, J, W, D, wk):
+def _march(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, need_jac, r, J, W, D, wk):
     """The body of `evaluate` (inlined, so that a constant ``need_jac`` removes the unused branch)."""
     K = g.shape[0]
     nv = vst.shape[0] - 1
@@ -123,21 +123,22 @@ def _march(z, target, g, vst, vside, R, a2, cg, stuck, beyond, need_jac, r, J, W
     TH, C, S, EPS, X, Y = W[0], W[1], W[2], W[3], W[4], W[5]
     dTH, dC, dS, dEPS, dX, dY = D[0], D[1], D[2], D[3], D[4], D[5]
     TH[0], C[0], S[0] = 0.0, 1.0, 0.0
-    th = z[0]
+    cp0 = 1.0 if gc[0] != 0.0 else 0.0  # 0 where the first interval is rigid (no division: fastmath's arcp)
+    th = cp0 * z[0]
     c, s = math.cos(th), math.sin(th)
     if need_jac:
         for i in range(n):
             dTH[0, i] = 0.0
             dC[0, i] = 0.0
             dS[0, i] = 0.0
-        dth[0] = 1.0
-        dc[0] = -s
-        ds[0] = c
+        dth[0] = cp0
+        dc[0] = -s * cp0
+        ds[0] = c * cp0
         dmom[0] = 1.0 / g[0]
         for i in range(n):
             dqx[i] = dqsx[1, i]
             dqy[i] = dqsy[1, i]
-    mom = th / g[0]
+    mom = z[0] / g[0]
     ptr = 1  # the first vertex beyond the current interval
     qx, qy = qsx[1], qsy[1]
     EPS[0] = a2 * (0.5 * (1.0 + c) * qx + 0.5 * s * qy)
@@ -154,7 +155,7 @@ def _march(z, target, g, vst, vside, R, a2, cg, stuck, beyond, need_jac, r, J, W
             for i in range(n):
                 dTH[j, i], dC[j, i], dS[j, i] = dth[i], dc[i], ds[i]
                 dbase[i] = dmom[i] + hb * dEPS[j - 1, i] * lev + b * (ds[i] * qx + s * dqx[i] - dc[i] * qy - c * dqy[i])
-        if vst[ptr] == j:  # a vertex: the moment of its force about the disc centre; Q drops it
+        if ptr <= nv and vst[ptr] == j:  # a vertex: the moment of its force about the disc centre; Q drops it
             arm = vside[ptr] * R
             base += arm * (s * fy[ptr] + c * fx[ptr])
             if need_jac:
@@ -197,14 +198,18 @@ def _march(z, target, g, vst, vside, R, a2, cg, stuck, beyond, need_jac, r, J, W
         EPS[j] = e
         a = 0.5 * gj * (1.0 + e)
         mom = base + a * lev
-        step = gj * mom
+        gcj = gc[j]
+        step = gcj * mom
         th = th + step
-        c, s = nudge(cn, sn, step - prev) if a2 > 0.0 else rotate(c, s, step)
+        c2, s2 = nudge(cn, sn, step - prev) if a2 > 0.0 else rotate(c, s, step)
+        rigid = gcj == 0.0  # the angle stays
+        c = c if rigid else c2
+        s = s if rigid else s2
         if need_jac:
             for i in range(n):
                 dEPS[j, i] = de[i]
                 dmom[i] = dbase[i] + 0.5 * gj * de[i] * lev + a * dlev[i]
-                dth[i] = dth[i] + gj * dmom[i]
+                dth[i] = dth[i] + gcj * dmom[i]
                 dc[i] = -s * dth[i]
                 ds[i] = c * dth[i]
     r[0] = mom
@@ -227,9 +232,9 @@ def _march(z, target, g, vst, vside, R, a2, cg, stuck, beyond, need_jac, r, J, W
                 dX[k + 1, i] = dX[k, i] + dh * (C[k] + C[k + 1]) + h * (dC[k, i] + dC[k + 1, i])
                 dY[k + 1, i] = dY[k, i] + dh * (S[k] + S[k + 1]) + h * (dS[k, i] + dS[k + 1, i])
     length = 0.0
-    st = vst[0]
+    st = 0  # guide 0 is held by the clamp: station 0's (zero) derivatives
     off = vside[0] * R
-    px, py = X[st] - off * S[st], Y[st] + off * C[st]
+    px, py = X[0] + (g[0] - gc[0]) - off * S[0], Y[0] + off * C[0]
     if need_jac:
         for i in range(n):
             J[nv + 1, i] = 0.0

@@ -37,7 +37,7 @@ def _slack(z, nv):
 
 
 @njit(cache=True)
-def sweep_lanes(z0, t0, targets, ant_targets, g, vst, vside, R, a2, cg, tol, refresh, s_idx, s_wt, L,
+def sweep_lanes(z0, t0, targets, ant_targets, g, gc, vst, vside, R, a2, cg, tol, refresh, s_idx, s_wt, L,
                 points, status, tension, iters, xy, cnt, marches, lanes=NL):
     """Every design b of a batch wound from straight (z0[b] at t0[b]) through targets[b] (the taut
     tendon's length / L, decreasing) on the slip branch of the guide laws cg[b] (V - 1,).
@@ -50,13 +50,14 @@ def sweep_lanes(z0, t0, targets, ant_targets, g, vst, vside, R, a2, cg, tol, ref
     nb, n, K, nw = z0.shape[0], z0.shape[1], g.shape[1], targets.shape[1]
     G = max(1, min(lanes, NL))
     gg, vv, RR, aa = np.zeros((NL, K)), np.zeros((NL, vst.shape[1]), dtype=np.int64), np.ones(NL), np.zeros(NL)
+    gk = np.zeros((NL, K))
     nv = (n - 1) // 2
     ss, cc = np.zeros((NL, vst.shape[1])), np.zeros((NL, max(nv - 1, 0)))
     zero = np.zeros(max(nv - 1, 0))
     wk = work(n)
     M, IM = np.zeros((K + 1) * ROW), np.zeros((NL, K + 1), dtype=np.int64)
     for q in range(NL):  # the lanes never marched: the first design's stations
-        lane_setup(q, g[0], vst[0], vside[0], R[0], a2[0], M, IM)
+        lane_setup(q, g[0], gc[0], vst[0], vside[0], R[0], a2[0], M, IM)
     act, fresh, exact = np.zeros(NL, dtype=np.bool_), np.zeros(NL, dtype=np.bool_), np.zeros(NL, dtype=np.bool_)
     W, P, D = np.zeros((NL, 6, K + 1)), np.zeros((NL, 6, n)), np.zeros((6, K + 1, n))
     H, Hsave, Jn, V = np.zeros((NL, n, n)), np.zeros((NL, n, n)), np.zeros((n, n)), np.zeros((2, n))
@@ -81,9 +82,11 @@ def sweep_lanes(z0, t0, targets, ant_targets, g, vst, vside, R, a2, cg, tol, ref
                     b = lane_b[q] = nxt
                     nxt += 1
                     gg[q], vv[q], ss[q], cc[q], RR[q], aa[q] = g[b], vst[b], vside[b], cg[b], R[b], a2[b]
-                    lane_setup(q, gg[q], vv[q], ss[q], RR[q], aa[q], M, IM)
+                    gk[q] = gc[b]
+                    lane_setup(q, gg[q], gk[q], vv[q], ss[q], RR[q], aa[q], M, IM)
                     Z[q] = z0[b]
-                    evaluate_into(Z[q], t0[b], gg[q], vv[q], ss[q], RR[q], aa[q], cc[q], zero, zero, True, R_[q], Jn,
+                    evaluate_into(Z[q], t0[b], gg[q], gk[q], vv[q], ss[q], RR[q], aa[q], cc[q], zero, zero, True,
+                                  R_[q], Jn,
                                   W[q], D, wk)
                     jok[q, 0] = invert(Jn, H[q])
                     ht[q, 0] = t0[b]
@@ -120,7 +123,8 @@ def sweep_lanes(z0, t0, targets, ant_targets, g, vst, vside, R, a2, cg, tol, ref
                             lagrange(TT[q], ht[q], hz[q], nh[q], ZN[q])
                         else:  # the tangent predictor dz/dt = J^-1 e_n, J at the last state
                             if not jok[q, 0]:
-                                evaluate_into(Z[q], TT[q] - (t_end - t_last) / parts, gg[q], vv[q], ss[q], RR[q], aa[q],
+                                evaluate_into(Z[q], TT[q] - (t_end - t_last) / parts, gg[q], gk[q], vv[q], ss[q],
+                                              RR[q], aa[q],
                                               cc[q], zero, zero, True, R_[q], Jn, W[q], D, wk)
                                 cnt[b, 1] += 1
                                 jok[q, 0] = invert(Jn, H[q])
@@ -129,7 +133,8 @@ def sweep_lanes(z0, t0, targets, ant_targets, g, vst, vside, R, a2, cg, tol, ref
                                 ZN[q, i] = Z[q, i] + dt * H[q, i, nv + 1]
                         if not jok[q, 0]:  # an exact Jacobian at the predictor (this lane alone)
                             Z[q] = ZN[q]
-                            evaluate_into(Z[q], TT[q], gg[q], vv[q], ss[q], RR[q], aa[q], cc[q], zero, zero, True,
+                            evaluate_into(Z[q], TT[q], gg[q], gk[q], vv[q], ss[q], RR[q], aa[q], cc[q], zero, zero,
+                                          True,
                                           R_[q], Jn, W[q], D, wk)
                             cnt[b, 1] += 1
                             jok[q, 0] = exact[q] = invert(Jn, H[q])
@@ -151,14 +156,15 @@ def sweep_lanes(z0, t0, targets, ant_targets, g, vst, vside, R, a2, cg, tol, ref
                             if fresh[q]:  # the group's next march overwrites M
                                 export(M, q, W[q])
                                 fresh[q] = False
-                            _finish(q, b, w, Z, R_, H, jok, TT, ant_targets, vv, ss, RR, W, ht, hz, nh, s_idx, s_wt,
+                            _finish(q, b, w, Z, R_, H, jok, TT, ant_targets, vv, ss, RR, W, gg, gk, ht, hz, nh,
+                                    s_idx, s_wt,
                                     L, points, status, tension, xy, STEP, stopped, iters, iters_w, tol)
                             wq[q] += 1
                             phase[q] = _BEGIN
                             continue
                         while phase[q] == _STEP:
                             if not jok[q, 0]:  # an exact Jacobian at Z (this lane alone)
-                                evaluate_into(Z[q], TT[q], gg[q], vv[q], ss[q], RR[q], aa[q], cc[q], zero, zero,
+                                evaluate_into(Z[q], TT[q], gg[q], gk[q], vv[q], ss[q], RR[q], aa[q], cc[q], zero, zero,
                                               True, R_[q], Jn, W[q], D, wk)
                                 cnt[b, 1] += 1
                                 fresh[q] = False
@@ -237,11 +243,11 @@ def sweep_lanes(z0, t0, targets, ant_targets, g, vst, vside, R, a2, cg, tol, ref
 
 
 @njit(cache=True)
-def _finish(q, b, w, Z, R_, H, jok, TT, others, vv, ss, RR, W, ht, hz, nh, s_idx, s_wt, L, points, status,
+def _finish(q, b, w, Z, R_, H, jok, TT, others, vv, ss, RR, W, gg, gk, ht, hz, nh, s_idx, s_wt, L, points, status,
             tension, xy, STEP, stopped, iters, iters_w, tol):
     """Lane q has converged at winding w: the checks, its outputs and history."""
     nv = (Z.shape[1] - 1) // 2
-    code = check(Z[q], others[b, w], vv[q], ss[q], RR[q], W[q], tol)
+    code = check(Z[q], others[b, w], vv[q], ss[q], RR[q], W[q], tol, gg[q, 0] - gk[q, 0])
     status[b, w] = code
     iters[b, w] = iters_w[q]
     if code != OK:

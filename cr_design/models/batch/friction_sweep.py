@@ -46,7 +46,7 @@ def newton_work(n):
 
 
 @njit(cache=True)
-def newton(z, t, g, vst, vside, R, a2, cg, stuck, beyond, tol, refresh, H, jok, r, W, D, cnt, wk, nk):
+def newton(z, t, g, gc, vst, vside, R, a2, cg, stuck, beyond, tol, refresh, H, jok, r, W, D, cnt, wk, nk):
     """Newton's method from z (overwritten) at target t; jok[0]: whether H holds (an update of) the
     inverse Jacobian at z. Returns (converged, steps); r holds the residual at z, W its geometry.
     wk: the march's work (`cr_design.models.batch.friction_kernel.work`), nk: Newton's
@@ -55,11 +55,11 @@ def newton(z, t, g, vst, vside, R, a2, cg, stuck, beyond, tol, refresh, H, jok, 
     nv = (n - 1) // 2
     Jn, step, zn, rn, V = nk
     if jok[0]:
-        evaluate_into(z, t, g, vst, vside, R, a2, cg, stuck, beyond, False, r, Jn, W, D, wk)
+        evaluate_into(z, t, g, gc, vst, vside, R, a2, cg, stuck, beyond, False, r, Jn, W, D, wk)
         cnt[0] += 1
         exact = False
     else:
-        evaluate_into(z, t, g, vst, vside, R, a2, cg, stuck, beyond, True, r, Jn, W, D, wk)
+        evaluate_into(z, t, g, gc, vst, vside, R, a2, cg, stuck, beyond, True, r, Jn, W, D, wk)
         cnt[1] += 1
         jok[0] = exact = invert(Jn, H)
         if not exact:
@@ -71,7 +71,7 @@ def newton(z, t, g, vst, vside, R, a2, cg, stuck, beyond, tol, refresh, H, jok, 
         if norm <= tol:
             return True, it
         if not jok[0]:
-            evaluate_into(z, t, g, vst, vside, R, a2, cg, stuck, beyond, True, r, Jn, W, D, wk)
+            evaluate_into(z, t, g, gc, vst, vside, R, a2, cg, stuck, beyond, True, r, Jn, W, D, wk)
             cnt[1] += 1
             jok[0] = exact = invert(Jn, H)
             norm = maxabs(r)
@@ -88,7 +88,7 @@ def newton(z, t, g, vst, vside, R, a2, cg, stuck, beyond, tol, refresh, H, jok, 
         for _ in range(9 if exact else 1):
             for i in range(n):
                 zn[i] = z[i] + step[i]
-            evaluate_into(zn, t, g, vst, vside, R, a2, cg, stuck, beyond, False, rn, Jn, W, D, wk)
+            evaluate_into(zn, t, g, gc, vst, vside, R, a2, cg, stuck, beyond, False, rn, Jn, W, D, wk)
             cnt[0] += 1
             nn = maxabs(rn)
             if np.isfinite(nn) and (nn < norm or nn <= tol):
@@ -113,26 +113,27 @@ def newton(z, t, g, vst, vside, R, a2, cg, stuck, beyond, tol, refresh, H, jok, 
 
 
 @njit(cache=True)
-def check(z, t_other, vst, vside, R, W, tol):
+def check(z, t_other, vst, vside, R, W, tol, b0):
     """The single-design friction model's acceptance of a converged state (geometry in W): a status
     code (`cr_design.models.reduced.friction.accept`: the taut tendon's pieces pull, the slack one
-    is not longer than its length t_other, no piece of either tendon reversed)."""
+    is not longer than its length t_other, no piece of either tendon reversed; guide 0 at b0,
+    `cr_design.models.batch.newton.check_pieces`)."""
     nv = vst.shape[0] - 1
     for v in range(nv):
         if z[1 + v] < -tol:
             return NEGATIVE_TENSION
-    return check_pieces(t_other, vst, vside, R, W, tol)
+    return check_pieces(t_other, vst, vside, R, W, tol, b0)
 
 
 @njit(cache=True)
-def sweep_slip(z0, targets, others, g, vst, vside, R, a2, cg, tol, refresh, s_idx, s_wt, L,
+def sweep_slip(z0, targets, others, g, gc, vst, vside, R, a2, cg, tol, refresh, s_idx, s_wt, L,
                points, status, tension, iters, xy, cnt):
     """Every design b wound from straight (z0[b], target t0 = targets[b, 0]) through targets[b, 1:]
     (decreasing) on the slip branch of the guide laws cg[b] (V - 1,).
 
     Args:
         z0: straight starts (B, n). targets: the taut tendon's length / L, the straight rod's
-            first (B, W + 1). others: the slack tendon's length / L (B, W). g: (B, K). vst:
+            first (B, W + 1). others: the slack tendon's length / L (B, W). g, gc: (B, K). vst:
             (B, V + 1). vside: the taut tendon's sides per design (B, V + 1). R, a2, L: (B,).
             cg: (B, V - 1). s_idx, s_wt: sample stations and weights (B, M).
         points: (B, W, M, 2) mm. status, iters: (B, W). tension: tau / R per piece (B, W, V).
@@ -148,9 +149,9 @@ def sweep_slip(z0, targets, others, g, vst, vside, R, a2, cg, tol, refresh, s_id
     zero = np.zeros(max(nv - 1, 0))
     wk, nk = work(n), newton_work(n)
     for b in range(nb):
-        gb, vb, sb, Rb, ab, cb = g[b], vst[b], vside[b], R[b], a2[b], cg[b]
+        gb, gcb, vb, sb, Rb, ab, cb = g[b], gc[b], vst[b], vside[b], R[b], a2[b], cg[b]
         z[:] = z0[b]
-        evaluate_into(z, targets[b, 0], gb, vb, sb, Rb, ab, cb, zero, zero, True, r, Jn, W, D, wk)
+        evaluate_into(z, targets[b, 0], gb, gcb, vb, sb, Rb, ab, cb, zero, zero, True, r, Jn, W, D, wk)
         cnt[b, 1] += 1
         jok[0] = invert(Jn, H)
         ht[0] = targets[b, 0]
@@ -181,13 +182,13 @@ def sweep_slip(z0, targets, others, g, vst, vside, R, a2, cg, tol, refresh, s_id
                         lagrange(tt, ht, hz, nh, zp)
                     else:  # the tangent dz/dt = J^-1 e_len at the current state
                         if not jok[0]:
-                            evaluate_into(z, tt - dt, gb, vb, sb, Rb, ab, cb, zero, zero, True, r, Jn, W, D, wk)
+                            evaluate_into(z, tt - dt, gb, gcb, vb, sb, Rb, ab, cb, zero, zero, True, r, Jn, W, D, wk)
                             cnt[b, 1] += 1
                             jok[0] = invert(Jn, H)
                         for i in range(n):
                             zp[i] = z[i] + (dt * H[i, nv + 1] if jok[0] else 0.0)
                     z[:] = zp
-                    conv, its = newton(z, tt, gb, vb, sb, Rb, ab, cb, zero, zero, tol, refresh, H, jok, r, W, D,
+                    conv, its = newton(z, tt, gb, gcb, vb, sb, Rb, ab, cb, zero, zero, tol, refresh, H, jok, r, W, D,
                                        cnt[b], wk, nk)
                     spent += its
                     if conv:
@@ -204,7 +205,7 @@ def sweep_slip(z0, targets, others, g, vst, vside, R, a2, cg, tol, refresh, s_id
                 status[b, w] = NO_CONVERGENCE
                 stopped = True
                 continue
-            code = check(z, others[b, w], vb, sb, Rb, W, tol)
+            code = check(z, others[b, w], vb, sb, Rb, W, tol, gb[0] - gcb[0])
             status[b, w] = code
             if code != OK:
                 stopped = True

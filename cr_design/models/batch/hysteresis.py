@@ -36,7 +36,8 @@ _DEGREE = 4  # the predictor's largest degree (through the last states solved in
 
 
 @njit(cache=True)
-def settle(z, t, t_other, g, vst, vside, R, a2, mu, signs, stuck, beyond, tol, refresh, H, jok, r, W, D, cnt, wk, nk):
+def settle(z, t, t_other, g, gc, vst, vside, R, a2, mu, signs, stuck, beyond, tol, refresh, H, jok, r, W, D, cnt, wk,
+           nk):
     """Solve at target t with the guide modes (signs, stuck: 1.0 where stuck, beyond); where a
     stuck guide's log tension ratio passes +-mu phi_g by more than SLIP_TOL, the worst one slips
     (signs and stuck are updated in place) and the step is solved again. A status code; z, W the
@@ -47,10 +48,11 @@ def settle(z, t, t_other, g, vst, vside, R, a2, mu, signs, stuck, beyond, tol, r
     for _ in range(nv):
         for gi in range(nv - 1):
             cg[gi] = signs[gi] * mu
-        conv, its = newton(z, t, g, vst, vside, R, a2, cg, stuck, beyond, tol, refresh, H, jok, r, W, D, cnt, wk, nk)
+        conv, its = newton(z, t, g, gc, vst, vside, R, a2, cg, stuck, beyond, tol, refresh, H, jok, r, W, D, cnt, wk,
+                           nk)
         if not conv:
             return NO_CONVERGENCE
-        code = check(z, t_other, vst, vside, R, W, tol)
+        code = check(z, t_other, vst, vside, R, W, tol, g[0] - gc[0])
         if code != OK:
             return code
         worst, over, sgn = -1, SLIP_TOL, 0.0
@@ -74,6 +76,7 @@ class _Path:
 
     def __init__(self, chain, b: int, mu: float, config: ReducedConfig, refresh: float) -> None:
         self.g = np.ascontiguousarray(chain.spacing[:, b])
+        self.gc = np.ascontiguousarray(chain.compliant[:, b])
         self.vst = np.ascontiguousarray(chain.vertex_station[:, b])
         self.side0 = chain.vertex_side.copy()
         self.R, self.a2 = float(chain.radius[b]), float(chain.alpha[b] ** 2)
@@ -91,7 +94,8 @@ class _Path:
 
     def solve(self, z: NDArray, w: float, signs: NDArray, stuck: NDArray, beyond: NDArray) -> int:
         sides = np.sign(w) * self.side0
-        return settle(z, (self.l0 - abs(w)) / self.L, (self.l0 + abs(w)) / self.L, self.g, self.vst, sides, self.R,
+        return settle(z, (self.l0 - abs(w)) / self.L, (self.l0 + abs(w)) / self.L, self.g, self.gc, self.vst, sides,
+                      self.R,
                       self.a2, self.mu, signs, stuck, beyond, self.tol, self.refresh, self.H, self.jok, self.r, self.W,
                       self.D, self.cnt, self.wk, self.nk)
 
@@ -128,7 +132,8 @@ class _Path:
         """The length of the taut tendon beyond each guide at state z (scaled by L)."""
         sides = np.sign(w) * self.side0
         zero = np.zeros(self.nv - 1)
-        evaluate_into(z, (self.l0 - abs(w)) / self.L, self.g, self.vst, sides, self.R, self.a2, zero, zero, zero,
+        evaluate_into(z, (self.l0 - abs(w)) / self.L, self.g, self.gc, self.vst, sides, self.R, self.a2, zero, zero,
+                      zero,
                       False, self.r, self.H, self.W, self.D, self.wk)  # H: not written without the Jacobian
         pieces = self.wk[0][7, :self.nv]
         return np.cumsum(pieces[::-1])[::-1][1:].copy()
@@ -141,7 +146,7 @@ def sweep_path(designs: list[Design], windings_mm: NDArray[np.float64] | list[li
     (``ReducedModel(config).sweep(design, row, direction=direction)`` of every row).
 
     Args:
-        designs: B designs of one topology class (thin discs, friction coefficient >= 0).
+        designs: B designs of one topology class (thin or rigid discs, friction coefficient >= 0).
         windings_mm: shape (B, W), any order, |w| below l0 (0: the straight rod).
         sample_s_mm: arc lengths of the returned centreline points, shape (M,), mm.
         direction: the first step's (``wind`` or ``release``).
@@ -189,6 +194,7 @@ def sweep_path(designs: list[Design], windings_mm: NDArray[np.float64] | list[li
             tension[b, i] = z[1:1 + nv] * scale
             stuck_out[b, i] = stuck > 0.0
         cnt[b] = p.cnt
+    tension = tension[:, :, ~chain.hole_run]  # rigid discs: the pieces, not the runs inside the holes
     return FrictionSweep(ws, direction, points, status, tension, iters, None, cnt), stuck_out
 
 

@@ -14,6 +14,12 @@ compiled without the derivative code.
 
 Unknowns z: theta_1, T R L / EI, the directions phi_1..phi_V of the tendon's straight pieces.
 Residuals: the free-end moment, u_i x (chord i) for i = 1..V, path length - (l0 - w) / L.
+
+Rigid discs (`cr_design.models.reduced.shooting`): ``gc`` is g_k times the interval's compliance
+(0 inside a disc's span): the angle steps by gc_k M there while the strain's fixed point and the
+positions use g_k, as the reference does. The first interval is rigid then (theta_1 = 0), so the
+first unknown is g_0 M_1/2 / EI (theta_1 = z_0 gc_0 / g_0), and guide 0, the base disc's tip-side
+face, sits at (g_0 - gc_0, 0) unstretched (the clamp, (0, 0), with thin discs, where gc = g).
 """
 
 from __future__ import annotations
@@ -69,41 +75,42 @@ def nudge_series(c, s, d):
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def evaluate(z, t_main, g, vst, vside, R, a2, need_jac, r, J, W, D):
+def evaluate(z, t_main, g, gc, vst, vside, R, a2, need_jac, r, J, W, D):
     """Residual ``r`` (n,) at ``z`` and, with ``need_jac``, the Jacobian ``J`` (n, n).
 
     Args:
-        z: unknowns (n,). t_main: (l0 - w) / L. g: g_k / L (K,). vst: vertex stations (V + 1,).
+        z: unknowns (n,). t_main: (l0 - w) / L. g: g_k / L (K,). gc: g_k / L times the interval's
+            compliance (1, or 0 inside a rigid disc) (K,). vst: vertex stations (V + 1,).
         vside: main tendon's side at each vertex, 0 at a crossing (V + 1,). R: R / L.
         a2: alpha^2 (0: inextensible rod). W: (6, K + 1) work space, filled with theta, cos,
             sin, strain, x, y of the stations. D: (6, K + 1, n) their derivatives.
     """
-    evaluate_into(z, t_main, g, vst, vside, R, a2, need_jac, r, J, W, D, np.zeros((6, z.shape[0])))
+    evaluate_into(z, t_main, g, gc, vst, vside, R, a2, need_jac, r, J, W, D, np.zeros((6, z.shape[0])))
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def evaluate_into(z, t_main, g, vst, vside, R, a2, need_jac, r, J, W, D, P):
+def evaluate_into(z, t_main, g, gc, vst, vside, R, a2, need_jac, r, J, W, D, P):
     """`evaluate` with its work space P (shape (6, n)) given: a residual alone allocates nothing."""
     if need_jac:
-        _jacobian(z, t_main, g, vst, vside, R, a2, r, J, W, D, P)
+        _jacobian(z, t_main, g, gc, vst, vside, R, a2, r, J, W, D, P)
     else:
-        _residual(z, t_main, g, vst, vside, R, a2, r, J, W, D, P)
+        _residual(z, t_main, g, gc, vst, vside, R, a2, r, J, W, D, P)
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def _residual(z, t_main, g, vst, vside, R, a2, r, J, W, D, P):
+def _residual(z, t_main, g, gc, vst, vside, R, a2, r, J, W, D, P):
     """The residual alone (the march compiled without its derivative code)."""
-    _march(z, t_main, g, vst, vside, R, a2, False, r, J, W, D, P)
+    _march(z, t_main, g, gc, vst, vside, R, a2, False, r, J, W, D, P)
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def _jacobian(z, t_main, g, vst, vside, R, a2, r, J, W, D, P):
+def _jacobian(z, t_main, g, gc, vst, vside, R, a2, r, J, W, D, P):
     """Residual and Jacobian."""
-    _march(z, t_main, g, vst, vside, R, a2, True, r, J, W, D, P)
+    _march(z, t_main, g, gc, vst, vside, R, a2, True, r, J, W, D, P)
 
 
 @njit(cache=True, inline="always", fastmath=FAST_MATH)
-def _march(z, t_main, g, vst, vside, R, a2, need_jac, r, J, W, D, P):
+def _march(z, t_main, g, gc, vst, vside, R, a2, need_jac, r, J, W, D, P):
     """The body of `evaluate` (inlined, so that a constant ``need_jac`` removes the unused branch)."""
     K = g.shape[0]
     nv = vst.shape[0] - 1
@@ -151,7 +158,8 @@ def _march(z, t_main, g, vst, vside, R, a2, need_jac, r, J, W, D, P):
     TH, C, S, EPS, X, Y = W[0], W[1], W[2], W[3], W[4], W[5]
     dTH, dC, dS, dEPS, dX, dY = D[0], D[1], D[2], D[3], D[4], D[5]
     TH[0], C[0], S[0] = 0.0, 1.0, 0.0
-    th = z[0]
+    cp0 = 1.0 if gc[0] != 0.0 else 0.0  # 0 where the first interval is rigid (no division: fastmath's arcp)
+    th = cp0 * z[0]
     c, s = math.cos(th), math.sin(th)
     if need_jac:
         for i in range(n):
@@ -159,14 +167,14 @@ def _march(z, t_main, g, vst, vside, R, a2, need_jac, r, J, W, D, P):
             dC[0, i] = 0.0
             dS[0, i] = 0.0
             dth[i] = dc[i] = ds[i] = dmom[i] = 0.0
-        dth[0] = 1.0
-        dc[0] = -s
-        ds[0] = c
+        dth[0] = cp0
+        dc[0] = -s * cp0
+        ds[0] = c * cp0
         dmom[0] = 1.0 / g[0]
         for i in range(n):
             dqx[i] = dqsx[1, i]
             dqy[i] = dqsy[1, i]
-    mom = th / g[0]
+    mom = z[0] / g[0]
     ptr = 1  # the first vertex beyond the current interval
     qx, qy = qsx[1], qsy[1]
     EPS[0] = a2 * (0.5 * (1.0 + c) * qx + 0.5 * s * qy)
@@ -183,7 +191,7 @@ def _march(z, t_main, g, vst, vside, R, a2, need_jac, r, J, W, D, P):
             for i in range(n):
                 dTH[j, i], dC[j, i], dS[j, i] = dth[i], dc[i], ds[i]
                 dbase[i] = dmom[i] + hb * dEPS[j - 1, i] * lev + b * (ds[i] * qx + s * dqx[i] - dc[i] * qy - c * dqy[i])
-        if vst[ptr] == j:  # a vertex: the moment of its force about the disc centre; Q drops it
+        if ptr <= nv and vst[ptr] == j:  # a vertex: the moment of its force about the disc centre; Q drops it
             arm = vside[ptr] * R
             base += arm * (s * fy[ptr] + c * fx[ptr])
             if need_jac:
@@ -226,14 +234,18 @@ def _march(z, t_main, g, vst, vside, R, a2, need_jac, r, J, W, D, P):
         EPS[j] = e
         a = 0.5 * gj * (1.0 + e)
         mom = base + a * lev
-        step = gj * mom
+        gcj = gc[j]
+        step = gcj * mom
         th = th + step
-        c, s = nudge(cn, sn, step - prev) if a2 > 0.0 else rotate(c, s, step)
+        c2, s2 = nudge(cn, sn, step - prev) if a2 > 0.0 else rotate(c, s, step)
+        rigid = gcj == 0.0  # the angle stays
+        c = c if rigid else c2
+        s = s if rigid else s2
         if need_jac:
             for i in range(n):
                 dEPS[j, i] = de[i]
                 dmom[i] = dbase[i] + 0.5 * gj * de[i] * lev + a * dlev[i]
-                dth[i] = dth[i] + gj * dmom[i]
+                dth[i] = dth[i] + gcj * dmom[i]
                 dc[i] = -s * dth[i]
                 ds[i] = c * dth[i]
     r[0] = mom
@@ -256,9 +268,9 @@ def _march(z, t_main, g, vst, vside, R, a2, need_jac, r, J, W, D, P):
                 dX[k + 1, i] = dX[k, i] + dh * (C[k] + C[k + 1]) + h * (dC[k, i] + dC[k + 1, i])
                 dY[k + 1, i] = dY[k, i] + dh * (S[k] + S[k + 1]) + h * (dS[k, i] + dS[k + 1, i])
     length = 0.0
-    st = vst[0]
+    st = 0  # guide 0 is held by the clamp: station 0's (zero) derivatives
     off = vside[0] * R
-    px, py = X[st] - off * S[st], Y[st] + off * C[st]
+    px, py = X[0] + (g[0] - gc[0]) - off * S[0], Y[0] + off * C[0]
     if need_jac:
         for i in range(n):
             J[nv + 1, i] = 0.0

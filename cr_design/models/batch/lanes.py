@@ -13,7 +13,8 @@ the loop); the rotation series of
 station where some lane's rotation is outside the series' range is recomputed for that lane with
 the exact scalar code. The equations and the order of the operations are those of the residual of
 `cr_design.models.batch.kernel.evaluate` (the same results to rounding; the Jacobian is
-evaluated one design at a time by that kernel).
+evaluated one design at a time by that kernel), rigid discs included (a station row's compliant
+spacing gc: 0 in a rigid interval, where the angle stays, selected without a branch).
 """
 
 from __future__ import annotations
@@ -29,9 +30,10 @@ NL = 8
 """Lanes of a group (two AVX2 vectors of four)."""
 # the quantities of a station row: state entering the station (theta, cos, sin, moment), the strain
 # of its interval, position; static inputs (spacing, vertex arm, alpha^2, 1 where a vertex); the
-# tendon's force beyond the station, the same at a vertex (input) and the vertex's force
-_TH, _C, _S, _MOM, _EPS, _X, _Y, _G, _ARM, _A2, _VM, _QX, _QY, _VQX, _VQY, _FX, _FY = range(17)
-NQ = 17
+# tendon's force beyond the station, the same at a vertex (input) and the vertex's force; the
+# compliant spacing (gc)
+_TH, _C, _S, _MOM, _EPS, _X, _Y, _G, _ARM, _A2, _VM, _QX, _QY, _VQX, _VQY, _FX, _FY, _GC = range(18)
+NQ = 18
 ROW = NQ * NL
 
 
@@ -41,16 +43,16 @@ def group_work(n_intervals: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 @njit(cache=True)
-def group_setup(g, vst, vside, R, a2, M, IM):
+def group_setup(g, gc, vst, vside, R, a2, M, IM):
     """The static part of the work of a group: lane l is the design of row l of g (NL, K),
-    vst (NL, V + 1), R (NL,), a2 (NL,) (`lane_setup` of every lane)."""
+    gc (NL, K), vst (NL, V + 1), R (NL,), a2 (NL,) (`lane_setup` of every lane)."""
     for l in range(NL):
-        lane_setup(l, g[l], vst[l], vside, R[l], a2[l], M, IM)
+        lane_setup(l, g[l], gc[l], vst[l], vside, R[l], a2[l], M, IM)
 
 
 @njit(cache=True)
-def lane_setup(l, g, vst, vside, R, a2, M, IM):
-    """Lane l's static part of the group's work for a design (g (K,), vst (V + 1,), R, a2); IM[l, j]:
+def lane_setup(l, g, gc, vst, vside, R, a2, M, IM):
+    """Lane l's static part of the group's work for a design (g, gc (K,), vst (V + 1,), R, a2); IM[l, j]:
     the vertex at station j (0: none), as the scalar kernel's march meets them."""
     K = g.shape[0]
     nv = vst.shape[0] - 1
@@ -59,6 +61,7 @@ def lane_setup(l, g, vst, vside, R, a2, M, IM):
         for k in range(NQ):
             M[o + k * NL] = 0.0
         M[o + _G * NL] = g[j] if j < K else 0.0
+        M[o + _GC * NL] = gc[j] if j < K else 0.0
         M[o + _A2 * NL] = a2
     M[_C * NL + l] = 1.0
     ptr = 1
@@ -117,10 +120,12 @@ def _station(M, jm, l, exact):
     lev = s * qx - c * qy
     e = a2 * (c * qx + s * qy)
     bad = False
+    gcj = M[o + _GC * NL]
+    rig = gcj == 0.0  # a rigid interval: the angle stays
     if exact and not a2 > 0.0:
         a = 0.5 * gj * (1.0 + e)
         mom = base + a * lev
-        step = gj * mom
+        step = gcj * mom
         c2, s2 = rotate(c, s, step)
     else:
         a = 0.5 * gj * (1.0 + e)
@@ -143,12 +148,15 @@ def _station(M, jm, l, exact):
         e = a2 * (0.5 * (c + cn) * qx + 0.5 * (s + sn) * qy)
         a = 0.5 * gj * (1.0 + e)
         mom = base + a * lev
-        step = gj * mom
+        step = gcj * mom
+        bc = c if rig else cn  # rigid: the rotation by 0 from the entering angle
+        bs = s if rig else sn
+        dn = 0.0 if rig else step - prev
         if exact:
-            c2, s2 = nudge(cn, sn, step - prev)
+            c2, s2 = nudge(bc, bs, dn)
         else:
-            c2, s2 = nudge_series(cn, sn, step - prev)
-            bad = bad | (abs(step - prev) > 1e-3)
+            c2, s2 = nudge_series(bc, bs, dn)
+            bad = bad | (abs(dn) > 1e-3)
     n = o + ROW
     M[o + _EPS * NL] = e
     M[n + _TH * NL] = th + step
@@ -188,14 +196,14 @@ def residual_group(Z, T, R, vst, vside, active, M, IM, P, RES):
                 M[o + _FY * NL] = Pl[3, v]
                 M[o + _VQX * NL] = Pl[4, v + 1]
                 M[o + _VQY * NL] = Pl[5, v + 1]
-        th = Z[l, 0]
-        c, s = math.cos(th), math.sin(th)
         g0, a2 = M[_G * NL + l], M[_A2 * NL + l]
+        th = Z[l, 0] if M[_GC * NL + l] != 0.0 else 0.0  # theta_1 = 0 where the first interval is rigid
+        c, s = math.cos(th), math.sin(th)
         e = a2 * (0.5 * (1.0 + c) * M[_QX * NL + l] + 0.5 * s * M[_QY * NL + l])
         M[_EPS * NL + l] = e
         h = 0.5 * g0 * (1.0 + e)
         o = ROW + l
-        M[o + _TH * NL], M[o + _C * NL], M[o + _S * NL], M[o + _MOM * NL] = th, c, s, th / g0
+        M[o + _TH * NL], M[o + _C * NL], M[o + _S * NL], M[o + _MOM * NL] = th, c, s, Z[l, 0] / g0
         M[o + _X * NL] = M[_X * NL + l] + h * (M[_C * NL + l] + c)
         M[o + _Y * NL] = M[_Y * NL + l] + h * (M[_S * NL + l] + s)
     nl = IM.shape[0]  # = NL, read at run time: a loop of constant length would be unrolled, not vectorized
@@ -222,10 +230,10 @@ def residual_group(Z, T, R, vst, vside, active, M, IM, P, RES):
         r[0] = base
         ux, uy = P[l, 0], P[l, 1]
         length = 0.0
-        st = vst[l, 0]
         off = vside[0] * R[l]
-        q = st * ROW + l
-        px, py = M[q + _X * NL] - off * M[q + _S * NL], M[q + _Y * NL] + off * M[q + _C * NL]
+        q = l  # guide 0 is held by the clamp, (g_0 - gc_0, 0) from station 0
+        px = M[q + _X * NL] + (M[q + _G * NL] - M[q + _GC * NL]) - off * M[q + _S * NL]
+        py = M[q + _Y * NL] + off * M[q + _C * NL]
         for v in range(1, nv + 1):
             offv = vside[v] * R[l]
             q = vst[l, v] * ROW + l
@@ -300,14 +308,14 @@ def residual_group_friction(Z, T, R, vst, vside, active, M, IM, P, RES, CG):
                 M[o + _FY * NL] = Pl[3, v]
                 M[o + _VQX * NL] = Pl[4, v + 1]
                 M[o + _VQY * NL] = Pl[5, v + 1]
-        th = Z[l, 0]
-        c, s = math.cos(th), math.sin(th)
         g0, a2 = M[_G * NL + l], M[_A2 * NL + l]
+        th = Z[l, 0] if M[_GC * NL + l] != 0.0 else 0.0  # theta_1 = 0 where the first interval is rigid
+        c, s = math.cos(th), math.sin(th)
         e = a2 * (0.5 * (1.0 + c) * M[_QX * NL + l] + 0.5 * s * M[_QY * NL + l])
         M[_EPS * NL + l] = e
         h = 0.5 * g0 * (1.0 + e)
         o = ROW + l
-        M[o + _TH * NL], M[o + _C * NL], M[o + _S * NL], M[o + _MOM * NL] = th, c, s, th / g0
+        M[o + _TH * NL], M[o + _C * NL], M[o + _S * NL], M[o + _MOM * NL] = th, c, s, Z[l, 0] / g0
         M[o + _X * NL] = M[_X * NL + l] + h * (M[_C * NL + l] + c)
         M[o + _Y * NL] = M[_Y * NL + l] + h * (M[_S * NL + l] + s)
     nl = IM.shape[0]
@@ -335,10 +343,10 @@ def residual_group_friction(Z, T, R, vst, vside, active, M, IM, P, RES, CG):
         r[0] = base
         ux, uy = P[l, 0], P[l, 1]
         length = 0.0
-        st = vst[l, 0]
         off = vside[l, 0] * R[l]
-        q = st * ROW + l
-        px, py = M[q + _X * NL] - off * M[q + _S * NL], M[q + _Y * NL] + off * M[q + _C * NL]
+        q = l  # guide 0 is held by the clamp, (g_0 - gc_0, 0) from station 0
+        px = M[q + _X * NL] + (M[q + _G * NL] - M[q + _GC * NL]) - off * M[q + _S * NL]
+        py = M[q + _Y * NL] + off * M[q + _C * NL]
         for v in range(1, nv + 1):
             offv = vside[l, v] * R[l]
             q = vst[l, v] * ROW + l

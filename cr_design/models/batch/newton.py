@@ -89,19 +89,20 @@ def limit_step(z, step):
 
 
 @njit(cache=True)
-def check(z, t_ant, vst, vside, R, W):
+def check(z, t_ant, vst, vside, R, W, b0):
     """The single-design model's acceptance of a converged state (geometry in W): a status code."""
     if z[1] / R < -ACCEPT_TOL:
         return NEGATIVE_TENSION
-    return check_pieces(t_ant, vst, vside, R, W, ACCEPT_TOL)
+    return check_pieces(t_ant, vst, vside, R, W, ACCEPT_TOL, b0)
 
 
 @njit(cache=True)
-def check_pieces(t_other, vst, vside, R, W, tol):
+def check_pieces(t_other, vst, vside, R, W, tol, b0):
     """The geometric part of the acceptance, shared by the frictionless and the friction solvers:
     no straight piece of either tendon reversed (two guide holes passed each other), and the slack
     tendon (the one on the other side, the sides ``-vside``) not longer than its length
-    ``t_other`` (scaled): a status code."""
+    ``t_other`` (scaled): a status code. Guide 0 sits at (b0, its offset), held by the clamp
+    (b0 = g_0 - gc_0: 0, or with rigid discs the base disc's face; `cr_design.models.batch.kernel`)."""
     C, S, X, Y = W[1], W[2], W[4], W[5]
     nv = vst.shape[0] - 1
     path = 0.0
@@ -110,8 +111,9 @@ def check_pieces(t_other, vst, vside, R, W, tol):
         cx, cy = X[b] - X[a], Y[b] - Y[a]
         for sign in (1.0, -1.0):
             oa, ob = sign * vside[v - 1] * R, sign * vside[v] * R
-            dx = (X[b] - ob * S[b]) - (X[a] - oa * S[a])
-            dy = (Y[b] + ob * C[b]) - (Y[a] + oa * C[a])
+            ax, ay = (b0, oa) if v == 1 else (X[a] - oa * S[a], Y[a] + oa * C[a])
+            dx = (X[b] - ob * S[b]) - ax
+            dy = (Y[b] + ob * C[b]) - ay
             if dx * cx + dy * cy <= 0.0:
                 return REVERSED
             if sign < 0.0:

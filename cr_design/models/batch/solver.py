@@ -4,9 +4,10 @@
 centreline points at the given arc lengths, the tension and a status; a failure is a status of
 that design and winding, never an exception. It solves the same discrete equations as the
 single-design reduced model ([`cr_design.models.ReducedModel`][cr_design.models.ReducedModel], frictionless, no gravity,
-inextensible tendon, the default ``ReducedConfig``) to the same tolerance, so the two agree to
-rounding (tests/test_batch_solver.py: <= 1e-6 mm); [`applies`][cr_design.models.batch.solver.applies] says whether a configuration is
-covered (otherwise use the single-design model).
+inextensible tendon, the default ``ReducedConfig``; thin or rigid discs) to the same tolerance, so the two
+agree to rounding (tests/test_batch_solver.py, tests/test_batch_rigid.py: <= 1e-6 mm);
+[`applies`][cr_design.models.batch.solver.applies] says whether a configuration is covered (otherwise
+use the single-design model).
 
 Cost: one compiled call per batch; in a w-sweep each further winding is one predictor and one or
 two Newton corrections, their residuals marched for a group of eight designs at once
@@ -96,7 +97,8 @@ def sweep(designs: list[Design], windings_mm: NDArray[np.float64] | list[list[fl
         designs: B designs of one topology class (`cr_design.models.batch.chain.prepare`).
         windings_mm: shape (B, W), each row > 0, increasing, below the design's l0.
         sample_s_mm: arc lengths at which to return the centreline, shape (M,), mm (in [0, L]).
-        config: the reduced model's settings (resolution, axial, tol); must satisfy [`applies`][cr_design.models.batch.solver.applies].
+        config: the reduced model's settings (resolution, axial,
+                                              tol); must satisfy [`applies`][cr_design.models.batch.solver.applies].
         keep_xy: also return every station's position (memory B x W x (K + 1) x 2).
         chain: the prepared batch, if the caller has it already.
         refresh: Newton takes a fresh Jacobian after a step that reduced max |r| by less than this factor.
@@ -130,7 +132,8 @@ def sweep(designs: list[Design], windings_mm: NDArray[np.float64] | list[list[fl
     cnt = np.zeros((nb, 2), dtype=np.int64)
     marches = np.zeros(1, dtype=np.int64)
     sweep_many(straight_start(chain), t0, targets, ant, np.ascontiguousarray(chain.spacing.T),
-               np.ascontiguousarray(chain.vertex_station.T), chain.vertex_side, chain.radius,
+               np.ascontiguousarray(chain.compliant.T), np.ascontiguousarray(chain.vertex_station.T),
+                   chain.vertex_side, chain.radius,
                chain.alpha**2, config.tol, float(refresh), idx, wt, L, points, status, tension, iters, xy, cnt, marches)
     ei = np.array([d.rod.bending_stiffness_Nmm2 for d in designs]) if designs else np.ones(nb)
     tension = tension / chain.radius[:, None] * (ei / L**2)[:, None]

@@ -58,9 +58,9 @@ def lagrange(t, ht, hz, nh, z):
 
 
 @njit(cache=True)
-def _accept(w, z, r, H, jok, t_end, t_ant, vst, vside, R, W, ht, hz, nh, s_idx, s_wt, L, points, tension, xy, step):
+def _accept(w, z, r, H, jok, t_end, t_ant, vst, vside, R, W, b0, ht, hz, nh, s_idx, s_wt, L, points, tension, xy, step):
     """Checks of a converged winding w; if accepted, its outputs and the history. The status code."""
-    code = check(z, t_ant, vst, vside, R, W)
+    code = check(z, t_ant, vst, vside, R, W, b0)
     if code != OK:
         return code
     n = z.shape[0]
@@ -91,7 +91,7 @@ LEVELS = 5  # a winding in 1 step, else in 2, 4, 8 and 16 sub-steps from the las
 
 
 @njit(cache=True)
-def sweep_many(z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, refresh, s_idx, s_wt, L,
+def sweep_many(z0, t0, targets, ant_targets, g, gc, vst, vside, R, a2, tol, refresh, s_idx, s_wt, L,
                points, status, tension, iters, xy, cnt, marches, lanes=LANES):
     """Every design b of a batch (batch on the first axis of every array) wound from straight
     through targets[b] (decreasing).
@@ -108,9 +108,10 @@ def sweep_many(z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, refresh,
     nb, n, K, nw = z0.shape[0], z0.shape[1], g.shape[1], targets.shape[1]
     G = max(1, min(lanes, NL))
     gg, vv, RR, aa = np.zeros((NL, K)), np.zeros((NL, vst.shape[1]), dtype=np.int64), np.ones(NL), np.zeros(NL)
+    cc = np.zeros((NL, K))
     M, IM = np.zeros((K + 1) * ROW), np.zeros((NL, K + 1), dtype=np.int64)
     for q in range(NL):  # the lanes never marched: the first design's stations
-        lane_setup(q, g[0], vst[0], vside, R[0], a2[0], M, IM)
+        lane_setup(q, g[0], gc[0], vst[0], vside, R[0], a2[0], M, IM)
     act, fresh, exact = np.zeros(NL, dtype=np.bool_), np.zeros(NL, dtype=np.bool_), np.zeros(NL, dtype=np.bool_)
     W, P, D = np.zeros((NL, 6, K + 1)), np.zeros((NL, 6, n)), np.zeros((6, K + 1, n))
     H, Hsave, Jn, V = np.zeros((NL, n, n)), np.zeros((NL, n, n)), np.zeros((n, n)), np.zeros((2, n))
@@ -134,10 +135,10 @@ def sweep_many(z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, refresh,
                         break
                     b = lane_b[q] = nxt
                     nxt += 1
-                    gg[q], vv[q], RR[q], aa[q] = g[b], vst[b], R[b], a2[b]
-                    lane_setup(q, gg[q], vv[q], vside, RR[q], aa[q], M, IM)
+                    gg[q], cc[q], vv[q], RR[q], aa[q] = g[b], gc[b], vst[b], R[b], a2[b]
+                    lane_setup(q, gg[q], cc[q], vv[q], vside, RR[q], aa[q], M, IM)
                     Z[q] = z0[b]
-                    evaluate_into(Z[q], t0[b], gg[q], vv[q], vside, RR[q], aa[q], True, R_[q], Jn, W[q], D, P[q])
+                    evaluate_into(Z[q], t0[b], gg[q], cc[q], vv[q], vside, RR[q], aa[q], True, R_[q], Jn, W[q], D, P[q])
                     jok[q, 0] = invert(Jn, H[q])
                     ht[q, 0] = t0[b]
                     hz[q, 0] = Z[q]
@@ -173,7 +174,8 @@ def sweep_many(z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, refresh,
                             lagrange(TT[q], ht[q], hz[q], nh[q], ZN[q])
                         else:  # the tangent predictor dz/dt = J^-1 e_n, J at the last state
                             if not jok[q, 0]:
-                                evaluate_into(Z[q], TT[q] - (t_end - t_last) / parts, gg[q], vv[q], vside, RR[q], aa[q],
+                                evaluate_into(Z[q], TT[q] - (t_end - t_last) / parts, gg[q], cc[q], vv[q], vside,
+                                              RR[q], aa[q],
                                               True, R_[q], Jn, W[q], D, P[q])
                                 cnt[b, 1] += 1
                                 jok[q, 0] = invert(Jn, H[q])
@@ -182,7 +184,8 @@ def sweep_many(z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, refresh,
                                 ZN[q, i] = Z[q, i] + dt * H[q, i, n - 1]
                         if not jok[q, 0]:  # an exact Jacobian at the predictor (this lane alone)
                             Z[q] = ZN[q]
-                            evaluate_into(Z[q], TT[q], gg[q], vv[q], vside, RR[q], aa[q], True, R_[q], Jn, W[q], D,
+                            evaluate_into(Z[q], TT[q], gg[q], cc[q], vv[q], vside, RR[q], aa[q], True, R_[q], Jn,
+                                          W[q], D,
                                           P[q])
                             cnt[b, 1] += 1
                             jok[q, 0] = exact[q] = invert(Jn, H[q])
@@ -204,14 +207,16 @@ def sweep_many(z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, refresh,
                             if fresh[q]:  # the group's next march overwrites M
                                 export(M, q, W[q])
                                 fresh[q] = False
-                            _finish(q, b, w, Z, R_, H, jok, TT, ant_targets, vv, vside, RR, W, ht, hz, nh, s_idx, s_wt,
+                            _finish(q, b, w, Z, R_, H, jok, TT, ant_targets, vv, vside, RR, W, gg, cc, ht, hz, nh,
+                                    s_idx, s_wt,
                                     L, points, status, tension, xy, STEP, stopped, iters, iters_w)
                             wq[q] += 1
                             phase[q] = _BEGIN
                             continue
                         while phase[q] == _STEP:
                             if not jok[q, 0]:  # an exact Jacobian at Z (this lane alone)
-                                evaluate_into(Z[q], TT[q], gg[q], vv[q], vside, RR[q], aa[q], True, R_[q], Jn, W[q], D,
+                                evaluate_into(Z[q], TT[q], gg[q], cc[q], vv[q], vside, RR[q], aa[q], True, R_[q], Jn,
+                                              W[q], D,
                                               P[q])
                                 cnt[b, 1] += 1
                                 fresh[q] = False
@@ -290,10 +295,12 @@ def sweep_many(z0, t0, targets, ant_targets, g, vst, vside, R, a2, tol, refresh,
 
 
 @njit(cache=True)
-def _finish(q, b, w, Z, R_, H, jok, TT, ant_targets, vv, vside, RR, W, ht, hz, nh, s_idx, s_wt, L, points, status,
+def _finish(q, b, w, Z, R_, H, jok, TT, ant_targets, vv, vside, RR, W, gg, cc, ht, hz, nh, s_idx, s_wt, L, points,
+            status,
             tension, xy, STEP, stopped, iters, iters_w):
     """Lane q has converged at winding w: the checks, its outputs and history (`_accept`)."""
-    code = _accept(w, Z[q], R_[q], H[q], jok[q], TT[q], ant_targets[b, w], vv[q], vside, RR[q], W[q], ht[q], hz[q],
+    code = _accept(w, Z[q], R_[q], H[q], jok[q], TT[q], ant_targets[b, w], vv[q], vside, RR[q], W[q],
+                   gg[q, 0] - cc[q, 0], ht[q], hz[q],
                    nh[q], s_idx[b], s_wt[b], L[b], points[b], tension[b], xy[b], STEP[q])
     status[b, w] = code
     iters[b, w] = iters_w[q]

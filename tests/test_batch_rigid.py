@@ -27,7 +27,6 @@ from cr_design.models.reduced.problem import Prepared
 MM, REL = 1e-6, 1e-6  # the agreement asked for: centreline (mm), tension (relative)
 MODEL = ReducedModel(ReducedConfig())  # one model: its CasADi functions are built once per topology
 PUBLISHED = sorted(data_path("designs").glob("*.json"))
-PUBLISHED = [p for p in PUBLISHED if not p.stem.startswith("base_")]
 
 
 def _rigid(design: Design, mu: float = 0.0, w: float = 0.0, thickness_mm: float = 3.0) -> Design:
@@ -138,14 +137,14 @@ def test_lanes_march_rigid_designs_to_the_residual_of_one_at_a_time():
        thickness=st.sampled_from([2.0, 3.0, 5.0]))
 def test_random_rigid_designs_agree_frictionless(cuts, crossings, thickness):
     """Random segmentations of a 150 mm rod (5 mm grid, 0-2 crossings, discs 2-5 mm thick) wound up
-    to and past their reach: both solvers' sweeps (a continuation: far along, a cold solve may land
-    on another equilibrium of a long free segment) converge at the same windings (the batch marks
-    the rest PAST), and agree to 1e-6 mm and 1e-6 relative on the tension."""
+    in 3 mm steps to and past their reach: both solvers' sweeps converge at the same windings (the
+    batch marks the rest PAST), and agree to 1e-6 mm and 1e-6 relative on the tension. (In steps of
+    25 mm the continuations may land on different equilibria of a long free segment, with thin
+    discs too: (10, 10, 10, 10, 110) from 75 to 100 mm.)"""
     parts = np.diff(np.concatenate([[0], np.sort(cuts), [20]]))
     d = _rigid(Design(segments_mm=tuple(float(v) for v in 5.0 * (2 + parts)), crossings=crossings),
                thickness_mm=thickness)
-    dev, tdev, both, status = _frictionless(d, np.array([4.0, 15.0, 30.0, 50.0, 75.0, 100.0]),
-                                            np.linspace(0.0, 150.0, 7), cold=False)
+    dev, tdev, both, status = _frictionless(d, np.arange(3.0, 100.0, 3.0), np.linspace(0.0, 150.0, 7), cold=False)
     for (single, batched), code in zip(both, status):
         assert single == batched or (code == PAST and not single), (both, status)
     assert dev <= MM and tdev <= REL, (dev, tdev)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from cr_design.io import data_path
+from cr_design.io import data_path, load_design
 from cr_design.metrics import target_error
 from cr_design.models import ReducedConfig, ReducedModel
 from cr_design.optimize import study_problem
@@ -47,11 +47,17 @@ FRICTION_OPTIMA = read_json(data_path("grid_optima.json"), "grid_optima.json").g
 @pytest.mark.parametrize("key", sorted(FRICTION_OPTIMA))
 def test_a_friction_optimum_recomputes_by_a_cold_single_design_friction_solve(key):
     entry = FRICTION_OPTIMA[key]
+    hardware = {}
+    if "base_design" in entry:  # the rod, discs and tendon of a design file (exhaustive --base-design)
+        base = load_design(data_path(entry["base_design"]))
+        hardware = {"rod": base.rod, "disc_template": base.discs, "tendon": base.tendon,
+                    "radius_mm": base.discs.radius_mm}
     problem = study_problem(entry["study"], entry["target"], friction_coefficient=entry["friction_coefficient"],
-                            direction=entry["direction"])
+                            direction=entry["direction"], **hardware)
     d = problem.base_design([problem.d_grid.index_of(v) for v in entry["segments_mm"]],
                             [] if problem.crossings != "free" else entry["crossings"])
     assert d.tendon.friction_coefficient == entry["friction_coefficient"]
+    assert entry["discs"] == (f"rigid {d.discs.thickness_mm:g} mm" if d.discs.rigid else "thin")
     assert entry["evaluated"] > 100_000 and entry["failed"] >= 0
     shape = ReducedModel(ReducedConfig(warm_start=False)).solve(d.with_winding(entry["winding_mm"]),
                                                                 direction=entry["direction"])

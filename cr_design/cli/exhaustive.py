@@ -28,8 +28,11 @@ def register(subparsers) -> None:
     p.add_argument("--d-grid", type=grid("--d-grid"), metavar="MIN:MAX:STEP", help="segment-length grid, mm")
     p.add_argument("--w-grid", type=grid("--w-grid"), metavar="MIN:MAX:STEP", help="winding grid, mm")
     p.add_argument("--friction", type=float, metavar="MU",
-                   help="every grid point under capstan friction mu (0..1), thin discs (default 0)")
+                   help="every grid point under capstan friction mu (0..1) (default 0)")
     p.add_argument("--direction", metavar="DIR", help="with --friction: the slip branch, wind (default) or release")
+    p.add_argument("--base-design", metavar="FILE",
+                   help="design file whose rod, discs (R, thickness, rigidity) and tendon every grid point takes "
+                        "(as optimize --base-design)")
     p.add_argument("--workers", type=positive_int("--workers"), metavar="K", help="local processes (default: all CPUs)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (tcp://host:8786)")
     p.add_argument("--chunk", type=positive_int("--chunk"), default=500, metavar="S",
@@ -54,8 +57,15 @@ def _problem(args):
 
         friction = {"friction_coefficient": friction_coefficient(args.friction),
                     "direction": check_direction(args.direction or "wind", "--direction")}
+    hardware = {}
+    if args.base_design:
+        from cr_design.io import load_design
+
+        base = load_design(args.base_design)
+        hardware = {"rod": base.rod, "disc_template": base.discs, "tendon": base.tendon,
+                    "radius_mm": base.discs.radius_mm}
     return study_problem(args.study, args.target, n_segments=args.segments, d_grid=args.d_grid,
-                         w_grid=args.w_grid, **crossing_settings(args.crossings), **friction)
+                         w_grid=args.w_grid, **crossing_settings(args.crossings), **friction, **hardware)
 
 
 def _start(args):

@@ -1,6 +1,6 @@
 """Robust optimization against the nominal design on robots as built (issue 24's goals), in one run.
 
-The plain circle on a base design (rigid 3 mm discs by default: data/designs/base_rigid.json where
+The plain circle on a base design (rigid 3 mm discs by default: data/designs/bases/rigid_3mm.json where
 it exists, else the published circle's hardware with ``discs.rigid = true``):
 
 * nominal: ``cr-design optimize --target circle --study plain --friction 0.2 --base-design BASE``
@@ -37,9 +37,9 @@ def _base(args):
         return load_design(args.base_design), args.base_design
     if args.thin:
         return load_design(ROOT / "data" / "designs" / "table2_circle.json"), "table2_circle.json (thin discs)"
-    rigid = ROOT / "data" / "designs" / "base_rigid.json"
+    rigid = ROOT / "data" / "designs" / "bases" / "rigid_3mm.json"
     if rigid.exists():
-        return load_design(rigid), "data/designs/base_rigid.json"
+        return load_design(rigid), "data/designs/bases/rigid_3mm.json"
     d = load_design(ROOT / "data" / "designs" / "table2_circle.json")
     return replace(d, discs=replace(d.discs, rigid=True)), "table2_circle.json with rigid 3 mm discs"
 

@@ -1,7 +1,7 @@
 """Robust optimization's settings and results: what risk of E over robots as built is minimized.
 
 A [`RobustConfig`][cr_design.optimize.robust.RobustConfig] says what is uncertain (an
-[`Uncertainty`][cr_design.robustness.Uncertainty]), over how many scenarios the optimizer scores
+[`Uncertainty`][cr_design.robustness.uncertainty.Uncertainty]), over how many scenarios the optimizer scores
 each candidate (``samples``, the same scenarios for every candidate: common random numbers),
 which risk measure of their E it minimizes (`RiskMeasure`: ``mean``, ``pXX``, ``cvar:A``,
 ``worst``), and whether each robot is re-wound to its own best winding (``retune_mm``). Its

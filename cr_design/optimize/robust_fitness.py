@@ -18,7 +18,7 @@ termination run unchanged. For each candidate (d, and j):
 All candidates of a call are solved in one `evaluate` call, so the batched solver sees every
 robot of the generation at once. After the run, `rescore` scores the winner on the in-sample
 scenarios again and on a fresh, larger sample (another seed) with
-[`cr_design.robustness.robustness`][cr_design.robustness.robustness], so the optimizer's own
+[`cr_design.robustness.robustness`][cr_design.robustness.run.robustness], so the optimizer's own
 luck on its scenarios is not reported as robustness (``report.json``'s ``"robust"``).
 """
 
@@ -128,7 +128,7 @@ def z_of_E(e_percent: float, problem: Problem) -> float:
 
 def score_design(design: Any, problem: Problem, robust: RobustConfig, samples: int, seed: int) -> RobustScore:
     """The risk and statistics of ``design`` (at its winding) on ``samples`` robots of ``seed``,
-    with [`cr_design.robustness.robustness`][cr_design.robustness.robustness] (no sensitivity
+    with [`cr_design.robustness.robustness`][cr_design.robustness.run.robustness] (no sensitivity
     indices): what ``cr-design robustness`` prints for the same settings."""
     from dataclasses import asdict
 

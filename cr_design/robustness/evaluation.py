@@ -8,7 +8,7 @@ model without gravity, inextensible tendon and its antagonist,
 one topology class whose discs ``cr_design.models.batch.chain.prepare`` accepts, each with its
 own friction coefficient), the robots are solved together: one call of
 [`cr_design.models.batch.solver.sweep`][cr_design.models.batch.solver.sweep] (frictionless) or
-[`cr_design.models.batch.friction.sweep_slip`][cr_design.models.batch.friction.sweep_slip]
+``cr_design.models.batch.friction.sweep_slip``
 (capstan friction, the ``wind`` slip branch, as the single-design model's solve and increasing
 sweep) per topology class, each robot wound from straight through its windings. Everything else
 (rigid discs while the batch refuses them, gravity, a spring tendon, another model, a winding

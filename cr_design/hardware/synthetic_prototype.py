@@ -1,4 +1,5 @@
-"""A synthetic prototype that is not our model: hidden friction, rigid discs, build tolerances, camera noise.
+"""A synthetic prototype that is not our model: hidden friction, rigid discs, build tolerances, structural
+differences, camera noise.
 
 "Truth mode" of the emulator ([`cr_design.hardware.emulator`][cr_design.hardware.emulator]) and of the photo renderer
 ([`cr_design.measure.render`][cr_design.measure.render]): a `Prototype` is a nominal design as it might come out
@@ -11,6 +12,32 @@ release branch down, stick after a reversal), so the prototype has hysteresis. I
 noise (roll, scale and image noise, seeded per shot), then measured like any photo
 ([`cr_design.measure.photo`][cr_design.measure.photo]). Nothing of the hidden truth leaks into the measurement path;
 `Prototype.truth` states it for checking afterwards.
+
+Structural differences (off by default; `STRUCTURAL` is the set the sim-to-real study turns on):
+differences that no parameter of the design model can absorb, each drawn from the seed and hidden.
+
+- Friction per guide hole (``guide_friction_spread``): each hole (each inner disc's guide hole,
+  both faces of a rigid disc alike, and each crossing hole through the rod) has its own
+  coefficient mu_true (1 + spread u), u uniform in [-1, 1] (the printed holes differ in finish);
+  the truth model takes it per guide point
+  ([`ReducedConfig.guide_friction_factors`][cr_design.models.reduced.config.ReducedConfig.guide_friction_factors]).
+- An elastic tendon (``tendon_stiffness_N_mm``): the tendon stretches, tension k (path - (l0 - w))
+  (the reduced model's spring tendon), k drawn within +-``tendon_stiffness_tolerance`` of the
+  nominal value. The paper's k_L,t = 20 N/mm stretches 0.03 mm at the circle's 0.5 N: invisible; a
+  0.3 mm nylon monofilament (EA about 180 N) over its 180 mm of free length is about 1 N/mm.
+- Disc clearance on the rod (``disc_clearance_mm``, the diametral clearance of a disc's bore
+  on the rod, each disc's drawn uniformly in [0, c]): a disc with clearance c_n of thickness t
+  can tilt on the rod by alpha_n = c_n / t, and slide across it by c_n / 2. While the tendon is
+  wound in, friction leaves each hole's base-side piece the tighter one, so the tendon's pull on
+  the hole has a component toward the base that tilts the disc until its bore bears on the rod:
+  the hole sits R sin(alpha_n) (about R alpha_n) nearer the base (and R (1 - cos alpha_n), below
+  0.01 mm, nearer the rod: left out). The prototype's disc n (1..N; the base disc is held by the
+  clamp) is built with its hole there: its station moved by R alpha_n toward the base (d_n
+  shorter, d_{n+1} longer; at the tip d_N shorter), its rigid span with it. The disc stays seated
+  so when the tendon is released (its play is taken up once; a release does not re-seat it). The
+  pull's component across the rod (toward the side the rod bends to) slides each disc out by
+  c_n / 2: one R per design, so R grows by the mean of c_n / 2 (its spread of +-c / 4 between the
+  discs is left out).
 """
 
 from __future__ import annotations
@@ -22,6 +49,10 @@ import numpy as np
 
 from cr_design.design import MAX_FRICTION_COEFFICIENT, Design, Tendon
 from cr_design.errors import InputError
+
+#: The structural differences the sim-to-real study turns on (`TruthSettings` fields), with their magnitudes.
+STRUCTURAL = {"guide_friction_spread": 0.3, "tendon_stiffness_N_mm": 1.0, "tendon_stiffness_tolerance": 0.25,
+              "disc_clearance_mm": 0.1}
 
 
 @dataclass(frozen=True)
@@ -58,17 +89,36 @@ class TruthSettings:
     """Camera: nominal image scale, px/mm (each shot is off by up to 3 %)."""
     roll_deg: float = 3.0
     """Camera: each shot's roll is drawn from +-this, degrees."""
+    guide_friction_spread: float = 0.0
+    """Structural: each guide hole's friction coefficient is mu_true (1 + spread u), u uniform in [-1, 1]."""
+    tendon_stiffness_N_mm: float | None = None
+    """Structural: the tendon's nominal stiffness k, N/mm (None: inextensible)."""
+    tendon_stiffness_tolerance: float = 0.0
+    """Structural: the built k is off its nominal value by up to this fraction (uniform)."""
+    disc_clearance_mm: float = 0.0
+    """Structural: largest diametral clearance of a disc's bore on the rod, mm (each disc's uniform in [0, c])."""
     seed: int = 0
-    """Seed of the build tolerances, mu_true and the camera."""
+    """Seed of the build tolerances, mu_true, the structural differences and the camera."""
+
+    @property
+    def structural(self) -> bool:
+        """Whether any structural difference is on."""
+        return self.guide_friction_spread > 0 or self.tendon_stiffness_N_mm is not None or self.disc_clearance_mm > 0
 
     def __post_init__(self) -> None:
         for name in ("segment_tolerance_mm", "radius_tolerance_mm", "modulus_tolerance", "noise_std", "blur_px",
-                     "roll_deg"):
+                     "roll_deg", "guide_friction_spread", "tendon_stiffness_tolerance", "disc_clearance_mm"):
             v = getattr(self, name)
             if not math.isfinite(v) or v < 0:
                 raise InputError(f"truth.{name}: must be a finite number >= 0, got {v!r}")
-        if self.modulus_tolerance >= 1:
-            raise InputError(f"truth.modulus_tolerance: must be < 1, got {self.modulus_tolerance:g}")
+        for name in ("modulus_tolerance", "guide_friction_spread", "tendon_stiffness_tolerance"):
+            if getattr(self, name) >= 1:
+                raise InputError(f"truth.{name}: must be < 1, got {getattr(self, name):g}")
+        if self.disc_clearance_mm >= 1:
+            raise InputError(f"truth.disc_clearance_mm: must be < 1 mm, got {self.disc_clearance_mm:g}")
+        k = self.tendon_stiffness_N_mm
+        if k is not None and (isinstance(k, bool) or not isinstance(k, (int, float)) or not math.isfinite(k) or k <= 0):
+            raise InputError(f"truth.tendon_stiffness_N_mm: must be a finite number > 0 or None, got {k!r}")
         lo, hi = self.friction_range
         if not 0 <= lo <= hi <= MAX_FRICTION_COEFFICIENT:
             raise InputError(f"truth.friction_range: expected 0 <= low <= high <= 1, got {self.friction_range!r}")
@@ -83,17 +133,66 @@ class TruthSettings:
 
 
 def build_prototype(nominal: Design, settings: TruthSettings = TruthSettings()) -> Design:
-    """The design as built: the hidden mu_true, tolerances and rigid discs drawn from ``settings.seed``."""
+    """The design as built: the hidden mu_true, tolerances and rigid discs drawn from ``settings.seed``,
+    with the discs seated in their clearance (`structure`; the per-hole friction and the tendon's
+    stiffness are the truth model's, `truth_model_config`)."""
     rng = np.random.default_rng([settings.seed, 15])
     st = settings
     mu = st.friction_coefficient if st.friction_coefficient is not None else float(rng.uniform(*st.friction_range))
     segs = np.asarray(nominal.segments_mm) + rng.uniform(-1.0, 1.0, nominal.n_segments) * st.segment_tolerance_mm
     radius = nominal.discs.radius_mm + float(rng.uniform(-1.0, 1.0)) * st.radius_tolerance_mm
     modulus = nominal.rod.youngs_modulus_MPa * (1.0 + float(rng.uniform(-1.0, 1.0)) * st.modulus_tolerance)
+    if st.disc_clearance_mm > 0:
+        seat = structure(nominal, st)
+        shift = radius * np.sin(np.asarray(seat["disc_tilt_rad"]))  # each disc's hole toward the base, (N,)
+        segs = segs - shift + np.concatenate([[0.0], shift[:-1]])
+        radius += float(np.mean(seat["disc_clearance_mm"])) / 2
     return replace(nominal, segments_mm=tuple(float(v) for v in segs), winding_mm=0.0, poses=(),
                    rod=replace(nominal.rod, youngs_modulus_MPa=modulus),
                    discs=replace(nominal.discs, radius_mm=radius, rigid=st.rigid_discs),
                    tendon=replace(nominal.tendon, friction_coefficient=mu))
+
+
+def structure(nominal: Design, settings: TruthSettings) -> dict:
+    """The structural differences drawn from ``settings.seed`` (a stream of their own: the tolerances
+    and mu_true of a seed are the same with them on or off).
+
+    Returns:
+        ``hole_friction_factors`` ({"disc n" or "crossing j": f}, each hole's mu over mu_true),
+        ``tendon_stiffness_N_mm`` (None: inextensible), ``disc_clearance_mm`` and ``disc_tilt_rad``
+        (discs 1..N, shape (N,) each).
+    """
+    st = settings
+    rng = np.random.default_rng([st.seed, 16])
+    n = nominal.n_segments
+    holes = [f"disc {k}" for k in range(1, n)] + [f"crossing {j}" for j in nominal.crossings]
+    factors = 1.0 + st.guide_friction_spread * rng.uniform(-1.0, 1.0, len(holes))
+    k_scale = 1.0 + st.tendon_stiffness_tolerance * float(rng.uniform(-1.0, 1.0))
+    clearance = st.disc_clearance_mm * rng.uniform(0.0, 1.0, n)
+    thickness = nominal.discs.thickness_mm
+    return {"hole_friction_factors": {h: float(f) for h, f in zip(holes, factors)},
+            "tendon_stiffness_N_mm": None if st.tendon_stiffness_N_mm is None else st.tendon_stiffness_N_mm * k_scale,
+            "disc_clearance_mm": clearance.tolist(),
+            "disc_tilt_rad": (np.arctan(clearance / thickness) if thickness > 0 else np.zeros(n)).tolist()}
+
+
+def truth_model_config(built: Design, nominal: Design, settings: TruthSettings) -> dict:
+    """The truth model's `ReducedConfig` fields: gravity, the station spacing and the structural
+    differences that live in the model (the per-guide friction factors, the spring tendon)."""
+    from cr_design.models.reduced.topology import guide_holes
+
+    kw: dict = {"gravity": settings.gravity}
+    if settings.resolution_mm is not None:
+        kw["resolution_mm"] = settings.resolution_mm
+    seat = structure(nominal, settings)
+    if settings.guide_friction_spread > 0:
+        f = seat["hole_friction_factors"]
+        kw["guide_friction_factors"] = tuple(f[f"{kind} {k}"]
+                                             for kind, k in guide_holes(built.n_segments, built.crossings,
+                                                                        built.discs.rigid))
+    if seat["tendon_stiffness_N_mm"] is not None:
+        kw["tendon"], kw["tendon_stiffness_N_mm"] = "spring", seat["tendon_stiffness_N_mm"]
+    return kw
 
 
 @dataclass(eq=False)
@@ -124,10 +223,7 @@ class Prototype:
         if self._model is None:
             from cr_design.models import get_model
 
-            kw = {"gravity": self.settings.gravity}
-            if self.settings.resolution_mm is not None:
-                kw["resolution_mm"] = self.settings.resolution_mm
-            self._model = get_model("reduced", **kw)
+            self._model = get_model("reduced", **truth_model_config(self.built, self.nominal, self.settings))
         return self._model
 
     def effective_winding_mm(self, commanded_mm: float) -> float:
@@ -197,7 +293,8 @@ class Prototype:
         return {"friction_coefficient": b.tendon.friction_coefficient, "segments_mm": list(b.segments_mm),
                 "radius_mm": b.discs.radius_mm, "youngs_modulus_MPa": b.rod.youngs_modulus_MPa,
                 "rigid_discs": b.discs.rigid, "winding_offset_mm": st.winding_offset_mm,
-                "winding_scale": st.winding_scale, "gravity": st.gravity, "seed": st.seed}
+                "winding_scale": st.winding_scale, "gravity": st.gravity, "seed": st.seed,
+                "structural": structure(self.nominal, st) if st.structural else None}
 
 
 def _sweep(model, design: Design, windings_mm, direction: str):

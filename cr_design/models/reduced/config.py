@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 from cr_design.design import TENDON_KINDS
 from cr_design.errors import InputError
-from cr_design.validate import choice, flag, integer, number, positive
+from cr_design.validate import choice, flag, integer, non_negative, number, positive
 
 SOLVERS = ("auto", "newton", "ipopt")
 
@@ -51,6 +51,14 @@ class ReducedConfig:
     three times faster solves; the first use of a topology on a machine compiles for ~10-30 s,
     later ones (any process) load the cached library."""
 
+    guide_friction_factors: tuple[float, ...] = ()
+    """Capstan friction per guide point (beyond the paper): the friction coefficient at the taut
+    tendon's guide point g is mu f_g, mu the design's ``tendon.friction_coefficient``. One factor
+    per guide point, base to tip (each inner disc's hole, with rigid discs its base-side and its
+    tip-side face, and each crossing hole, in path order:
+    [`guide_holes`][cr_design.models.reduced.topology.guide_holes]); the antagonist, when taut,
+    takes the same factors at the same positions. Empty: mu at every guide point."""
+
     reach_check: bool = True
     """When a solve fails, follow the branch from the straight rod to w in a few steps
     (`cr_design.models.reduced.outcome.follow_branch`): a winding past the design's reach then says
@@ -69,3 +77,6 @@ class ReducedConfig:
             raise InputError(f"tol: must be in (0, 1e-2), got {tol:g}")
         object.__setattr__(self, "tol", tol)
         integer("max_iter", self.max_iter, 1)
+        factors = tuple(non_negative(f"guide_friction_factors[{k}]", v)
+                        for k, v in enumerate(self.guide_friction_factors))
+        object.__setattr__(self, "guide_friction_factors", factors)

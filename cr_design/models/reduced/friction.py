@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cr_design.design import direction_sign
+from cr_design.errors import InputError
 from cr_design.models.reduced import shooting
 from cr_design.models.reduced.compiled import Readout
 from cr_design.failures import solver_reason
@@ -40,13 +41,13 @@ _CACHE: dict[Any, tuple[Any, Any, Any]] = {}
 MU_STEP, MU_SMALLEST = 0.25, 1.0 / 64
 
 
-def guide_parameters(signs: NDArray, mu: float, stuck: NDArray | None = None, beyond: NDArray | None = None
+def guide_parameters(signs: NDArray, mu: float | NDArray, stuck: NDArray | None = None, beyond: NDArray | None = None
                      ) -> NDArray[np.float64]:
     """The guide parameters pf = (c_g, stuck_g, beyond_g) of V - 1 guides.
 
     Args:
         signs: -1 (slides toward the motor) or +1 (toward the tip) per guide, shape (V - 1,).
-        mu: friction coefficient. stuck: 1 where the tendon sticks at the guide (default none).
+        mu: friction coefficient, one or one per guide (V - 1,). stuck: 1 where the tendon sticks at the guide (default none).
         beyond: scaled length of tendon beyond each stuck guide (toward the tip), shape (V - 1,).
     """
     signs = np.asarray(signs, dtype=float)
@@ -54,6 +55,20 @@ def guide_parameters(signs: NDArray, mu: float, stuck: NDArray | None = None, be
     stuck = np.zeros(n) if stuck is None else np.asarray(stuck, dtype=float)
     beyond = np.zeros(n) if beyond is None else np.asarray(beyond, dtype=float)
     return np.concatenate([signs * mu, stuck, beyond])
+
+
+def guide_coefficients(prob: Any, factors: tuple[float, ...]) -> float | NDArray[np.float64]:
+    """The friction coefficient at each guide point of ``prob``: the design's mu, or mu f_g with
+    the per-guide ``factors`` (`cr_design.models.reduced.config.ReducedConfig.guide_friction_factors`),
+    shape (V - 1,)."""
+    mu = prob.design.tendon.friction_coefficient
+    if not factors:
+        return mu
+    n = prob.topology.n_vertices - 2
+    if len(factors) != n:
+        raise InputError(f"guide_friction_factors: this design's tendon has {n} guide points (base to tip), "
+                         f"got {len(factors)} factors")
+    return mu * np.asarray(factors, dtype=float)
 
 
 def functions(prob: Any) -> tuple[Any, Any, Any]:
@@ -158,13 +173,13 @@ def predicted(prob: Any, state: FrictionState) -> tuple[NDArray[np.float64], NDA
         return state.z, None
 
 
-def slip(prob: Any, mu: float, sign: float, starts: list[NDArray | FrictionState], frictionless: Any, tol: float
+def slip(prob: Any, mu: float | NDArray, sign: float, starts: list[NDArray | FrictionState], frictionless: Any, tol: float
          ) -> tuple[FrictionState | None, int, str, str]:
     """The slip branch (every guide slides one way) of ``prob``: Newton from each of ``starts`` in
     turn, then from the frictionless equilibrium, then continuation in mu from it.
 
     Args:
-        prob: the design at its winding. mu: friction coefficient. sign: see `cr_design.design.direction_sign`.
+        prob: the design at its winding. mu: friction coefficient (or one per guide, (V - 1,)). sign: see `cr_design.design.direction_sign`.
         starts: friction shooting states z, or converged FrictionStates (started from by
             `predicted`), to try first (e.g. a previous solution).
         frictionless: ``() -> frictionless z or None``, called only when needed.

@@ -56,7 +56,7 @@ class Guides:
         return Guides(np.full(n_guides, direction_sign(direction)), np.zeros(n_guides, bool),
                       np.zeros(n_guides))
 
-    def parameters(self, mu: float) -> NDArray[np.float64]:
+    def parameters(self, mu: float | NDArray[np.float64]) -> NDArray[np.float64]:
         return friction.guide_parameters(self.signs, mu, self.stuck.astype(float), self.beyond)
 
     def slipping(self, g: int, sign: float) -> Guides:
@@ -76,7 +76,7 @@ def solve(model: SolverHost, prob: Prepared, start: SolverState | None, directio
     direction = check_direction(direction)
     if prob.design.winding_mm == 0.0 and not prob.has_loads:
         return _straight(model, prob, start)
-    mu = prob.design.tendon.friction_coefficient
+    mu = friction.guide_coefficients(prob, model.config.guide_friction_factors)
     starts = [z for z in [_z_from_shape(prob, initial)] if z is not None]
     last = model.friction_start(prob, direction)
     if last is not None:
@@ -104,7 +104,7 @@ def sweep(model: SolverHost, design: Design, windings_mm: NDArray[np.float64], d
     """Friction equilibria along ``windings_mm`` in order, with hysteresis (see the module docstring)."""
     direction = check_direction(direction)
     base = Prepared(design, model.config)
-    mu = design.tendon.friction_coefficient
+    mu = friction.guide_coefficients(base, model.config.guide_friction_factors)
     n_guides = base.topology.n_vertices - 2
     shapes: list[Shape] = []
     last: friction.FrictionState | None = None
@@ -141,7 +141,7 @@ def sweep(model: SolverHost, design: Design, windings_mm: NDArray[np.float64], d
     return shapes
 
 
-def _advance(prob: Prepared, base: Prepared, mu: float, last: friction.FrictionState, guides: Guides,
+def _advance(prob: Prepared, base: Prepared, mu: float | NDArray[np.float64], last: friction.FrictionState, guides: Guides,
              history: list[friction.FrictionState], tol: float
              ) -> tuple[friction.FrictionState | None, Guides, int, str]:
     """One sweep step from ``last`` to ``prob``'s winding in the current guide modes; on failure the
@@ -174,7 +174,7 @@ def _advance(prob: Prepared, base: Prepared, mu: float, last: friction.FrictionS
     return None, guides, total, why + " (after halving the winding step)"
 
 
-def _settle(prob: Prepared, mu: float, guides: Guides, z0: NDArray, tol: float
+def _settle(prob: Prepared, mu: float | NDArray[np.float64], guides: Guides, z0: NDArray, tol: float
             ) -> tuple[friction.FrictionState | None, Guides, int, str]:
     """Solve with ``guides``; where a stuck guide's ratio passes a bound, let it slip and solve again."""
     total = 0

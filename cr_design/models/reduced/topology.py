@@ -141,6 +141,17 @@ def vertex_rows(topology: Topology) -> list[int]:
     return rows
 
 
+def guide_holes(n_segments: int, crossings: tuple[int, ...], rigid: bool) -> tuple[tuple[str, int], ...]:
+    """The hole of each guide point of a tendon where friction acts, base to tip (vertices 1..V - 1
+    of its path: not the base hole, not the tip anchor): ``("disc", n)`` for an inner disc's hole
+    (with rigid discs twice: its base-side and its tip-side face), ``("crossing", j)`` for the
+    hole through the rod in crossing segment j. Shape (V - 1,)."""
+    topo = Topology(n_segments, tuple(crossings), 1, False, False, False, rigid)
+    discs, ng = guide_discs(topo), topo.n_guides
+    return tuple(("disc", int(discs[r])) if r < ng else ("crossing", int(topo.crossings[r - ng]))
+                 for r in vertex_rows(topo)[1:-1])
+
+
 def hole_runs(topology: Topology) -> NDArray[np.bool_]:
     """True for each straight run of the tendon (base to tip) inside a rigid disc's guide hole,
     from an inner disc's base-side face to its tip-side face; shape (n_vertices - 1,)."""

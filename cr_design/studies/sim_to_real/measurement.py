@@ -55,6 +55,40 @@ def measured_E(prototype, winding_mm: float, target, points: int, via_mm: float 
     return shape_error(pts, target.points(representative_arclengths(L, points)), L).E_percent, pts
 
 
+def bench_rewind(prototype, windings_mm, target, points: int) -> tuple[float, float, NDArray[np.float64], int]:
+    """Re-wind the prototype on the bench: one photo at each commanded winding, wound up from the
+    straight rod in increasing order (the wind branch), keep the winding whose photo fits the
+    target best, then measure it afresh (back to the straight rod, wound up to it, a new photo),
+    so that the choice's luck with the camera noise is not what is reported.
+
+    Args:
+        prototype: the built robot.
+        windings_mm: the commanded windings tried, increasing, shape (n,), mm.
+        target: the Target; ``points``: its M.
+
+    Returns:
+        (the chosen commanded winding mm, its fresh E %, the fresh points (points, 2) mm, photos taken);
+        (nan, inf, no points, photos) when no winding converged.
+    """
+    from cr_design.metrics import representative_arclengths, shape_error
+
+    L = prototype.nominal.length_mm
+    ref = target.points(representative_arclengths(L, points))
+    prototype.move_to(0.0)
+    best, best_e, shots = math.nan, math.inf, 0
+    for w in windings_mm:
+        if not prototype.move_to(float(w)).converged:
+            break  # past what the built robot reaches: so is every larger winding
+        e = shape_error(measure(prototype, points), ref, L).E_percent
+        shots += 1
+        if e < best_e:
+            best, best_e = float(w), e
+    if not math.isfinite(best_e):
+        return math.nan, math.inf, np.empty((0, 2)), shots
+    e, pts = measured_E(prototype, best, target, points)
+    return best, e, pts, shots + 1
+
+
 def calibrate(prototype, design, winding_fractions=CALIBRATION_FRACTIONS, replay_step_mm: float = 2.0):
     """Fit mu to photos of ``prototype`` at the given fractions of ``design``'s winding.
 

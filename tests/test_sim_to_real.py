@@ -73,3 +73,55 @@ def test_a_design_the_prototype_cannot_reach_measures_inf_and_the_study_goes_on(
     assert e == math.inf and pts.shape == (0, 2)
     e, pts = measured_E(proto, 0.5 * design.winding_mm, target, 6)
     assert math.isfinite(e) and pts.shape == (6, 2)
+
+
+@pytest.fixture(scope="module")
+def quick_study(tmp_path_factory):
+    """The study's quick run (the circle), structural differences on by default: (StudyOutput, folder)."""
+    from cr_design.studies.sim_to_real import run
+
+    out = tmp_path_factory.mktemp("sim_to_real")
+    return run(out, quick=True), out
+
+
+def test_quick_study_runs_with_the_structural_differences_on(quick_study):
+    import json
+    import math
+
+    from cr_design.hardware.synthetic_prototype import STRUCTURAL
+    from cr_design.studies.sim_to_real.study import prototype
+
+    result, out = quick_study
+    assert result.data["structural"] is True and any("Structural differences of the truth on" in n for n in result.notes)
+    assert prototype(load_design(DESIGNS / "table2_circle.json"), 0.2, 0, True).settings.guide_friction_spread == \
+        STRUCTURAL["guide_friction_spread"]
+    assert not prototype(load_design(DESIGNS / "table2_circle.json"), 0.2, 0, False).settings.structural
+    row = json.loads((out / "tables" / "sim_to_real_robust.json").read_text())
+    assert len(row["rows"]) == 1
+    circle = result.data["targets"]["circle"]
+    assert math.isfinite(circle["E_meas_robust"]) and 0 < circle["E_sim_robust_median"] <= circle["E_sim_robust_p95"]
+    assert circle["E_meas_robust"] < 0.5 * circle["E_meas_frictionless"]
+
+
+def test_the_truth_stays_hidden_from_the_designs_and_the_calibration(quick_study):
+    """The written designs are the drawings (nominal d_n and R, the calibrated mu, an inextensible
+    tendon), and neither they nor the calibration name a structural difference or its drawn values."""
+    from cr_design.calibration import ModelCalibration
+    from cr_design.hardware.synthetic_prototype import STRUCTURAL, TruthSettings, structure
+    from cr_design.studies.sim_to_real.study import certified
+
+    result, out = quick_study
+    drawing = certified("table2_circle")
+    truth = structure(drawing, TruthSettings(seed=0, **STRUCTURAL))
+    hidden = [*truth["hole_friction_factors"].values(), truth["tendon_stiffness_N_mm"], *truth["disc_clearance_mm"]]
+    cal = ModelCalibration.load(out / "sim_to_real_calibration.json")
+    files = [*(out / "designs").glob("*.json"), out / "sim_to_real_calibration.json"]
+    assert len(files) == 3
+    for path in files:
+        text = path.read_text()
+        assert not any(word in text for word in ("spring", "guide_friction", "clearance", "stiffness")), path
+        assert not any(repr(v)[:8] in text for v in hidden), path
+    for path in (out / "designs").glob("*.json"):
+        design = load_design(path)
+        assert design.segments_mm == drawing.segments_mm and design.discs.radius_mm == drawing.discs.radius_mm
+        assert design.tendon.friction_coefficient == cal.friction_coefficient != result.data["mu_true"]

@@ -13,11 +13,12 @@ from cr_design.cli import main
 from cr_design.explog import read_records
 from cr_design.hardware.camera import Camera
 from cr_design.hardware.emulator import Emulator
-from cr_design.hardware.synthetic_prototype import Prototype, TruthSettings, build_prototype
+from cr_design.hardware.synthetic_prototype import STRUCTURAL, Prototype, TruthSettings, build_prototype, structure
 from cr_design.io import load_design
 from cr_design.measure.photo import detect_markers
 from cr_design.measure.points import to_clamp_frame
 from cr_design.metrics import representative_arclengths
+from cr_design.shape_measures import centreline_distance
 from tests.conftest import DESIGNS
 
 CIRCLE = DESIGNS / "table2_circle.json"
@@ -36,11 +37,56 @@ def test_build_stays_within_the_tolerances_and_is_seeded(seed):
     assert build_prototype(nominal, TruthSettings(friction_coefficient=0.05, seed=seed)).tendon.friction_coefficient == 0.05
 
 
+@pytest.mark.parametrize("seed", [0, 5])
+def test_structural_differences_are_seeded_and_within_their_magnitudes(seed):
+    """Same seed, same truth; another seed, another truth; each difference within its documented
+    magnitude; the tolerances and mu_true of a seed are the same with them on or off."""
+    nominal = load_design(CIRCLE)
+    on, off = TruthSettings(seed=seed, **STRUCTURAL), TruthSettings(seed=seed)
+    truth = structure(nominal, on)
+    assert truth == structure(nominal, TruthSettings(seed=seed, **STRUCTURAL))
+    other = structure(nominal, TruthSettings(seed=seed + 1, **STRUCTURAL))
+    assert truth["hole_friction_factors"] != other["hole_friction_factors"]
+    assert truth["tendon_stiffness_N_mm"] != other["tendon_stiffness_N_mm"]
+    assert truth["disc_clearance_mm"] != other["disc_clearance_mm"]
+    factors = np.array(list(truth["hole_friction_factors"].values()))
+    assert list(truth["hole_friction_factors"]) == [f"disc {k}" for k in range(1, 6)]
+    assert np.all(np.abs(factors - 1) <= 0.3) and np.ptp(factors) > 0.05
+    assert abs(truth["tendon_stiffness_N_mm"] / 1.0 - 1) <= 0.25
+    c = np.array(truth["disc_clearance_mm"])
+    assert c.shape == (6,) and np.all((0 <= c) & (c <= 0.1))
+    built, plain = build_prototype(nominal, on), build_prototype(nominal, off)
+    assert built.tendon == plain.tendon and built.rod == plain.rod
+    # each disc's hole (its station) sits R sin(c_n / t) nearer the base; R grows by mean(c_n) / 2
+    stations = np.cumsum(built.segments_mm) - np.cumsum(plain.segments_mm)
+    np.testing.assert_allclose(stations, -plain.discs.radius_mm * np.sin(np.arctan(c / 3.0)), atol=1e-12)
+    assert built.discs.radius_mm - plain.discs.radius_mm == pytest.approx(np.mean(c) / 2, abs=1e-12)
+
+
+@pytest.mark.parametrize("difference", [{"guide_friction_spread": 0.3},
+                                        {"tendon_stiffness_N_mm": 1.0, "tendon_stiffness_tolerance": 0.25},
+                                        {"disc_clearance_mm": 0.1}])
+def test_each_structural_difference_moves_the_prototype(difference):
+    nominal = load_design(CIRCLE)
+    shape = Prototype(nominal, TruthSettings(friction_coefficient=0.2, seed=3, **difference)).move_to(37.0)
+    again = Prototype(nominal, TruthSettings(friction_coefficient=0.2, seed=3, **difference)).move_to(37.0)
+    plain = Prototype(nominal, TruthSettings(friction_coefficient=0.2, seed=3)).move_to(37.0)
+    assert shape.converged and again.converged and plain.converged
+    assert np.array_equal(shape.xy_mm, again.xy_mm)
+    assert float(np.max(centreline_distance(shape, plain)[1])) > 0.15  # mm, at the 180 mm circle wound 37 mm
+
+
 def test_bad_truth_settings_name_the_field():
     with pytest.raises(ValueError, match="truth.segment_tolerance_mm"):
         TruthSettings(segment_tolerance_mm=-1)
     with pytest.raises(ValueError, match="tendon.friction_coefficient"):
         TruthSettings(friction_coefficient=2.0)
+    with pytest.raises(ValueError, match="truth.guide_friction_spread: must be < 1"):
+        TruthSettings(guide_friction_spread=1.0)
+    with pytest.raises(ValueError, match="truth.tendon_stiffness_N_mm: must be a finite number > 0"):
+        TruthSettings(tendon_stiffness_N_mm=0.0)
+    with pytest.raises(ValueError, match="truth.disc_clearance_mm: must be a finite number >= 0"):
+        TruthSettings(disc_clearance_mm=-0.1)
 
 
 def test_prototype_has_hysteresis_and_its_photos_show_its_shape():

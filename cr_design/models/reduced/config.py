@@ -56,7 +56,7 @@ class ReducedConfig:
     tendon's guide point g is mu f_g, mu the design's ``tendon.friction_coefficient``. One factor
     per guide point, base to tip (each inner disc's hole, with rigid discs its base-side and its
     tip-side face, and each crossing hole, in path order:
-    [`guide_holes`][cr_design.models.reduced.topology.guide_holes]); the antagonist, when taut,
+    `cr_design.models.reduced.topology.guide_holes`); the antagonist, when taut,
     takes the same factors at the same positions. Empty: mu at every guide point."""
 
     reach_check: bool = True

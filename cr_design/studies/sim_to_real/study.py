@@ -30,10 +30,12 @@ SEED = 20231018
 QUICK_SAMPLES, FULL_SAMPLES = 16, 64
 
 
-def run(out_dir: str | Path, quick: bool = False, workers: int | None = None, setup=None) -> StudyOutput:
+def run(out_dir: str | Path, quick: bool = False, workers: int | None = None, setup=None,
+        structural: bool = True) -> StudyOutput:
     """The sim-to-real study (`cr_design.studies.sim_to_real`); quick: the circle only, coarser
-    sweeps. ``setup`` is not used: this study runs on its emulated prototype's own truth model."""
-    return run_targets(out_dir, quick, workers, keys=(CALIBRATION_DESIGN,) if quick else None)
+    sweeps. ``setup`` is not used: this study runs on its emulated prototype's own truth model.
+    ``structural=False`` switches the truth's structural differences off."""
+    return run_targets(out_dir, quick, workers, keys=(CALIBRATION_DESIGN,) if quick else None, structural=structural)
 
 
 def run_targets(out_dir: str | Path, quick: bool = False, workers: int | None = None,
@@ -44,7 +46,7 @@ def run_targets(out_dir: str | Path, quick: bool = False, workers: int | None = 
     ``quick``): the friction-aware designs are new GA optimizations under the calibrated mu, built
     as new prototypes; otherwise the frictionless robots re-wound. ``structural``: the prototypes
     have the truth's structural differences
-    ([`STRUCTURAL`][cr_design.hardware.synthetic_prototype.STRUCTURAL]). ``robust_samples``: robots
+    (`cr_design.hardware.synthetic_prototype.STRUCTURAL`). ``robust_samples``: robots
     of the robust design's simulated spread (default `QUICK_SAMPLES` or `FULL_SAMPLES`)."""
     from cr_design.calibration import apply_calibration
     from cr_design.models import simulate

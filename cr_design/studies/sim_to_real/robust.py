@@ -13,7 +13,7 @@ its prototype is re-wound on the bench over the same windings, from photos
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -27,8 +27,15 @@ RETUNE_SPAN_MM = 10.0
 RETUNE_STEP_MM = 0.5
 #: The build's stated tolerances (+-, uniform): d_n mm, R mm, E fraction.
 TOLERANCES = {"segment_mm": 0.3, "radius_mm": 0.2, "modulus_fraction": 0.1}
-#: How the robust stage got its design when the robust optimizer is not available.
-FALLBACK = "friction-aware design (no robust optimizer)"
+#: How the robust stage names its design when the friction-aware one scores better on the robust scenarios.
+FALLBACK = "friction-aware (scores better)"
+#: ... and when the robust optimizer was not run (``run_targets(..., robust=False)``).
+NOT_RUN = "friction-aware (robust optimizer off)"
+#: The robust optimizer's settings: quick mode, and the full run (a wall-time budget per target).
+QUICK_GA = {"population": 4, "generations": 1, "polish_starts": 0}
+FULL_GA = {"budget_s": 120.0}
+#: Robots each candidate of the robust optimizer is scored on: quick mode, full run.
+QUICK_SCENARIOS, FULL_SCENARIOS = 4, 32
 
 
 @dataclass(frozen=True, eq=False)
@@ -71,13 +78,46 @@ def uncertainty(cal) -> Any:
 
 
 def robust_design(pub, cal, discs, settings, out_dir: str | Path, fallback, samples: int) -> tuple[Any, str]:
-    """The robust design of ``pub``'s target under the calibration ``cal`` with the build's ``discs``.
+    """The robust design of ``pub``'s target under the calibration ``cal`` with the build's ``discs``
+    (``cr-design optimize --robust cvar:0.95 --samples N --retune 10 --calibration ... --base-design ...``):
+    ``cr.optimize_robust_design`` (the GA and the polish minimize `RISK` of E over
+    `QUICK_SCENARIOS` or `FULL_SCENARIOS` robots as built from `uncertainty`, each re-wound within
+    +-`RETUNE_SPAN_MM`; one seed; quick: `QUICK_GA`, full: `FULL_GA`), computed once and then read
+    from ``out_dir/results``.
 
-    Until the robust optimizer exists (``optimize --robust``), this stage keeps ``fallback`` (the
-    friction-aware design at its winding) and says so: ``(design, FALLBACK)``.
+    Returns:
+        (the design at its nominal winding, how it was made). Where the optimizer's design is
+        not better than ``fallback`` (the friction-aware design at its winding) on ``samples``
+        fresh robots (the same for both, not the optimizer's), ``(fallback, FALLBACK)``.
     """
-    del pub, cal, discs, settings, out_dir, samples
-    return fallback, FALLBACK
+    import cr_design as cr
+    from cr_design import io
+    from cr_design.optimize.robust import RobustConfig
+    from cr_design.optimize.robust_fitness import score_design
+    from cr_design.optimize import study_problem
+
+    unc = uncertainty(cal)
+    mu = cal.friction_coefficient
+    scenarios = QUICK_SCENARIOS if settings.quick else FULL_SCENARIOS
+    key = f"sim_to_real_{pub.key}_robust_mu{mu:.4f}_n{scenarios}" + ("_quick" if settings.quick else "")
+    path = Path(out_dir) / "results" / f"{key}.json"
+    base = replace(fallback, discs=discs)
+    if path.exists():
+        design = io.load_design(path)
+    else:
+        ga = QUICK_GA if settings.quick else FULL_GA
+        result = cr.optimize_robust_design(pub.target, unc, RISK, samples=scenarios, retune=RETUNE_SPAN_MM,
+                                           study=pub.study, seed=settings.seed, fresh_samples=0, base=base,
+                                           workers=settings.workers or 1, **ga)
+        design = result.design
+        io.save_design(path, design)
+    # both on the same fresh robots (not the optimizer's): keep the better one (the GA's budget may
+    # leave it behind the friction-aware design)
+    problem = study_problem(pub.study, pub.target, friction_coefficient=mu, rod=base.rod, disc_template=base.discs,
+                            tendon=base.tendon, radius_mm=base.discs.radius_mm)
+    config = RobustConfig(unc, RISK, scenarios, RETUNE_SPAN_MM, fresh_samples=0)
+    risk = [score_design(d, problem, config, samples, config.rescore_seed).risk_percent for d in (design, fallback)]
+    return (design, f"robust {RISK}") if risk[0] <= risk[1] else (fallback, FALLBACK)
 
 
 def retune_grid(design, w_max: float) -> np.ndarray:

@@ -18,7 +18,7 @@ from cr_design.studies.common import StudyOutput, write_output
 from cr_design.studies.sim_to_real.measurement import calibrate, hysteresis, measured_E
 from cr_design.studies.sim_to_real.output import TargetRow, study_output
 from cr_design.studies.sim_to_real.rewind import rewind
-from cr_design.studies.sim_to_real.robust import FALLBACK, measure_robust, robust_design, uncertainty
+from cr_design.studies.sim_to_real.robust import FALLBACK, NOT_RUN, measure_robust, robust_design, uncertainty
 
 #: The design whose prototype is photographed for the calibration.
 CALIBRATION_DESIGN = "table2_circle"
@@ -40,14 +40,15 @@ def run(out_dir: str | Path, quick: bool = False, workers: int | None = None, se
 
 def run_targets(out_dir: str | Path, quick: bool = False, workers: int | None = None,
                 keys: tuple[str, ...] | None = None, reoptimize: bool | None = None, structural: bool = True,
-                robust_samples: int | None = None) -> StudyOutput:
+                robust_samples: int | None = None, robust: bool = True) -> StudyOutput:
     """The study on the published targets ``keys`` (None: all nine; the calibration design is always
     built). ``quick``: the quick optimizer settings and coarser sweeps. ``reoptimize`` (default: not
     ``quick``): the friction-aware designs are new GA optimizations under the calibrated mu, built
     as new prototypes; otherwise the frictionless robots re-wound. ``structural``: the prototypes
     have the truth's structural differences
     (`cr_design.hardware.synthetic_prototype.STRUCTURAL`). ``robust_samples``: robots
-    of the robust design's simulated spread (default `QUICK_SAMPLES` or `FULL_SAMPLES`)."""
+    of the robust design's simulated spread (default `QUICK_SAMPLES` or `FULL_SAMPLES`). ``robust=False``:
+    the robust stage does not run the robust optimizer and measures the friction-aware design."""
     from cr_design.calibration import apply_calibration
     from cr_design.models import simulate
     from cr_design.targets import make_target
@@ -83,8 +84,9 @@ def run_targets(out_dir: str | Path, quick: bool = False, workers: int | None = 
                 proto = prototype(robot, mu_true, 100 + i, structural)
         e_meas1, pts1 = measured_E(proto, aware.winding_mm, target, p.points, top)
         io.save_design(Path(out_dir) / "designs" / f"sim_to_real_{p.key}.json", aware)
-        design_r, how = robust_design(p, cal, build_discs(robot, cal), settings, out_dir, aware, samples)
-        if how != FALLBACK:
+        design_r, how = (robust_design(p, cal, build_discs(robot, cal), settings, out_dir, aware, samples) if robust
+                         else (aware, NOT_RUN))
+        if how not in (FALLBACK, NOT_RUN):
             proto = prototype(design_r, mu_true, 200 + i, structural)
         robust = measure_robust(design_r, how, proto, target, p.points, unc, samples, STUDY_W_MAX_MM[p.study])
         io.save_design(Path(out_dir) / "designs" / f"sim_to_real_{p.key}_robust.json", design_r)

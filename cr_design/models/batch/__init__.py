@@ -3,7 +3,7 @@
 [`cr_design.models.batch.solver.sweep`][cr_design.models.batch.solver.sweep] (see [`cr_design.models.batch.solver`][cr_design.models.batch.solver]);
 `chain` holds the batch arrays (the NumPy reference of the march is `cr_design.models.reference.batch_march`),
 `kernel` and `sweep_kernel` the
-compiled (Numba) march and continuation. Capstan friction (thin discs, no gravity, inextensible
+compiled (Numba) march and continuation, thin or rigid discs. Capstan friction (no gravity, inextensible
 tendon, either tendon taut): `cr_design.models.batch.friction.sweep_slip` on a slip branch
 (`friction_kernel`, `friction_lanes`),
 `cr_design.models.batch.hysteresis.sweep_path` along a path with reversals.

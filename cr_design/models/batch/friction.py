@@ -5,7 +5,7 @@ rod through its windings on the slip branch ``direction`` (every guide slides: t
 ``wind``, c = -mu, or toward the tip, ``release``, c = +mu; NOTES.md, "Friction and rigid discs")
 and returns, per design and winding, the centreline at the given arc lengths, the tension of each
 piece of the taut tendon and a status. It solves the same discrete equations as the single-design
-reduced model's friction shooting system (`cr_design.models.reduced.friction`, thin discs, no
+reduced model's friction shooting system (`cr_design.models.reduced.friction`, thin or rigid discs, no
 gravity, inextensible tendon, the antagonist taut and under friction where w < 0) to the same
 tolerance, so that each converged winding agrees with
 ``ReducedModel(config).solve(design at w, direction=direction)`` to rounding

@@ -2,7 +2,7 @@
 per tendon piece and its forward-mode derivatives.
 
 The same discrete equations as the single-design friction shooting system
-(`cr_design.models.reduced.shooting.build` with ``friction=True``, thin discs, no gravity,
+(`cr_design.models.reduced.shooting.build` with ``friction=True``, thin or rigid discs, no gravity,
 inextensible tendon; `cr_design.models.reduced.friction`): each piece pulls its two end points
 toward each other with its own tension, the chain is marched from the clamp as in the
 frictionless kernel (`cr_design.models.batch.kernel`, whose rotations it shares) and the

@@ -61,6 +61,9 @@ def register(subparsers) -> None:
                    help="w as a gene, or by a sweep per candidate over the whole w grid; auto (default): w-sweep, "
                         "except w-gene for one target where the batched solver does not apply (friction, "
                         "rigid discs, gravity)")
+    p.add_argument("--motors", type=positive_int("--motors"), default=1, metavar="K",
+                   help="motors (1..4), one tendon each: the optimizer also routes each tendon (side, crossings, "
+                        "end disc) and gives each pose one winding per motor (default 1: today's single tendon)")
     p.add_argument("--monotone", action="store_true", help="several targets: windings increase from pose to pose")
     p.add_argument("--objective", choices=("sum", "max"), default="sum", help="several targets: sum or max of z")
     p.add_argument("--out", metavar="DIR", help="output folder (default optimize-out)")
@@ -101,6 +104,7 @@ def _build(args):
         d_grid=args.d_grid, w_grid=args.w_grid, **({"radius_mm": radius} | hardware),
         gravity=True if args.gravity else None, friction_coefficient=_friction(args), direction=args.direction,
         monotone=True if args.monotone else None, objective=args.objective if len(args.target) > 1 else None,
+        motors=args.motors,
     )
     if args.monotone and len(args.target) == 1:
         raise InputError("--monotone: needs two or more --target")
@@ -164,12 +168,19 @@ def run(args) -> int:
         result = optimize(problem, config, seed, progress=not args.no_progress, checkpoint_dir=_mkdir(out),
                           resume=resume)
     write_outputs(out, result)
-    poses = "".join(f"  pose {i + 1} {p.target}: w = {p.winding_mm:.4g} mm, E = {p.E_percent:.3f} %\n"
+    poses = "".join(f"  pose {i + 1} {p.target}: w = {_windings(p)} mm, E = {p.E_percent:.3f} %\n"
                     for i, p in enumerate(result.poses)) if len(result.poses) > 1 else ""
     print(f"E = {result.E_percent:.3f} % (z = {result.z_mm2:.4g} mm^2) after {result.generations} generations, "
           f"{result.evaluations} evaluations, {_failed_share(result)}, {result.wall_s:.1f} s "
           f"[{result.stop_reason}]\n{poses}wrote {out}/design.json, report.json, shape.png")
     return _failed_solves(result)
+
+
+def _windings(pose) -> str:
+    """A pose's winding, or its motors' windings ``(a, b)`` with several motors."""
+    if pose.windings_mm:
+        return "(" + ", ".join(f"{w:.4g}" for w in pose.windings_mm) + ")"
+    return f"{pose.winding_mm:.4g}"
 
 
 def _failed_share(result) -> str:

@@ -40,8 +40,8 @@ def batched_solver_covers(problem: Problem) -> bool:
     from cr_design.models.batch import solver
     from cr_design.models.reduced.config import ReducedConfig
 
-    if not solver.applies(ReducedConfig(**problem.model_options)):
-        return False
+    if problem.motors > 1 or not solver.applies(ReducedConfig(**problem.model_options)):
+        return False  # (several motors: the single-design path, cr_design.optimize.motor_fitness)
     d = problem.base_design([0] * problem.n_segments, list(range(1, problem.n_free_crossings + 1)))
     return not d.discs.rigid
 

@@ -110,6 +110,10 @@ def failed_solve_penalty_z(length_mm: float, points: int, configured: float | No
 
 def layout_for(problem: Problem, variant: str) -> GeneLayout:
     """The genome layout of ``problem`` for a variant."""
+    if problem.motors > 1:  # several motors: w genes in every variant, and route genes
+        from cr_design.optimize.motors import motor_layout
+
+        return motor_layout(problem, len(problem.targets))
     n_w = len(problem.targets) if variant == "w-gene" else 0
     return GeneLayout(
         n_d=problem.n_segments,
@@ -326,7 +330,12 @@ def evaluator_for(problem: Problem, config: FitnessConfig) -> Evaluator:
     if ev is None:
         if len(_EVALUATORS) > 8:
             _EVALUATORS.clear()
-        ev = _EVALUATORS[key] = Evaluator(problem, config)
+        if problem.motors > 1:  # several motors: the several-motor evaluator
+            from cr_design.optimize.motor_fitness import MotorEvaluator
+
+            ev = _EVALUATORS[key] = MotorEvaluator(problem, config)
+        else:
+            ev = _EVALUATORS[key] = Evaluator(problem, config)
     return ev
 
 

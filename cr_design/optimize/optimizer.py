@@ -91,8 +91,21 @@ def minimize(problem: Problem, config: OptimizerConfig | None = None, seed: int 
                                 None if budget is None else t_start + budget,
                                 lambda genomes: evaluate(sweep, genomes))
             state.elapsed_s = time.perf_counter() - t_start  # the run's wall time includes the polish
+        if problem.motors > 1 and config.polish.starts and best in state.cache:  # several motors: the
+            from cr_design.optimize.motor_fitness import refine  # best body's windings, searched per target
+
+            best, state.cache[best] = _refined(refine(problem, config.fitness, best, state.cache[best]), state)
+            state.elapsed_s = time.perf_counter() - t_start
     return make_result(problem, config, seed, best, state.cache.get(best) or state.unfinished[best], ga.generation,
                        state, stop)
+
+
+def _refined(found: tuple[Genome, Evaluation, int, int], state: RunState) -> tuple[Genome, Evaluation]:
+    """The refined best (several motors) with its solves counted in ``state``."""
+    g, ev, solves, failed = found
+    state.solves += solves
+    state.failed_solves += failed
+    return g, ev
 
 
 def run_ga(ga: GeneticAlgorithm, state: RunState, problem: Problem, settings: FitnessConfig,

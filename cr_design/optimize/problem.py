@@ -15,7 +15,7 @@ segments (1-based, ``c = problem.n_free_crossings``) and ``w_t`` are indices int
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from numbers import Integral
 
 import numpy as np
@@ -26,6 +26,7 @@ from cr_design.errors import InputError
 from cr_design.models.reduced.config import ReducedConfig
 from cr_design.models.reduced.grid import MAX_STATIONS
 from cr_design.optimize.grid import Grid
+from cr_design.optimize.motors import check_motors
 from cr_design.validate import integer, number, positive
 
 #: Most representative points M.
@@ -85,6 +86,8 @@ class BaseProblem:
     the friction equilibrium (``direction``'s slip branch)."""
     direction: str = "wind"
     """With friction, the slip branch the fitness solves: ``"wind"`` or ``"release"``."""
+    motors: int = 1
+    """K, the motors, one tendon each (`cr_design.optimize.motors`); 1: today's single tendon."""
 
     def __post_init__(self) -> None:
         n = integer("n_segments (N)", self.n_segments, 1)
@@ -112,8 +115,6 @@ class BaseProblem:
             raise InputError("rod: expected a Rod")
         if not isinstance(self.disc_template, Discs) or not isinstance(self.tendon, Tendon):
             raise InputError("disc_template, tendon: expected a Discs and a Tendon")
-        from dataclasses import replace
-
         object.__setattr__(self, "disc_template", replace(self.disc_template, radius_mm=self.radius_mm))
         if not isinstance(self.gravity, bool):
             raise InputError(f"gravity: expected true or false, got {self.gravity!r}")
@@ -128,6 +129,7 @@ class BaseProblem:
         self._check_crossings(n)
         object.__setattr__(self, "friction_coefficient", Tendon(self.friction_coefficient).friction_coefficient)
         check_direction(self.direction, "direction")
+        check_motors(self)
         s = self.d_index_sum_exact
         if s is None:
             g = self.d_grid
@@ -280,6 +282,8 @@ class BaseProblem:
         if isinstance(self, MultiTargetProblem):
             out["objective"] = self.objective
             out["monotone"] = self.monotone
+        if self.motors > 1:
+            out["motors"] = self.motors
         return out
 
 
@@ -374,6 +378,7 @@ def problem_from_dict(obj: dict) -> Problem:
             study=obj.get("study"),
             friction_coefficient=obj.get("friction_coefficient", 0.0),
             direction=obj.get("direction", "wind"),
+            motors=obj.get("motors", 1),
         )
         if obj["kind"] == "multi":
             return MultiTargetProblem(
@@ -389,8 +394,6 @@ def problem_from_dict(obj: dict) -> Problem:
 
 def design_with_poses(problem: Problem, base: Design, windings_mm: list[float]) -> Design:
     """The final design: ``base`` at the first pose's winding, with poses for multi-target."""
-    from dataclasses import replace
-
     poses = ()
     if isinstance(problem, MultiTargetProblem):
         poses = tuple(Pose(t, w) for t, w in zip(problem.targets, windings_mm))

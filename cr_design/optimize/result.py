@@ -40,6 +40,9 @@ class PoseResult:
     """The fresh solve's message (why it failed, when it did)."""
     shape: Shape | None = field(default=None, compare=False, repr=False)
     """The fresh solve's [`Shape`][cr_design.shape.Shape] (for plots; not part of the report)."""
+    windings_mm: tuple[float, ...] = ()
+    """Several motors: each motor's winding for this pose, mm (``winding_mm`` is the first's);
+    empty for one motor."""
 
 
 @dataclass(frozen=True)
@@ -133,6 +136,7 @@ class OptimizationResult:
         out["poses"] = [
             {"target": p.target, "E_percent": p.E_percent, "z_mm2": p.z_mm2, "winding_mm": p.winding_mm,
              "w_grid_value": p.w_grid_value, "converged": p.converged, "message": p.message}
+            | ({"windings_mm": list(p.windings_mm)} if p.windings_mm else {})
             for p in self.poses
         ]
         return out
@@ -150,7 +154,8 @@ class OptimizationResult:
         if obj.get("schema_version") != REPORT_SCHEMA:
             raise ValueError(f"report: schema_version {obj.get('schema_version')!r}, expected {REPORT_SCHEMA}")
         poses = tuple(PoseResult(str(p["target"]), float(p["winding_mm"]), float(p["w_grid_value"]),
-                                 float(p["z_mm2"]), float(p["E_percent"]), bool(p["converged"]), str(p["message"]))
+                                 float(p["z_mm2"]), float(p["E_percent"]), bool(p["converged"]), str(p["message"]),
+                                 windings_mm=tuple(float(v) for v in p.get("windings_mm", ())))
                       for p in obj["poses"])
         return cls(
             design=design_from_dict(obj["design"]), E_percent=float(obj["E_percent"]), z_mm2=float(obj["z_mm2"]),
@@ -169,13 +174,16 @@ def make_result(problem: Problem, config: OptimizerConfig, seed: int, genome: Ge
     from cr_design.metrics import error_percent_from_z
 
     layout = layout_for(problem, config.fitness.variant)
-    d, j, _ = layout.split(np.asarray(genome, dtype=np.int64))
-    base = problem.base_design(d, j)
-    w_values = [problem.w_grid.value(i) for i in ev.w_index]
-    windings = [problem.winding_mm(base, w) for w in w_values]
-    design = design_with_poses(problem, base, windings)
-    poses = tuple(_pose_result(problem, t, base.with_winding(wm), wm, wv)
-                  for t, wm, wv in zip(problem.targets, windings, w_values))
+    if problem.motors > 1:  # several motors: the tendons and one winding per motor per pose
+        design, poses = _motor_poses(problem, layout, genome, ev)
+    else:
+        d, j, _ = layout.split(np.asarray(genome, dtype=np.int64))
+        base = problem.base_design(d, j)
+        w_values = [problem.w_grid.value(i) for i in ev.w_index]
+        windings = [problem.winding_mm(base, w) for w in w_values]
+        design = design_with_poses(problem, base, windings)
+        poses = tuple(_pose_result(problem, t, base.with_winding(wm), wm, wv)
+                      for t, wm, wv in zip(problem.targets, windings, w_values))
     pose_z = [p.z_mm2 for p in poses]
     z = float(max(pose_z) if problem.objective == "max" else sum(pose_z))
     E = error_percent_from_z(sum(pose_z), len(poses) * problem.points, problem.length_mm)
@@ -185,6 +193,23 @@ def make_result(problem: Problem, config: OptimizerConfig, seed: int, genome: Ge
         wall_s=state.elapsed_s, history=tuple(state.history), history_s=tuple(state.history_s), stop_reason=stop,
         seed=seed, problem=problem, config=config,
     )
+
+
+def _motor_poses(problem: Problem, layout, genome: Genome, ev: Evaluation) -> tuple[Design, tuple[PoseResult, ...]]:
+    """Several motors: the design with its tendons and one pose per target (each motor's winding),
+    and each pose recomputed by a fresh solve of ``design.at_pose(k)`` (as ``simulate --pose k``)."""
+    from dataclasses import replace
+
+    from cr_design.optimize.motors import decode, motor_values, pose_design
+
+    body, index = decode(problem, layout, genome, ev.w_index)
+    windings = [body.windings_mm(row) for row in index]
+    design = pose_design(problem, body.segments_mm, body.routes, windings, problem.targets)
+    poses = []
+    for k, (spec, w, row) in enumerate(zip(problem.targets, windings, index), start=1):
+        p = _pose_result(problem, spec, design.at_pose(k), w[0], float(motor_values(problem)[row[0]]))
+        poses.append(replace(p, windings_mm=tuple(w)))
+    return design, tuple(poses)
 
 
 def _pose_result(problem: Problem, spec: str, design: Design, winding_mm: float, w_value: float) -> PoseResult:

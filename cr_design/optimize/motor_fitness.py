@@ -58,7 +58,7 @@ class MotorEvaluator:
         self.penalty_z_mm2 = failed_solve_penalty_z(L, M, config.penalty_z_mm2)
         self.solves = self.failed = 0
 
-    def _solve(self, body: Body, index: tuple[int, ...], initial=None, scout: bool = False):
+    def solve_at(self, body: Body, index: tuple[int, ...], initial=None, scout: bool = False):
         """(z per target, shape (T,), the Shape or None) of ``body`` at motor-grid ``index``."""
         design = body.design(index)
         self.solves += 1
@@ -84,7 +84,7 @@ class MotorEvaluator:
 
         def at(index: tuple[int, ...], near=None):
             if index not in known:
-                known[index] = self._solve(body, index, initial=near, scout=near is not None)
+                known[index] = self.solve_at(body, index, initial=near, scout=near is not None)
             return known[index]
 
         out = np.array(starts, dtype=np.int64)
@@ -123,7 +123,7 @@ class MotorEvaluator:
     def evaluate(self, body: Body, index: NDArray[np.int64]) -> Evaluation:
         """The evaluation of ``body`` at the motor-grid indices ``index`` (shape (T, K)): one cold
         solve per target."""
-        pose_z = [float(self._solve(body, tuple(int(v) for v in row))[0][t]) for t, row in enumerate(index)]
+        pose_z = [float(self.solve_at(body, tuple(int(v) for v in row))[0][t]) for t, row in enumerate(index)]
         return Evaluation(combine(self.problem, pose_z), tuple(pose_z), tuple(int(v) for v in index.ravel()),
                           self.solves, self.failed)
 

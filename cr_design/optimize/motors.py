@@ -136,3 +136,41 @@ def decode(problem, layout: GeneLayout, genome, w_index: tuple[int, ...]) -> tup
     body = Body(problem, layout, genome)
     return body, np.asarray(w_index, dtype=np.int64).reshape(-1, problem.motors)
 
+
+
+def encode(problem, layout: GeneLayout, design: Design) -> tuple[tuple[int, ...], NDArray[np.int64]]:
+    """The genome of a several-motor ``design`` (its w genes: the first pose's windings, or the
+    design's) and the motor-grid indices of every pose, shape (T, K): the inverse of `Body` and
+    `pose_design` for a design the problem can give.
+
+    Raises:
+        InputError: a segment, route or winding the problem's grids and layout cannot give.
+    """
+    d = tuple(problem.d_grid.index_of(v) for v in design.segments_mm)
+    routes = design.routes
+    if len(routes) != problem.motors or [t.motor for t in routes] != list(range(problem.motors)):
+        raise InputError(f"tendons: expected {problem.motors} tendons, tendon t on motor t")
+    j: list[int] = []
+    r: list[int] = []
+    for t in routes:
+        if problem.n_free_crossings:
+            c = list(t.crossings)
+            if len(c) > problem.n_free_crossings:
+                raise InputError(f"tendons[].crossings: at most {problem.n_free_crossings}, got {c}")
+            j += sorted([0] * (problem.n_free_crossings - len(c)) + c)
+        r += [0 if t.offset_mm > 0 else 1, int(t.end_disc)]
+    l0 = np.array([tendon_path_straight_mm(design.segments_mm[:t.end_disc], t.crossings, abs(t.offset_mm))
+                   for t in routes])
+    values = motor_values(problem)
+    poses = [p.windings_mm for p in design.poses] or [design.windings_mm]
+    index = []
+    for ws in poses:
+        w = np.asarray(ws, dtype=float)
+        if problem.winding_scale == "paper":
+            w = w * problem.length_mm / l0
+        i = np.abs(values[None, :] - w[:, None]).argmin(axis=1)
+        if not np.allclose(values[i], w, atol=1e-6):
+            raise InputError(f"windings_mm: {list(ws)} is not on the motor grid")
+        index.append(i)
+    index = np.array(index, dtype=np.int64)
+    return d + tuple(j) + tuple(int(v) for v in index.ravel()) + tuple(r), index

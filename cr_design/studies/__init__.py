@@ -28,6 +28,7 @@ _REGISTRY: dict[str, tuple[str, str, tuple]] = {
     "timing": ("timing", "run", ()),
     "gait": ("gait", "run", ()),
     "sim_to_real": ("sim_to_real", "run", ()),
+    "multi_tendon": ("multi_tendon", "run", ()),
 }
 
 #: Every study, in the order the report shows them.

@@ -22,10 +22,13 @@ class Purpose(Enum):
     """The gait study's one body for three poses (a larger search)."""
     SETUP = "setup"
     """The paper_setup study's rerun of the nine targets under the inferred setup."""
+    MULTI = "multi"
+    """The multi_tendon study's one body for three targets with 1-3 motors (one seed each)."""
 
 
 #: Wall-time budget of a full run per purpose, s.
-FULL_BUDGET_S = {Purpose.TABLE: 75.0, Purpose.CONVERGENCE: 75.0, Purpose.GAIT: 120.0, Purpose.SETUP: 75.0}
+FULL_BUDGET_S = {Purpose.TABLE: 75.0, Purpose.CONVERGENCE: 75.0, Purpose.GAIT: 120.0, Purpose.SETUP: 75.0,
+                 Purpose.MULTI: 150.0}
 
 
 @dataclass(frozen=True)
@@ -60,6 +63,10 @@ class Settings:
             # the paper_setup study's rerun of nine targets: a smaller smoke run still
             kw: dict[str, Any] = {"population": 8, "generations": 3, "workers": 1, "polish_starts": 0,
                                   "variant": "w-gene"}
+        elif self.quick and purpose is Purpose.MULTI:
+            # several motors solve one design at a time (no batched solver): a smaller smoke run,
+            # capped by generations only, without the windings' search after the GA
+            kw = {"population": 10, "generations": 4, "min_generations": 4, "workers": 1, "polish_starts": 0}
         elif self.quick:
             # a smoke run: a small population for a few generations, in this process (no pool
             # start-up); it stops on the generation cap alone, never on wall time, so that a quick

@@ -20,7 +20,11 @@ from cr_design.errors import InputError
 def register(subparsers) -> None:
     p = subparsers.add_parser("exhaustive", help="evaluate every grid point of a study: the certified optimum",
                               description=__doc__.splitlines()[0].replace("``", ""))
-    p.add_argument("--target", metavar="SPEC", help="target spec (one target)")
+    p.add_argument("--target", action="append", metavar="SPEC",
+                   help="target spec (one target; several only with --motors K >= 2)")
+    p.add_argument("--motors", type=positive_int("--motors"), default=1, metavar="K",
+                   help="motors (2..4, one tendon each): every body and every K-tuple of windings per target "
+                        "on one CPU (cr_design.optimize.motor_exhaustive; small grids only); default 1")
     p.add_argument("--study", default="plain", help="plain | penetration-1 | penetration-2 (default plain)")
     p.add_argument("--crossings", type=crossings, default="auto", metavar="SPEC",
                    help="auto (the study's) | none | free | free:K (every placement of K crossings) | 2,4")
@@ -46,6 +50,8 @@ def _problem(args):
 
     if not args.target:
         raise InputError("--target: required (give one target spec, e.g. --target circle)")
+    if len(args.target) > 1:
+        raise InputError("--target: one target (several only with --motors K >= 2)")
     friction = {}
     if args.direction is not None and args.friction is None:
         raise InputError("--direction: only with --friction")
@@ -54,7 +60,7 @@ def _problem(args):
 
         friction = {"friction_coefficient": friction_coefficient(args.friction),
                     "direction": check_direction(args.direction or "wind", "--direction")}
-    return study_problem(args.study, args.target, n_segments=args.segments, d_grid=args.d_grid,
+    return study_problem(args.study, args.target[0], n_segments=args.segments, d_grid=args.d_grid,
                          w_grid=args.w_grid, **crossing_settings(args.crossings), **friction)
 
 
@@ -110,6 +116,10 @@ def run(args) -> int:
     from cr_design.optimize import exhaustive as ex
     from cr_design.progress import Progress
 
+    if args.motors > 1:  # several motors: their own certified search (cr_design.cli.exhaustive_motors)
+        from cr_design.cli.exhaustive_motors import run_motors
+
+        return run_motors(args)
     t0 = time.perf_counter()
     problem, chunk, out = _start(args)
     announce_first_compile()

@@ -96,22 +96,24 @@ def test_bad_motors_is_one_line_exit_2(tmp_path, capsys, argv, match):
     assert code == 2 and len(err.splitlines()) == 1 and match in err, err
 
 
-#: A grid small enough to certify: N = 2, d on 60..120/60 (two segmentations), no crossings, the
-#: motor grid -40..40/20: 2 x (2 sides x 2 end discs)^2 = 32 bodies x 25 winding pairs.
-TINY = dict(n_segments=2, points=6, d_grid=Grid(60, 120, 60), w_grid=Grid(20, 40, 20), crossings="none")
+#: A grid small enough to certify with the several-tendon solver (about 1 s a solve): N = 2,
+#: d = 90 + 90, no crossings, the motor grid -30, 0, 30: (2 sides x 2 end discs)^2 = 16 bodies x 9
+#: winding pairs. One motor winds its tendon (and the antagonist) over w = 30.
+TINY = dict(n_segments=2, points=6, d_grid=Grid(90, 90, 5), w_grid=Grid(30, 30, 5), crossings="none")
+TWO = ["circle", "two-half-circles"]
 
 
-def test_two_motors_beat_the_best_one_motor_body_and_reach_the_certified_optimum():
+@pytest.mark.slow
+def test_two_motors_beat_the_one_motor_body_and_reach_the_certified_optimum():
     from cr_design.optimize.motor_exhaustive import certify
 
-    targets = ["circle", "two-half-circles"]
-    settings = dict(population=12, generations=15, min_generations=15, workers=1)
-    one = optimize(study_problem("plain", targets, **TINY), OptimizerConfig.from_settings(**settings), seed=0,
+    settings = dict(population=6, generations=3, min_generations=3, workers=1, polish_starts=1)
+    one = optimize(study_problem("plain", TWO, **TINY), OptimizerConfig.from_settings(**settings), seed=0,
                    progress=False)
-    two_problem = study_problem("plain", targets, motors=2, **TINY)
+    two_problem = study_problem("plain", TWO, motors=2, **TINY)
     two = optimize(two_problem, OptimizerConfig.from_settings(**settings), seed=0, progress=False)
     assert len(two.design.tendons) == 2 and all(len(p.windings_mm) == 2 for p in two.design.poses)
     assert max(two.pose_E_percent) < 0.8 * max(one.pose_E_percent)
     best = certify(two_problem)
-    assert best.bodies == 32 and best.solves == 32 * 25
+    assert (best.bodies, best.solves) == (16, 16 * 9)
     assert two.z_mm2 <= best.z_mm2 * 1.01

@@ -64,9 +64,10 @@ class Settings:
             kw: dict[str, Any] = {"population": 8, "generations": 3, "workers": 1, "polish_starts": 0,
                                   "variant": "w-gene"}
         elif self.quick and purpose is Purpose.MULTI:
-            # several motors solve one design at a time (no batched solver): a smaller smoke run,
-            # capped by generations only, without the windings' search after the GA
-            kw = {"population": 10, "generations": 4, "min_generations": 4, "workers": 1, "polish_starts": 0}
+            # several motors solve one design at a time (no batched solver; about 1 s a solve and a few
+            # seconds per new body): a smaller smoke run, capped by generations only, without the
+            # windings' search after the GA
+            kw = {"population": 4, "generations": 2, "min_generations": 2, "workers": 1, "polish_starts": 0}
         elif self.quick:
             # a smoke run: a small population for a few generations, in this process (no pool
             # start-up); it stops on the generation cap alone, never on wall time, so that a quick

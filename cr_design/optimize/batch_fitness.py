@@ -129,6 +129,10 @@ class ReducedModelFitness:
         return Capabilities(batched=covered, grid_best_winding=covered)
 
     def __call__(self, problem: Problem, config: FitnessConfig, genomes: list[Genome]) -> list[Evaluation]:
+        if problem.motors > 1:  # several motors: cr_design.optimize.motor_fitness
+            from cr_design.optimize.motor_fitness import evaluate_motors
+
+            return evaluate_motors(problem, config, genomes)
         if batched_solver_covers(problem):
             return evaluate_genomes(problem, config, [tuple(int(v) for v in g) for g in genomes])
         return evaluate_each(problem, config, genomes)

@@ -330,12 +330,7 @@ def evaluator_for(problem: Problem, config: FitnessConfig) -> Evaluator:
     if ev is None:
         if len(_EVALUATORS) > 8:
             _EVALUATORS.clear()
-        if problem.motors > 1:  # several motors: the several-motor evaluator
-            from cr_design.optimize.motor_fitness import MotorEvaluator
-
-            ev = _EVALUATORS[key] = MotorEvaluator(problem, config)
-        else:
-            ev = _EVALUATORS[key] = Evaluator(problem, config)
+        ev = _EVALUATORS[key] = Evaluator(problem, config)
     return ev
 
 

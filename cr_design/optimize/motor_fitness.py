@@ -12,7 +12,7 @@ The windings of each target are K w genes (one motor-grid index per motor). The 
   improves at h = 1; each solve scores every target, so the targets share them. The chosen
   windings are then solved cold, as in ``"w-gene"``.
 
-[`refine`][cr_design.optimize.motor_fitness.refine] is the same search for the run's best genome
+`refine` is the same search for the run's best genome
 after the GA (a stage of the pipeline for several motors). A failed solve is counted and given
 the penalty; it never raises.
 """
@@ -146,3 +146,18 @@ def refine(problem, config: FitnessConfig, genome: Genome, ev: Evaluation
     g = np.asarray(genome, dtype=np.int64).copy()
     g[lay.n_d + lay.n_j:lay.n_d + lay.n_j + lay.n_w] = index.ravel()
     return tuple(int(v) for v in g), new, me.solves, me.failed
+
+
+_EVALUATORS: dict[tuple, MotorEvaluator] = {}
+
+
+def evaluate_motors(problem, config: FitnessConfig, genomes: list[Genome]) -> list[Evaluation]:
+    """Evaluate several-motor genomes one by one with this process's cached `MotorEvaluator` (one
+    per problem and config, so each pool worker builds its solvers once)."""
+    key = (problem, config)
+    if key not in _EVALUATORS:
+        if len(_EVALUATORS) > 8:
+            _EVALUATORS.clear()
+        _EVALUATORS[key] = MotorEvaluator(problem, config)
+    ev = _EVALUATORS[key]
+    return [ev(tuple(int(v) for v in g)) for g in genomes]

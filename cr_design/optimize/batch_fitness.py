@@ -40,8 +40,8 @@ def batched_solver_covers(problem: Problem) -> bool:
     from cr_design.models.batch import solver
     from cr_design.models.reduced.config import ReducedConfig
 
-    if not solver.applies(ReducedConfig(**problem.model_options)):
-        return False
+    if problem.motors > 1 or not solver.applies(ReducedConfig(**problem.model_options)):
+        return False  # (several motors: the single-design path, cr_design.optimize.motor_fitness)
     d = problem.base_design([0] * problem.n_segments, list(range(1, problem.n_free_crossings + 1)))
     return not d.tendons  # several tendons: the single-design solver only
 
@@ -129,6 +129,10 @@ class ReducedModelFitness:
         return Capabilities(batched=covered, grid_best_winding=covered)
 
     def __call__(self, problem: Problem, config: FitnessConfig, genomes: list[Genome]) -> list[Evaluation]:
+        if problem.motors > 1:  # several motors: cr_design.optimize.motor_fitness
+            from cr_design.optimize.motor_fitness import evaluate_motors
+
+            return evaluate_motors(problem, config, genomes)
         if batched_solver_covers(problem):
             return evaluate_genomes(problem, config, [tuple(int(v) for v in g) for g in genomes])
         return evaluate_each(problem, config, genomes)

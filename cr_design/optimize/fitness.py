@@ -113,6 +113,10 @@ def failed_solve_penalty_z(length_mm: float, points: int, configured: float | No
 
 def layout_for(problem: Problem, variant: str) -> GeneLayout:
     """The genome layout of ``problem`` for a variant."""
+    if problem.motors > 1:  # several motors: w genes in every variant, and route genes
+        from cr_design.optimize.motors import motor_layout
+
+        return motor_layout(problem, len(problem.targets))
     n_w = len(problem.targets) if variant == "w-gene" else 0
     return GeneLayout(
         n_d=problem.n_segments,

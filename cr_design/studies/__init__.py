@@ -29,6 +29,7 @@ _REGISTRY: dict[str, tuple[str, str, tuple]] = {
     "gait": ("gait", "run", ()),
     "sim_to_real": ("sim_to_real", "run", ()),
     "robustness": ("robustness", "run", ()),
+    "multi_tendon": ("multi_tendon", "run", ()),
 }
 
 #: Every study, in the order the report shows them.

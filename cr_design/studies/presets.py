@@ -24,11 +24,14 @@ class Purpose(Enum):
     """The paper_setup study's rerun of the nine targets under the inferred setup."""
     ROBUST = "robust"
     """The robustness study's friction-aware and robust designs of the nine targets."""
+    MULTI = "multi"
+    """The multi_tendon study's one body for three targets with 1-3 motors (one seed each)."""
 
 
 #: Wall-time budget of a full run per purpose, s.
 FULL_BUDGET_S = {Purpose.TABLE: 75.0, Purpose.CONVERGENCE: 75.0, Purpose.GAIT: 120.0, Purpose.SETUP: 75.0,
-                 Purpose.ROBUST: 40.0}
+                 Purpose.ROBUST: 40.0,
+                 Purpose.MULTI: 150.0}
 
 
 @dataclass(frozen=True)
@@ -67,6 +70,11 @@ class Settings:
             # the robustness study's two runs for each of nine targets (a robust candidate costs its
             # scenarios' re-windings): a small smoke run, capped by generations only
             kw = {"population": 8, "generations": 4, "workers": 1, "polish_starts": 0}
+        elif self.quick and purpose is Purpose.MULTI:
+            # several motors solve one design at a time (no batched solver; about 1 s a solve and a few
+            # seconds per new body): a smaller smoke run, capped by generations only, without the
+            # windings' search after the GA
+            kw = {"population": 4, "generations": 2, "min_generations": 2, "workers": 1, "polish_starts": 0}
         elif self.quick:
             # a smoke run: a small population for a few generations, in this process (no pool
             # start-up); it stops on the generation cap alone, never on wall time, so that a quick

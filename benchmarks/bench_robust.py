@@ -1,4 +1,4 @@
-"""Robust optimization against the nominal design on robots as built (issue 24's goals), in one run.
+"""Robust optimization against the nominal design on robots as built (the robust-design goals), in one run.
 
 The plain circle on a base design (rigid 3 mm discs by default: data/designs/bases/rigid_3mm.json where
 it exists, else the published circle's hardware with ``discs.rigid = true``):

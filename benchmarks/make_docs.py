@@ -75,7 +75,7 @@ python benchmarks/bench_exudyn.py --friction 0.1 0.3         # Exudyn's own fric
 python benchmarks/exudyn_reference.py                        # simulate --model exudyn --start straight vs the elastica, 15 designs
 python benchmarks/bench_optimizer.py                         # both optimizer variants on the nine targets
 python benchmarks/bench_batch.py                             # equilibria/s/core: single-design model vs batched solver
-python benchmarks/bench_robust.py [--thin]                   # robust vs nominal circle on 256 robots as built (issue 24 goals)
+python benchmarks/bench_robust.py [--thin]                   # robust vs nominal circle on 256 robots as built (the robust-design goals)
 python benchmarks/bench_wall.py [reproduce [--full]]         # where the time of optimize / reproduce goes
 python benchmarks/exhaustive.py                              # the grid's global optimum of a reduced case vs the GA
 python benchmarks/make_grid_optima.py --work DIR [KEY ...]   # the certified optima of data/grid_optima.json

@@ -74,7 +74,7 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
-# -- robust optimization (issue 24): its flags and its fitness, in this one block ------------------
+# -- robust optimization: its flags and its fitness, in this one block ------------------
 ROBUST_FLAGS = ("samples", "uncertainty", "friction_range", "tolerance", "retune", "scenario_seed")
 
 

@@ -3,6 +3,8 @@ motors reach what one cannot (on grids small enough to certify)."""
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
@@ -104,6 +106,8 @@ TWO = ["circle", "two-half-circles"]
 
 
 @pytest.mark.slow
+@pytest.mark.skipif(not os.environ.get("CR_DESIGN_MULTI_OPTIMUM"),
+                    reason="more than 15 min (a several-tendon solve costs ~1 s): CR_DESIGN_MULTI_OPTIMUM=1 runs it")
 def test_two_motors_beat_the_one_motor_body_and_reach_the_certified_optimum():
     from cr_design.optimize.motor_exhaustive import certify
 

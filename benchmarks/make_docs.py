@@ -37,6 +37,8 @@ EXPECTED: tuple[tuple[str, str, str], ...] = (
      "--json benchmarks/results/bench_reduced_friction.json"),
     ("bench_batch", "Batched solver: equilibria per CPU second",
      "python benchmarks/bench_batch.py --json benchmarks/results/bench_batch.json"),
+    ("bench_simulate", "cr-design simulate: cost per winding (batched solver)",
+     "python benchmarks/bench_simulate.py --json benchmarks/results/bench_simulate.json"),
     ("bench_exudyn", "Exudyn model: solve times and agreement with the reduced model",
      "python benchmarks/bench_exudyn.py --repeat 1 --json benchmarks/results/bench_exudyn.json"),
     ("bench_exudyn_friction", "Exudyn model with friction vs the reduced model",

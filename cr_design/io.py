@@ -164,8 +164,12 @@ def _clean(o: Any) -> Any:
     if isinstance(o, dict):
         return {k: _clean(v) for k, v in o.items()}
     if isinstance(o, (list, tuple)):
+        if all(type(v) is float for v in o):  # a plain list of numbers: no call per element
+            return list(o) if all(map(math.isfinite, o)) else [v if math.isfinite(v) else None for v in o]
         return [_clean(v) for v in o]
     if isinstance(o, np.ndarray):
+        if o.dtype.kind == "f" and bool(np.isfinite(o).all()):
+            return o.tolist()
         return _clean(o.tolist())
     if isinstance(o, (np.floating, np.integer)):
         return _clean(o.item())

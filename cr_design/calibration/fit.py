@@ -32,6 +32,7 @@ from cr_design.calibration.file import PARAMETERS, ModelCalibration, apply_calib
 from cr_design.calibration.uncertainty import half_widths
 from cr_design.design import DIRECTIONS, Design
 from cr_design.errors import InputError
+from cr_design.models.batch.shapes import sweep_or_model
 
 #: Short names accepted by ``--fit`` -> file field names.
 ALIASES = {short: name for name, (short, _) in PARAMETERS.items()} | {name: name for name in PARAMETERS}
@@ -258,7 +259,7 @@ class CalibrationResiduals:
                 continue
             if self.settings.history == "sequence":
                 path, idx = replay_path([d.winding_mm for d in designs], self.settings.replay_step_mm)
-                swept = self.model.sweep(designs[0].with_winding(0.0), path, direction="wind")
+                swept = sweep_or_model(self.model, designs[0].with_winding(0.0), path, "wind")  # batched where it applies
                 for k, i in zip(group, idx):
                     shapes[k] = swept[i]
             else:

@@ -127,7 +127,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from cr_design.io import shape_to_dict, write_json
+    from cr_design.io import shape_to_dict
     from cr_design.models import get_model
 
     from cr_design.design import check_direction
@@ -165,20 +165,20 @@ def run(args) -> int:
         for w in (ws.min(), ws.max()):
             design.check_winding(float(w), field_name="--sweep")
         shapes = _sweep(model, design, ws, direction)
-        doc = {"shapes": [shape_to_dict(s) for s in shapes]}
     else:
         shapes = [_solve(model, design, direction)]
-        doc = shape_to_dict(shapes[0])
     errors = None
     if spec is not None:
         from cr_design.metrics import target_error
 
         errors = [target_error(s, target, args.points) for s in shapes]
         scores = [None if e is None else {"E_percent": e.E_percent, "z_mm2": e.z_mm2} for e in errors]
-        doc = dict(doc, target=spec, points=args.points,
-                   **({"errors": scores} if args.sweep is not None else (scores[0] or {})))
     if args.json:
-        write_json(args.json, doc)
+        doc = {"shapes": [shape_to_dict(s) for s in shapes]} if args.sweep is not None else shape_to_dict(shapes[0])
+        if spec is not None:
+            doc = dict(doc, target=spec, points=args.points,
+                       **({"errors": scores} if args.sweep is not None else (scores[0] or {})))
+        _write_doc(args.json, doc)
     if args.plot:
         from cr_design.cli._common import save_figure
         from cr_design.plotting.simulate import plot_simulation
@@ -202,6 +202,24 @@ def run(args) -> int:
     return 0 if all(s.converged for s in shapes) else 1
 
 
+def _write_doc(path: str, doc: dict) -> None:
+    """Write the JSON document; a sweep's shapes one to a line (the same JSON as the indented form,
+    written about twice as fast: the encoder of indented JSON is Python's, the compact one is C)."""
+    from cr_design.io import dumps, write_json, write_text_atomic
+
+    if "shapes" not in doc:
+        write_json(path, doc)
+        return
+    rest = dumps({k: v for k, v in doc.items() if k != "shapes"}).rstrip()[1:-1].strip("\n")
+    lines = ",\n".join("    " + dumps(s, indent=None).rstrip("\n") for s in doc["shapes"])
+    text = '{\n  "shapes": [\n' + lines + "\n  ]" + (",\n" + rest if rest else "") + "\n}\n"
+    if path == "-":
+        sys.stdout.write(text)
+        sys.stdout.flush()
+    else:
+        write_text_atomic(path, text)
+
+
 def _start(args) -> str:
     """The ``--start`` of an Exudyn run (refused with another model)."""
     from cr_design.models.exudyn.config import STARTS
@@ -220,8 +238,10 @@ def _solve(model, design, direction: str):
 
 
 def _sweep(model, design, ws, direction: str):
-    if model.capabilities.sweep:
-        return model.sweep(design, ws, direction=direction)
+    if model.capabilities.sweep:  # the batched kernels where they cover the sweep (the same Shapes)
+        from cr_design.models.batch.shapes import sweep_or_model
+
+        return sweep_or_model(model, design, ws, direction)
     if design.tendon.friction_coefficient == 0.0:
         return [_solve(model, design.with_winding(float(w)), direction) for w in ws]
     # a model without a hysteresis sweep (Exudyn): each step on the slip branch of its own direction

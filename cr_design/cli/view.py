@@ -64,7 +64,9 @@ def run(args) -> int:
     kwargs = {"gravity": True} if args.gravity else {}
     if args.resolution is not None:
         kwargs["resolution_mm"] = args.resolution
-    shapes = get_model("reduced", **kwargs).sweep(design, ws)
+    from cr_design.models.batch.shapes import sweep_or_model
+
+    shapes = sweep_or_model(get_model("reduced", **kwargs), design, ws)  # batched where it applies
     bad = [s for s in shapes if not s.converged]
     if len(bad) == len(shapes):
         print(f"cr-design: view: no winding converged ({bad[0].message})", file=sys.stderr)

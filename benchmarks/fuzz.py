@@ -1,13 +1,14 @@
 """Fuzz the reduced model: solve N random designs and count the outcomes.
 
-    python benchmarks/fuzz.py N SEED [--workers K] [--resolution MM]
+    python benchmarks/fuzz.py N SEED [--workers K] [--resolution MM] [--single]
 
 Random designs as a new user might write them: N = 1..10 segments of 5..60 mm, R = 3..20 mm,
 0..3 crossings, a random winding up to 0.7 l0 either way, gravity in 20 % of them; 5 % carry a
 deliberate mistake (a segment under 1 mm, 60 segments, a winding beyond l0, R inside the rod, a
-NaN) and must be refused as input. Every design is solved cold, as ``cr-design simulate`` does
-(``--resolution`` other than the model's 1.25 mm makes the topology builds, most of the time,
-several times cheaper).
+NaN) and must be refused as input. Every design is solved cold, as ``cr-design simulate`` does:
+on the batched solver where it covers the design (no gravity) and converges there, else on
+the single-design model (``--single``: always). ``--resolution`` other than the model's 1.25 mm
+makes the topology builds, most of the time, several times cheaper.
 
 Prints the counts by outcome -- converged (taut), slack (converged with both tendons slack),
 beyond reach, solver failure, refused as input, crash (any other exception: a bug) -- the solver
@@ -68,16 +69,22 @@ def _design(case: dict):
     return base.with_winding(w)
 
 
-def run_case(case: dict, resolution_mm: float = 1.25) -> tuple[str, float, str]:
-    """(outcome, seconds, message) of one case; never raises."""
+def run_case(case: dict, resolution_mm: float = 1.25, batched: bool = True) -> tuple[str, float, str]:
+    """(outcome, seconds, message) of one case; never raises. ``batched``: on the batched solver
+    where it covers the design and the winding converges there (`cr_design.models.batch.shapes`),
+    else (and for every failure, so that its reason is the reduced model's) on ``ReducedModel``."""
     from cr_design.errors import InputError
     from cr_design.models import ReducedConfig, ReducedModel
+    from cr_design.models.batch.shapes import sweep_shapes
     from cr_design.failures import failure_kind
 
     t0 = time.perf_counter()
     try:
         design = _design(case)
-        shape = ReducedModel(ReducedConfig(gravity=case["gravity"], warm_start=False, resolution_mm=resolution_mm)).solve(design)
+        config = ReducedConfig(gravity=case["gravity"], warm_start=False, resolution_mm=resolution_mm)
+        design.check_winding(design.winding_mm)
+        shapes = sweep_shapes(design, [design.winding_mm], "wind", config) if batched else None
+        shape = shapes[0] if shapes else ReducedModel(config).solve(design)
     except InputError as exc:
         return "refused as input", time.perf_counter() - t0, str(exc)
     except Exception:  # noqa: BLE001 - a crash is what the fuzz looks for
@@ -95,6 +102,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("seed", type=int, help="random seed")
     ap.add_argument("--workers", type=int, default=1, help="processes (default 1)")
     ap.add_argument("--resolution", type=float, default=1.25, help="station spacing, mm (default 1.25, the model's)")
+    ap.add_argument("--single", action="store_true",
+                    help="every design on the single-design model (default: the batched solver where it applies)")
     args = ap.parse_args(argv)
     if args.n < 1 or args.seed < 0 or args.workers < 1:
         ap.error("N and --workers must be >= 1, SEED >= 0")
@@ -103,7 +112,7 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     results = []
     with ProcessPoolExecutor(args.workers) if args.workers > 1 else _Serial() as ex:
-        runs = ex.map(run_case, cases, [args.resolution] * len(cases), chunksize=4)
+        runs = ex.map(run_case, cases, [args.resolution] * len(cases), [not args.single] * len(cases), chunksize=4)
         for i, res in enumerate(runs, start=1):
             results.append(res)
             if res[0] in ("solver failure", "crash"):  # at once, so that a run cut short still tells

@@ -26,6 +26,7 @@ def _paths(w: float) -> dict[str, tuple[np.ndarray, str, float]]:
     return {
         "frictionless up": (up, "wind", 0.0),
         "frictionless loop": (np.concatenate([up, down]), "wind", 0.0),
+        "frictionless both tendons": (np.concatenate([-0.5 * up[::-1], up[1:]]), "wind", 0.0),
         "friction wind": (0.8 * up, "wind", 0.2),
         "friction release": (0.8 * np.linspace(w, w / 8, 8), "release", 0.2),
         "friction loop": (0.8 * np.concatenate([up, down]), "wind", 0.2),
@@ -67,7 +68,6 @@ def test_a_sweep_the_batch_does_not_cover_is_left_to_the_reduced_model() -> None
     d = _design("table2_circle")
     ws = np.linspace(0.0, 10.0, 3)
     assert not covers(d, ws, "wind", ReducedConfig(gravity=True), compile=True)
-    assert not covers(d, -ws, "wind", ReducedConfig(), compile=True)  # frictionless antagonist: not batched
     assert not covers(replace(d, discs=replace(d.discs, rigid=True, thickness_mm=3.0)), ws, "wind",
                       ReducedConfig(), compile=True)
     assert sweep_shapes(d, ws, "wind", ReducedConfig(gravity=True), compile=True) is None

@@ -12,8 +12,9 @@ stations' positions (the Hencky chain's angles and strains recovered exactly,
 `chain_angles`), so the Shapes agree with the single-design model's to rounding
 (tests/test_batch_shapes.py: <= 1e-6 mm).
 
-Where the batch does not cover the sweep (`covers`: gravity, a spring tendon, rigid discs, a
-frictionless negative winding, a kernel not yet compiled) or any winding fails (the reduced model
+A frictionless winding w < 0 is the mirror image (y -> -y) of |w|, the antagonist taut: the discrete
+equations are symmetric. Where the batch does not cover the sweep (`covers`: gravity, a spring
+tendon, rigid discs, a kernel not yet compiled) or any winding fails (the reduced model
 then says why, its reach included), it returns None and the caller solves with the reduced model.
 """
 
@@ -45,7 +46,7 @@ def _plan(design: Design, ws: NDArray[np.float64], direction: str) -> str | None
     """Which batched sweep solves ``ws``: ``"frictionless"``, ``"slip"`` (one slip branch), ``"path"``
     (with reversals), or None (not covered)."""
     if design.tendon.friction_coefficient == 0.0:
-        return "frictionless" if np.all(ws >= 0.0) else None
+        return "frictionless"
     nz = ws[ws != 0.0]
     lead = int(np.argmax(ws != 0.0)) if len(nz) else len(ws)
     if len(nz) and np.all(ws[lead:] != 0.0) and len(set(np.sign(nz))) == 1:
@@ -119,7 +120,7 @@ def sweep_shapes(design: Design, windings_mm: NDArray[np.float64] | list[float],
     if plan == "frictionless":
         from cr_design.models.batch.solver import sweep
 
-        pos = np.unique(ws[ws > 0.0])
+        pos = np.unique(np.abs(ws[ws != 0.0]))  # w < 0: the mirror image of |w| (the antagonist taut)
         pos = pos[np.concatenate([[True], np.diff(pos) > 1e-9])] if len(pos) else pos  # repeats to rounding: one
         xy = np.zeros((len(ws), len(s), 2))
         xy[:, :, 0] = s
@@ -129,9 +130,10 @@ def sweep_shapes(design: Design, windings_mm: NDArray[np.float64] | list[float],
             res = sweep([design], pos[None, :], s, config, chain=chain)
             if not res.converged.all():
                 return None
-            at = np.clip(np.searchsorted(pos, ws - 1e-9), 0, len(pos) - 1)
-            on = ws > 0.0
+            at = np.clip(np.searchsorted(pos, np.abs(ws) - 1e-9), 0, len(pos) - 1)
+            on = ws != 0.0
             xy[on] = res.points_mm[0, at[on]]
+            xy[ws < 0.0, :, 1] *= -1.0
             tension[on, 0] = res.tension_N[0, at[on]]
             seen: set[int] = set()
             for i in np.flatnonzero(on):  # each distinct winding's iterations counted once

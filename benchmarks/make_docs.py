@@ -39,6 +39,8 @@ EXPECTED: tuple[tuple[str, str, str], ...] = (
      "python benchmarks/bench_batch.py --json benchmarks/results/bench_batch.json"),
     ("bench_simulate", "cr-design simulate: cost per winding (batched solver)",
      "python benchmarks/bench_simulate.py --json benchmarks/results/bench_simulate.json"),
+    ("bench_memory", "Memory of one process solving random designs on ReducedModel",
+     "python benchmarks/bench_memory.py --json benchmarks/results/bench_memory.json"),
     ("bench_exudyn", "Exudyn model: solve times and agreement with the reduced model",
      "python benchmarks/bench_exudyn.py --repeat 1 --json benchmarks/results/bench_exudyn.json"),
     ("bench_exudyn_friction", "Exudyn model with friction vs the reduced model",

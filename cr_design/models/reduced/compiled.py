@@ -8,6 +8,7 @@ solution. `compiled` caches one per (topology, tolerance, iteration limit).
 
 from __future__ import annotations
 
+import os
 from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -75,6 +76,24 @@ class Compiled:
         va = cs.horzcat(*[cs.vertcat(a, b) for a, b in sym.v_ant])
         self.readout = cs.Function("readout", [sym.x, sym.p],
                                    [sym.X, sym.Y, sym.TH, sym.strain, vm, va, sym.l_main, sym.l_ant])
+        self._memo: dict[str, Any] = {}
+        self._size = self.readout.n_instructions()  # the expression graph's size, a floor of what a build holds
+        self.bytes = 0  # what this topology holds, estimated, bytes (`compiled` bounds the sum)
+
+    def grew(self, rss_before: int, floor_per_instruction: int) -> None:
+        """Account for a build: the process's resident growth since ``rss_before`` (bytes), at least
+        ``floor_per_instruction`` bytes per instruction of the read-out (memory freed by an evicted
+        topology and reused by this build does not show as growth)."""
+        self.bytes += max(resident_bytes() - rss_before, floor_per_instruction * self._size)
+
+    def memo(self, key: str, build: Any) -> Any:
+        """``build()`` once per topology, kept (and evicted) with it: e.g. the friction shooting
+        functions (`cr_design.models.reduced.friction.functions`)."""
+        if key not in self._memo:
+            r0 = resident_bytes()
+            self._memo[key] = build()
+            self.grew(r0, FLOOR_SHOOTING)
+        return self._memo[key]
 
     def read(self, x: NDArray, p: Any) -> Readout:
         """The `Readout` of the NLP variables ``x`` at parameters ``p``."""
@@ -102,9 +121,11 @@ class Compiled:
                 opts["ipopt"].update({"warm_start_init_point": "yes", "mu_init": 1e-6,
                                       "warm_start_bound_push": 1e-9, "warm_start_mult_bound_push": 1e-9,
                                       "warm_start_slack_bound_push": 1e-9})
+            r0 = resident_bytes()
             if self._lifted is None:
                 self._lifted = lifted.build(self.topology, self._sym)
             self._ipopt[warm] = cs.nlpsol(f"reduced_ipopt_{int(warm)}", "ipopt", self._lifted[0], opts)
+            self.grew(r0, FLOOR_IPOPT)
         return self._ipopt[warm]
 
     def lift(self, x: NDArray, p: Any) -> NDArray:
@@ -154,6 +175,13 @@ class Compiled:
         built on first use; ``codegen`` compiles the residual and ``full`` to C
         (`cr_design.models.reduced.codegen`) and differentiates the compiled residual."""
         if codegen not in self._shoot:
+            r0 = resident_bytes()
+            self._shoot_build(codegen)
+            self.grew(r0, FLOOR_SHOOTING)
+        return self._shoot[codegen]
+
+    def _shoot_build(self, codegen: bool) -> None:
+        if codegen not in self._shoot:
             if codegen:
                 from cr_design.models.reduced import codegen as cg
 
@@ -169,24 +197,53 @@ class Compiled:
                 fast = shooting.Buffered(resid)
                 jac = shooting.Buffered(jac) if jac is not None else ForwardDifferenceJacobian(fast)
                 self._shoot[False] = (fast, jac, shooting.Buffered(full))
-        return self._shoot[codegen]
 
 
-#: Most topologies kept built in one process (least recently used go first): each holds its
-#: CasADi functions and solvers, about 10-50 MB; a process that solves many designs of different
-#: topologies (a fuzz of 1,000 random designs) otherwise grows without bound (11 GB at 450).
+#: Most topologies kept built in one process (least recently used go first), and the most memory
+#: they may hold together (`Compiled.bytes`: each topology's resident growth while its functions
+#: were built, at least a floor per instruction of its read-out). A thin-disc topology without
+#: IPOPT holds 20-30 MB, one with rigid discs, friction, gravity and IPOPT about 80-100 MB; a
+#: process that solves many designs of different topologies (1,000 random designs,
+#: benchmarks/bench_memory.py) otherwise grows past 4.7 GB. The GA reuses a few topologies.
 CACHE_SIZE = 32
+CACHE_BYTES = 640 * 2**20
+FLOOR_READOUT = 1_500  # bytes per read-out instruction: the symbols and the read-out (measured 2,400-4,000)
+FLOOR_SHOOTING = 500  # the shooting functions
+FLOOR_IPOPT = 2_000  # the lifted NLP and IPOPT (measured 3,000-4,000)
 _CACHE: OrderedDict[tuple, Compiled] = OrderedDict()
+
+
+def resident_bytes() -> int:
+    """This process's resident memory, bytes (Linux ``/proc/self/statm``; 0 elsewhere)."""
+    try:
+        with open("/proc/self/statm") as fh:
+            return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError, IndexError):
+        return 0
+
+
+def held_bytes() -> int:
+    """What the cached topologies hold together, estimated, bytes."""
+    return sum(c.bytes for c in _CACHE.values())
+
+
+def kept() -> int:
+    """How many topologies the cache keeps built."""
+    return len(_CACHE)
 
 
 def compiled(topology: Topology, tol: float, max_iter: int) -> Compiled:
     """The cached `Compiled` of a topology (built on first use in this process; at most
-    `CACHE_SIZE` are kept)."""
+    `CACHE_SIZE` are kept, holding at most `CACHE_BYTES` together: the least recently used go
+    first, never the one returned)."""
     key = (topology, tol, max_iter)
     if key in _CACHE:
         _CACHE.move_to_end(key)
-        return _CACHE[key]
-    built = _CACHE[key] = Compiled(topology, tol, max_iter)
-    while len(_CACHE) > CACHE_SIZE:
+        built = _CACHE[key]
+    else:
+        r0 = resident_bytes()
+        built = _CACHE[key] = Compiled(topology, tol, max_iter)
+        built.grew(r0, FLOOR_READOUT)
+    while len(_CACHE) > 1 and (len(_CACHE) > CACHE_SIZE or held_bytes() > CACHE_BYTES):
         _CACHE.popitem(last=False)
     return built

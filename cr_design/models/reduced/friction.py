@@ -34,8 +34,6 @@ from cr_design.models.reduced.compiled import Readout
 from cr_design.failures import solver_reason
 from cr_design.models.reduced.reach import reversed_piece
 
-_CACHE: dict[Any, tuple[Any, Any, Any]] = {}
-
 #: Continuation in mu (the fallback): first step as a fraction of mu, and the smallest one.
 MU_STEP, MU_SMALLEST = 0.25, 1.0 / 64
 
@@ -58,15 +56,15 @@ def guide_parameters(signs: NDArray, mu: float, stuck: NDArray | None = None, be
 
 def functions(prob: Any) -> tuple[Any, Any, Any]:
     """``(residual, jacobian, full)`` of the friction shooting system of ``prob``'s topology (cached)."""
-    key = (prob.topology, id(prob.comp))
-    if key not in _CACHE:
+    def build() -> tuple[Any, Any, Any]:
         from cr_design.models.reduced.codegen import ForwardDifferenceJacobian
 
         resid, jac, full = shooting.build(prob.topology, prob.comp.readout, friction=True)
         fast = shooting.Buffered(resid)
         jac = shooting.Buffered(jac) if jac is not None else ForwardDifferenceJacobian(fast)
-        _CACHE[key] = (fast, jac, shooting.Buffered(full))
-    return _CACHE[key]
+        return fast, jac, shooting.Buffered(full)
+
+    return prob.comp.memo("friction", build)  # kept with the topology's functions, evicted with them
 
 
 @dataclass(frozen=True, eq=False)

@@ -244,6 +244,21 @@ def compiled(topology: Topology, tol: float, max_iter: int) -> Compiled:
         r0 = resident_bytes()
         built = _CACHE[key] = Compiled(topology, tol, max_iter)
         built.grew(r0, FLOOR_READOUT)
+    evicted = False
     while len(_CACHE) > 1 and (len(_CACHE) > CACHE_SIZE or held_bytes() > CACHE_BYTES):
         _CACHE.popitem(last=False)
+        evicted = True
+    if evicted:
+        _return_freed_memory()
     return built
+
+
+def _return_freed_memory() -> None:
+    """Give the memory of evicted topologies back to the system (glibc's ``malloc_trim``), so that
+    the process stays small and the next build's resident growth is what it holds."""
+    try:
+        import ctypes
+
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
+    except (OSError, AttributeError):
+        pass

@@ -61,8 +61,8 @@ def test_lost_and_corrupted_replies_are_retried(kind):
 
 
 def test_zero_is_not_retried_after_a_lost_reply():
-    with Emulator(FaultConfig("drop", every=3)) as emu, Controller(emu.port, **FAST) as ctl:
-        # replies 1, 2 (ID, HB) pass, the third (ZERO) is dropped: ZERO must go out exactly once
+    with Emulator(FaultConfig("drop", every=4)) as emu, Controller(emu.port, **FAST) as ctl:
+        # replies 1, 2, 3 (ID, CHAN, HB) pass, the fourth (ZERO) is dropped: ZERO must go out exactly once
         with pytest.raises(HardwareError) as err:
             ctl.zero()
         assert err.value.kind == "no-reply"

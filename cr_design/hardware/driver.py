@@ -4,8 +4,10 @@
         ctl.move_to(3520)
         status = ctl.wait_idle(timeout_s=20)
 
-On entry the driver opens the port (exclusively), checks the controller's identity and sets the
-heartbeat timeout; on exit (normal, error or Ctrl-C) it sends ``STOP``. Requests whose reply is
+On entry the driver opens the port (exclusively), checks the controller's identity, reads how
+many motors it drives (``CHAN``; a controller that does not know it has one) and sets the
+heartbeat timeout; every motor command takes a ``channel`` (0..K-1; channel 0 is sent as the
+one-motor frame, which every controller understands); on exit (normal, error or Ctrl-C) it sends ``STOP``. Requests whose reply is
 lost or garbled are sent again only when that is safe (``protocol.RETRY_SAFE``, or a
 ``BAD_FRAME`` reply, which means the controller did not execute the request). Every problem is
 a [`HardwareError`][cr_design.hardware.driver.HardwareError] with a one-line message and a ``kind``.
@@ -20,6 +22,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from cr_design.errors import InputError
 from cr_design.hardware import protocol as pr
 from cr_design.hardware.protocol import Command, ErrorCode, Fault, ProtocolError, State, Status
 
@@ -68,7 +71,12 @@ class Controller:
         self.stop_on_exit = stop_on_exit
         self.poll_s = poll_s
         self.identity: Identity | None = None
+        self.n_motors = 1
+        """Motors (channels) of the controller, from ``CHAN`` on open."""
         self.last_status: Status | None = None
+        """The last status read, of any channel."""
+        self.last_statuses: dict[int, Status] = {}
+        """The last status read of each channel."""
         self.retried = 0
         """Requests sent again after a lost, garbled or rejected reply (diagnostics)."""
         self._serial = None
@@ -98,6 +106,7 @@ class Controller:
         try:
             self._serial.reset_input_buffer()
             self.identity = self.identify()
+            self.n_motors = self.motor_count()
             self.set_heartbeat(self.heartbeat_ms)
         except BaseException:
             self.close()
@@ -153,8 +162,9 @@ class Controller:
                 return reply, garbage
             # a late reply to an earlier request: skip it
 
-    def request(self, command: Command | str, *args: int) -> pr.Reply:
-        """Send one request and return its reply (OK or ER); HardwareError if none arrives."""
+    def request(self, command: Command | str, *args: int, channel: int | None = None) -> pr.Reply:
+        """Send one request (to ``channel``, or the one-motor frame) and return its reply (OK or
+        ER); HardwareError if none arrives."""
         import serial
 
         if self._serial is None:
@@ -165,7 +175,7 @@ class Controller:
         while True:
             tries += 1
             seq = self._next_seq()
-            frame = pr.encode_request(seq, cmd, *args)
+            frame = pr.encode_request(seq, cmd, *args, channel=channel)
             try:
                 self._serial.write(frame)
                 self._serial.flush()
@@ -188,13 +198,31 @@ class Controller:
         raise HardwareError("no-reply", f"the controller on {self.port} did not answer {cmd.value} within "
                             f"{self.timeout_s:g} s ({tries} tries)", self.last_status)
 
-    def _ok(self, command: Command, *args: int) -> pr.Reply:
-        reply = self.request(command, *args)
+    def _ok(self, command: Command, *args: int, channel: int = 0) -> pr.Reply:
+        """Send to ``channel`` (0: the one-motor frame; -1: no channel, e.g. STOP of every motor)."""
+        sent = None
+        if command in pr.CHANNEL_COMMANDS and channel != -1:
+            sent = self.check_channel(channel) or None
+        reply = self.request(command, *args, channel=sent)
         if not reply.ok:
+            where = f" on channel {channel}" if self.n_motors > 1 and channel != -1 else ""
             raise HardwareError("refused", f"the controller refused {command.value}"
-                                f"{' ' + ' '.join(map(str, args)) if args else ''}: {reply.error.name}",
+                                f"{' ' + ' '.join(map(str, args)) if args else ''}{where}: {reply.error.name}",
                                 self.last_status)
         return reply
+
+    def check_channel(self, channel: int) -> int:
+        """``channel`` if the controller has it; InputError naming ``channel`` otherwise."""
+        if isinstance(channel, bool) or not isinstance(channel, int) or not 0 <= channel < self.n_motors:
+            raise InputError(f"channel: must be in 0..{self.n_motors - 1} (the controller on {self.port} drives "
+                             f"{self.n_motors} motor(s)), got {channel!r}")
+        return channel
+
+    def require_motors(self, n_motors: int, what: str = "the design") -> None:
+        """InputError (one line) unless the controller drives at least ``n_motors`` motors."""
+        if n_motors > self.n_motors:
+            raise InputError(f"motors: {what} needs {n_motors} motors, the controller on {self.port} drives "
+                             f"{self.n_motors} (build its firmware with MOTORS={n_motors})")
 
     # -- commands ----------------------------------------------------------------------------
     def identify(self) -> Identity:
@@ -209,65 +237,105 @@ class Controller:
                                 f"this cr-design speaks {pr.PROTOCOL_VERSION}: update the firmware")
         return ident
 
+    def motor_count(self) -> int:
+        """``CHAN``: how many motors the controller drives (1 when it does not know the command)."""
+        reply = self.request(Command.CHAN)
+        if reply.error == ErrorCode.UNKNOWN_COMMAND:  # a one-motor firmware of before CHAN
+            return 1
+        if not reply.ok:
+            raise HardwareError("refused", f"the controller refused CHAN: {reply.error.name}")
+        vals = reply.ints()
+        if len(vals) != 1 or not 1 <= vals[0] <= pr.MAX_MOTORS:
+            raise HardwareError("bad-reply", f"CHAN reply from {self.port} is not 1..{pr.MAX_MOTORS}: {reply.fields}")
+        return vals[0]
+
     def ping(self) -> None:
         """``PING`` (a heartbeat)."""
         self._ok(Command.PING)
 
-    def status(self) -> Status:
-        """``STAT``: state, fault, position, target, duty."""
-        reply = self._ok(Command.STAT)
+    def status(self, channel: int = 0) -> Status:
+        """``STAT``: state, fault, position, target, duty of one channel."""
+        reply = self._ok(Command.STAT, channel=channel)
         try:
             st = Status.from_reply(reply)
         except ProtocolError as exc:
             raise HardwareError("bad-reply", f"STAT reply from {self.port} does not parse: {exc}") from None
-        self.last_status = st
+        self.last_status = self.last_statuses[channel] = st
         return st
 
-    def move_to(self, counts: int) -> None:
-        """``MOVE``: start moving to an absolute encoder target, counts."""
-        self._ok(Command.MOVE, int(counts))
+    def move_to(self, counts: int, channel: int = 0) -> None:
+        """``MOVE``: start moving one channel to an absolute encoder target, counts."""
+        self._ok(Command.MOVE, int(counts), channel=channel)
 
-    def home(self) -> None:
-        """``HOME``: start moving to position 0 (the straight rod, set by ``ZERO``)."""
-        self._ok(Command.HOME)
+    def home(self, channel: int = 0) -> None:
+        """``HOME``: start moving one channel to position 0 (the straight rod, set by ``ZERO``)."""
+        self._ok(Command.HOME, channel=channel)
 
-    def stop(self) -> None:
-        """``STOP``: brake the motor, hold the current position, clear a fault."""
-        self._ok(Command.STOP)
+    def stop(self, channel: int | None = None) -> None:
+        """``STOP``: brake the motor (every motor when ``channel`` is None), hold the current
+        position, clear a fault."""
+        self._ok(Command.STOP, channel=-1 if channel is None else channel)
 
-    def zero(self) -> None:
-        """``ZERO``: the current position becomes 0 (refused while moving)."""
-        self._ok(Command.ZERO)
+    def zero(self, channel: int = 0) -> None:
+        """``ZERO``: the current position of one channel becomes 0 (refused while moving)."""
+        self._ok(Command.ZERO, channel=channel)
 
-    def set_limits(self, lo_counts: int, hi_counts: int) -> None:
-        """``LIM``: the controller's soft limits, counts (refused while moving)."""
-        self._ok(Command.LIM, int(lo_counts), int(hi_counts))
+    def set_limits(self, lo_counts: int, hi_counts: int, channel: int = 0) -> None:
+        """``LIM``: one channel's soft limits, counts (refused while moving)."""
+        self._ok(Command.LIM, int(lo_counts), int(hi_counts), channel=channel)
 
     def set_heartbeat(self, ms: int) -> None:
         """``HB``: heartbeat timeout, 100..10000 ms."""
         self._ok(Command.HB, int(ms))
 
-    def wait_idle(self, timeout_s: float, on_status: Callable[[Status], None] | None = None) -> Status:
-        """Poll ``STAT`` until the motion ends; the final status.
+    def wait_idle(self, timeout_s: float, on_status: Callable[[Status], None] | None = None,
+                  channel: int = 0) -> Status:
+        """Poll ``STAT`` of one channel until its motion ends; the final status.
 
         Raises:
             HardwareError: ``stall`` / ``heartbeat`` / ``limit`` when the controller faulted,
                 ``timeout`` (after STOP) when the motion took longer than ``timeout_s``.
         """
+        return self.wait_all_idle((channel,), timeout_s, None if on_status is None else lambda c, st: on_status(st))[0]
+
+    def wait_all_idle(self, channels: tuple[int, ...], timeout_s: float,
+                      on_status: Callable[[int, Status], None] | None = None) -> tuple[Status, ...]:
+        """Poll ``STAT`` of every channel in ``channels`` until all their motions end; the final
+        statuses, in the order of ``channels``. A fault on one channel stops every motor.
+
+        Raises:
+            HardwareError: as `wait_idle`; the message names the channel when there are several.
+        """
         deadline = time.monotonic() + timeout_s
         while True:
-            st = self.status()
-            if on_status is not None:
-                on_status(st)
-            if st.state == State.IDLE:
-                return st
-            if st.state == State.FAULT:
-                raise HardwareError(_FAULT_KIND[st.fault], _fault_message(st, self.port), st)
+            sts = []
+            for c in channels:
+                st = self.status(c)
+                if on_status is not None:
+                    on_status(c, st)
+                if st.state == State.FAULT:
+                    if len(channels) > 1:
+                        self._stop_quietly()
+                    raise HardwareError(_FAULT_KIND[st.fault], self._on(c) + _fault_message(st, self.port), st)
+                sts.append(st)
+            if all(st.state == State.IDLE for st in sts):
+                return tuple(sts)
             if time.monotonic() > deadline:
                 self.stop()
-                raise HardwareError("timeout", f"motion did not finish within {timeout_s:g} s "
-                                    f"(at {st.position_counts} of {st.target_counts} counts); motor stopped", st)
+                st = next(st for st in sts if st.state != State.IDLE)
+                c = channels[sts.index(st)]
+                raise HardwareError("timeout", f"motion did not finish within {timeout_s:g} s ({self._on(c)}at "
+                                    f"{st.position_counts} of {st.target_counts} counts); motor stopped", st)
             time.sleep(self.poll_s)
+
+    def _on(self, channel: int) -> str:
+        return f"motor {channel}: " if self.n_motors > 1 else ""
+
+    def _stop_quietly(self) -> None:
+        try:
+            self.stop()
+        except HardwareError:
+            pass
 
 
 _FAULT_KIND = {Fault.STALL: "stall", Fault.HEARTBEAT: "heartbeat", Fault.LIMIT: "limit", Fault.NONE: "fault"}

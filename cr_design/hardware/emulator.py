@@ -2,7 +2,8 @@
 
 The emulator runs the controller logic (the Python mirror `ControllerLogic`, or the C
 firmware itself through ctypes with ``backend="firmware"``) against a model of the Pololu 3078
-gearmotor and its encoder, in simulated 1 ms ticks that follow the wall clock. The driver talks
+gearmotor and its encoder (one per channel: ``n_motors`` = K of them, each with its own soft
+limits and watchdogs), in simulated 1 ms ticks that follow the wall clock. The driver talks
 to it with real pyserial on the pty's slave path, exactly as it would to the board.
 
 Faults (``fault=``):
@@ -12,13 +13,13 @@ Faults (``fault=``):
 - ``drop``: every ``every``-th reply is lost (the driver's retries recover).
 - ``noise``: every ``every``-th reply has a corrupted byte (the checksum catches it).
 - ``garbage``: every reply is replaced by random bytes.
-- ``stall``: the pulley jams once it has turned ``stall_after_counts`` from where a move began.
+- ``stall``: a pulley jams once it has turned ``stall_after_counts`` from where its move began.
 - ``disconnect``: the port disappears ``disconnect_after_ms`` after the first move began.
 
 Truth mode (``camera=``): the emulator drives a synthetic prototype with hidden friction, rigid
 discs and build tolerances (`cr_design.hardware.synthetic_prototype`) and photographs it
 after every settled move (`cr_design.hardware.camera`), so that ``hw wind`` + ``hw measure --photo`` measure a robot
-that is not the model.
+that is not the model; the camera follows motor 0.
 """
 
 from __future__ import annotations
@@ -35,7 +36,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from cr_design.errors import InputError
+from cr_design.hardware import protocol as pr
 from cr_design.hardware.controller import ControllerLogic
+from cr_design.hardware.firmware import check_motors
 from cr_design.hardware.protocol import MAX_FRAME
 
 if TYPE_CHECKING:  # pragma: no cover - only for the type hints
@@ -112,13 +115,13 @@ class FaultConfig:
             raise InputError(f"fault.every: must be >= 1, got {self.every}")
 
 
-def _make_logic(backend: str):
+def _make_logic(backend: str, n_motors: int):
     if backend == "python":
-        return ControllerLogic()
+        return ControllerLogic(n_motors)
     if backend == "firmware":
         from cr_design.hardware.firmware import FirmwareLogic
 
-        return FirmwareLogic()
+        return FirmwareLogic(n_motors=n_motors)
     raise InputError(f"--backend: must be 'python' or 'firmware', got {backend!r}")
 
 
@@ -128,20 +131,23 @@ class Emulator:
     Args:
         fault: a fault kind (str) or a FaultConfig.
         backend: ``"python"`` (ControllerLogic) or ``"firmware"`` (the C code via ctypes).
-        motor: the motor model.
+        motor: the motor model (every motor's).
         camera: truth mode: a `Camera` photographing a synthetic
-            prototype (`cr_design.hardware.synthetic_prototype`) whenever the motor settles at a
+            prototype (`cr_design.hardware.synthetic_prototype`) whenever motor 0 settles at a
             new position.
+        n_motors: motors (channels), 1..`cr_design.hardware.protocol.MAX_MOTORS`.
     """
 
     def __init__(self, fault: str | FaultConfig = "none", *, backend: str = "python",
-                 motor: MotorModel | None = None, camera: Camera | None = None) -> None:
+                 motor: MotorModel | None = None, camera: Camera | None = None, n_motors: int = 1) -> None:
+        self.n_motors = check_motors(n_motors)
         self.camera = camera
         """A `cr_design.hardware.camera.Camera` that photographs the synthetic prototype
         after every settled move (truth mode), or None."""
         self.fault = fault if isinstance(fault, FaultConfig) else FaultConfig(kind=fault)
-        self.logic = _make_logic(backend)
-        self.motor = Motor(motor or MotorModel())
+        self.logic = _make_logic(backend, n_motors)
+        self.motors = [Motor(motor or MotorModel()) for _ in range(n_motors)]
+        """The motors, one per channel."""
         self.port = ""
         self.replies = 0
         self.requests: list[bytes] = []
@@ -150,8 +156,13 @@ class Emulator:
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._master = self._slave = -1
-        self._move_start_counts: int | None = None
+        self._move_start_counts: list[int | None] = [None] * n_motors
         self._ms_since_first_move: int | None = None
+
+    @property
+    def motor(self) -> Motor:
+        """Motor 0 (the one motor of a one-motor controller)."""
+        return self.motors[0]
 
     # -- lifecycle ---------------------------------------------------------------------------
     def open(self) -> str:
@@ -228,14 +239,15 @@ class Emulator:
                     buf = b""
 
     def _tick(self) -> None:
-        logic, motor, fault = self.logic, self.motor, self.fault
+        fault = self.fault
         if self._ms_since_first_move is not None:
             self._ms_since_first_move += 1
-        duty = logic.tick(motor.counts)
-        if fault.kind == "stall" and self._move_start_counts is not None and not motor.jammed:
-            if abs(motor.counts - self._move_start_counts) >= fault.stall_after_counts:
-                motor.jammed = True
-        motor.step(duty, 0.001)
+        duties = self.logic.tick_all([m.counts for m in self.motors])
+        for motor, duty, start in zip(self.motors, duties, self._move_start_counts):
+            if fault.kind == "stall" and start is not None and not motor.jammed:
+                if abs(motor.counts - start) >= fault.stall_after_counts:
+                    motor.jammed = True
+            motor.step(duty, 0.001)
 
     def _check_disconnect(self) -> bool:
         t = self._ms_since_first_move
@@ -248,9 +260,11 @@ class Emulator:
     def _handle(self, line: bytes) -> None:
         self.requests.append(line)
         reply = self.logic.handle_line(line)
-        if b" MOVE " in line or b" HOME*" in line:
-            if self._move_start_counts is None or not self.motor.jammed:
-                self._move_start_counts = self.motor.counts
+        moved = _moved_channel(line)
+        if moved is not None and 0 <= moved < self.n_motors:
+            motor = self.motors[moved]
+            if self._move_start_counts[moved] is None or not motor.jammed:
+                self._move_start_counts[moved] = motor.counts
             if self._ms_since_first_move is None:
                 self._ms_since_first_move = 0
         if reply is None:
@@ -270,3 +284,15 @@ class Emulator:
             os.write(self._master, reply)
         except (BlockingIOError, OSError):
             pass  # nobody reads: the reply is lost, as on a real line
+
+
+def _moved_channel(line: bytes) -> int | None:
+    """The channel a ``MOVE`` / ``HOME`` request starts, or None for any other line."""
+    try:
+        req = pr.decode_request(line)
+    except pr.ProtocolError:
+        return None
+    if req.command not in (pr.Command.MOVE.value, pr.Command.HOME.value):
+        return None
+    split = req.channel_args()
+    return None if split is None else (split[0] or 0)

@@ -14,7 +14,13 @@ Reply (controller to host)::
 
 ``seq`` is 0..255 in decimal, ``arg`` a signed 32-bit decimal integer, ``crc`` two upper-case
 hex digits: CRC-8 (polynomial 0x07, initial value 0) over the bytes between the start character
-and ``*``. Nothing here does I/O; [`cr_design.hardware.driver`][cr_design.hardware.driver] and
+and ``*``.
+
+A controller drives 1..`MAX_MOTORS` motors, one channel each (``CHAN`` tells how many). The
+commands of one motor (`CHANNEL_COMMANDS`) take an optional leading channel argument
+(``MOVE 1 1200``: channel 1 to 1200 counts); without it they mean channel 0, so that every
+one-motor request keeps its meaning (``STOP`` without a channel stops every motor). Nothing here
+does I/O; [`cr_design.hardware.driver`][cr_design.hardware.driver] and
 [`cr_design.hardware.emulator`][cr_design.hardware.emulator] move the bytes.
 """
 
@@ -30,6 +36,8 @@ PROTOCOL_VERSION = 1
 MAX_FRAME = 64
 #: The serial line settings: 115200 baud, 8 data bits, no parity, 1 stop bit.
 BAUDRATE = 115200
+#: Most motors (channels) one controller drives.
+MAX_MOTORS = 4
 #: Smallest and largest signed 32-bit argument.
 INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
 
@@ -50,13 +58,17 @@ class Command(str, enum.Enum):
     HOME = "HOME"
     LIM = "LIM"
     HB = "HB"
+    CHAN = "CHAN"
 
 
-#: Number of integer arguments of each command.
+#: Number of integer arguments of each command (without the optional channel).
 N_ARGS = {
     Command.ID: 0, Command.PING: 0, Command.STAT: 0, Command.MOVE: 1, Command.STOP: 0,
-    Command.ZERO: 0, Command.HOME: 0, Command.LIM: 2, Command.HB: 1,
+    Command.ZERO: 0, Command.HOME: 0, Command.LIM: 2, Command.HB: 1, Command.CHAN: 0,
 }
+#: Commands of one motor: they take an optional leading channel argument (default channel 0;
+#: ``STOP`` without one stops every channel).
+CHANNEL_COMMANDS = frozenset({Command.STAT, Command.MOVE, Command.STOP, Command.ZERO, Command.HOME, Command.LIM})
 
 #: Commands that may be sent again when their reply was lost or garbled: running them twice
 #: leaves the controller in the same state as running them once (every motion command is an
@@ -79,6 +91,8 @@ class ErrorCode(enum.IntEnum):
     """The controller is in the FAULT state; ``STOP`` clears it."""
     BUSY = 6
     """Not allowed while moving (``ZERO``, ``LIM``)."""
+    BAD_CHANNEL = 7
+    """The channel argument is not one of the controller's motors (0..K-1)."""
 
 
 class State(enum.IntEnum):
@@ -128,12 +142,31 @@ def _check_seq(seq: int) -> int:
     return seq
 
 
-def encode_request(seq: int, command: Command | str, *args: int) -> bytes:
-    """One request frame, e.g. ``encode_request(7, "MOVE", 1200) == b"$7 MOVE 1200*CC\\n"``."""
+def check_channel(channel: int, n_motors: int = MAX_MOTORS) -> int:
+    """The channel, if it is an integer in 0..n_motors-1 (ProtocolError naming ``channel`` otherwise)."""
+    if isinstance(channel, bool) or not isinstance(channel, int) or not 0 <= channel < n_motors:
+        raise ProtocolError(f"channel: must be an integer in 0..{n_motors - 1}, got {channel!r}")
+    return channel
+
+
+def encode_request(seq: int, command: Command | str, *args: int, channel: int | None = None) -> bytes:
+    """One request frame, e.g. ``encode_request(7, "MOVE", 1200) == b"$7 MOVE 1200*CC\\n"``.
+
+    Args:
+        seq: sequence number, 0..255.
+        command: the command.
+        *args: its integer arguments (without the channel).
+        channel: the motor (0..`MAX_MOTORS`-1) of a `CHANNEL_COMMANDS` command, or None for the
+            one-motor frame (channel 0; ``STOP``: every channel).
+    """
     cmd = Command(command)
     _check_seq(seq)
     if len(args) != N_ARGS[cmd]:
         raise ProtocolError(f"{cmd.value}: expected {N_ARGS[cmd]} argument(s), got {len(args)}")
+    if channel is not None:
+        if cmd not in CHANNEL_COMMANDS:
+            raise ProtocolError(f"{cmd.value}: takes no channel")
+        args = (check_channel(channel), *args)
     for a in args:
         if isinstance(a, bool) or not isinstance(a, int) or not INT32_MIN <= a <= INT32_MAX:
             raise ProtocolError(f"{cmd.value}: arguments must be 32-bit integers, got {a!r}")
@@ -147,6 +180,20 @@ class Request:
     seq: int
     command: str
     args: tuple[int, ...]
+
+    def channel_args(self) -> tuple[int | None, tuple[int, ...]] | None:
+        """(channel or None, the other arguments) of a known command, or None when the argument
+        count fits neither form (the channel itself is not range-checked here)."""
+        try:
+            cmd = Command(self.command)
+        except ValueError:
+            return None
+        n = N_ARGS[cmd]
+        if len(self.args) == n:
+            return None, self.args
+        if cmd in CHANNEL_COMMANDS and len(self.args) == n + 1:
+            return self.args[0], self.args[1:]
+        return None
 
 
 @dataclass(frozen=True)

@@ -3,47 +3,51 @@
 #include "controller.h"
 
 uint16_t ctl_size(void) { return (uint16_t)sizeof(ctl_t); }
+uint8_t ctl_motors(void) { return CTL_MOTORS; }
 
 void ctl_init(ctl_t *c)
 {
     memset(c, 0, sizeof *c);
     c->hb_ms = HB_DEFAULT_MS;
-    c->state = ST_IDLE;
-    c->fault = FAULT_NONE;
-    c->lim_lo = -LIM_DEFAULT;
-    c->lim_hi = LIM_DEFAULT;
+    for (uint8_t m = 0; m < CTL_MOTORS; m++) {
+        c->ch[m].state = ST_IDLE;
+        c->ch[m].fault = FAULT_NONE;
+        c->ch[m].lim_lo = -LIM_DEFAULT;
+        c->ch[m].lim_hi = LIM_DEFAULT;
+    }
 }
 
-static int32_t pos_of(const ctl_t *c) { return c->raw - c->offset; }
+static int32_t pos_of(const chan_t *h) { return h->raw - h->offset; }
 
 /* C division truncates toward zero, as the Python mirror's tdiv. */
-static void brake(ctl_t *c, uint8_t state, uint8_t fault)
+static void brake(chan_t *h, uint8_t state, uint8_t fault)
 {
-    c->state = state;
-    c->fault = fault;
-    c->pwm = 0;
+    h->state = state;
+    h->fault = fault;
+    h->pwm = 0;
 }
 
-static uint8_t start_move(ctl_t *c, int64_t target)
+static uint8_t start_move(chan_t *h, int64_t target)
 {
-    if (c->state == ST_FAULT) return ERR_FAULTED;
-    if (target < c->lim_lo || target > c->lim_hi) return ERR_LIMIT;
-    c->target = (int32_t)target;
-    c->settle = 0;
-    if (c->state != ST_MOVING) { /* a new target while moving keeps the stall window going */
-        c->stall_ms = 0;
-        c->stall_sum = 0;
-        c->stall_ref = pos_of(c);
+    if (h->state == ST_FAULT) return ERR_FAULTED;
+    if (target < h->lim_lo || target > h->lim_hi) return ERR_LIMIT;
+    h->target = (int32_t)target;
+    h->settle = 0;
+    if (h->state != ST_MOVING) { /* a new target while moving keeps the stall window going */
+        h->stall_ms = 0;
+        h->stall_sum = 0;
+        h->stall_ref = pos_of(h);
     }
-    c->state = ST_MOVING;
+    h->state = ST_MOVING;
     return ERR_NONE;
 }
 
-static const struct { const char *name; uint8_t n_args; } COMMANDS[] = {
-    {"ID", 0}, {"PING", 0}, {"STAT", 0}, {"MOVE", 1}, {"STOP", 0},
-    {"ZERO", 0}, {"HOME", 0}, {"LIM", 2}, {"HB", 1},
+/* n_args without the channel; per_channel: takes an optional leading channel argument */
+static const struct { const char *name; uint8_t n_args, per_channel; } COMMANDS[] = {
+    {"ID", 0, 0}, {"PING", 0, 0}, {"STAT", 0, 1}, {"MOVE", 1, 1}, {"STOP", 0, 1},
+    {"ZERO", 0, 1}, {"HOME", 0, 1}, {"LIM", 2, 1}, {"HB", 1, 0}, {"CHAN", 0, 0},
 };
-enum { C_ID, C_PING, C_STAT, C_MOVE, C_STOP, C_ZERO, C_HOME, C_LIM, C_HB, N_COMMANDS };
+enum { C_ID, C_PING, C_STAT, C_MOVE, C_STOP, C_ZERO, C_HOME, C_LIM, C_HB, C_CHAN, N_COMMANDS };
 
 uint8_t ctl_handle_line(ctl_t *c, char *line, uint16_t len, char *out)
 {
@@ -60,17 +64,21 @@ uint8_t ctl_handle_line(ctl_t *c, char *line, uint16_t len, char *out)
     uint8_t cmd;
     for (cmd = 0; cmd < N_COMMANDS; cmd++)
         if (strcmp(req.cmd, COMMANDS[cmd].name) == 0) break;
-    uint8_t err = ERR_NONE;
+    uint8_t err = ERR_NONE, has_channel = 0;
     if (cmd == N_COMMANDS) {
         err = ERR_UNKNOWN_COMMAND;
-    } else if (req.n_args != COMMANDS[cmd].n_args) {
-        err = ERR_BAD_ARGUMENT;
     } else {
-        for (i = 0; i < req.n_args; i++)
+        has_channel = COMMANDS[cmd].per_channel && req.n_args == COMMANDS[cmd].n_args + 1;
+        if (req.n_args != COMMANDS[cmd].n_args && !has_channel) err = ERR_BAD_ARGUMENT;
+        for (i = 0; i < req.n_args && i < PROTO_MAX_ARGS; i++)
             if (req.args[i] < INT32_MIN || req.args[i] > INT32_MAX) err = ERR_BAD_ARGUMENT;
     }
+    if (err == ERR_NONE && has_channel && (req.args[0] < 0 || req.args[0] >= CTL_MOTORS))
+        err = ERR_BAD_CHANNEL;
     if (err != ERR_NONE)
         return proto_reply_end(out, proto_reply_begin(out, req.seq, err));
+    chan_t *h = &c->ch[has_channel ? (uint8_t)req.args[0] : 0];
+    const int64_t *a = req.args + has_channel; /* the arguments after the channel */
 
     uint8_t pos;
     switch (cmd) {
@@ -80,71 +88,78 @@ uint8_t ctl_handle_line(ctl_t *c, char *line, uint16_t len, char *out)
         pos = proto_reply_int(out, pos, PROTO_VERSION);
         pos = proto_reply_int(out, pos, FW_VERSION);
         return proto_reply_end(out, pos);
+    case C_CHAN:
+        pos = proto_reply_begin(out, req.seq, ERR_NONE);
+        pos = proto_reply_int(out, pos, CTL_MOTORS);
+        return proto_reply_end(out, pos);
     case C_STAT:
         pos = proto_reply_begin(out, req.seq, ERR_NONE);
-        pos = proto_reply_int(out, pos, c->state);
-        pos = proto_reply_int(out, pos, c->fault);
-        pos = proto_reply_int(out, pos, pos_of(c));
-        pos = proto_reply_int(out, pos, c->target);
-        pos = proto_reply_int(out, pos, c->pwm);
+        pos = proto_reply_int(out, pos, h->state);
+        pos = proto_reply_int(out, pos, h->fault);
+        pos = proto_reply_int(out, pos, pos_of(h));
+        pos = proto_reply_int(out, pos, h->target);
+        pos = proto_reply_int(out, pos, h->pwm);
         return proto_reply_end(out, pos);
     case C_PING:
         break;
     case C_MOVE:
-        err = start_move(c, req.args[0]);
+        err = start_move(h, a[0]);
         break;
     case C_HOME:
-        err = start_move(c, 0);
+        err = start_move(h, 0);
         break;
-    case C_STOP:
-        brake(c, ST_IDLE, FAULT_NONE);
-        c->target = pos_of(c);
+    case C_STOP: /* without a channel: every motor */
+        for (uint8_t m = 0; m < CTL_MOTORS; m++) {
+            chan_t *s = has_channel ? h : &c->ch[m];
+            brake(s, ST_IDLE, FAULT_NONE);
+            s->target = pos_of(s);
+            if (has_channel) break;
+        }
         break;
     case C_ZERO:
-        if (c->state == ST_MOVING) { err = ERR_BUSY; break; }
-        c->offset = c->raw;
-        c->target = 0;
+        if (h->state == ST_MOVING) { err = ERR_BUSY; break; }
+        h->offset = h->raw;
+        h->target = 0;
         break;
     case C_LIM:
-        if (c->state == ST_MOVING) { err = ERR_BUSY; break; }
-        if (req.args[0] >= req.args[1]) { err = ERR_BAD_ARGUMENT; break; }
-        c->lim_lo = (int32_t)req.args[0];
-        c->lim_hi = (int32_t)req.args[1];
+        if (h->state == ST_MOVING) { err = ERR_BUSY; break; }
+        if (a[0] >= a[1]) { err = ERR_BAD_ARGUMENT; break; }
+        h->lim_lo = (int32_t)a[0];
+        h->lim_hi = (int32_t)a[1];
         break;
     case C_HB:
-        if (req.args[0] < HB_MIN_MS || req.args[0] > HB_MAX_MS) { err = ERR_BAD_ARGUMENT; break; }
-        c->hb_ms = (uint16_t)req.args[0];
+        if (a[0] < HB_MIN_MS || a[0] > HB_MAX_MS) { err = ERR_BAD_ARGUMENT; break; }
+        c->hb_ms = (uint16_t)a[0];
         break;
     }
     return proto_reply_end(out, proto_reply_begin(out, req.seq, err));
 }
 
-int16_t ctl_tick(ctl_t *c, int32_t raw_counts)
+static int16_t tick_channel(ctl_t *c, chan_t *h, int32_t raw_counts)
 {
-    c->now_ms++;
-    c->raw = raw_counts;
-    int32_t pos = pos_of(c);
+    h->raw = raw_counts;
+    int32_t pos = pos_of(h);
     if (c->now_ms % 10 == 0) {
-        c->vel10 = pos - c->pos10;
-        c->pos10 = pos;
+        h->vel10 = pos - h->pos10;
+        h->pos10 = pos;
     }
-    if (c->state != ST_MOVING) {
-        c->pwm = 0;
+    if (h->state != ST_MOVING) {
+        h->pwm = 0;
         return 0;
     }
     if ((uint32_t)(c->now_ms - c->last_rx_ms) > c->hb_ms) {
-        brake(c, ST_FAULT, FAULT_HEARTBEAT);
+        brake(h, ST_FAULT, FAULT_HEARTBEAT);
         return 0;
     }
     /* beyond a soft limit and still moving away from it: a reversed motor or encoder runs away */
-    if (((int64_t)pos < (int64_t)c->lim_lo - LIM_MARGIN && c->vel10 < 0) ||
-        ((int64_t)pos > (int64_t)c->lim_hi + LIM_MARGIN && c->vel10 > 0)) {
-        brake(c, ST_FAULT, FAULT_LIMIT);
+    if (((int64_t)pos < (int64_t)h->lim_lo - LIM_MARGIN && h->vel10 < 0) ||
+        ((int64_t)pos > (int64_t)h->lim_hi + LIM_MARGIN && h->vel10 > 0)) {
+        brake(h, ST_FAULT, FAULT_LIMIT);
         return 0;
     }
-    int64_t err = (int64_t)c->target - pos;
+    int64_t err = (int64_t)h->target - pos;
     int32_t e = err > ERR_CLAMP ? ERR_CLAMP : (err < -ERR_CLAMP ? -ERR_CLAMP : (int32_t)err);
-    int32_t u = e * KP_NUM / KP_DEN - c->vel10 * KD_NUM / KD_DEN;
+    int32_t u = e * KP_NUM / KP_DEN - h->vel10 * KD_NUM / KD_DEN;
     if (err > TOL && u > 0 && u < UMIN)
         u = UMIN;
     else if (err < -TOL && u < 0 && u > -UMIN)
@@ -153,27 +168,34 @@ int16_t ctl_tick(ctl_t *c, int32_t raw_counts)
     if (u < -UMAX) u = -UMAX;
     if (err >= -TOL && err <= TOL) {
         u = 0;
-        c->settle++;
-        if (c->settle >= SETTLE_MS) {
-            brake(c, ST_IDLE, FAULT_NONE);
+        h->settle++;
+        if (h->settle >= SETTLE_MS) {
+            brake(h, ST_IDLE, FAULT_NONE);
             return 0;
         }
     } else {
-        c->settle = 0;
+        h->settle = 0;
     }
-    c->stall_ms++;
-    c->stall_sum += (uint32_t)(u < 0 ? -u : u);
-    if (c->stall_ms >= STALL_WINDOW_MS) {
-        int32_t moved = pos - c->stall_ref;
+    h->stall_ms++;
+    h->stall_sum += (uint32_t)(u < 0 ? -u : u);
+    if (h->stall_ms >= STALL_WINDOW_MS) {
+        int32_t moved = pos - h->stall_ref;
         if (moved < 0) moved = -moved;
-        if (c->stall_sum >= (uint32_t)STALL_DUTY * STALL_WINDOW_MS && moved < STALL_COUNTS) {
-            brake(c, ST_FAULT, FAULT_STALL);
+        if (h->stall_sum >= (uint32_t)STALL_DUTY * STALL_WINDOW_MS && moved < STALL_COUNTS) {
+            brake(h, ST_FAULT, FAULT_STALL);
             return 0;
         }
-        c->stall_ms = 0;
-        c->stall_sum = 0;
-        c->stall_ref = pos;
+        h->stall_ms = 0;
+        h->stall_sum = 0;
+        h->stall_ref = pos;
     }
-    c->pwm = (int16_t)u;
+    h->pwm = (int16_t)u;
     return (int16_t)u;
+}
+
+void ctl_tick(ctl_t *c, const int32_t *raw_counts, int16_t *duty)
+{
+    c->now_ms++;
+    for (uint8_t m = 0; m < CTL_MOTORS; m++)
+        duty[m] = tick_channel(c, &c->ch[m], raw_counts[m]);
 }

@@ -9,7 +9,14 @@
 #include "protocol.h"
 
 #define FW_NAME "CRCTL"
-#define FW_VERSION 1
+#define FW_VERSION 2
+/* Motors (channels) of this build, 1..4: make MOTORS=2, or -DCTL_MOTORS=2. */
+#ifndef CTL_MOTORS
+#define CTL_MOTORS 1
+#endif
+#if CTL_MOTORS < 1 || CTL_MOTORS > 4
+#error "CTL_MOTORS: must be 1..4"
+#endif
 #define KP_NUM 3
 #define KP_DEN 4
 #define KD_NUM 3
@@ -31,9 +38,8 @@
 enum ctl_state { ST_IDLE = 0, ST_MOVING = 1, ST_FAULT = 2 };
 enum ctl_fault { FAULT_NONE = 0, FAULT_STALL = 1, FAULT_HEARTBEAT = 2, FAULT_LIMIT = 3 };
 
+/* One motor's channel: its state, target, soft limits, loop and watchdog state. */
 typedef struct {
-    uint32_t now_ms, last_rx_ms;
-    uint16_t hb_ms;
     uint8_t state, fault;
     int32_t raw, offset, target, lim_lo, lim_hi;
     int16_t pwm;
@@ -41,17 +47,25 @@ typedef struct {
     uint16_t settle, stall_ms;
     uint32_t stall_sum;
     int32_t stall_ref;
+} chan_t;
+
+typedef struct {
+    uint32_t now_ms, last_rx_ms;
+    uint16_t hb_ms;
+    chan_t ch[CTL_MOTORS];
 } ctl_t;
 
 void ctl_init(ctl_t *c);
-/* One 1 ms control tick with the raw encoder count; returns the duty, -255..255 (0 = brake). */
-int16_t ctl_tick(ctl_t *c, int32_t raw_counts);
+/* One 1 ms control tick with the raw encoder count of every motor (CTL_MOTORS of them); writes
+ * their duties, -255..255 (0 = brake), into duty. */
+void ctl_tick(ctl_t *c, const int32_t *raw_counts, int16_t *duty);
 /* Execute one received line (without '\n'); writes the reply into out (PROTO_MAX_FRAME bytes)
  * and returns its length, or 0 when there is nothing to answer (an empty line). The line
  * buffer is modified. len > PROTO_MAX_FRAME - 1 is a bad frame (the UART code passes an
  * overflowed line that way). */
 uint8_t ctl_handle_line(ctl_t *c, char *line, uint16_t len, char *out);
-/* For ctypes: sizeof(ctl_t). */
+/* For ctypes: sizeof(ctl_t), and CTL_MOTORS. */
 uint16_t ctl_size(void);
+uint8_t ctl_motors(void);
 
 #endif

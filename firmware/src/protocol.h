@@ -7,7 +7,7 @@
 
 #define PROTO_VERSION 1
 #define PROTO_MAX_FRAME 64 /* bytes, newline included */
-#define PROTO_MAX_ARGS 2
+#define PROTO_MAX_ARGS 3 /* LIM <channel> <lo> <hi> */
 
 enum proto_error {
     ERR_NONE = 0,
@@ -16,7 +16,8 @@ enum proto_error {
     ERR_BAD_ARGUMENT = 3,
     ERR_LIMIT = 4,
     ERR_FAULTED = 5,
-    ERR_BUSY = 6
+    ERR_BUSY = 6,
+    ERR_BAD_CHANNEL = 7
 };
 
 typedef struct {

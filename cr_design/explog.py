@@ -63,3 +63,23 @@ def read_records(path: str | os.PathLike) -> list[dict[str, Any]]:
             raise InputError(f"log: {p}: line {i + 1} is not a JSON object (a record is {{\"type\": ..., ...}})")
         out.append(rec)
     return out
+
+
+#: The per-motor fields of a motion record (top level in a one-motor record, one object per
+#: motor in the ``"motors"`` list of a K-motor one).
+MOTOR_FIELDS = ("commanded_winding_mm", "reached_winding_mm", "commanded_counts", "encoder_counts", "direction",
+                "calibration")
+
+
+def motion_motors(record: dict[str, Any]) -> list[dict[str, Any]]:
+    """Each motor's fields of a ``"motion"`` record, in motor order, as ``{"motor": m, ...}``.
+
+    A one-motor record (the format of every log written before several motors, and still the one
+    of a one-motor motion) gives one entry, motor 0, from its top-level fields.
+    """
+    motors = record.get("motors")
+    if motors is None:
+        return [{"motor": 0, **{k: record.get(k) for k in MOTOR_FIELDS}}]
+    if not isinstance(motors, list) or not all(isinstance(m, dict) for m in motors):
+        raise InputError("log: a motion record's 'motors' must be a list of objects, one per motor")
+    return [{"motor": m.get("motor", i), **{k: m.get(k) for k in MOTOR_FIELDS}} for i, m in enumerate(motors)]

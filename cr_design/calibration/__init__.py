@@ -9,6 +9,7 @@ fit behind ``cr-design calibrate``. (The pulley calibration, mm to encoder count
 from __future__ import annotations
 
 from cr_design.calibration.file import (KIND, PARAMETERS, ModelCalibration, apply_calibration,
-                                        commanded_design, load_calibration_files)
+                                        commanded_design, load_calibration_files, load_motor_calibrations)
 
-__all__ = ["KIND", "PARAMETERS", "ModelCalibration", "apply_calibration", "commanded_design", "load_calibration_files"]
+__all__ = ["KIND", "PARAMETERS", "ModelCalibration", "apply_calibration", "commanded_design", "load_calibration_files",
+           "load_motor_calibrations"]

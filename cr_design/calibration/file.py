@@ -200,6 +200,10 @@ def commanded_design(design: Design, calibration: ModelCalibration | None) -> De
     if calibration is None or not calibration.maps_winding:
         return design
     c = calibration
+    if design.n_motors > 1:  # every motor's winding through the same map
+        poses = tuple(replace(p, windings_mm=tuple(c.commanded_winding_mm(w) for w in p.windings_mm))
+                      for p in design.poses)
+        return replace(design, windings_mm=tuple(c.commanded_winding_mm(w) for w in design.windings_mm), poses=poses)
     poses = tuple(replace(p, winding_mm=c.commanded_winding_mm(p.winding_mm)) for p in design.poses)
     return replace(design, winding_mm=c.commanded_winding_mm(design.winding_mm), poses=poses)
 
@@ -217,13 +221,37 @@ def load_calibration_files(paths: list[str] | str | None, *, pulley: bool = True
     Returns:
         (pulley Calibration or None, ModelCalibration or None).
     """
-    from cr_design.hardware.pulley import Calibration
+    pulleys, cal = _read_calibration_files(paths, pulley, model, option)
+    if len(pulleys) > 1:
+        raise InputError(f"{option}: two pulley files given; give at most one of each")
+    return next((c for c, _ in pulleys.values()), None), cal
+
+
+def load_motor_calibrations(paths: list[str] | str | None, n_motors: int,
+                            option: str = "--calibration") -> tuple[tuple[Any, ...], ModelCalibration | None]:
+    """`load_calibration_files` for K motors: at most one pulley file per motor (its ``"motor"``
+    field, written by ``hw calibrate --motor M``; absent: motor 0) and one model calibration.
+
+    Returns:
+        (one pulley Calibration or None per motor, length ``n_motors``; ModelCalibration or None).
+    """
+    pulleys, cal = _read_calibration_files(paths, True, True, option)
+    for motor, path in ((m, p) for m, (_, p) in pulleys.items()):
+        if motor >= n_motors:
+            raise InputError(f"{option}: {path} calibrates motor {motor}; the design has {n_motors} motor(s) (0..{n_motors - 1})")
+    return tuple(pulleys[m][0] if m in pulleys else None for m in range(n_motors)), cal
+
+
+def _read_calibration_files(paths, pulley: bool, model: bool, option: str) -> tuple[dict[int, Any], ModelCalibration | None]:
+    """The pulley calibrations by motor ({motor: (Calibration, path)}) and the model calibration."""
+    from cr_design.hardware.pulley import Calibration, pulley_motor
     from cr_design.reading import read_json
 
     if paths is None:
-        return None, None
+        return {}, None
     paths = [paths] if isinstance(paths, str) else list(paths)
-    found: dict[str, Any] = {}
+    pulleys: dict[int, Any] = {}
+    found: ModelCalibration | None = None
     for path in paths:
         obj = read_json(path, "calibration")
         kind = obj.get("kind", "pulley") if isinstance(obj, dict) else None
@@ -235,16 +263,18 @@ def load_calibration_files(paths: list[str] | str | None, *, pulley: bool = True
             if not model:
                 raise InputError(f"{option}: {path} is a model calibration (cr-design calibrate); here only a pulley "
                                  "calibration (cr-design hw calibrate) applies")
-            cal: Any = ModelCalibration.from_dict(obj, where=f"calibration {path}")
+            if found is not None:
+                raise InputError(f"{option}: two model calibration files given; give at most one of each")
+            found = ModelCalibration.from_dict(obj, where=f"calibration {path}")
         elif kind == "pulley" and isinstance(obj, dict):
             if not pulley:
                 raise InputError(f"{option}: {path} is a pulley calibration (cr-design hw calibrate); expected a "
                                  "model calibration (cr-design calibrate)")
-            cal = Calibration.from_dict({k: v for k, v in obj.items() if k != "kind"}, where=f"calibration {path}")
-            kind = "pulley"
+            where = f"calibration {path}"
+            motor = pulley_motor(obj, where)
+            if motor in pulleys:
+                raise InputError(f"{option}: two pulley files for motor {motor} given ({pulleys[motor][1]}, {path})")
+            pulleys[motor] = (Calibration.from_dict({k: v for k, v in obj.items() if k != "kind"}, where=where), path)
         else:
             raise InputError(f"calibration {path}: kind must be 'pulley' or {KIND!r}, got {kind!r}")
-        if kind in found:
-            raise InputError(f"{option}: two {kind.replace('_', ' ')} files given; give at most one of each")
-        found[kind] = cal
-    return found.get("pulley"), found.get(KIND)
+    return pulleys, found

@@ -19,9 +19,9 @@ from cr_design.errors import InputError
 
 def register(sub) -> None:
     p = sub.add_parser("hw", help="drive the prototype's controller (or its emulator) over a serial port",
-                       description="Drive the prototype: one gearmotor winding the tendon, through the "
-                       "cr-design controller protocol (docs/protocol.md).")
-    from cr_design.cli import hw_measure
+                       description="Drive the prototype: a gearmotor per motor (channel) winding its tendons, "
+                       "through the cr-design controller protocol (docs/protocol.md).")
+    from cr_design.cli import hw_measure, hw_wind
     from cr_design.cli._common import Parser
 
     hw_sub = p.add_subparsers(dest="hw_command", metavar="HW_COMMAND", parser_class=Parser)
@@ -36,7 +36,7 @@ def register(sub) -> None:
     q.set_defaults(func=run_ports)
     _add_status_stop_home(hw_sub)
     _add_calibrate(hw_sub)
-    _add_wind(hw_sub)
+    hw_wind.register(hw_sub, _port_parser, _add_motion_options)
     hw_measure.register(hw_sub)
 
 
@@ -62,6 +62,8 @@ def _add_emulate(hw_sub) -> None:
     q = hw_sub.add_parser("emulate", help="run a controller emulator on a pseudo-terminal",
                           description="Emulate the controller (motor, encoder, firmware logic) on a new "
                           "pseudo-terminal; the first line of output is its port. Serves until Ctrl-C.")
+    q.add_argument("--motors", type=positive_int("--motors"), default=1, metavar="K",
+                   help="motors (channels) of the emulated controller, 1..4 (default 1)")
     q.add_argument("--fault", default="none", choices=FAULT_KINDS, help="fault to inject (default none)")
     q.add_argument("--backend", default="python", choices=("python", "firmware"),
                    help="controller logic: the Python mirror, or the C firmware compiled for the host")
@@ -89,6 +91,7 @@ def _add_status_stop_home(hw_sub) -> None:
                      "Move to position 0 (the straight rod). With --zero, nothing moves: the current "
                      "position becomes 0 (straighten the rod by hand first).")
     q.add_argument("--zero", action="store_true", help="set the current position as 0 instead of moving")
+    q.add_argument("--motor", type=_motor, metavar="M", help="only this motor (0-based; default: every motor)")
     q.add_argument("--calibration", metavar="FILE", help="calibration file (for the log)")
     _add_motion_options(q)
     q.set_defaults(func=run_home)
@@ -110,29 +113,26 @@ def _add_calibrate(hw_sub) -> None:
     q.add_argument("--counts-per-rev", type=positive_float("--counts-per-rev"), metavar="C",
                    help="encoder counts per output revolution (default 12 x 248.98 = 2987.76)")
     q.add_argument("--direction", type=int, choices=(1, -1), help="with --pulley-radius: +1 or -1 (default +1)")
+    q.add_argument("--motor", type=_motor, default=0, metavar="M",
+                   help="the motor (0-based channel) whose pulley is measured; written into the file (default 0)")
     _add_motion_options(q, "motions")
     q.set_defaults(func=run_calibrate)
 
 
-def _add_wind(hw_sub) -> None:
-    q = _port_parser(hw_sub, "wind", "wind the tendon to a design's winding",
-                     "Wind the tendon to the design's winding (or --winding, or pose --pose) and log the "
-                     "motion. A winding beyond the design's limit (|w| < l0) or the configured range is "
-                     "refused before the port is opened.")
-    q.add_argument("design", help="design file (JSON)")
-    q.add_argument("--winding", type=finite_float("--winding"), metavar="MM", help="winding w, mm (default: the design's)")
-    q.add_argument("--pose", type=positive_int("--pose"), metavar="K", help="wind to pose K (1-based) of a multi-pose design")
-    q.add_argument("--calibration", action="append", metavar="FILE",
-                   help="calibration file: the pulley's (hw calibrate; default 5 mm pulley, 2987.76 counts/rev) and/or "
-                        "the model's (cr-design calibrate: the winding offset and scale turn the design's winding into "
-                        "the one commanded); repeat for both")
-    q.add_argument("--min-winding", type=finite_float("--min-winding"), metavar="MM", help="refuse windings below this, mm")
-    q.add_argument("--max-winding", type=finite_float("--max-winding"), metavar="MM", help="refuse windings above this, mm")
-    _add_motion_options(q)
-    q.set_defaults(func=run_wind)
-
-
 # -- helpers ---------------------------------------------------------------------------------
+def _motor(text: str) -> int:
+    """An argparse type: a motor index, 0..MAX_MOTORS-1."""
+    from cr_design.cli._common import non_negative_int
+    from cr_design.hardware.protocol import MAX_MOTORS
+
+    import argparse
+
+    m = non_negative_int("--motor")(text)
+    if m >= MAX_MOTORS:
+        raise argparse.ArgumentTypeError(f"--motor must be in 0..{MAX_MOTORS - 1}, got {text!r}")
+    return m
+
+
 def _fail(exc: Exception) -> int:
     print(f"cr-design: error: {exc}", file=sys.stderr)
     return 1
@@ -183,10 +183,11 @@ def run_emulate(args) -> int:
                         disconnect_after_ms=args.disconnect_after)
     from cr_design.cli.hw_truth import camera
 
-    emu = Emulator(fault, backend=args.backend, camera=camera(args))
+    emu = Emulator(fault, backend=args.backend, camera=camera(args), n_motors=args.motors)
     port = emu.open()
     print(port, flush=True)
-    print(f"emulating a CRCTL controller on {port} (fault: {args.fault}, logic: {args.backend}); "
+    motors = f"{args.motors} motors, " if args.motors > 1 else ""
+    print(f"emulating a CRCTL controller on {port} ({motors}fault: {args.fault}, logic: {args.backend}); "
           "Ctrl-C to stop", file=sys.stderr, flush=True)
 
     def handler(signum, frame):
@@ -223,15 +224,19 @@ def run_status(args) -> int:
     cal = load_pulley(args.calibration)
     try:
         with _controller(args, stop_on_exit=False) as ctl:
-            st = ctl.status()
+            sts = [ctl.status(m) for m in range(ctl.n_motors)]
     except HardwareError as exc:
         return _fail(exc)
     ident = ctl.identity
-    print(f"controller     {ident.name} firmware {ident.firmware_version}, protocol {ident.protocol_version} on {args.port}")
-    print(f"state          {st.state.name}" + (f" (fault: {st.fault.name})" if st.fault else ""))
-    print(f"position       {st.position_counts} counts = {cal.counts_to_mm(st.position_counts):.3f} mm winding")
-    print(f"target         {st.target_counts} counts = {cal.counts_to_mm(st.target_counts):.3f} mm winding")
-    print(f"duty           {st.pwm}/255")
+    print(f"controller     {ident.name} firmware {ident.firmware_version}, protocol {ident.protocol_version} on {args.port}"
+          + (f", {ctl.n_motors} motors" if ctl.n_motors > 1 else ""))
+    for m, st in enumerate(sts):
+        if ctl.n_motors > 1:
+            print(f"motor {m}")
+        print(f"state          {st.state.name}" + (f" (fault: {st.fault.name})" if st.fault else ""))
+        print(f"position       {st.position_counts} counts = {cal.counts_to_mm(st.position_counts):.3f} mm winding")
+        print(f"target         {st.target_counts} counts = {cal.counts_to_mm(st.target_counts):.3f} mm winding")
+        print(f"duty           {st.pwm}/255")
     return 0
 
 
@@ -256,15 +261,19 @@ def run_home(args) -> int:
     cal = load_pulley(args.calibration)
     try:
         with _sigterm_as_interrupt(), _controller(args) as ctl:
-            if args.zero:
-                st = ctl.status()
-                ctl.zero()
-                print(f"position {st.position_counts} counts is now 0 (the straight rod)")
-                return 0
-            res = home(ctl, cal, timeout_s=args.timeout, log=args.log)
+            motors = range(ctl.n_motors) if args.motor is None else [ctl.check_channel(args.motor)]
+            name = (lambda m: f"motor {m}: ") if ctl.n_motors > 1 else (lambda m: "")
+            for m in motors:
+                if args.zero:
+                    st = ctl.status(m)
+                    ctl.zero(m)
+                    print(f"{name(m)}position {st.position_counts} counts is now 0 (the straight rod)")
+                    continue
+                ctl.status(m)
+                res = home(ctl, cal, timeout_s=args.timeout, log=args.log, motor=m)
+                print(f"{name(m)}home: at {res.reached_counts} counts ({res.duration_s:.2f} s)")
     except HardwareError as exc:
         return _fail(exc)
-    print(f"home: at {res.reached_counts} counts ({res.duration_s:.2f} s)")
     return 0
 
 
@@ -278,7 +287,7 @@ def run_calibrate(args) -> int:
     cpr = args.counts_per_rev or DEFAULT_COUNTS_PER_REV
     if args.pulley_radius is not None:
         cal = Calibration(args.pulley_radius, cpr, args.direction or 1)
-        cal.save(out)
+        cal.save(out, motor=args.motor)
         print(f"wrote {out}: pulley radius {cal.pulley_radius_mm:g} mm, {cal.counts_per_output_rev:g} counts/rev, "
               f"direction {cal.direction:+d}")
         return 0
@@ -299,10 +308,12 @@ def run_calibrate(args) -> int:
 
     try:
         with _sigterm_as_interrupt(), _controller(args) as ctl:
-            cal = calibrate_pulley(ctl, args.turns, measured, counts_per_rev=cpr, timeout_s=args.timeout, log=args.log)
+            ctl.check_channel(args.motor)
+            cal = calibrate_pulley(ctl, args.turns, measured, counts_per_rev=cpr, timeout_s=args.timeout, log=args.log,
+                                   motor=args.motor)
     except HardwareError as exc:
         return _fail(exc)
-    cal.save(out)
+    cal.save(out, motor=args.motor)
     print(f"wrote {out}: pulley radius {cal.pulley_radius_mm:.4f} mm, {cpr:g} counts/rev, direction {cal.direction:+d} "
           f"({cal.counts_per_mm:.3f} counts per mm)")
     return 0
@@ -324,39 +335,3 @@ def _ask_length(tries: int = 3) -> float:
             return v
         print(f"expected a non-zero number of mm, got {text!r}", file=sys.stderr)
     raise InputError("--measured: no valid length given (a non-zero number of mm)")
-
-
-def run_wind(args) -> int:
-    from cr_design.calibration import load_calibration_files
-    from cr_design.hardware.driver import HardwareError
-    from cr_design.hardware.limits import WindingLimits
-    from cr_design.hardware.motion import move_winding
-    from cr_design.hardware.procedures import plan_wind
-    from cr_design.io import load_design
-
-    design = load_design(args.design)
-    if args.pose is not None and args.winding is not None:
-        raise InputError("--pose: give either --pose or --winding, not both")
-    if args.pose is not None:
-        design = design.at_pose(args.pose)
-    pulley, model_cal = load_calibration_files(args.calibration)
-    plan = plan_wind(design, pulley, model_cal, winding_mm=args.winding, pose=args.pose,
-                     limits=WindingLimits(args.min_winding, args.max_winding), design_file=str(args.design))
-    if args.log is not None:
-        from cr_design.cli._common import output_path
-
-        output_path("--log", args.log)
-    try:
-        with _sigterm_as_interrupt(), _controller(args) as ctl:
-            start = ctl.status().position_counts
-            bar, on_status = _progress(plan.target_counts, start)
-            with bar:
-                res = move_winding(ctl, plan.calibration, plan.winding_mm, limits_counts=plan.limits_counts,
-                                   timeout_s=args.timeout, log=args.log, record=plan.record, on_status=on_status)
-    except HardwareError as exc:
-        return _fail(exc)
-    winding, model_winding = plan.winding_mm, plan.model_winding_mm
-    print(f"wound to w = {res.reached_winding_mm:.3f} mm (commanded {winding:g} mm, {res.reached_counts} of "
-          f"{res.commanded_counts} counts) in {res.duration_s:.2f} s"
-          + (f"; the calibrated model's winding is {model_winding:g} mm" if winding != model_winding else ""))
-    return 0

@@ -73,31 +73,36 @@ def move_winding(ctl: Controller, calibration: Calibration, winding_mm: float, *
 def move_counts(ctl: Controller, calibration: Calibration, target_counts: int, *,
                 limits_counts: tuple[int, int], timeout_s: float = 60.0,
                 log: str | os.PathLike | None = None, record: dict[str, Any] | None = None,
-                on_status=None, winding_mm: float | None = None) -> MotionResult:
-    """[`move_winding`][cr_design.hardware.motion.move_winding] with the target in encoder counts (``hw calibrate``, ``hw home``)."""
+                on_status=None, winding_mm: float | None = None, channel: int = 0) -> MotionResult:
+    """[`move_winding`][cr_design.hardware.motion.move_winding] with the target in encoder counts (``hw calibrate``, ``hw home``).
+
+    ``channel`` is the motor that moves; a record of another motor than 0 says which (``"motor"``).
+    """
     target = int(target_counts)
     if winding_mm is None:
         winding_mm = calibration.counts_to_mm(target)
-    start = None if ctl.last_status is None else ctl.last_status.position_counts
-    record = {**(record or {}), "direction": motion_direction(calibration, start, target)}
+    last = ctl.last_statuses.get(channel)
+    start = None if last is None else last.position_counts
+    record = {**(record or {}), **({"motor": channel} if channel else {}),
+              "direction": motion_direction(calibration, start, target)}
     args = (calibration, winding_mm, target)
     t0 = time.monotonic()
     try:
-        ctl.set_limits(*limits_counts)
-        ctl.move_to(target)
-        final = ctl.wait_idle(timeout_s, on_status=on_status)
+        ctl.set_limits(*limits_counts, channel=channel)
+        ctl.move_to(target, channel=channel)
+        final = ctl.wait_idle(timeout_s, on_status=on_status, channel=channel)
         return _result(*args, final, "ok", "reached", t0, log, record, ctl)
     except HardwareError as exc:
-        _result(*args, exc.status or ctl.last_status, exc.kind, str(exc), t0, log, record, ctl)
+        _result(*args, exc.status or ctl.last_statuses.get(channel), exc.kind, str(exc), t0, log, record, ctl)
         raise
     except KeyboardInterrupt:
         message = "interrupted (Ctrl-C); motor stopped"
         try:
             ctl.stop()
-            ctl.status()  # where it stopped
+            ctl.status(channel)  # where it stopped
         except HardwareError:
             message = "interrupted (Ctrl-C); STOP not acknowledged"
-        _result(*args, ctl.last_status, "interrupted", message, t0, log, record, ctl)
+        _result(*args, ctl.last_statuses.get(channel), "interrupted", message, t0, log, record, ctl)
         raise
 
 

@@ -13,6 +13,7 @@ from dataclasses import asdict, dataclass
 from numbers import Real
 
 from cr_design.errors import InputError
+from cr_design.hardware.protocol import MAX_MOTORS
 
 SCHEMA_VERSION = 1
 #: 12 counts per motor revolution (Pololu magnetic encoder, both edges of both channels) x 248.98.
@@ -62,7 +63,7 @@ class Calibration:
         """Build from the parsed JSON of a calibration file; unknown keys are refused."""
         if not isinstance(obj, dict):
             raise InputError(f"{where}: expected a JSON object")
-        allowed = {"schema_version", "pulley_radius_mm", "counts_per_output_rev", "direction", "notes"}
+        allowed = {"schema_version", "pulley_radius_mm", "counts_per_output_rev", "direction", "notes", "motor"}
         for key in obj:
             if key not in allowed:
                 raise InputError(f"{where}: {key}: unknown field; allowed: {', '.join(sorted(allowed))}")
@@ -79,11 +80,19 @@ class Calibration:
         obj = read_json(path, "calibration")
         return cls.from_dict(obj, where=f"calibration {os.fspath(path)}")
 
-    def save(self, path: str | os.PathLike) -> None:
-        """Write the calibration file atomically."""
+    def save(self, path: str | os.PathLike, motor: int = 0) -> None:
+        """Write the calibration file atomically; ``motor`` (0-based) is written when it is not 0."""
         from cr_design.io import write_json
 
-        write_json(path, self.to_dict())
+        write_json(path, {**self.to_dict(), **({"motor": motor} if motor else {})})
+
+
+def pulley_motor(obj: dict, where: str = "calibration") -> int:
+    """The motor (0-based) a pulley calibration file is for: its ``"motor"`` field, 0 when absent."""
+    m = obj.get("motor", 0)
+    if isinstance(m, bool) or not isinstance(m, int) or not 0 <= m < MAX_MOTORS:
+        raise InputError(f"{where}: motor: must be an integer in 0..{MAX_MOTORS - 1}, got {m!r}")
+    return m
 
 
 def load_pulley(path: str | os.PathLike | None) -> Calibration:

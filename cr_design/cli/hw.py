@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import signal
 import sys
-from contextlib import contextmanager
 
 from cr_design.cli._common import finite_float, positive_float, positive_int
+from cr_design.cli.hw_common import add_motion_options, controller, fail, motor_index, port_parser, sigterm_as_interrupt
 from cr_design.errors import InputError
 
 
@@ -36,24 +36,8 @@ def register(sub) -> None:
     q.set_defaults(func=run_ports)
     _add_status_stop_home(hw_sub)
     _add_calibrate(hw_sub)
-    hw_wind.register(hw_sub, _port_parser, _add_motion_options)
+    hw_wind.register(hw_sub)
     hw_measure.register(hw_sub)
-
-
-def _port_parser(hw_sub, name: str, help_: str, description: str, port_required: bool = True):
-    """A sub-command that talks to the controller: --port and --reply-timeout."""
-    q = hw_sub.add_parser(name, help=help_, description=description)
-    q.add_argument("--port", required=port_required, help="serial port (/dev/ttyACM0, COM3, /dev/pts/N)")
-    q.add_argument("--reply-timeout", type=positive_float("--reply-timeout"), default=0.25, metavar="S",
-                   help="seconds to wait for one reply (default 0.25)")
-    return q
-
-
-def _add_motion_options(q, motions: str = "motion") -> None:
-    """--timeout and --log of a sub-command that moves the motor."""
-    q.add_argument("--timeout", type=positive_float("--timeout"), default=60.0, metavar="S",
-                   help="longest motion time, s (default 60)")
-    q.add_argument("--log", metavar="LOG", help=f"experiment log (JSONL) to append the {motions} to")
 
 
 def _add_emulate(hw_sub) -> None:
@@ -80,25 +64,25 @@ def _add_emulate(hw_sub) -> None:
 
 
 def _add_status_stop_home(hw_sub) -> None:
-    q = _port_parser(hw_sub, "status", "print the controller's identity and state", "Read ID and STAT (nothing moves).")
+    q = port_parser(hw_sub, "status", "print the controller's identity and state", "Read ID and STAT (nothing moves).")
     q.add_argument("--calibration", metavar="FILE", help="calibration file, to show the winding in mm")
     q.set_defaults(func=run_status)
 
-    q = _port_parser(hw_sub, "stop", "stop the motor and clear a fault", "Send STOP: brake the motor, clear a fault.")
+    q = port_parser(hw_sub, "stop", "stop the motor and clear a fault", "Send STOP: brake the motor, clear a fault.")
     q.set_defaults(func=run_stop)
 
-    q = _port_parser(hw_sub, "home", "move back to the straight rod (position 0), or set it",
+    q = port_parser(hw_sub, "home", "move back to the straight rod (position 0), or set it",
                      "Move to position 0 (the straight rod). With --zero, nothing moves: the current "
                      "position becomes 0 (straighten the rod by hand first).")
     q.add_argument("--zero", action="store_true", help="set the current position as 0 instead of moving")
-    q.add_argument("--motor", type=_motor, metavar="M", help="only this motor (0-based; default: every motor)")
+    q.add_argument("--motor", type=motor_index, metavar="M", help="only this motor (0-based; default: every motor)")
     q.add_argument("--calibration", metavar="FILE", help="calibration file (for the log)")
-    _add_motion_options(q)
+    add_motion_options(q)
     q.set_defaults(func=run_home)
 
 
 def _add_calibrate(hw_sub) -> None:
-    q = _port_parser(hw_sub, "calibrate", "measure the pulley and write a calibration file",
+    q = port_parser(hw_sub, "calibrate", "measure the pulley and write a calibration file",
                      "Turn the pulley --turns output revolutions, then take the tendon length that was "
                      "wound in (--measured, or asked for) and write the pulley radius and direction to "
                      "--out; the pulley then returns. With --pulley-radius nothing moves: the file is "
@@ -113,66 +97,10 @@ def _add_calibrate(hw_sub) -> None:
     q.add_argument("--counts-per-rev", type=positive_float("--counts-per-rev"), metavar="C",
                    help="encoder counts per output revolution (default 12 x 248.98 = 2987.76)")
     q.add_argument("--direction", type=int, choices=(1, -1), help="with --pulley-radius: +1 or -1 (default +1)")
-    q.add_argument("--motor", type=_motor, default=0, metavar="M",
+    q.add_argument("--motor", type=motor_index, default=0, metavar="M",
                    help="the motor (0-based channel) whose pulley is measured; written into the file (default 0)")
-    _add_motion_options(q, "motions")
+    add_motion_options(q, "motions")
     q.set_defaults(func=run_calibrate)
-
-
-# -- helpers ---------------------------------------------------------------------------------
-def _motor(text: str) -> int:
-    """An argparse type: a motor index, 0..MAX_MOTORS-1."""
-    from cr_design.cli._common import non_negative_int
-    from cr_design.hardware.protocol import MAX_MOTORS
-
-    import argparse
-
-    m = non_negative_int("--motor")(text)
-    if m >= MAX_MOTORS:
-        raise argparse.ArgumentTypeError(f"--motor must be in 0..{MAX_MOTORS - 1}, got {text!r}")
-    return m
-
-
-def _fail(exc: Exception) -> int:
-    print(f"cr-design: error: {exc}", file=sys.stderr)
-    return 1
-
-
-@contextmanager
-def _sigterm_as_interrupt():
-    """SIGTERM raises KeyboardInterrupt, so that the motor is stopped as on Ctrl-C."""
-
-    def handler(signum, frame):
-        raise KeyboardInterrupt
-
-    try:
-        old = signal.signal(signal.SIGTERM, handler)
-    except ValueError:  # not the main thread (tests calling main() from a thread)
-        yield
-        return
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, old)
-
-
-def _controller(args, **kw):
-    from cr_design.hardware.driver import Controller
-
-    return Controller(args.port, timeout_s=args.reply_timeout, **kw)
-
-
-def _progress(target: int, start: int):
-    from cr_design.progress import Progress
-
-    total = max(1, abs(target - start))
-    bar = Progress(total, "wind", enabled=sys.stderr.isatty())
-
-    def on_status(st) -> None:
-        done = min(total, abs(st.position_counts - start))
-        bar.update(done - bar.count, f"{st.position_counts} counts")
-
-    return bar, on_status
 
 
 # -- sub-commands ----------------------------------------------------------------------------
@@ -223,10 +151,10 @@ def run_status(args) -> int:
 
     cal = load_pulley(args.calibration)
     try:
-        with _controller(args, stop_on_exit=False) as ctl:
+        with controller(args, stop_on_exit=False) as ctl:
             sts = [ctl.status(m) for m in range(ctl.n_motors)]
     except HardwareError as exc:
-        return _fail(exc)
+        return fail(exc)
     ident = ctl.identity
     print(f"controller     {ident.name} firmware {ident.firmware_version}, protocol {ident.protocol_version} on {args.port}"
           + (f", {ctl.n_motors} motors" if ctl.n_motors > 1 else ""))
@@ -244,11 +172,11 @@ def run_stop(args) -> int:
     from cr_design.hardware.driver import HardwareError
 
     try:
-        with _controller(args) as ctl:
+        with controller(args) as ctl:
             ctl.stop()
             st = ctl.status()
     except HardwareError as exc:
-        return _fail(exc)
+        return fail(exc)
     print(f"stopped at {st.position_counts} counts (state {st.state.name})")
     return 0
 
@@ -260,7 +188,7 @@ def run_home(args) -> int:
 
     cal = load_pulley(args.calibration)
     try:
-        with _sigterm_as_interrupt(), _controller(args) as ctl:
+        with sigterm_as_interrupt(), controller(args) as ctl:
             motors = range(ctl.n_motors) if args.motor is None else [ctl.check_channel(args.motor)]
             name = (lambda m: f"motor {m}: ") if ctl.n_motors > 1 else (lambda m: "")
             for m in motors:
@@ -273,7 +201,7 @@ def run_home(args) -> int:
                 res = home(ctl, cal, timeout_s=args.timeout, log=args.log, motor=m)
                 print(f"{name(m)}home: at {res.reached_counts} counts ({res.duration_s:.2f} s)")
     except HardwareError as exc:
-        return _fail(exc)
+        return fail(exc)
     return 0
 
 
@@ -307,12 +235,12 @@ def run_calibrate(args) -> int:
         return args.measured if args.measured is not None else _ask_length()
 
     try:
-        with _sigterm_as_interrupt(), _controller(args) as ctl:
+        with sigterm_as_interrupt(), controller(args) as ctl:
             ctl.check_channel(args.motor)
             cal = calibrate_pulley(ctl, args.turns, measured, counts_per_rev=cpr, timeout_s=args.timeout, log=args.log,
                                    motor=args.motor)
     except HardwareError as exc:
-        return _fail(exc)
+        return fail(exc)
     cal.save(out, motor=args.motor)
     print(f"wrote {out}: pulley radius {cal.pulley_radius_mm:.4f} mm, {cpr:g} counts/rev, direction {cal.direction:+d} "
           f"({cal.counts_per_mm:.3f} counts per mm)")

@@ -17,8 +17,10 @@ from cr_design.cli._common import finite_float, positive_int
 from cr_design.errors import InputError
 
 
-def register(hw_sub, port_parser, add_motion_options) -> None:
-    """Add ``wind`` to the ``hw`` sub-command group (the group's --port and motion options)."""
+def register(hw_sub) -> None:
+    """Add ``wind`` to the ``hw`` sub-command group."""
+    from cr_design.cli.hw_common import add_motion_options, port_parser
+
     q = port_parser(hw_sub, "wind", "wind the tendons to a design's windings",
                     "Wind the tendon (each motor of a multi-motor design) to the design's winding (or --winding / "
                     "--windings, or pose --pose) and log the motion. A winding beyond its motor's limit (|w| < l0 "
@@ -75,7 +77,7 @@ def run_wind(args) -> int:
 
 def _wind_one(args, design, winding: float | None) -> int:
     from cr_design.calibration import load_motor_calibrations
-    from cr_design.cli.hw import _controller, _fail, _progress, _sigterm_as_interrupt
+    from cr_design.cli.hw_common import controller, fail, progress, sigterm_as_interrupt
     from cr_design.hardware.driver import HardwareError
     from cr_design.hardware.limits import WindingLimits
     from cr_design.hardware.motion import move_winding
@@ -85,14 +87,14 @@ def _wind_one(args, design, winding: float | None) -> int:
     plan = plan_wind(design, pulley, model_cal, winding_mm=winding, pose=args.pose,
                      limits=WindingLimits(args.min_winding, args.max_winding), design_file=str(args.design))
     try:
-        with _sigterm_as_interrupt(), _controller(args) as ctl:
+        with sigterm_as_interrupt(), controller(args) as ctl:
             start = ctl.status().position_counts
-            bar, on_status = _progress(plan.target_counts, start)
+            bar, on_status = progress(plan.target_counts, start)
             with bar:
                 res = move_winding(ctl, plan.calibration, plan.winding_mm, limits_counts=plan.limits_counts,
                                    timeout_s=args.timeout, log=args.log, record=plan.record, on_status=on_status)
     except HardwareError as exc:
-        return _fail(exc)
+        return fail(exc)
     winding, model_winding = plan.winding_mm, plan.model_winding_mm
     print(f"wound to w = {res.reached_winding_mm:.3f} mm (commanded {winding:g} mm, {res.reached_counts} of "
           f"{res.commanded_counts} counts) in {res.duration_s:.2f} s"
@@ -102,7 +104,7 @@ def _wind_one(args, design, winding: float | None) -> int:
 
 def _wind_motors(args, design) -> int:
     from cr_design.calibration import load_motor_calibrations
-    from cr_design.cli.hw import _controller, _fail, _sigterm_as_interrupt
+    from cr_design.cli.hw_common import controller, fail, sigterm_as_interrupt
     from cr_design.hardware.driver import HardwareError
     from cr_design.hardware.limits import WindingLimits
     from cr_design.hardware.motion import move_windings
@@ -116,7 +118,7 @@ def _wind_motors(args, design) -> int:
     plan = plan_wind_motors(design, pulleys, model_cal, windings_mm=args.windings, pose=args.pose,
                             limits=WindingLimits(args.min_winding, args.max_winding), design_file=str(args.design))
     try:
-        with _sigterm_as_interrupt(), _controller(args) as ctl:
+        with sigterm_as_interrupt(), controller(args) as ctl:
             ctl.require_motors(k)
             starts = [ctl.status(m).position_counts for m in range(k)]
             left = [max(1, abs(t - s)) for t, s in zip(plan.target_counts, starts)]
@@ -131,7 +133,7 @@ def _wind_motors(args, design) -> int:
                 res = move_windings(ctl, plan.calibrations, plan.windings_mm, limits_counts=plan.limits_counts,
                                     timeout_s=args.timeout, log=args.log, record=plan.record, on_status=on_status)
     except HardwareError as exc:
-        return _fail(exc)
+        return fail(exc)
     for m, (r, model_w) in enumerate(zip(res, plan.model_windings_mm)):
         print(f"motor {m}: wound to w = {r.reached_winding_mm:.3f} mm (commanded {r.commanded_winding_mm:g} mm, "
               f"{r.reached_counts} of {r.commanded_counts} counts)"

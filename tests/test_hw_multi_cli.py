@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 import pytest
 
@@ -44,6 +45,9 @@ def test_wind_drives_each_motor_to_its_pose_winding(two, tmp_path, capsys, pose,
     with Emulator(n_motors=2) as emu:
         assert _wind(emu.port, two, "--log", str(log), *(["--pose", pose] if pose else [])) == 0
         counts = [m.counts for m in emu.motors]
+        lims = [(ch.lim_lo, ch.lim_hi) for ch in emu.logic.channels]
+    edges = [math.ceil(l0 * Calibration().counts_per_mm) - 1 for l0 in motor_lengths_mm(load_design(two))]
+    assert lims == [(-e, e) for e in edges] and edges[1] == math.ceil(120.0 * Calibration().counts_per_mm) - 1
     out = capsys.readouterr().out
     assert out.startswith("motor 0: wound to w = ") and "\nmotor 1: wound to w = " in out
     (rec,) = read_records(log)

@@ -92,11 +92,21 @@ def _friction(shape: Shape) -> dict[str, Any]:
             "stuck": [int(g) for g in shape.info.get("stuck_guides", [])]}
 
 
-def _bounds(frames: list[dict[str, Any]], target_xy: list[list[float]], margin_mm: float) -> list[float]:
+def bounds(frames: list[dict[str, Any]], target_xy: list[list[float]], margin_mm: float) -> list[float]:
+    """[xmin, ymin, xmax, ymax] over the frames' rod and tendons and the target, mm, with a margin."""
     pts = [p for f in frames for key in ("rod", "tendon", "antagonist") for p in f[key]] + target_xy
     arr = np.asarray(pts, dtype=float).reshape(-1, 2)
     lo, hi = arr.min(axis=0) - margin_mm, arr.max(axis=0) + margin_mm
     return [float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])]
+
+
+def target_data(target: Target | None, points: int = 6) -> dict[str, Any] | None:
+    """The page's target: its spec, dense polyline (400 x 2 mm) and M points (M x 2 mm), or None."""
+    if target is None:
+        return None
+    _, dense = target.samples(400)
+    _, rep = target.representative_points(points)
+    return {"spec": target.spec, "xy": _xy(dense), "rep": _xy(rep)}
 
 
 def view_data(design: Design, shapes: list[Shape], target: Target | None = None, points: int = 6,
@@ -127,11 +137,7 @@ def view_data(design: Design, shapes: list[Shape], target: Target | None = None,
         raise ValueError("no converged shape to show")
     frames = [frame(s, target, points) for s in ok]
     ws = np.array([f["w"] for f in frames])
-    tgt = None
-    if target is not None:
-        _, dense = target.samples(400)
-        _, rep = target.representative_points(points)
-        tgt = {"spec": target.spec, "xy": _xy(dense), "rep": _xy(rep)}
+    tgt = target_data(target, points)
     half = DISC_HALF_LENGTH_PER_R * design.discs.radius_mm
     return {
         "title": title,
@@ -151,6 +157,6 @@ def view_data(design: Design, shapes: list[Shape], target: Target | None = None,
         "target": tgt,
         "frames": frames,
         "start": int(np.argmin(np.abs(ws - design.winding_mm))),
-        "bounds": _bounds(frames, tgt["xy"] if tgt else [], half + design.rod.diameter_mm),
+        "bounds": bounds(frames, tgt["xy"] if tgt else [], half + design.rod.diameter_mm),
     }
 

@@ -15,7 +15,9 @@ placements that put its copies into the clamp frame (`Part.placements`).
   (``rod_fit``) so that the disc's rim sits in its groove (it snaps over the TPU rod); a key of the
   axial groove's width keys into it (grooved rods only); guide holes at y = +-R for the tendon and
   its antagonist. With one tendon and its antagonist every disc has the same two holes, so there is
-  one distinct disc, printed N + 1 times.
+  one distinct disc, printed N + 1 times. With several tendons (``design.tendons``) a disc has one
+  guide hole per tendon that reaches it, at that tendon's side and offset there (`guide_holes`);
+  discs with the same holes are one part (``disc``, ``disc_b``, ...), each printed as often as needed.
 - Tip fixture: a plug that fills the tip disc's hole beyond the rod's end and a flange against the
   disc's far face, with an anchor hole behind each guide hole and a counterbore for the knot.
 - Base fixture: a block whose front face touches the base disc (at s = -t/2); a keyed bore holds the
@@ -34,6 +36,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from cr_design.cad.holes import crossing_positions_mm, crossing_segments, guide_holes, tip_anchors
 from cr_design.design import Design
 from cr_design.errors import InputError
 
@@ -103,12 +106,19 @@ def _cyl(radius: float, axis: str, a0: float, a1: float, u: float = 0.0, v: floa
     return Pos(u, v, mid) * Cylinder(radius, h)
 
 
+def _outer_mm(design: Design) -> float:
+    """Radius of the discs and the tip fixture: the farthest guide hole plus its wall, mm."""
+    far = max(abs(y) for holes in guide_holes(design) for y in holes)
+    return far + design.build.tendon_hole_mm / 2 + WALL_MM
+
+
 def check_buildable(design: Design) -> None:
     """Raise InputError (naming the segment) if two discs' grooves, or a groove and a crossing hole, would meet."""
     fit, t = design.build, design.discs.thickness_mm
     w = t + fit.hole_clearance_mm
+    crossings = crossing_segments(design)
     for i, d in enumerate(design.segments_mm):
-        crossing = i + 1 in design.crossings
+        crossing = i + 1 in crossings
         # 1 mm of rod between two grooves; 0.3 mm either side of a crossing hole (the grids' 5 mm segments build)
         need = max(w + 1.0, w + fit.tendon_hole_mm + 0.6) if crossing else w + 1.0
         if d < need:
@@ -130,40 +140,42 @@ def rod_solid(design: Design, clamp_mm: float):
         solid -= _box(-clamp_mm - 1.0, L + 1.0, r - gd, r + 1.0, -gw / 2, gw / 2)
         for s in design.disc_positions_mm:
             solid -= _box(float(s) - w / 2, float(s) + w / 2, r - c - gd, r, -gw / 2, gw / 2)
-    for s in design.crossing_positions_mm:
+    for s in crossing_positions_mm(design):
         solid -= _cyl(fit.tendon_hole_mm / 2, "y", -r - 1.0, r + 1.0, float(s), 0.0)
     return solid
 
 
-def disc_solid(design: Design):
-    """One disc in its print frame: flat, centred on the origin, z in [0, t], guide holes at y = +-R."""
+def disc_solid(design: Design, holes: tuple[float, ...] | None = None):
+    """One disc in its print frame: flat, centred on the origin, z in [0, t], guide holes at y =
+    ``holes`` (signed offsets, mm; default: disc 0's of `guide_holes`, +-R for one tendon)."""
     fit, rod = design.build, design.rod
-    r, c, t, R = rod.diameter_mm / 2, fit.disc_groove_depth_mm, design.discs.thickness_mm, design.discs.radius_mm
+    r, c, t = rod.diameter_mm / 2, fit.disc_groove_depth_mm, design.discs.thickness_mm
+    holes = guide_holes(design)[0] if holes is None else holes
     hole_r = r - c + fit.rod_fit_mm / 2
-    outer = R + fit.tendon_hole_mm / 2 + WALL_MM
+    outer = _outer_mm(design)
     solid = _cyl(outer, "z", 0.0, t) - _cyl(hole_r, "z", -1.0, t + 1.0)
     if rod.groove is not None:
         kw = rod.groove.width_mm - fit.hole_clearance_mm
         solid += _box(-kw / 2, kw / 2, r - c - rod.groove.depth_mm + fit.hole_clearance_mm / 2, hole_r + 0.3, 0.0, t)
-    for side in (1.0, -1.0):
-        solid -= _cyl(fit.tendon_hole_mm / 2, "z", -1.0, t + 1.0, 0.0, side * R)
+    for y in holes:
+        solid -= _cyl(fit.tendon_hole_mm / 2, "z", -1.0, t + 1.0, 0.0, y)
     return solid
 
 
 def tip_fixture_solid(design: Design):
     """The tip fixture in its print frame: flange on the bed, plug up."""
     fit, rod = design.build, design.rod
-    r, c, t, R = rod.diameter_mm / 2, fit.disc_groove_depth_mm, design.discs.thickness_mm, design.discs.radius_mm
-    outer = R + fit.tendon_hole_mm / 2 + WALL_MM
+    r, c, t = rod.diameter_mm / 2, fit.disc_groove_depth_mm, design.discs.thickness_mm
+    outer = _outer_mm(design)
     plug_top = TIP_FLANGE_MM + t / 2 - fit.hole_clearance_mm
     solid = _cyl(outer, "z", 0.0, TIP_FLANGE_MM) + _cyl(r - c, "z", TIP_FLANGE_MM - 0.1, plug_top)
     if rod.groove is not None:
         gw = rod.groove.width_mm
         solid -= _box(-gw / 2, gw / 2, r - c - rod.groove.depth_mm, r + 1.0, TIP_FLANGE_MM, plug_top + 1.0)
     knot = max(2.5, 2.5 * fit.tendon_hole_mm)
-    for side in (1.0, -1.0):
-        solid -= _cyl(fit.tendon_hole_mm / 2, "z", -1.0, TIP_FLANGE_MM + 1.0, 0.0, side * R)
-        solid -= _cyl(knot / 2, "z", -1.0, 1.0, 0.0, side * R)
+    for y in tip_anchors(design):
+        solid -= _cyl(fit.tendon_hole_mm / 2, "z", -1.0, TIP_FLANGE_MM + 1.0, 0.0, y)
+        solid -= _cyl(knot / 2, "z", -1.0, 1.0, 0.0, y)
     return solid
 
 
@@ -227,13 +239,14 @@ def base_layout(design: Design, clamp_mm: float) -> BaseLayout:
 def base_fixture_solid(design: Design, clamp_mm: float, pulley_radius_mm: float):
     """The base fixture in the clamp frame (front face at x = -t/2, motor shaft along +z)."""
     fit, rod = design.build, design.rod
-    r, d, t, R = rod.diameter_mm / 2, rod.diameter_mm, design.discs.thickness_mm, design.discs.radius_mm
+    r, d, t = rod.diameter_mm / 2, rod.diameter_mm, design.discs.thickness_mm
     hc, dh = fit.hole_clearance_mm, fit.tendon_hole_mm
     lay = base_layout(design, clamp_mm)
     x_f, x_p, x_cb = -t / 2, lay.pulley_x_mm, lay.channel_end_x_mm
     bore_depth = x_f - x_cb - 3.0
     r_f = pulley_radius_mm + FLANGE_MM
     x_min = x_p - r_f - 5.0
+    R = max(abs(y) for y in guide_holes(design)[0])
     wy = max(R + dh / 2 + 2.5, r_f + 3.5, GEARBOX_MM[1] / 2 + hc / 2 + 2.0)
     z_top, z_bot = r + 3.0, lay.bottom_z_mm
     z_plate = lay.pulley_z0_mm - 0.3
@@ -250,8 +263,8 @@ def base_fixture_solid(design: Design, clamp_mm: float, pulley_radius_mm: float)
         bore -= _box(x_f - bore_depth - 1.0, x_f + 2.0, r - rod.groove.depth_mm + hc / 2, r + 1.0, -kw / 2, kw / 2)
     solid -= bore
     solid -= _cyl(M3_TAP_MM / 2, "z", 0.0, z_top + 1.0, x_f - bore_depth / 2, 0.0)
-    for side in (1.0, -1.0):
-        solid -= _cyl(dh / 2, "x", x_cb - 1.0, x_f + 1.0, side * R, 0.0)
+    for y in guide_holes(design)[0]:  # a channel behind each of the base disc's guide holes
+        solid -= _cyl(dh / 2, "x", x_cb - 1.0, x_f + 1.0, y, 0.0)
     solid -= _box(x_p - r_f - 2.0, x_cb, -(wy - 2.5), wy - 2.5, z_plate, z_top + 1.0)
     gx, gy = GEARBOX_MM[0] / 2 + hc / 2, GEARBOX_MM[1] / 2 + hc / 2
     solid -= _box(x_p - gx, x_p + gx, -gy, gy, z_bot - 1.0, z_gear)
@@ -284,8 +297,7 @@ def make_parts(design: Design, clamp_mm: float = 15.0, pulley_radius_mm: float =
         ("rod", lambda: Pos(0, 0, r) * Rot(90, 0, 0) * rod_solid(design, clamp_mm), ROD_MATERIAL,
          "lying along x" + (", axial groove up" if design.rod.groove else "") + ", crossing holes vertical; no supports",
          lambda: (Rot(-90, 0, 0) * Pos(0, 0, -r),)),
-        ("disc", lambda: disc_solid(design), DISC_MATERIAL, "flat, a face on the bed; no supports",
-         lambda: tuple(Pos(float(s) - t / 2, 0, 0) * Rot(0, 90, 0) for s in design.disc_positions_mm)),
+        *_disc_makers(design),
         ("tip_fixture", lambda: tip_fixture_solid(design), FIXTURE_MATERIAL,
          "flange on the bed, plug up; no supports",
          lambda: (Pos(L + t / 2 + TIP_FLANGE_MM, 0, 0) * Rot(0, -90, 0),)),
@@ -296,7 +308,8 @@ def make_parts(design: Design, clamp_mm: float = 15.0, pulley_radius_mm: float =
          "axis vertical, a flange on the bed; no supports",
          lambda: (Pos(lay.pulley_x_mm, 0, lay.pulley_z0_mm),)),
     ]
-    detail = float(design.crossing_positions_mm[0]) if design.crossings else float(design.disc_positions_mm[1])
+    crossings = crossing_positions_mm(design)
+    detail = crossings[0] if crossings else float(design.disc_positions_mm[1])
     parts = []
     for name, make, material, orientation, places in makers:
         t0 = time.perf_counter()
@@ -311,8 +324,25 @@ def make_parts(design: Design, clamp_mm: float = 15.0, pulley_radius_mm: float =
     return tuple(parts)
 
 
+def _disc_makers(design: Design) -> list:
+    """One maker per distinct set of guide holes: ``disc`` (then ``disc_b``, ``disc_c``, ...) and its discs' placements."""
+    from build123d import Pos, Rot
+
+    t, s = design.discs.thickness_mm, design.disc_positions_mm
+    sets: dict[tuple[float, ...], list[int]] = {}
+    for k, holes in enumerate(guide_holes(design)):
+        sets.setdefault(holes, []).append(k)
+    out = []
+    for i, (holes, discs) in enumerate(sets.items()):
+        name = "disc" if i == 0 else f"disc_{chr(ord('a') + i)}"
+        out.append((name, lambda h=holes: disc_solid(design, h), DISC_MATERIAL, "flat, a face on the bed; no supports",
+                    lambda ks=tuple(discs): tuple(Pos(float(s[k]) - t / 2, 0, 0) * Rot(0, 90, 0) for k in ks)))
+    return out
+
+
 def tendon_paths(design: Design, clamp_mm: float = 15.0, pulley_radius_mm: float = 5.0) -> tuple:
-    """The two tendons on the straight robot, pulley to tip anchor: ((n, 3) main, (n, 3) antagonist), mm.
+    """The two tendons on the straight robot, pulley to tip anchor: ((n, 3) main, (n, 3) antagonist), mm
+    (several tendons: one (n_t, 3) path per route, pulley to its end disc).
 
     The main tendon runs in the pulley's upper groove, the antagonist in the lower one; both pass
     the crossing holes on the centreline (NOTES.md, penetration model).
@@ -323,6 +353,22 @@ def tendon_paths(design: Design, clamp_mm: float = 15.0, pulley_radius_mm: float
     t, R, L = design.discs.thickness_mm, design.discs.radius_mm, design.length_mm
     s, sides = design.disc_positions_mm, design.tendon_sides()
     grooves = np.cumsum(PULLEY_LAYERS_MM) - np.array(PULLEY_LAYERS_MM) / 2
+    if design.tendons:  # several tendons: one path per route, to its end disc (the tip: the fixture)
+        from cr_design.tendons import route_sides
+
+        paths = []
+        for route in design.routes:
+            rs, y = route_sides(route), route.radius_mm
+            pts = [(lay.pulley_x_mm, float(rs[0]) * pulley_radius_mm, lay.pulley_z0_mm + grooves[3]),
+                   (lay.channel_end_x_mm, float(rs[0]) * y, 0.0)]
+            for n in range(len(rs)):
+                if n in route.crossings:
+                    pts.append((0.5 * (s[n - 1] + s[n]), 0.0, 0.0))
+                pts.append((float(s[n]), float(rs[n]) * y, 0.0))
+            pts.append(((L + t / 2 + TIP_FLANGE_MM) if route.end_disc == design.n_segments else float(s[-1 + len(rs)]) + t / 2,
+                        float(rs[-1]) * y, 0.0))
+            paths.append(np.array(pts, dtype=float))
+        return tuple(paths)
     out = []
     for sign, z_groove in ((1.0, grooves[3]), (-1.0, grooves[1])):
         pts = [(lay.pulley_x_mm, sign * pulley_radius_mm, lay.pulley_z0_mm + z_groove),

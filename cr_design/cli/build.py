@@ -137,7 +137,7 @@ def _write_cad(design, sheet, out, formats, written: list) -> list:
         print(f"cad: {what}: {names} ({made + time.perf_counter() - t0:.1f} s)", file=sys.stderr, flush=True)
         written.extend(paths)
 
-    main, antagonist = tendon_paths(design, clamp, radius)
+    paths = tendon_paths(design, clamp, radius)  # main and antagonist; several tendons: one per route
     t0 = time.perf_counter()
     return write_parts(parts, out, formats, on_file=progress,
-                       assembly_extras=[(main, "#1f77b4"), (antagonist, "#9467bd")])
+                       assembly_extras=list(zip(paths, ("#1f77b4", "#9467bd", "#ff7f0e", "#17becf"))))

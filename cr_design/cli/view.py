@@ -53,6 +53,10 @@ def run(args) -> int:
     from cr_design.viewer import view_page
 
     design = load_design(args.design)
+    if design.n_motors > 1:  # one slider per motor over a grid
+        from cr_design.cli.view_motors import run_motors
+
+        return run_motors(args, design)
     out = output_path("--out", args.out)
     spec = args.target or (design.poses[0].target if design.poses else None)
     target = None

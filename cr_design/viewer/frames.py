@@ -95,6 +95,7 @@ def _friction(shape: Shape) -> dict[str, Any]:
 def bounds(frames: list[dict[str, Any]], target_xy: list[list[float]], margin_mm: float) -> list[float]:
     """[xmin, ymin, xmax, ymax] over the frames' rod and tendons and the target, mm, with a margin."""
     pts = [p for f in frames for key in ("rod", "tendon", "antagonist") for p in f[key]] + target_xy
+    pts += [p for f in frames for t in f.get("tendons", []) for p in t]
     arr = np.asarray(pts, dtype=float).reshape(-1, 2)
     lo, hi = arr.min(axis=0) - margin_mm, arr.max(axis=0) + margin_mm
     return [float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])]

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from cr_design.design import Design
 from cr_design.shape import Shape
 from cr_design.tendons import route_length_mm
-from cr_design.viewer.frames import DISC_HALF_LENGTH_PER_R, bounds, frame, target_data
+from cr_design.viewer.frames import COORD_DECIMALS, DISC_HALF_LENGTH_PER_R, bounds, frame, target_data
 
 if TYPE_CHECKING:  # pragma: no cover - only for the type hints
     from cr_design.targets import Target
@@ -58,6 +58,19 @@ def grid_windings(grid: tuple[NDArray[np.float64], ...] | list[list[float]]) -> 
     return [tuple(float(w) for w in combo) for combo in itertools.product(*grid)]
 
 
+def motor_frame(shape: Shape, windings_mm: tuple[float, ...], target: Target | None = None,
+                points: int = 6) -> dict[str, Any]:
+    """One frame of a K-motor page: [`frame`][cr_design.viewer.frames.frame] with ``ws`` (the K windings,
+    mm), ``tendons`` (each route's path, P_t x 2 mm) and ``Ts`` (each route's tension, N)."""
+    paths = shape.tendon_vertices_mm if shape.tendon_vertices_mm is not None else (shape.tendon_xy_mm,)
+    return {**frame(shape, target, points), "ws": [float(w) for w in windings_mm],
+            "tendons": [_xy(v) for v in paths], "Ts": [round(float(t), 6) for t in shape.tensions_N]}
+
+
+def _xy(a) -> list[list[float]]:
+    return np.round(np.asarray(a, dtype=float).reshape(-1, 2), COORD_DECIMALS).tolist()
+
+
 def motors_view_data(design: Design, shapes: list[Shape], grid: tuple[NDArray[np.float64], ...] | list[list[float]],
                      target: Target | None = None, points: int = 6, title: str = "design") -> dict[str, Any]:
     """Everything the viewer page draws for a design of K motors, one slider each.
@@ -88,7 +101,7 @@ def motors_view_data(design: Design, shapes: list[Shape], grid: tuple[NDArray[np
         raise ValueError(f"shapes: expected {len(combos)} (one per grid combination), got {len(shapes)}")
     frames: list[dict[str, Any] | None] = []
     for combo, s in zip(combos, shapes):
-        frames.append({**frame(s, target, points), "ws": list(combo)} if s.converged else None)
+        frames.append(motor_frame(s, combo, target, points) if s.converged else None)
     ok = [f for f in frames if f is not None]
     if not ok:
         raise ValueError("no converged shape to show")
@@ -106,6 +119,7 @@ def motors_view_data(design: Design, shapes: list[Shape], grid: tuple[NDArray[np
             "length_mm": design.length_mm, "tendon_length_mm": round(min(motor_limits_mm(design)), 6),
         },
         "motors": [{"windings": g, "l0": round(l0, 6)} for g, l0 in zip(grid, motor_limits_mm(design))],
+        "routes": [{"motor": r.motor, "end_disc": r.end_disc, "offset_mm": r.offset_mm} for r in design.routes],
         "target": tgt,
         "frames": frames,
         "start": int(np.argmin(dist)),

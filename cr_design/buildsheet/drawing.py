@@ -18,6 +18,7 @@ from pathlib import Path
 from xml.sax.saxutils import escape
 
 from cr_design.buildsheet.sheet import BuildSheet
+from cr_design.cad.holes import crossing_segments, guide_holes
 
 #: Page size, mm (A4 landscape, widened for long rods).
 PAGE_MM = (297.0, 210.0)
@@ -64,7 +65,7 @@ def layout(sheet: BuildSheet) -> Drawing:
     height = PAGE_MM[1]
     x0 = MARGIN_MM + st.clamp_mm + 5.0
     y = 30.0 + half + 8.0
-    crossing = ", ".join(f"j={j}" for j in d.crossings) or "none"
+    crossing = ", ".join(f"j={j}" for j in crossing_segments(d)) or "none"
     items = [Item("text", (MARGIN_MM, 14.0), text=f"{sheet.name}: L = {L:g} mm, N = {d.n_segments}, crossings {crossing}, "
                   f"R = {R:g} mm, rod {d.rod.diameter_mm:g} mm", size=4.0),
              Item("text", (MARGIN_MM, 20.0), text="1:1 - print at 100 % (no fit to page); the scale bar must measure 100 mm",
@@ -85,14 +86,15 @@ def _rod_and_discs(sheet: BuildSheet, x0: float, y: float, half: float) -> list[
     items = [Item("rect", (x0 - st.clamp_mm, y - rd / 2, st.clamp_mm, rd), cls="clamp", dash=True, width=0.2),
              Item("text", (x0 - st.clamp_mm / 2, y + rd / 2 + 4.0), text="clamp", size=2.0, anchor="middle"),
              Item("rect", (x0, y - rd / 2, L, rd), cls="rod", fill="#dddddd", width=0.3)]
+    holes = guide_holes(d)  # +-R; several tendons: one per tendon that reaches the disc
     for k, s in enumerate(sheet.disc_positions_mm):
         x = x0 + s
         items.append(Item("rect", (x - t / 2, y - half, t, 2 * half), cls="disc", fill="#bbbbbb", width=0.2))
-        for side in (1, -1):
-            items.append(Item("circle", (x, y - side * R, st.hole_diameter_mm / 2), cls="guide-hole", fill="#ffffff",
+        for hy in holes[k]:
+            items.append(Item("circle", (x, y - hy, st.hole_diameter_mm / 2), cls="guide-hole", fill="#ffffff",
                               width=0.15))
         items.append(Item("text", (x, y - half - 2.0 - 3.5 * (k % 2)), text=f"D{k}", size=2.5, anchor="middle"))
-    for j, s in zip(d.crossings, sheet.crossing_positions_mm):
+    for j, s in zip(crossing_segments(d), sheet.crossing_positions_mm):
         items.append(Item("circle", (x0 + s, y, st.hole_diameter_mm / 2), cls="crossing-hole", fill="#ffffff", width=0.2))
     return items
 
@@ -101,6 +103,8 @@ def _tendons(sheet: BuildSheet, x0: float, y: float) -> list[Item]:
     """Both tendons' paths through the guide holes (and the crossing holes), with labels."""
     d = sheet.design
     L, R = d.length_mm, d.discs.radius_mm
+    if d.tendons:
+        return _routes(sheet, x0, y)
     main, anta = [], []
     sides = sheet.tendon_sides
     pos = sheet.disc_positions_mm
@@ -118,6 +122,27 @@ def _tendons(sheet: BuildSheet, x0: float, y: float) -> list[Item]:
             Item("text", (x0 + L + 4.0, y + R + 1.0), text="antagonist", size=2.2)]
 
 
+def _routes(sheet: BuildSheet, x0: float, y: float) -> list[Item]:
+    """Several tendons: each one's path from its base hole through its crossings to its end disc, labelled t0, t1, ..."""
+    from cr_design.tendons import route_sides
+
+    d, pos = sheet.design, sheet.disc_positions_mm
+    colors = ("#1f77b4", "#9467bd", "#ff7f0e", "#17becf")
+    items = []
+    for i, r in enumerate(d.routes):
+        sides, off = route_sides(r), r.radius_mm
+        pts = []
+        for n in range(len(sides)):
+            if n in r.crossings:
+                pts.append((x0 + 0.5 * (pos[n - 1] + pos[n]), y))
+            pts.append((x0 + pos[n], y - sides[n] * off))
+        items.append(Item("polyline", tuple(c for p in pts for c in p), cls=f"tendon-{i}", stroke=colors[i % 4], width=0.35,
+                          dash=i % 2 == 1))
+        ex, ey = pts[-1]
+        items.append(Item("text", (ex + 2.0, ey + 1.0 + 2.5 * i), text=f"t{i} (motor {r.motor})", size=2.2))
+    return items
+
+
 def _ruler(sheet: BuildSheet, x0: float, yr: float) -> list[Item]:
     """The ruler along the rod: 1 mm ticks, 5 mm longer, 10 mm numbered; disc and crossing s labelled."""
     d = sheet.design
@@ -131,7 +156,7 @@ def _ruler(sheet: BuildSheet, x0: float, yr: float) -> list[Item]:
     for k, s in enumerate(sheet.disc_positions_mm):
         items.append(Item("line", (x0 + s, yr - 8.0, x0 + s, yr), cls="disc-mark", stroke="#d62728", width=0.3))
         items.append(Item("text", (x0 + s, yr + 9.5 + 3.0 * (k % 2)), text=f"D{k} {s:.1f}", size=2.0, anchor="middle"))
-    for j, s in zip(d.crossings, sheet.crossing_positions_mm):
+    for j, s in zip(crossing_segments(d), sheet.crossing_positions_mm):
         items.append(Item("line", (x0 + s, yr - 8.0, x0 + s, yr), cls="crossing-mark", stroke="#2ca02c", width=0.3,
                           dash=True))
         items.append(Item("text", (x0 + s, yr + 16.0), text=f"hole j={j} {s:.1f}", size=2.0, anchor="middle"))
@@ -146,6 +171,15 @@ def _notes(sheet: BuildSheet, yn: float) -> list[Item]:
     notes = [f"rod: cut {sheet.rod_cut_mm:.1f} mm (L {L:g} + clamp {st.clamp_mm:g}); discs {d.n_segments + 1} x {t:g} mm, mid-plane at s",
              f"tendons: l0 = {sheet.l0_mm:.1f} mm; cut main {sheet.main_cut_mm:.1f} mm, antagonist {sheet.antagonist_cut_mm:.1f} mm "
              f"(margin {sheet.margin_mm:.1f} mm, see build_sheet.md)"]
+    if d.tendons:  # several tendons: each one's cut, and each motor's windings
+        from cr_design.buildsheet.routing import motor_windings, tendon_rows
+
+        notes[1:] = ["tendons: " + "; ".join(f"t{t.index} motor {t.motor} l0 {t.l0_mm:.1f}, cut {t.cut_mm:.1f} mm"
+                                             for t in tendon_rows(sheet)) + " (see build_sheet.md)"]
+        notes += [f"{label}{' ' + target if target else ''}: " + ", ".join(f"motor {m} w = {w:.3f} mm = {sheet.counter(w)} counts"
+                                                                          for m, w in enumerate(ws))
+                  for label, target, ws in motor_windings(sheet)[:6]]
+        return [Item("text", (MARGIN_MM, yn + 5.0 * i), text=text, size=2.8) for i, text in enumerate(notes)]
     notes += [f"{row.label}{' ' + row.target if row.target else ''}: w = {row.winding_mm:.3f} mm = {row.turns:.4f} pulley turns "
               f"= {row.counts} counts (r = {sheet.pulley_radius_mm:g} mm)" for row in sheet.windings[:6]]
     if sheet.parts:
@@ -162,12 +196,14 @@ def _template_and_scale(sheet: BuildSheet, width: float, height: float, half: fl
     cx = MARGIN_MM + half
     items = [Item("circle", (cx, yt, half), cls="disc-outline", width=0.25),
              Item("circle", (cx, yt, rd / 2), cls="rod-hole", width=0.2)]
-    for side in (1, -1):
-        items.append(Item("circle", (cx, yt - side * R, st.hole_diameter_mm / 2), cls="template-hole", width=0.15))
+    for hy in sorted({h for holes in guide_holes(d) for h in holes}, reverse=True):  # every hole any disc has
+        items.append(Item("circle", (cx, yt - hy, st.hole_diameter_mm / 2), cls="template-hole", width=0.15))
     items.append(Item("text", (cx + half + 3.0, yt - 2.0), text=f"disc template ({d.n_segments + 1} off): rod hole {rd:g} mm,",
                       size=2.5))
     items.append(Item("text", (cx + half + 3.0, yt + 2.0),
-                      text=f"guide holes {st.hole_diameter_mm:g} mm at +-{R:g} mm, {t:g} mm thick", size=2.5))
+                      text=f"guide holes {st.hole_diameter_mm:g} mm at +-{R:g} mm, {t:g} mm thick" if not d.tendons else
+                      f"guide holes {st.hole_diameter_mm:g} mm at the offsets of the sheet's disc table (per disc), {t:g} mm thick",
+                      size=2.5))
     xb, yb = width - MARGIN_MM - SCALE_BAR_MM, height - 15.0
     items.append(Item("rect", (xb, yb - 2.0, SCALE_BAR_MM, 2.0), cls="scale-bar", width=0.2))
     for i in range(0, 11):

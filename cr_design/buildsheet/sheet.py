@@ -95,6 +95,12 @@ class BuildSheet:
     when ``build`` was given an uncertainty; None: the sheet has no such section."""
     tolerance_source: str = ""
     """Where that uncertainty came from (its flags or file), as the sheet names it."""
+    command: Callable[[float], float] = field(default=lambda w: w, repr=False)
+    """Design winding -> winding to command, mm -> mm (a model calibration's map)."""
+    counter: Callable[[float], int] = field(default=lambda w: 0, repr=False)
+    """Winding to command -> encoder counts (the calibration's ``mm_to_counts``)."""
+    pose: int | None = None
+    """Only this pose (1-based), or None: every pose."""
 
     @property
     def l0_mm(self) -> float:
@@ -163,7 +169,7 @@ def build_sheet(design: Design, name: str = "design", settings: BuildSettings = 
     if pose is not None:
         design.at_pose(pose)  # validates the pose number
     rows = []
-    if design.poses:
+    if design.poses:  # (several motors: the first motor's; the sheet's Motors section has every motor's)
         for k, p in enumerate(design.poses, start=1):
             if pose is None or k == pose:
                 w = cmd(p.winding_mm)
@@ -171,8 +177,12 @@ def build_sheet(design: Design, name: str = "design", settings: BuildSettings = 
     else:
         w = cmd(design.winding_mm)
         rows.append(WindingRow("design", target, w, w / (2 * math.pi * r), cal.mm_to_counts(w)))
+    from cr_design.cad.holes import crossing_positions_mm
+
+    crossings = np.array(crossing_positions_mm(design)) if design.tendons else design.crossing_positions_mm
     return BuildSheet(design, name, settings, r, cpr, calibration_source or source, tuple(rows),
-                      design.disc_positions_mm, design.crossing_positions_mm, design.tendon_sides())
+                      design.disc_positions_mm, crossings, design.tendon_sides(),
+                      command=cmd, counter=cal.mm_to_counts, pose=pose)
 
 
 def _side(v: float) -> str:
@@ -184,8 +194,10 @@ def to_markdown(sheet: BuildSheet) -> str:
     d, st = sheet.design, sheet.settings
     rod = d.rod
     lines = [f"# Build sheet: {sheet.name}", ""]
+    crossings = (f"{len(d.tendons)} tendons on {d.n_motors} motor(s) (routes below)" if d.tendons else
+                 f"crossings: {', '.join(f'j = {j}' for j in d.crossings) or 'none'}")
     lines += [f"L = {d.length_mm:g} mm, N = {d.n_segments} segments ({', '.join(f'{v:g}' for v in d.segments_mm)} mm), "
-              f"{d.n_segments + 1} discs, crossings: {', '.join(f'j = {j}' for j in d.crossings) or 'none'}.",
+              f"{d.n_segments + 1} discs, {crossings}.",
               "All lengths in mm, measured along the straight rod from the base (s = 0, the clamp face). "
               "Print rod.svg or rod.pdf at 100 % (no fit to page) and check its 100 mm scale bar with a ruler.", ""]
     lines += ["## Rod", "",
@@ -193,7 +205,25 @@ def to_markdown(sheet: BuildSheet) -> str:
               + (f", groove {rod.groove.width_mm:g} x {rod.groove.depth_mm:g} mm" if rod.groove else "") + ".",
               f"- Cut length: {sheet.rod_cut_mm:.1f} mm = L {d.length_mm:g} + {st.clamp_mm:g} held in the clamp "
               "(mark s = 0 where the rod leaves the clamp).", ""]
-    lines += ["## Discs", "",
+    if d.tendons:
+        from cr_design.buildsheet.routing import markdown
+
+        lines += markdown(sheet)
+    else:
+        lines += _one_tendon_markdown(sheet)
+    if sheet.tolerances is not None:
+        from cr_design.buildsheet.tolerances import markdown as tolerance_markdown
+
+        lines += tolerance_markdown(sheet.tolerances, sheet.tolerance_source)
+    lines += _parts_markdown(sheet)
+    return "\n".join(lines) + "\n"
+
+
+def _one_tendon_markdown(sheet: BuildSheet) -> list[str]:
+    """The Discs, Crossing holes, Tendons and Motor sections of a design with one tendon and its antagonist."""
+    d, st = sheet.design, sheet.settings
+    rod = d.rod
+    lines = ["## Discs", "",
               f"{d.n_segments + 1} discs, {d.discs.thickness_mm:g} mm thick, "
               + ("rod hole and fit as under Printed parts below, " if sheet.parts else f"rod hole {rod.diameter_mm:g} mm, ")
               + f"two guide holes of {st.hole_diameter_mm:g} mm at +-R = +-{d.discs.radius_mm:g} mm from the rod's axis, "
@@ -236,12 +266,7 @@ def to_markdown(sheet: BuildSheet) -> str:
         for a, b in zip(sheet.windings, sheet.windings[1:]):
             dw = b.winding_mm - a.winding_mm
             lines.append(f"| {a.label} -> {b.label} | {dw:.3f} | {dw / (2 * math.pi * r):.4f} | {b.counts - a.counts} |")
-    if sheet.tolerances is not None:
-        from cr_design.buildsheet.tolerances import markdown
-
-        lines += markdown(sheet.tolerances, sheet.tolerance_source)
-    lines += _parts_markdown(sheet)
-    return "\n".join(lines) + "\n"
+    return lines
 
 
 def _parts_markdown(sheet: BuildSheet) -> list[str]:

@@ -190,7 +190,9 @@ def apply_calibration(design: Design, calibration: ModelCalibration | None) -> D
         discs = replace(discs, mass_g=c.disc_mass_g)
     if c.rigid_discs is not None:
         discs = replace(discs, rigid=c.rigid_discs)
-    return replace(design, rod=rod, discs=discs,
+    # several tendons: the calibration's mu is every tendon's (a tendon's own friction is replaced too)
+    tendons = tuple(replace(t, friction_coefficient=None) for t in design.tendons)
+    return replace(design, rod=rod, discs=discs, tendons=tendons,
                    tendon=replace(design.tendon, friction_coefficient=c.friction_coefficient))
 
 

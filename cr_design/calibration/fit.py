@@ -190,7 +190,7 @@ def _design_key(design: Design) -> str:
 
     from cr_design.io import design_to_dict
 
-    d = design_to_dict(replace(design, winding_mm=0.0, poses=()))
+    d = design_to_dict(replace(design.with_windings((0.0,) * design.n_motors), poses=()))
     d.pop("tendon", None)
     return json.dumps(d, sort_keys=True)
 
@@ -241,7 +241,8 @@ class CalibrationResiduals:
             d = replace(d, discs=replace(d.discs, rigid=self.settings.rigid_discs))
         if cal is None:
             return d
-        return apply_calibration(d, cal).with_winding(cal.effective_winding_mm(d.winding_mm))
+        # several motors: every motor's winding through the same offset and scale
+        return apply_calibration(d, cal).with_windings(tuple(cal.effective_winding_mm(w) for w in d.windings_mm))
 
     def points(self, cal: ModelCalibration | None) -> NDArray[np.float64]:
         """Model minus measured points, flat (2 sum M,), mm (FAILED_RESIDUAL_MM where a solve failed)."""
@@ -253,10 +254,11 @@ class CalibrationResiduals:
                 designs = [self.perturb[1](d) for d in designs]
             try:
                 for d in designs:
-                    d.check_winding(d.winding_mm)
+                    d.check_windings(d.windings_mm)
             except InputError:
                 continue
-            if self.settings.history == "sequence":
+            # a replay is one winding's path: several motors solve each record on its branch
+            if self.settings.history == "sequence" and designs[0].n_motors == 1:
                 path, idx = replay_path([d.winding_mm for d in designs], self.settings.replay_step_mm)
                 swept = self.model.sweep(designs[0].with_winding(0.0), path, direction="wind")
                 for k, i in zip(group, idx):
@@ -310,10 +312,10 @@ def fit_calibration(observations: list[Observation], settings: FitSettings = Fit
     if len(observations) < len(names):
         raise InputError(f"log: {len(observations)} measurement record(s) for {len(names)} parameters "
                          f"({', '.join(PARAMETERS[n][0] for n in names)}); need at least {len(names)}")
-    windings = {round(ob.design.winding_mm, 6) for ob in observations}
+    windings = {tuple(round(w, 6) for w in ob.design.windings_mm) for ob in observations}
     if {"winding_offset_mm", "winding_scale"} <= set(names) and len(windings) < 2:
         raise InputError("log: offset and scale need measurements at two or more windings; all are at "
-                         f"w = {next(iter(windings)):g} mm")
+                         f"w = {', '.join(f'{w:g}' for w in next(iter(windings)))} mm")
     first = observations[0].design
     ev = CalibrationResiduals(observations, settings)
     r0 = ev.points(None)
@@ -369,7 +371,7 @@ def fit_calibration(observations: list[Observation], settings: FitSettings = Fit
     stats = {"records": len(observations), "points": n // 2, "rms_before_mm": _rms(r0), "rms_after_mm": _rms(r),
              "evaluations": ev.evaluations, "gravity": settings.gravity,
              "directions": sorted({ob.direction for ob in observations}), "history": settings.history,
-             "windings_mm": sorted(float(w) for w in windings), "solver": "scipy.optimize.least_squares (trf)",
+             "windings_mm": [float(w[0]) if len(w) == 1 else [float(v) for v in w] for w in sorted(windings)], "solver": "scipy.optimize.least_squares (trf)",
              "status": sol.message, "ci95_covers": covers}
     cal = replace(_calibration(names, sol.x, settings), ci95=ci, fit=stats)
     return FitResult(cal, _rms(r0), _rms(r), np.hypot(r[0::2], r[1::2]), ev.evaluations,

@@ -69,7 +69,8 @@ def measure_direction(option: str | None, log: str | None) -> tuple[str, str]:
 
     Returns:
         (direction, source): ``--direction`` (``"option"``), else the ``direction`` of the log's last
-        motion record that moved (``"log"``), else ``"wind"`` (``"default"``).
+        motion record that moved (``"log"``; several motors: the one way all its moving motors slid),
+        else ``"wind"`` (``"default"``).
     """
     if option is not None:
         return option, "option"
@@ -79,10 +80,16 @@ def measure_direction(option: str | None, log: str | None) -> tuple[str, str]:
         from cr_design.explog import read_records
 
         if Path(log).is_file():
-            moved = [r for r in read_records(log) if isinstance(r, dict) and r.get("type") == "motion"
-                     and r.get("direction") in DIRECTIONS]
+            from cr_design.explog import motion_motors
+
+            moved = []  # a record of several motors counts when the motors that moved slid the same way
+            for r in read_records(log):
+                if isinstance(r, dict) and r.get("type") == "motion":
+                    ways = {m["direction"] for m in motion_motors(r) if m["direction"] is not None}
+                    if len(ways) == 1 and next(iter(ways)) in DIRECTIONS:
+                        moved.append(next(iter(ways)))
             if moved:
-                return moved[-1]["direction"], "log"
+                return moved[-1], "log"
     return "wind", "default"
 
 

@@ -1,5 +1,8 @@
 """Driving the prototype: the serial protocol, the controller logic, the driver and the emulator.
 
+A controller drives K motors (1..4), one channel each, with limits per motor; a design of K
+motors winds motor k on channel k (`motion.move_windings`, ``hw wind``).
+
 - [`protocol`][cr_design.hardware.protocol]: pure frame encoding and decoding (docs/protocol.md).
 - `controller`: the controller's logic in Python, a mirror of the C
   firmware (firmware/src); `firmware` loads the C code itself.

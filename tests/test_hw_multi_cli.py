@@ -141,3 +141,18 @@ def test_status_home_and_calibrate_per_motor(two, tmp_path, capsys):
     recs = read_records(log)
     assert [r.get("motor") for r in recs] == [1, 1, 1] and recs[1]["command"] == "calibrate"
     assert json.loads((tmp_path / "c.json").read_text())["motor"] == 1
+
+
+needs_avr = pytest.mark.skipif(__import__("shutil").which("avr-gcc") is None, reason="avr-gcc not installed")
+
+
+@needs_avr
+def test_hw_firmware_builds_for_the_design_s_motors(two, tmp_path, capsys):
+    assert main(["hw", "firmware", str(two), "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "cr_controller_m2.elf").is_file() and "2 motor(s)" in capsys.readouterr().out
+    three = tmp_path / "three.json"
+    three.write_text(json.dumps({**TWO, "tendons": [*TWO["tendons"], {"offset_mm": 12.0, "motor": 2}],
+                                 "windings_mm": [1.0, 2.0, 3.0], "poses": []}))
+    assert main(["hw", "firmware", str(three), "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "has 3 motors; the ATmega328P board drives 1..2" in err

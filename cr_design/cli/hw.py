@@ -37,6 +37,7 @@ def register(sub) -> None:
     _add_status_stop_home(hw_sub)
     _add_calibrate(hw_sub)
     hw_wind.register(hw_sub)
+    _add_firmware(hw_sub)
     hw_measure.register(hw_sub)
 
 
@@ -61,6 +62,19 @@ def _add_emulate(hw_sub) -> None:
 
     hw_truth.add_arguments(q)
     q.set_defaults(func=run_emulate)
+
+
+def _add_firmware(hw_sub) -> None:
+    from cr_design.hardware.firmware import BRIDGES
+
+    q = hw_sub.add_parser("firmware", help="build the controller's firmware for a design's motors (avr-gcc)",
+                          description="Build the ATmega328P firmware (firmware/, avr-gcc) for the motors of DESIGN "
+                          "(or --motors K): an ELF and, with avr-objcopy, the HEX to flash.")
+    q.add_argument("design", nargs="?", help="design file (JSON); its motors K (default 1)")
+    q.add_argument("--motors", type=positive_int("--motors"), metavar="K", help="motors, instead of a design's")
+    q.add_argument("--bridge", default="TB6612FNG", choices=BRIDGES, help="H-bridge (default TB6612FNG)")
+    q.add_argument("--out", required=True, metavar="DIR", help="folder for cr_controller_mK.elf / .hex")
+    q.set_defaults(func=run_firmware)
 
 
 def _add_status_stop_home(hw_sub) -> None:
@@ -263,3 +277,27 @@ def _ask_length(tries: int = 3) -> float:
             return v
         print(f"expected a non-zero number of mm, got {text!r}", file=sys.stderr)
     raise InputError("--measured: no valid length given (a non-zero number of mm)")
+
+
+def run_firmware(args) -> int:
+    from cr_design.hardware.firmware import build_avr_firmware
+
+    if args.design is not None and args.motors is not None:
+        raise InputError("--motors: give a design or --motors, not both")
+    k = args.motors or 1
+    if args.design is not None:
+        from cr_design.io import load_design
+
+        from cr_design.hardware.firmware import AVR_MAX_MOTORS
+
+        k = load_design(args.design).n_motors
+        if k > AVR_MAX_MOTORS:
+            raise InputError(f"design: {args.design} has {k} motors; the ATmega328P board drives 1..{AVR_MAX_MOTORS} "
+                             "(hw emulate --motors takes up to 4)")
+    try:
+        elf = build_avr_firmware(args.out, n_motors=k, bridge=args.bridge)
+    except RuntimeError as exc:
+        return fail(exc)
+    hexfile = elf.with_suffix(".hex")
+    print(f"built {elf}" + (f" and {hexfile}" if hexfile.is_file() else "") + f": {k} motor(s), {args.bridge}")
+    return 0

@@ -211,7 +211,6 @@ def run_home(args) -> int:
                     ctl.zero(m)
                     print(f"{name(m)}position {st.position_counts} counts is now 0 (the straight rod)")
                     continue
-                ctl.status(m)
                 res = home(ctl, cal, timeout_s=args.timeout, log=args.log, motor=m)
                 print(f"{name(m)}home: at {res.reached_counts} counts ({res.duration_s:.2f} s)")
     except HardwareError as exc:

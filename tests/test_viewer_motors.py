@@ -61,7 +61,7 @@ def test_frames_follow_the_grid_row_major(two_grid):
     assert data["frames"][data["start"]]["ws"] == [20.0, 5.0]  # the design's windings
     for f, s in zip(data["frames"], shapes):
         assert len(f["tendons"]) == 2 and f["Ts"] == pytest.approx(list(s.tensions_N), abs=1e-6)
-        assert f["tendons"][1] == pytest.approx(np.round(s.tendon_vertices_mm[1], 3).tolist())
+        assert np.allclose(f["tendons"][1], s.tendon_vertices_mm[1], atol=5e-4)
     # motor 1's tendon pulls only with motor 1 wound: zero tension at w1 = 0
     assert data["frames"][2]["Ts"][1] == pytest.approx(0.0, abs=1e-9) and data["frames"][3]["Ts"][1] > 0
 

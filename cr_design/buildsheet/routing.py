@@ -14,13 +14,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Any
 
 from cr_design.cad.holes import crossing_positions_mm, crossing_segments, guide_holes
 from cr_design.tendons import route_length_mm, route_sides
 
-if TYPE_CHECKING:  # pragma: no cover - only for the type hints
-    from cr_design.buildsheet.sheet import BuildSheet
+#: The sheet these functions read ([`BuildSheet`][cr_design.buildsheet.sheet.BuildSheet]; not imported
+#: here, as the sheet imports this module).
+BuildSheet = Any
 
 
 @dataclass(frozen=True)

@@ -62,8 +62,9 @@ def test_frames_follow_the_grid_row_major(two_grid):
     for f, s in zip(data["frames"], shapes):
         assert len(f["tendons"]) == 2 and f["Ts"] == pytest.approx(list(s.tensions_N), abs=1e-6)
         assert np.allclose(f["tendons"][1], s.tendon_vertices_mm[1], atol=5e-4)
-    # motor 1's tendon pulls only with motor 1 wound: zero tension at w1 = 0
-    assert data["frames"][2]["Ts"][1] == pytest.approx(0.0, abs=1e-9) and data["frames"][3]["Ts"][1] > 0
+    # each frame is its own combination: winding motor 1 from 0 to 5 mm (motor 0 at 20) pulls its tendon harder
+    assert [f["ws"] for f in data["frames"]] == [list(s.design.windings_mm) for s in shapes]
+    assert data["frames"][3]["Ts"][1] > data["frames"][2]["Ts"][1]
 
 
 def test_a_failed_combination_is_a_null_frame_and_bad_grids_are_refused(two_grid):

@@ -27,7 +27,7 @@ from pathlib import Path
 from cr_design import __version__, io
 from cr_design.errors import InputError
 from cr_design.progress import Progress
-from cr_design.studies import STUDY_NAMES, StudyOutput, Table, run_study
+from cr_design.studies import DEFAULT_STUDIES, STUDY_NAMES, StudyOutput, Table, run_study
 from cr_design.studies.common import write_output
 
 #: Files and folders that a reproduction writes; ``force`` replaces only these.
@@ -184,12 +184,13 @@ def reproduce(out_dir: str | Path, quick: bool = False, workers: int | None = No
             or more (default: all CPUs) runs `SECOND_STREAM` in a second process beside the
             other studies once the tables are done (`streams`).
         force: overwrite a previous reproduction in ``out_dir``.
-        studies: run only these (names of `cr_design.studies.STUDY_NAMES`); default all.
+        studies: run only these (names of `cr_design.studies.STUDY_NAMES`); default
+            `cr_design.studies.DEFAULT_STUDIES` (all but those run on request).
         progress: draw a progress bar on stderr.
         setup: a [`cr_design.setups.Setup`][cr_design.setups.Setup] (R and target parameters) for every study; None:
             the defaults of NOTES.md. The ``paper_setup`` study infers its own.
     """
-    names = STUDY_NAMES if studies is None else tuple(studies)
+    names = DEFAULT_STUDIES if studies is None else tuple(studies)
     for n in names:
         if n not in STUDY_NAMES:
             raise InputError(f"--only: unknown study {n!r}; known: {', '.join(STUDY_NAMES)}")

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from cr_design.cli import main
-from cr_design.studies import STUDY_NAMES
+from cr_design.studies import DEFAULT_STUDIES, ON_REQUEST
 
 TARGETS = ("circle", "clothoid", "lemniscate", "two-half-circles", "sine", "hf",
            "inchworm b=0.912", "inchworm b=0.606", "inchworm b=0.3")
@@ -40,7 +40,8 @@ def test_quick_run_succeeds_with_every_study(quick_run):
     meta = json.loads((out / "reproduce.json").read_text())
     assert meta["failed"] == [], meta["studies"]
     assert code == 0
-    assert set(STUDY_NAMES) <= set(meta["studies"])
+    assert set(DEFAULT_STUDIES) <= set(meta["studies"])
+    assert not set(ON_REQUEST) & set(meta["studies"])  # run only with --only
     assert meta["quick"] is True
 
 

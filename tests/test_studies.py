@@ -249,8 +249,8 @@ def test_quick_run_on_two_cpus_runs_two_studies_in_a_second_process(tmp_path, mo
     monkeypatch.setattr(rep, "run_study", _fake_study(fail=("sim_to_real", "timing")))
     result = rep.reproduce(tmp_path / "a", quick=True, workers=2, progress=False)
     pids = {o.name: o.data.get("pid") for o in result.outputs}
-    assert [o.name for o in result.outputs] == list(rep.STUDY_NAMES)  # the report's order
-    assert pids["gait"] != os.getpid() and all(pids[n] == os.getpid() for n in rep.STUDY_NAMES
+    assert [o.name for o in result.outputs] == list(rep.DEFAULT_STUDIES)  # the report's order
+    assert pids["gait"] != os.getpid() and all(pids[n] == os.getpid() for n in rep.DEFAULT_STUDIES
                                                if n not in ("gait", "sim_to_real", "timing"))
     assert result.failed == ("timing", "sim_to_real")
     meta = json.loads((tmp_path / "a" / "reproduce.json").read_text())

@@ -6,7 +6,7 @@ from cr_design.cli._common import announce_first_compile, positive_int
 
 
 def register(sub) -> None:
-    from cr_design.studies import STUDY_NAMES
+    from cr_design.studies import ON_REQUEST, STUDY_NAMES
 
     p = sub.add_parser(
         "reproduce", help="regenerate the paper's tables and figures (report.md, report.html)",
@@ -19,7 +19,8 @@ def register(sub) -> None:
                         "(default: all CPUs) runs two studies in a second process")
     p.add_argument("--force", action="store_true", help="overwrite a previous reproduction in DIR")
     p.add_argument("--only", metavar="STUDY[,STUDY]",
-                   help=f"run only these studies (comma-separated): {', '.join(STUDY_NAMES)}")
+                   help=f"run only these studies (comma-separated): {', '.join(STUDY_NAMES)}; "
+                        f"by default all but {', '.join(ON_REQUEST)}")
     p.add_argument("--setup", metavar="FILE",
                    help="setup file with R and target parameters, e.g. data/setups/paper_inferred.json "
                         "(default: the defaults of NOTES.md)")

@@ -35,6 +35,13 @@ _REGISTRY: dict[str, tuple[str, str, tuple]] = {
 #: Every study, in the order the report shows them.
 STUDY_NAMES: tuple[str, ...] = tuple(_REGISTRY)
 
+#: Studies that `reproduce` runs only when asked for (``--only``): multi_tendon solves several
+#: tendons on the single-design model (about 1 s a solve), so even its quick mode takes many minutes.
+ON_REQUEST: tuple[str, ...] = ("multi_tendon",)
+
+#: The studies `reproduce` runs by default.
+DEFAULT_STUDIES: tuple[str, ...] = tuple(n for n in STUDY_NAMES if n not in ON_REQUEST)
+
 
 def study_function(name: str) -> Callable[..., StudyOutput]:
     """The function of study ``name``: ``f(out_dir, quick=False, workers=None, setup=None) -> StudyOutput``."""
@@ -91,4 +98,4 @@ def script_main(name: str, argv: list[str] | None = None) -> int:
     return 1 if out.failed_solves else 0
 
 
-__all__ = ["STUDY_NAMES", "Figure", "StudyOutput", "Table", "run_study", "script_main", "study_function"]
+__all__ = ["DEFAULT_STUDIES", "ON_REQUEST", "STUDY_NAMES", "Figure", "StudyOutput", "Table", "run_study", "script_main", "study_function"]

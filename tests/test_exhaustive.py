@@ -82,6 +82,22 @@ def test_cli_writes_the_optimum_and_resumes(tmp_path, capsys):
     assert again["z_mm2"] == report["z_mm2"] and again["evaluated"] == report["evaluated"]
 
 
+def test_in_one_process_each_unit_is_written_before_the_next_starts(tmp_path, monkeypatch):
+    """With --workers 1 the run writes each unit as it is done (the bar moves; a killed run resumes
+    from it), not all of them at the end."""
+    out = tmp_path / "ex"
+    written_before = []
+    real = ex.evaluate_unit
+
+    def spy(problem, unit):
+        written_before.append(len(list((out / "units").iterdir())))
+        return real(problem, unit)
+
+    monkeypatch.setattr(ex, "evaluate_unit", spy)
+    assert main(["exhaustive", *SMALL_ARGS, "--workers", "1", "--chunk", "150", "--no-progress", "--out", str(out)]) == 0
+    assert len(written_before) >= 2 and written_before == list(range(len(written_before)))
+
+
 @pytest.mark.parametrize("argv,field", [
     (["exhaustive", "--study", "plain"], "--target"),
     (["exhaustive", "--target", "sine", "--study", "penetration-1", "--crossings", "upto:2"], "--crossings"),

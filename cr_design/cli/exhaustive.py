@@ -142,11 +142,7 @@ def run(args) -> int:
     with Progress(total, "exhaustive", enabled=not args.no_progress) as bar:
         bar.update(sum(r.evaluated for r in done.values()))
         with _executor(args) as (executor, _):
-            futures = {executor.submit(ex.evaluate_unit, problem, u): u for u in todo}
-            from concurrent.futures import as_completed
-
-            for f in as_completed(futures):
-                r = f.result()
+            for r in _results(executor, problem, todo):
                 write_json(out / "units" / f"{r.index:05d}.json", r.to_dict())
                 done[r.index] = r
                 best = ex.merge(list(done.values()))[2]
@@ -168,6 +164,22 @@ def run(args) -> int:
           f"w = {report['w_grid_value']:g} (the paper's w; winding {design.winding_mm:.4g} mm)\n"
           f"wrote {out}/design.json, report.json, shape.png")
     return 0
+
+
+def _results(executor, problem, todo):
+    """Each unit's result as it is done: in this process one unit at a time (so that the bar moves
+    and each unit is written before the next starts), else as the workers finish them."""
+    from concurrent.futures import as_completed
+
+    from cr_design.optimize import exhaustive as ex
+    from cr_design.optimize.parallel import InlineExecutor
+
+    if isinstance(executor, InlineExecutor):
+        yield from (ex.evaluate_unit(problem, u) for u in todo)
+        return
+    futures = [executor.submit(ex.evaluate_unit, problem, u) for u in todo]
+    for f in as_completed(futures):
+        yield f.result()
 
 
 def _executor(args):

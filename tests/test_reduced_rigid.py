@@ -157,8 +157,13 @@ def test_a_segment_not_longer_than_the_disc_is_an_input_error():
         ReducedModel().solve(design)
 
 
-def test_the_batched_solver_refuses_rigid_discs():
+def test_the_batched_solver_takes_rigid_discs_and_agrees_with_the_single_design_model():
+    """Rigid discs ride the batched solver (tests/test_batch_rigid.py checks it in depth): one
+    published design with 3 mm rigid discs gives the reduced model's centreline."""
     from cr_design.models.batch.solver import sweep
 
-    with pytest.raises(InputError, match="rigid"):
-        sweep([rigid(load_design(DESIGNS / "table2_circle.json"))], [[10.0]], [90.0])
+    d = rigid(load_design(DESIGNS / "table2_circle.json"))
+    batch = sweep([d], [[d.winding_mm]], [90.0, d.length_mm])
+    assert batch.status[0, 0] == 0
+    shape = ReducedModel().solve(d)
+    assert np.allclose(batch.points_mm[0, 0, -1], shape.xy_mm[-1], atol=1e-6)

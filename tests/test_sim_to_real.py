@@ -123,5 +123,8 @@ def test_the_truth_stays_hidden_from_the_designs_and_the_calibration(quick_study
         assert not any(repr(v)[:8] in text for v in hidden), path
     for path in (out / "designs").glob("*.json"):
         design = load_design(path)
-        assert design.segments_mm == drawing.segments_mm and design.discs.radius_mm == drawing.discs.radius_mm
+        # nominal, not as built: the drawing's L and R, every d_n on the study's 5 mm grid (a re-design
+        # may move them; a tolerance would put them off the grid)
+        assert sum(design.segments_mm) == sum(drawing.segments_mm) and design.discs.radius_mm == drawing.discs.radius_mm
+        assert all(v % 5.0 == 0.0 for v in design.segments_mm), design.segments_mm
         assert design.tendon.friction_coefficient == cal.friction_coefficient != result.data["mu_true"]

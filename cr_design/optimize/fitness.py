@@ -172,6 +172,40 @@ def choose_windings(table: NDArray[np.float64], monotone: bool, objective: str) 
     return cols
 
 
+def solver_and_targets(problem: Problem, config: FitnessConfig, model: Any = None
+                       ) -> tuple[Any, Any, NDArray[np.float64], NDArray[np.float64], float]:
+    """What an evaluator of ``problem`` solves and scores with: the model (default the reduced model
+    with cold starts and no reach check), its scout, the targets' sample arc lengths (M,), mm, and
+    points (P, M, 2), mm, and the failed-solve penalty z, mm^2.
+
+    The scout only ranks windings (the sweep and its refinement): Newton from warm starts and no
+    IPOPT fallback, so that a failing step (a winding beyond what the rod can take) costs
+    milliseconds rather than a full IPOPT run; the chosen windings are then solved by the model.
+    """
+    from cr_design.models import ReducedConfig, ReducedModel
+    from cr_design.targets import make_target
+
+    if model is None:
+        model = ReducedModel(ReducedConfig(warm_start=False, reach_check=False, **problem.model_options))
+    base_cfg = getattr(model, "config", None)
+    scout = ReducedModel(replace(base_cfg, solver="newton")) if isinstance(base_cfg, ReducedConfig) else model
+    L, M = problem.length_mm, problem.points
+    s_m = make_target(problem.targets[0], L).representative_points(M)[0]
+    target_xy = np.stack([make_target(t, L).representative_points(M)[1] for t in problem.targets])
+    return model, scout, s_m, target_xy, failed_solve_penalty_z(L, M, config.penalty_z_mm2)
+
+
+def per_process(cache: dict, key: tuple, make: Callable[[], Any], most: int = 8) -> Any:
+    """``cache[key]``, made by ``make()`` on first use; the cache is emptied past ``most`` entries
+    (a process serves few problems; this bounds a long-lived worker's memory)."""
+    value = cache.get(key)
+    if value is None:
+        if len(cache) > most:
+            cache.clear()
+        value = cache[key] = make()
+    return value
+
+
 class Evaluator:
     """Fitness of genomes of one problem with the reduced model.
 
@@ -185,25 +219,10 @@ class Evaluator:
     """
 
     def __init__(self, problem: Problem, config: FitnessConfig, model: Any = None):
-        from cr_design.targets import make_target
-
         self.problem = problem
         self.config = config
         self.layout = layout_for(problem, config.variant)
-        from cr_design.models import ReducedConfig, ReducedModel
-
-        if model is None:
-            model = ReducedModel(ReducedConfig(warm_start=False, reach_check=False, **problem.model_options))
-        self.model = model
-        # the sweep and its refinement only rank windings: Newton from warm starts and no IPOPT
-        # fallback, so that a failing step (a winding beyond what the rod can take) costs
-        # milliseconds rather than a full IPOPT run; the chosen windings are then solved by ``model``
-        base_cfg = getattr(model, "config", None)
-        self.scout = ReducedModel(replace(base_cfg, solver="newton")) if isinstance(base_cfg, ReducedConfig) else model
-        L, M = problem.length_mm, problem.points
-        self.s_m = make_target(problem.targets[0], L).representative_points(M)[0]
-        self.target_xy = np.stack([make_target(t, L).representative_points(M)[1] for t in problem.targets])
-        self.penalty_z_mm2 = failed_solve_penalty_z(L, M, config.penalty_z_mm2)
+        self.model, self.scout, self.s_m, self.target_xy, self.penalty_z_mm2 = solver_and_targets(problem, config, model)
         self._solves = 0
         self._failed = 0
 
@@ -328,13 +347,7 @@ _EVALUATORS: dict[tuple, Evaluator] = {}
 
 def evaluator_for(problem: Problem, config: FitnessConfig) -> Evaluator:
     """The cached evaluator of this process for (problem, config), both frozen and hashable."""
-    key = (problem, config)
-    ev = _EVALUATORS.get(key)
-    if ev is None:
-        if len(_EVALUATORS) > 8:
-            _EVALUATORS.clear()
-        ev = _EVALUATORS[key] = Evaluator(problem, config)
-    return ev
+    return per_process(_EVALUATORS, (problem, config), lambda: Evaluator(problem, config))
 
 
 def evaluate_each(problem: Problem, config: FitnessConfig, genomes: list[Genome]) -> list[Evaluation]:

@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cr_design.optimize.config import FitnessConfig
-from cr_design.optimize.fitness import Evaluation, combine, failed_solve_penalty_z
+from cr_design.optimize.fitness import Evaluation, combine, solver_and_targets
 from cr_design.optimize.ga import GeneLayout, Genome
 from cr_design.optimize.motors import Body, motor_layout
 
@@ -42,20 +42,9 @@ class MotorEvaluator:
     """
 
     def __init__(self, problem, config: FitnessConfig, model: Any = None):
-        from cr_design.models import ReducedConfig, ReducedModel
-        from cr_design.targets import make_target
-
         self.problem, self.config = problem, config
         self.layout: GeneLayout = motor_layout(problem, len(problem.targets))
-        if model is None:
-            model = ReducedModel(ReducedConfig(warm_start=False, reach_check=False, **problem.model_options))
-        self.model = model
-        base_cfg = getattr(model, "config", None)
-        self.scout = ReducedModel(replace(base_cfg, solver="newton")) if isinstance(base_cfg, ReducedConfig) else model
-        L, M = problem.length_mm, problem.points
-        self.s_m = make_target(problem.targets[0], L).representative_points(M)[0]
-        self.target_xy = np.stack([make_target(t, L).representative_points(M)[1] for t in problem.targets])
-        self.penalty_z_mm2 = failed_solve_penalty_z(L, M, config.penalty_z_mm2)
+        self.model, self.scout, self.s_m, self.target_xy, self.penalty_z_mm2 = solver_and_targets(problem, config, model)
         self.solves = self.failed = 0
 
     def solve_at(self, body: Body, index: tuple[int, ...], initial=None, scout: bool = False):

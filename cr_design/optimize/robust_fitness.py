@@ -32,7 +32,8 @@ import numpy as np
 
 from cr_design.errors import InputError
 from cr_design.optimize.config import FitnessConfig
-from cr_design.optimize.fitness import Capabilities, Evaluation, failed_solve_penalty_z, layout_for
+from cr_design.optimize.fitness import (Capabilities, Evaluation, failed_solve_penalty_z, layout_for,
+                                        per_process)
 from cr_design.optimize.ga import Genome
 from cr_design.optimize.problem import Problem
 from cr_design.optimize.robust import RobustConfig, RobustScore, RobustSummary
@@ -212,10 +213,4 @@ _CONTEXTS: dict[tuple, _Context] = {}
 
 
 def _context(problem: Problem, robust: RobustConfig) -> _Context:
-    key = (problem, robust)
-    ctx = _CONTEXTS.get(key)
-    if ctx is None:
-        if len(_CONTEXTS) > 8:
-            _CONTEXTS.clear()
-        ctx = _CONTEXTS[key] = _Context(problem, robust)
-    return ctx
+    return per_process(_CONTEXTS, (problem, robust), lambda: _Context(problem, robust))

@@ -245,6 +245,8 @@ def _sweep(model, design, ws, direction: str):
     if design.tendon.friction_coefficient == 0.0:
         return [_solve(model, design.with_winding(float(w)), direction) for w in ws]
     # a model without a hysteresis sweep (Exudyn): each step on the slip branch of its own direction
+    from cr_design.models.batch.shapes import step_directions
+
     steps = step_directions(ws, direction)
     if len(set(steps)) > 1:
         print(f"simulate: note: --model {model.name} does not model the tendon sticking after a reversal; each "
@@ -252,17 +254,6 @@ def _sweep(model, design, ws, direction: str):
     note = {"stick": "not modelled: the slip branch of this step's direction"}
     return [replace(s, info={**s.info, **note}) for s in
             (_solve(model, design.with_winding(float(w)), d) for w, d in zip(ws, steps))]
-
-
-def step_directions(ws, first: str) -> list[str]:
-    """Each sweep step's direction, as the reduced model's hysteresis sweep takes it: the first
-    step's is ``first``, then ``wind`` where |w| grows, ``release`` where it shrinks, else the last one."""
-    out, prev_w, prev = [], 0.0, first
-    for k, w in enumerate(float(v) for v in ws):
-        d = first if k == 0 else "wind" if abs(w) > abs(prev_w) else "release" if abs(w) < abs(prev_w) else prev
-        out.append(d)
-        prev_w, prev = w, d
-    return out
 
 
 def _reverses(shapes) -> bool:

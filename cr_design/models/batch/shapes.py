@@ -116,7 +116,7 @@ def sweep_shapes(design: Design, windings_mm: NDArray[np.float64] | list[float],
     chain = prepare([design], config.resolution_mm, config.axial, friction=plan != "frictionless")
     s = chain.s_mm[:, 0]
     stuck: NDArray | None = None
-    dirs = _step_directions(ws, direction)
+    dirs = step_directions(ws, direction)
     if plan == "frictionless":
         from cr_design.models.batch.solver import sweep
 
@@ -166,8 +166,9 @@ def sweep_shapes(design: Design, windings_mm: NDArray[np.float64] | list[float],
     return _shapes(design, chain, config, ws, xy, tension, iters, ms, dirs if stuck is not None else None, stuck)
 
 
-def _step_directions(ws: NDArray[np.float64], first: str) -> list[str]:
-    """Each step's direction as the reduced model's hysteresis sweep takes it."""
+def step_directions(ws, first: str) -> list[str]:
+    """Each sweep step's direction, as the reduced model's hysteresis sweep takes it: the first
+    step's is ``first``, then ``wind`` where |w| grows, ``release`` where it shrinks, else the last one."""
     out, prev_w, prev = [], 0.0, first
     for k, w in enumerate(float(v) for v in ws):
         d = first if k == 0 else "wind" if abs(w) > abs(prev_w) else "release" if abs(w) < abs(prev_w) else prev

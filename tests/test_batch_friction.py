@@ -31,12 +31,12 @@ def _with_mu(design: Design, mu: float, w: float = 0.0) -> Design:
     return replace(design, winding_mm=w, tendon=replace(design.tendon, friction_coefficient=mu))
 
 
-def _taut_tensions(shape, w):
+def taut_tensions(shape, w):
     """The reduced model's piece tensions of the taut tendon (the antagonist's where w < 0)."""
     return np.asarray(shape.segment_tensions_N if w > 0 else shape.info["antagonist_segment_tensions_N"])
 
 
-def _agree(design, ws, direction, s):
+def agree_with_single_model(design, ws, direction, s):
     """Batched sweep vs cold single-design solves at each winding: (max deviation mm, max relative
     tension deviation, converged by both, statuses)."""
     res = sweep_slip([design], np.asarray(ws)[None], s, direction)
@@ -47,7 +47,7 @@ def _agree(design, ws, direction, s):
         both.append((shape.converged, bool(res.converged[0, i])))
         if shape.converged and res.converged[0, i]:
             dev = max(dev, float(np.abs(shape.point_at(s) - res.points_mm[0, i]).max()))
-            ref = _taut_tensions(shape, w)
+            ref = taut_tensions(shape, w)
             tdev = max(tdev, float(np.abs(res.tension_N[0, i] / ref - 1.0).max()))
     return dev, tdev, both, res.status[0]
 
@@ -93,7 +93,7 @@ def test_published_designs_agree_with_cold_single_design_solves(path):
     for direction in ("wind", "release"):
         for sign in (1.0, -1.0):
             ws = sign * np.array([0.3, 0.7, 1.0]) * w
-            dev, tdev, both, _ = _agree(_with_mu(base, 0.2), ws, direction, s)
+            dev, tdev, both, _ = agree_with_single_model(_with_mu(base, 0.2), ws, direction, s)
             assert all(b == (True, True) for b in both), (direction, sign, both)
             assert dev <= MM and tdev <= REL, (direction, sign, dev, tdev)
 
@@ -110,7 +110,7 @@ def test_random_designs_agree(cuts, crossings, mu, direction, sign):
     parts = np.diff(np.concatenate([[0], np.sort(cuts), [20]]))  # 5 segments of >= 10 mm, 150 mm in all
     d = _with_mu(Design(segments_mm=tuple(float(v) for v in 5.0 * (2 + parts)), crossings=crossings), mu)
     ws = sign * np.array([4.0, 12.0, 25.0, 40.0])
-    dev, tdev, both, status = _agree(d, ws, direction, np.linspace(0.0, 150.0, 7))
+    dev, tdev, both, status = agree_with_single_model(d, ws, direction, np.linspace(0.0, 150.0, 7))
     for (single, batched), code in zip(both, status):
         assert single == batched or code == PAST, (both, status)
     assert dev <= MM and tdev <= REL, (dev, tdev)
@@ -155,7 +155,7 @@ def test_a_batch_in_lanes_equals_one_design_at_a_time_and_the_single_model(direc
             assert shape.converged == ok[b, i]
             if ok[b, i]:
                 assert np.abs(shape.point_at(s) - lanes.points_mm[b, i]).max() <= MM
-                assert np.abs(lanes.tension_N[b, i] / _taut_tensions(shape, w) - 1.0).max() <= REL
+                assert np.abs(lanes.tension_N[b, i] / taut_tensions(shape, w) - 1.0).max() <= REL
 
 
 @pytest.mark.parametrize("direction", ["wind", "release"])
@@ -234,7 +234,7 @@ def test_loops_with_reversals_equal_the_reduced_sweep(segments, crossings, mu, r
     for i, (w, sh) in enumerate(zip(row, shapes)):
         assert np.abs(sh.point_at(s) - res.points_mm[0, i]).max() <= MM
         if w != 0.0:
-            assert np.abs(res.tension_N[0, i] / _taut_tensions(sh, w) - 1.0).max() <= REL
+            assert np.abs(res.tension_N[0, i] / taut_tensions(sh, w) - 1.0).max() <= REL
         assert [g + 1 for g in np.flatnonzero(stuck[0, i])] == sorted(sh.info.get("stuck_guides", []))
     assert stuck.any()
     up = {w: i for i, w in enumerate(row[:len(row) // 2])}
@@ -260,5 +260,5 @@ def test_random_loops_agree(cuts, crossings, mu, top, sign, direction):
         assert sh.converged == res.converged[0, i], (i, w, sh.message, res.message(0, i))
         if sh.converged:
             assert np.abs(sh.point_at(s) - res.points_mm[0, i]).max() <= MM
-            assert np.abs(res.tension_N[0, i] / _taut_tensions(sh, w) - 1.0).max() <= REL
+            assert np.abs(res.tension_N[0, i] / taut_tensions(sh, w) - 1.0).max() <= REL
             assert [g + 1 for g in np.flatnonzero(stuck[0, i])] == sorted(sh.info.get("stuck_guides", []))

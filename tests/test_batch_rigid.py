@@ -16,13 +16,13 @@ from cr_design.io import data_path, load_design
 from cr_design.models import ReducedConfig, ReducedModel
 from cr_design.models.batch import chain as ch
 from cr_design.models.batch import friction_kernel, kernel
-from cr_design.models.batch.friction import sweep_slip
 from cr_design.models.batch.hysteresis import sweep_path
 from cr_design.models.batch.lanes import NL, group_setup, group_work, residual_group
 from cr_design.models.batch.newton import PAST
 from cr_design.models.batch.solver import straight_start, sweep
 from cr_design.models.reduced import friction as reduced_friction
 from cr_design.models.reduced.problem import Prepared
+from tests.test_batch_friction import agree_with_single_model, taut_tensions
 
 MM, REL = 1e-6, 1e-6  # the agreement asked for: centreline (mm), tension (relative)
 MODEL = ReducedModel(ReducedConfig())  # one model: its CasADi functions are built once per topology
@@ -32,11 +32,6 @@ PUBLISHED = sorted(data_path("designs").glob("*.json"))
 def _rigid(design: Design, mu: float = 0.0, w: float = 0.0, thickness_mm: float = 3.0) -> Design:
     return replace(design, winding_mm=w, discs=replace(design.discs, rigid=True, thickness_mm=thickness_mm),
                    tendon=replace(design.tendon, friction_coefficient=mu))
-
-
-def _taut_tensions(shape, w):
-    """The reduced model's piece tensions of the taut tendon (the antagonist's where w < 0)."""
-    return np.asarray(shape.segment_tensions_N if w > 0 else shape.info["antagonist_segment_tensions_N"])
 
 
 def _frictionless(design, ws, s, cold=True):
@@ -53,20 +48,6 @@ def _frictionless(design, ws, s, cold=True):
         if shape.converged and res.converged[0, i]:
             dev = max(dev, float(np.abs(shape.point_at(s) - res.points_mm[0, i]).max()))
             tdev = max(tdev, abs(float(res.tension_N[0, i]) / shape.tension_N - 1.0))
-    return dev, tdev, both, res.status[0]
-
-
-def _friction(design, ws, direction, s):
-    """`_frictionless` for the friction sweep on the slip branch ``direction`` (piece tensions)."""
-    res = sweep_slip([design], np.asarray(ws)[None], s, direction)
-    dev = tdev = 0.0
-    both = []
-    for i, w in enumerate(ws):
-        shape = MODEL.solve(replace(design, winding_mm=float(w)), direction=direction)
-        both.append((shape.converged, bool(res.converged[0, i])))
-        if shape.converged and res.converged[0, i]:
-            dev = max(dev, float(np.abs(shape.point_at(s) - res.points_mm[0, i]).max()))
-            tdev = max(tdev, float(np.abs(res.tension_N[0, i] / _taut_tensions(shape, w) - 1.0).max()))
     return dev, tdev, both, res.status[0]
 
 
@@ -158,7 +139,7 @@ def test_random_rigid_designs_agree_with_friction(cuts, crossings, mu, direction
     solvers converge at the same windings and agree to 1e-6 mm, 1e-6 relative on every piece."""
     parts = np.diff(np.concatenate([[0], np.sort(cuts), [20]]))
     d = _rigid(Design(segments_mm=tuple(float(v) for v in 5.0 * (2 + parts)), crossings=crossings), mu)
-    dev, tdev, both, status = _friction(d, sign * np.array([4.0, 12.0, 25.0, 40.0]), direction,
+    dev, tdev, both, status = agree_with_single_model(d, sign * np.array([4.0, 12.0, 25.0, 40.0]), direction,
                                         np.linspace(0.0, 150.0, 7))
     for (single, batched), code in zip(both, status):
         assert single == batched or (code == PAST and not single), (both, status)
@@ -177,7 +158,8 @@ def test_published_designs_with_rigid_discs_agree(path):
     assert all(b[0] == b[1] for b in both) and dev <= MM and tdev <= REL, (both, dev, tdev)
     for direction in ("wind", "release"):
         for sign in (1.0, -1.0):
-            dev, tdev, both, _ = _friction(_rigid(base, 0.2), sign * np.array([0.3, 0.7]) * w, direction, s)
+            ws = sign * np.array([0.3, 0.7]) * w
+            dev, tdev, both, _ = agree_with_single_model(_rigid(base, 0.2), ws, direction, s)
             assert all(b[0] == b[1] for b in both), (direction, sign, both)
             assert dev <= MM and tdev <= REL, (direction, sign, dev, tdev)
 
@@ -198,6 +180,6 @@ def test_rigid_loops_with_reversals_equal_the_reduced_sweep(segments, crossings,
     assert res.converged.all() and all(sh.converged for sh in shapes)
     for i, (w, sh) in enumerate(zip(row, shapes)):
         assert np.abs(sh.point_at(s) - res.points_mm[0, i]).max() <= MM
-        assert np.abs(res.tension_N[0, i] / _taut_tensions(sh, w) - 1.0).max() <= REL
+        assert np.abs(res.tension_N[0, i] / taut_tensions(sh, w) - 1.0).max() <= REL
         assert [g + 1 for g in np.flatnonzero(stuck[0, i])] == sorted(sh.info.get("stuck_guides", []))
     assert stuck.any()

@@ -247,7 +247,7 @@ def optimize_robust_design(target: str, uncertainty: Uncertainty | PathLike | No
     from cr_design.optimize import OptimizerConfig, study_problem
     from cr_design.optimize import optimize as _optimize
     from cr_design.optimize.config import SETTINGS
-    from cr_design.optimize.robust import RobustConfig
+    from cr_design.optimize.robust import RobustConfig, robust_settings
     from cr_design.optimize.robust_fitness import RobustFitness
     from cr_design.robustness import Tolerances
     from cr_design.robustness import Uncertainty as _Uncertainty
@@ -257,7 +257,8 @@ def optimize_robust_design(target: str, uncertainty: Uncertainty | PathLike | No
     elif not isinstance(uncertainty, _Uncertainty):
         uncertainty = _Uncertainty.load(uncertainty)
     ga = {k: settings.pop(k) for k in list(settings) if k in SETTINGS}
-    given = dict(generations=generations, population=population, budget_s=budget_s, workers=workers, **ga)
+    given = robust_settings(dict(generations=generations, population=population, budget_s=budget_s, workers=workers,
+                                 **ga))  # descents only after the GA unless polish_patience is given
     config = OptimizerConfig.from_settings(**{k: v for k, v in given.items() if v is not None or k == "workers"})
     if base is not None:
         settings = {"rod": base.rod, "disc_template": base.discs, "tendon": base.tendon,

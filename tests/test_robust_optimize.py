@@ -185,3 +185,40 @@ def test_cli_writes_in_sample_and_fresh_risk(tmp_path, capsys):
     assert math.isfinite(r["fresh"]["risk_percent"]) and r["fresh"]["statistics"]["converged"] > 200
     assert report["design"]["tendon"]["friction_coefficient"] == pytest.approx(0.2)
     assert "robust p90 of E: in-sample" in capsys.readouterr().out
+
+
+# -- what the benchmark's bound scores: the fitness's own view of a candidate ----------------------
+def test_scenario_E_is_what_the_fitness_minimizes_and_what_the_fresh_rescore_sees():
+    """`scenario_E` gives each candidate's grid-best design and its robots' E: their risk is the
+    fitness's z, and on the fresh seed their P95 is `score_design`'s (the benchmark's bound and the
+    runs' comparison score the same robots the same way)."""
+    from cr_design.optimize.robust_fitness import score_design, scenario_E, z_of_E
+
+    problem = _problem()
+    robust = RobustConfig(UNC, "cvar:0.95", samples=8, retune_mm=10.0)
+    designs, e = scenario_E(problem, robust, [list(g) for g in GENOMES])
+    assert e.shape == (2, 8) and np.all(np.isfinite(e))
+    z = [ev.z_mm2 for ev in RobustFitness(robust)(problem, SWEEP, GENOMES)]
+    np.testing.assert_allclose(z, [z_of_E(robust.measure(row), problem) for row in e], rtol=1e-9)
+    fresh = RobustConfig(UNC, "cvar:0.95", samples=16, retune_mm=10.0, seed=robust.rescore_seed)
+    designs, e16 = scenario_E(problem, fresh, [list(GENOMES[0])])
+    s = score_design(designs[0], problem, robust, 16, robust.rescore_seed)
+    assert designs[0].winding_mm > 0 and s.statistics["p95"] == pytest.approx(np.quantile(e16[0], 0.95), rel=1e-9)
+
+
+def test_robust_runs_default_to_descents_only_unless_the_patience_is_given():
+    """A robust run's polish has no kicks (robust.ROBUST_POLISH_PATIENCE), from the CLI as from
+    ``robust_settings``; a given ``polish_patience`` stays, and a run without --robust keeps the default."""
+    import argparse
+
+    from cr_design.cli import optimize as cli_optimize
+    from cr_design.optimize.robust import ROBUST_POLISH_PATIENCE, robust_settings
+
+    assert robust_settings({})["polish_patience"] == ROBUST_POLISH_PATIENCE == 0
+    assert robust_settings({"polish_patience": 7, "population": 6}) == {"polish_patience": 7, "population": 6}
+    sub = argparse.ArgumentParser().add_subparsers(dest="command")
+    cli_optimize.register(sub)
+    parse = sub.choices["optimize"].parse_args
+    _, robust = cli_optimize._build(parse(["--target", "circle", "--robust", "cvar:0.95"]))
+    _, plain = cli_optimize._build(parse(["--target", "circle"]))
+    assert robust.polish.patience == 0 and plain.polish.patience == OptimizerConfig().polish.patience > 0

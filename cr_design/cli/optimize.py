@@ -173,7 +173,12 @@ def _build(args):
     )
     if args.monotone and len(args.target) == 1:
         raise InputError("--monotone: needs two or more --target")
-    return problem, OptimizerConfig.from_settings(**_config_overrides(args))
+    overrides = _config_overrides(args)
+    if args.robust is not None:  # a robust run: descents only after the GA (robust.ROBUST_POLISH_PATIENCE)
+        from cr_design.optimize.robust import robust_settings
+
+        overrides = robust_settings(overrides)
+    return problem, OptimizerConfig.from_settings(**overrides)
 
 
 def _friction(args) -> float | None:

@@ -35,6 +35,21 @@ FRESH_SAMPLES = 256
 FRESH_SEED_OFFSET = 1_000_003
 
 
+#: Kicks of the polish in a robust run (``polish_patience``) unless given: none, descents only.
+#: Plain circle, rigid 3 mm discs, 32 scenarios, 24 x 100 (benchmarks/bench_robust.py), before and
+#: after calibration: the GA alone and the GA with the full polish (24 descents, then kicks until 40
+#: in a row find nothing) end at the same design; the kicks took 145-200 CPU s of the 223-263 s
+#: run, the descents 20 s (the robust landscape is flat before calibration: of 4,000 random
+#: designs and 10 descents on P95 directly, none beats the GA's by more than 0.03 points).
+ROBUST_POLISH_PATIENCE = 0
+
+
+def robust_settings(settings: dict[str, Any]) -> dict[str, Any]:
+    """The optimizer settings of a robust run (`OptimizerConfig.from_settings`'s names):
+    ``settings`` with ``polish_patience`` = `ROBUST_POLISH_PATIENCE` unless it gives one."""
+    return {"polish_patience": ROBUST_POLISH_PATIENCE, **settings}
+
+
 @dataclass(frozen=True)
 class RiskMeasure:
     """A risk measure of E over N robots: ``mean``, ``pXX`` (the XX % quantile, linear, as

@@ -70,17 +70,7 @@ class RobustFitness:
             solves = [1] * len(noms)
         else:
             cols, solves = ctx.grid_best(noms)
-        robots, maps, owner, grids = [], [], [], []
-        for c, (nom, col) in enumerate(zip(noms, cols)):
-            if col < 0:
-                continue
-            design = nom.with_winding(problem.winding_mm(nom, problem.w_grid.value(col)))
-            r, m, g = ctx.robots(design)
-            robots += r
-            maps += m
-            owner += [c] * len(r)
-            grids.append(g)
-        e = ctx.score(robots, maps, grids)
+        e = ctx.scenario_E(noms, cols)
         out = []
         n = self.robust.samples
         pen = failed_solve_penalty_z(problem.length_mm, problem.points, config.penalty_z_mm2)
@@ -88,7 +78,7 @@ class RobustFitness:
             if col < 0:  # the nominal robot solves at no winding of the grid: the failed-solve penalty
                 out.append(Evaluation(pen, (pen,), (0,), solves[c], solves[c]))
                 continue
-            ec = e[np.asarray(owner) == c]
+            ec = e[c]
             risk = self.robust.measure(ec)
             z = z_of_E(risk, problem)
             failed = int(np.sum(~np.isfinite(ec)))
@@ -146,6 +136,22 @@ def score_design(design: Any, problem: Problem, robust: RobustConfig, samples: i
                        time.perf_counter() - t0, time.process_time() - c0)
 
 
+def scenario_E(problem: Problem, robust: RobustConfig, d_genes: list[list[int]],
+               j_genes: list[list[int]] | None = None) -> tuple[list[Any], np.ndarray]:
+    """What [`RobustFitness`][cr_design.optimize.robust_fitness.RobustFitness] sees of each
+    candidate: its design (the nominal robot at its grid-best winding; None where none converged)
+    and the E of its ``robust.samples`` robots as built, shape (C, samples), % (NaN: failed; all
+    NaN for a None design). With ``robust.seed`` another than the run's, the same candidates on
+    other robots: a benchmark's bound of the risk the design space allows."""
+    ctx = _context(problem, robust)
+    js = j_genes if j_genes is not None else [[] for _ in d_genes]
+    noms = [ctx.nominal(problem.base_design(d, j)) for d, j in zip(d_genes, js)]
+    cols, _ = ctx.grid_best(noms)
+    designs = [None if col < 0 else nom.with_winding(problem.winding_mm(nom, problem.w_grid.value(col)))
+               for nom, col in zip(noms, cols)]
+    return designs, ctx.scenario_E(noms, cols)
+
+
 class _Context:
     """What a process keeps per (problem, config): the model, the target and the scenarios' unit points."""
 
@@ -192,6 +198,24 @@ class _Context:
         maps = [scenarios.winding_map(params, u) for u in self.units]
         return robots, maps, run.retune_grid(design, self.robust.retune_mm, self.robust.retune_step_mm,
                                                  strict=False)
+
+    def scenario_E(self, noms: list[Any], cols: list[int]) -> np.ndarray:
+        """E of each candidate's robots as built, shape (C, samples), % (NaN: failed; a row of
+        NaN where ``cols`` is -1: the nominal robot converged at no winding), in one evaluation."""
+        p, n = self.problem, self.robust.samples
+        robots, maps, grids, rows = [], [], [], []
+        for c, (nom, col) in enumerate(zip(noms, cols)):
+            if col < 0:
+                continue
+            r, m, g = self.robots(nom.with_winding(p.winding_mm(nom, p.w_grid.value(col))))
+            robots += r
+            maps += m
+            grids.append(g)
+            rows.append(c)
+        out = np.full((len(noms), n), np.nan)
+        if rows:
+            out[rows] = self.score(robots, maps, grids).reshape(len(rows), n)
+        return out
 
     def score(self, robots: list[Any], maps: list[tuple[float, float]], grids: list[Any]) -> np.ndarray:
         """E of every robot (NaN where it failed), all in one evaluation."""

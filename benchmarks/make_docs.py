@@ -38,7 +38,7 @@ EXPECTED: tuple[tuple[str, str, str], ...] = (
     ("bench_batch", "Batched solver: equilibria per CPU second",
      "python benchmarks/bench_batch.py --json benchmarks/results/bench_batch.json"),
     ("bench_robust", "Robust optimization: the circle on robots as built",
-     "python benchmarks/bench_robust.py --json benchmarks/results/bench_robust.json"),
+     "python benchmarks/bench_robust.py --bound 3000 --json benchmarks/results/bench_robust.json"),
     ("bench_simulate", "cr-design simulate: cost per winding (batched solver)",
      "python benchmarks/bench_simulate.py --json benchmarks/results/bench_simulate.json"),
     ("bench_memory", "Memory of one process solving random designs on ReducedModel",
@@ -79,7 +79,7 @@ python benchmarks/bench_exudyn.py --friction 0.1 0.3         # Exudyn's own fric
 python benchmarks/exudyn_reference.py                        # simulate --model exudyn --start straight vs the elastica, 15 designs
 python benchmarks/bench_optimizer.py                         # both optimizer variants on the nine targets
 python benchmarks/bench_batch.py                             # equilibria/s/core: single-design model vs batched solver
-python benchmarks/bench_robust.py [--thin]                   # robust vs nominal circle on 256 robots as built (the robust-design goals)
+python benchmarks/bench_robust.py [--thin] [--bound N]       # robust vs nominal circle on 256 robots as built (the robust-design goals); --bound: the best P95 the design space allows
 python benchmarks/bench_wall.py [reproduce [--full]]         # where the time of optimize / reproduce goes
 python benchmarks/exhaustive.py                              # the grid's global optimum of a reduced case vs the GA
 python benchmarks/make_grid_optima.py --work DIR [KEY ...]   # the certified optima of data/grid_optima.json

@@ -56,3 +56,20 @@ def test_a_run_cut_inside_a_generation_resumes_exactly(tmp_path):
     resumed = minimize(PROBLEM, _config(), seed=3, fitness=SLOW, resume=point)
     assert resumed.design == full.design and resumed.E_percent == pytest.approx(full.E_percent, rel=1e-12)
     assert resumed.history == pytest.approx(full.history, rel=1e-12)
+
+
+def test_a_deadline_ends_the_search_before_the_budget():
+    """``deadline`` (a command line's budget, which counts its start-up and keeps time for its outputs)
+    ends a slow generation as the budget does, whichever comes first."""
+    t0 = time.perf_counter()
+    r = minimize(PROBLEM, _config(budget_s=30.0), seed=3, fitness=SLOW, deadline=t0 + 0.4)
+    assert r.stop_reason == "budget"
+    assert r.generations == 0 and 0 < r.evaluations < 40
+    assert time.perf_counter() - t0 < 0.4 + 2.0  # the recompute of the best design included
+
+
+def test_the_command_line_budget_counts_the_start_of_the_process():
+    from cr_design.cli.optimize import process_started
+
+    age = time.perf_counter() - process_started()
+    assert 0.05 < age < 60.0  # this process started (interpreter, pytest, imports) before now

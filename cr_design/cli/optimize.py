@@ -17,6 +17,29 @@ from cr_design.cli.problem_args import check_out, crossing_settings, crossings, 
 from cr_design.errors import InputError
 
 OUTPUTS = ("design.json", "report.json", "shape.png", "convergence.png", "checkpoint.json")
+#: What ``--budget-s`` keeps for after the search, s: the recompute of the best design by the
+#: single-design model (its CasADi build, about 0.6 s) and the output files (pyplot's import and two
+#: PNGs, about 1.3 s), measured by py-spy on 2 cores at load 2.5 (benchmarks/bench_wall.py has the
+#: phases).
+FINISH_S = 2.0
+
+
+def process_started() -> float:
+    """The ``time.perf_counter()`` value at which this process started (Linux: from /proc, to
+    about 10 ms; elsewhere: now), so that a budget counts the interpreter's start and the imports."""
+    import os
+    import time
+
+    now = time.perf_counter()
+    try:
+        with open("/proc/self/stat") as f:
+            started_ticks = float(f.read().rsplit(")", 1)[1].split()[19])
+        with open("/proc/uptime") as f:
+            uptime_s = float(f.read().split()[0])
+        age = uptime_s - started_ticks / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError):
+        return now
+    return now - min(max(age, 0.0), 60.0)
 
 
 def register(subparsers) -> None:
@@ -52,9 +75,11 @@ def register(subparsers) -> None:
                         "target parameters (where a target spec leaves them out)")
     add_robust_arguments(p)
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument("--workers", type=positive_int("--workers"), metavar="K", help="local processes (default: all CPUs)")
+    p.add_argument("--workers", type=positive_int("--workers"), metavar="K", help="local processes (default: all CPUs; one for the batched solver, which a pool slows down)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (tcp://host:8786)")
-    p.add_argument("--budget-s", type=positive_float("--budget-s"), metavar="T", help="wall-time budget of the search, s (checked within each generation; the polish ends with it too)")
+    p.add_argument("--budget-s", type=positive_float("--budget-s"), metavar="T", help="wall-time budget of the command, s, from its start to its outputs: the search (checked "
+                        f"within each generation, the polish too) ends {FINISH_S:g} s before it, for the "
+                        "recompute of the best design and the output files")
     p.add_argument("--generations", type=positive_int("--generations"), metavar="G", help="generation budget (default 100)")
     p.add_argument("--population", type=positive_int("--population"), metavar="P", help="population size (default 24)")
     p.add_argument("--min-generations", type=int, metavar="G", help="generations before the z stop rule (default 100)")
@@ -201,6 +226,7 @@ def run(args) -> int:
 
     if args.seed < 0:
         raise InputError(f"--seed: must be >= 0, got {args.seed}")
+    deadline = None if args.budget_s is None else process_started() + args.budget_s - FINISH_S
     fitness = robust_fitness(args)
     if args.resume:
         from cr_design.optimize.checkpoint import load_run
@@ -235,10 +261,10 @@ def run(args) -> int:
             # with an executor given, workers only sets how the evaluations are chunked
             result = optimize(problem, config.with_settings(workers=n_threads), seed, executor=executor,
                               progress=not args.no_progress,
-                              checkpoint_dir=_mkdir(out), resume=resume, fitness=fitness)
+                              checkpoint_dir=_mkdir(out), resume=resume, fitness=fitness, deadline=deadline)
     else:
         result = optimize(problem, config, seed, progress=not args.no_progress, checkpoint_dir=_mkdir(out),
-                          resume=resume, fitness=fitness)
+                          resume=resume, fitness=fitness, deadline=deadline)
     write_outputs(out, result)
     poses = "".join(f"  pose {i + 1} {p.target}: w = {_windings(p)} mm, E = {p.E_percent:.3f} %\n"
                     for i, p in enumerate(result.poses)) if len(result.poses) > 1 else ""

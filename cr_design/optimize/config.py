@@ -179,7 +179,9 @@ class OptimizerConfig:
     polish: PolishConfig = field(default_factory=PolishConfig)
     """The local search after the GA."""
     workers: int | None = None
-    """Processes for the default local pool; None: all CPUs; 1: evaluate in this process."""
+    """Processes for the default local pool; None: all CPUs for the single-design fitness, this
+    process for a batched one (`cr_design.optimize.parallel.default_workers`); 1: evaluate in
+    this process."""
 
     def __post_init__(self) -> None:
         for name, kind in (("ga", GAConfig), ("termination", Termination), ("fitness", FitnessConfig),

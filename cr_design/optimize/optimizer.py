@@ -38,7 +38,7 @@ from cr_design.optimize.problem import Problem
 from cr_design.optimize.result import OptimizationResult, make_result
 from cr_design.optimize.state import Callback, Generation, Resume, RunState, check_seed, objective_E_percent
 
-__all__ = ["best_evaluated", "minimize", "run_ga"]
+__all__ = ["best_evaluated", "minimize", "run_ga", "search_end"]
 
 Evaluate = Callable[[FitnessConfig, list[Genome]], list[Evaluation]]
 """Evaluates genomes with fitness settings (the fitness on the run's executor)."""
@@ -46,7 +46,8 @@ Evaluate = Callable[[FitnessConfig, list[Genome]], list[Evaluation]]
 
 def minimize(problem: Problem, config: OptimizerConfig | None = None, seed: int = 0,
              executor: Executor | None = None, fitness: Fitness | None = None,
-             callbacks: Sequence[Callback] = (), resume: Resume | None = None) -> OptimizationResult:
+             callbacks: Sequence[Callback] = (), resume: Resume | None = None,
+             deadline: float | None = None) -> OptimizationResult:
     """Optimize a design: the GA, then the polish where the fitness allows it; the best design
     with its recomputed error.
 
@@ -61,6 +62,9 @@ def minimize(problem: Problem, config: OptimizerConfig | None = None, seed: int 
             Must be picklable for process pools.
         callbacks: observers called before the first generation and after each one.
         resume: go on from a completed generation of the same problem, config and seed.
+        deadline: a ``time.perf_counter()`` value at which the search (GA and polish) ends, as at
+            the end of ``config.termination.budget_s`` (whichever comes first; the stop reason is
+            ``"budget"``): a command line's budget that counts its start-up and its outputs.
     """
     fitness = fitness or REDUCED_MODEL
     can = fitness.capabilities(problem)
@@ -82,13 +86,12 @@ def minimize(problem: Problem, config: OptimizerConfig | None = None, seed: int 
         def evaluate(settings: FitnessConfig, genomes: list[Genome]) -> list[Evaluation]:
             return evaluate_on(ex, workers, fitness, problem, settings, genomes)
 
-        stop = run_ga(ga, state, problem, config.fitness, config.termination, evaluate, report, t_start)
+        end = search_end(t_start, config.termination.budget_s, deadline)
+        stop = run_ga(ga, state, problem, config.fitness, config.termination, evaluate, report, t_start, end)
         best = best_evaluated(ga, state)
         if can.grid_best_winding and config.polish.starts and best in state.cache:  # (not one the budget cut)
-            budget = config.termination.budget_s
             sweep = sweep_settings(config.fitness)
-            best = polish_stage(problem, config.fitness, config.polish, seed, best, state,
-                                None if budget is None else t_start + budget,
+            best = polish_stage(problem, config.fitness, config.polish, seed, best, state, end,
                                 lambda genomes: evaluate(sweep, genomes))
             state.elapsed_s = time.perf_counter() - t_start  # the run's wall time includes the polish
         if problem.motors > 1 and config.polish.starts and best in state.cache:  # several motors: the
@@ -108,11 +111,21 @@ def _refined(found: tuple[Genome, Evaluation, int, int], state: RunState) -> tup
     return g, ev
 
 
+def search_end(t_start: float, budget_s: float | None, deadline: float | None) -> float | None:
+    """The ``time.perf_counter()`` value at which the search ends: the first of ``t_start +
+    budget_s`` and ``deadline`` (None: no time limit)."""
+    ends = [t for t in (None if budget_s is None else t_start + budget_s, deadline) if t is not None]
+    return min(ends) if ends else None
+
+
 def run_ga(ga: GeneticAlgorithm, state: RunState, problem: Problem, settings: FitnessConfig,
-           termination: Termination, evaluate: Evaluate, report: Callable[..., None], t_start: float) -> str:
+           termination: Termination, evaluate: Evaluate, report: Callable[..., None], t_start: float,
+           deadline: float | None = None) -> str:
     """Generations of ``ga`` until ``termination`` gives a reason to stop (returned); ``report``
     sees the run before the first generation and after each (``started``, ``rate_per_s``,
-    ``stop_reason``). ``t_start``: the ``time.perf_counter()`` at which the run's clock started.
+    ``stop_reason``). ``t_start``: the ``time.perf_counter()`` at which the run's clock started;
+    ``deadline``: the one at which the search ends (default ``t_start`` + the budget,
+    `search_end`).
 
     With a wall-time budget, a generation is evaluated in waves and the budget is checked after
     each: a generation that would end past it stops there (``"budget"``), the GA stays at its
@@ -120,13 +133,15 @@ def run_ga(ga: GeneticAlgorithm, state: RunState, problem: Problem, settings: Fi
     (``state.unfinished``), so that a checkpoint resumes exactly."""
     stop = _stop(ga, state, termination) if ga.generation else None
     report(started=True, stop_reason=stop)
-    deadline = None if termination.budget_s is None else t_start + termination.budget_s
+    if deadline is None:
+        deadline = search_end(t_start, termination.budget_s, None)
     while stop is None:
         rate, complete = _generation(ga, state, problem, settings, evaluate, deadline)
-        state.elapsed_s = time.perf_counter() - t_start
+        now = time.perf_counter()
+        state.elapsed_s = now - t_start
         if complete:
             state.history_s.append(state.elapsed_s)
-            stop = _stop(ga, state, termination)
+            stop = _stop(ga, state, termination) or ("budget" if deadline is not None and now >= deadline else None)
         else:
             stop = "budget"
         report(started=False, rate_per_s=rate, stop_reason=stop)

@@ -27,8 +27,14 @@ class InlineExecutor(Executor):
         return fut
 
 
-def default_workers() -> int:
-    """The CPUs this process may use."""
+def default_workers(batched: bool = False) -> int:
+    """The processes a local run uses by default: the CPUs this process may use, or 1 for a
+    ``batched`` fitness. A batched generation is a few tens of milliseconds of work, too little for
+    a pool to pay for its start (the fork, the kernel's load in each worker) and its messages: the
+    plain circle on defaults took 16.1 s wall and 15.8 CPU s with two workers, 14.1 s wall and
+    13.6 CPU s in one process (benchmarks/bench_wall.py, 2 cores at load 2.5-2.8)."""
+    if batched:
+        return 1
     try:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # pragma: no cover - not Linux
@@ -61,9 +67,10 @@ def local_executor(workers: int | None, batched: bool = False) -> Iterator[tuple
     """A process pool over ``workers`` CPUs (or this process for 1); yields (executor, workers).
 
     ``batched``: the tasks run the batched solver. A forked pool's workers then inherit its kernel
-    from this process, loaded (or compiled) once here, not once per worker.
+    from this process, loaded (or compiled) once here, not once per worker. ``workers`` None: all
+    CPUs, except for a ``batched`` run: this process (`default_workers`).
     """
-    n = workers or default_workers()
+    n = workers or default_workers(batched)
     if n <= 1:
         yield InlineExecutor(), 1
         return

@@ -33,6 +33,7 @@ def optimize(
     resume: bool = False,
     fitness: Fitness | None = None,
     callbacks: Sequence[Callback] = (),
+    deadline: float | None = None,
 ) -> OptimizationResult:
     """Optimize a design with the GA; return the best design and its recomputed error.
 
@@ -51,6 +52,8 @@ def optimize(
             [`RobustFitness`][cr_design.optimize.robust_fitness.RobustFitness], whose result is
             re-scored on a fresh sample). Must be picklable for process pools.
         callbacks: further observers, called before the first generation and after each one.
+        deadline: a ``time.perf_counter()`` value at which the search ends, as at the end of the
+            budget (whichever comes first; [`minimize`][cr_design.optimize.optimizer.minimize]).
     """
     fitness = fitness or REDUCED_MODEL
     config = (config or OptimizerConfig()).resolved(len(problem.targets), fitness.capabilities(problem).batched)
@@ -63,6 +66,6 @@ def optimize(
     observers: list[Callback] = [Checkpointer(checkpoint_dir)] if checkpoint_dir is not None else []
     with ProgressBar(config.termination.generations, enabled=progress) as bar:
         result = minimize(problem, config, seed, executor=executor, fitness=fitness,
-                          callbacks=[*observers, bar, *callbacks], resume=start)
+                          callbacks=[*observers, bar, *callbacks], resume=start, deadline=deadline)
     # the last stage: a fitness that declares it re-scores the result (the robust one: on a fresh sample)
     return fitness.rescore(result) if fitness.capabilities(problem).rescores else result

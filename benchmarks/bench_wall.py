@@ -7,6 +7,10 @@ with a timer around each phase: imports, the problem, the process pool's start, 
 generations (their fitness evaluations, the checkpoints), the final polish, the recompute of the
 best design by the single-design model and the output files (JSON, the two plots).
 
+``commands``: the optimize commands of issue 23's goals (defaults, ``--budget-s 5``, friction with
+rigid discs, the inchworm with friction), one fresh process each: wall and CPU seconds, the
+result, and the certified optimum of the grid (data/grid_optima.json) beside it.
+
 ``reproduce``: ``python -m cr_design reproduce --quick --out TMP`` (``--full`` for the full run)
 as a fresh process, its wall and CPU seconds and the wall time of every study (reproduce.json).
 
@@ -17,6 +21,7 @@ the load, CPU time much less. Numba's cache must be warm (run any optimize once 
     python benchmarks/bench_wall.py --workers 1 --repeat 1
     python benchmarks/bench_wall.py reproduce              # reproduce --quick
     python benchmarks/bench_wall.py reproduce --full
+    python benchmarks/bench_wall.py commands               # the optimize commands of issue 23, one run each
     python benchmarks/bench_wall.py --json benchmarks/results/bench_wall_optimize.json   # for docs/benchmarks.md
 """
 
@@ -156,6 +161,43 @@ def run_optimize(args, rec: Record) -> None:
             optimize_phases(base + ["--out", str(Path(tmp) / "phases")], rec)
 
 
+#: The optimize commands of issue 23's goals: (label, arguments, key of the certified optimum in
+#: data/grid_optima.json friction_optima, or None).
+COMMANDS: tuple[tuple[str, list[str], str | None], ...] = (
+    ("plain circle, defaults (goal <= 5 s)", ["--target", "circle", "--study", "plain"], None),
+    ("plain circle, --budget-s 5 (goal <= 6 s)", ["--target", "circle", "--study", "plain", "--budget-s", "5"], None),
+    ("plain circle, mu 0.2, rigid 3 mm discs (goal <= 10 s, at the grid optimum)",
+     ["--target", "circle", "--study", "plain", "--friction", "0.2", "--base-design",
+      "data/designs/bases/rigid_3mm.json"], "table2_circle_mu0.2_wind_rigid3mm"),
+    ("inchworm b=0.606, penetration-2, mu 0.2 (at the grid optimum)",
+     ["--target", "inchworm:b=0.606", "--study", "penetration-2", "--friction", "0.2"], "table4_b0606_mu0.2_wind"),
+)
+
+
+def run_commands(args, rec: Record) -> None:
+    """Each of `COMMANDS` as a fresh process (seed 0): wall and CPU seconds, the load, the result and,
+    with friction, the certified optimum of its grid next to it."""
+    optima = json.loads((ROOT / "data" / "grid_optima.json").read_text())["friction_optima"]
+    print(f"cpus {os.cpu_count()}, {_load()} at the start")
+    with tempfile.TemporaryDirectory() as tmp:
+        for i, (label, argv, key) in enumerate(COMMANDS):
+            out = Path(tmp) / f"c{i}"
+            extra = ["--workers", str(args.workers)] if args.workers else []
+            wall, cpu, _ = command(["optimize", *argv, *extra, "--no-progress", "--out", str(out)])
+            rep = json.loads((out / "report.json").read_text())
+            d = [round(v) for v in rep["design"]["segments_mm"]]
+            w = rep["poses"][0]["w_grid_value"]
+            got = f"E {rep['E_percent']:.5f} %, d = {' '.join(map(str, d))}, w = {w:g}, {rep['evaluations']} evaluations"
+            if key is not None:
+                o = optima[key]
+                at = d == [round(v) for v in o["segments_mm"]] and w == o["w_grid_value"]
+                got += (f"; certified E {o['E_percent']:.5f} % at d = {' '.join(str(round(v)) for v in o['segments_mm'])}, "
+                        f"w = {o['w_grid_value']:g}: {'at it' if at else 'not at it'}")
+            print(f"{label}: wall {wall:.2f} s, cpu {cpu:.2f} s, {_load()}: {got}", flush=True)
+            rec.figure(f"cr-design optimize {' '.join(argv)}", round(wall, 2), "s wall",
+                       f"{cpu:.2f} CPU s, {_load()} at its end; {got}")
+
+
 def run_reproduce(args, rec: Record) -> None:
     argv = ["reproduce", "--force"] + ([] if args.full else ["--quick"])
     if args.workers:
@@ -180,7 +222,7 @@ def run_reproduce(args, rec: Record) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("what", nargs="?", choices=("optimize", "reproduce"), default="optimize")
+    ap.add_argument("what", nargs="?", choices=("optimize", "reproduce", "commands"), default="optimize")
     ap.add_argument("--target", default="circle", help="optimize: target spec (default circle)")
     ap.add_argument("--study", default="plain", help="optimize: study (default plain)")
     ap.add_argument("--workers", type=int, help="--workers of the command (default: its own)")
@@ -190,6 +232,11 @@ def main() -> None:
     ap.add_argument("--only", metavar="STUDIES", help="reproduce: --only STUDIES")
     add_json_option(ap)
     args = ap.parse_args()
+    if args.what == "commands":
+        rec = Record("bench_wall_commands", "Wall time of the optimize commands of issue 23 (seed 0, fresh processes)")
+        run_commands(args, rec)
+        rec.write(args.json)
+        return
     rec = Record(f"bench_wall_{args.what}", f"Wall time of cr-design {args.what}"
                  + (" (full run)" if args.full else " --quick" if args.what == "reproduce" else " on defaults"))
     (run_reproduce if args.what == "reproduce" else run_optimize)(args, rec)

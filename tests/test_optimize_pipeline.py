@@ -151,3 +151,31 @@ def test_the_polish_settings_keep_the_fitness_settings_but_the_variant():
 
     cfg = FitnessConfig(variant="w-gene", sweep_stride=4, penalty_z_mm2=1e9)
     assert sweep_settings(cfg) == FitnessConfig(variant="w-sweep", sweep_stride=4, penalty_z_mm2=1e9)
+
+
+
+def test_a_kick_reverses_a_block_of_segments_half_of_the_time():
+    """Half of the kicks reverse a block of consecutive segments (more than one polish step away),
+    which swaps and steps reach only in many moves."""
+    from cr_design.optimize.polish import kick
+
+    k, rng = (3, 0, 5, 5, 9, 8), np.random.default_rng(1)
+    reversals = {k[:a] + k[a:c][::-1] + k[c:] for a in range(6) for c in range(a + 2, 7)} - {k}
+    share = np.mean([kick(PLAIN, k, (), rng, 1)[0] in reversals for _ in range(400)])
+    assert 0.4 < share < 0.65
+
+
+@pytest.mark.parametrize("w_top", [None, 0, 30])
+def test_a_w_ceiling_marches_each_candidate_up_to_it(w_top):
+    """``w_top`` (the polish's ceiling): each candidate at its best winding up to that w-grid index,
+    for as many solves; the grid-best winding of this design (index 33) lies above 30."""
+    from cr_design.optimize.polish import w_ceiling
+
+    genome = (6, 1, 6, 6, 5, 6)
+    full = evaluate_genomes(PLAIN, FitnessConfig(variant="w-sweep"), [genome])[0]
+    part = evaluate_genomes(PLAIN, FitnessConfig(variant="w-sweep", w_top=w_top), [genome])[0]
+    top = PLAIN.w_grid.size - 1 if w_top is None else w_top
+    assert full.w_index == (33,) and full.solves == PLAIN.w_grid.size
+    assert part.solves == top + 1 and part.w_index[0] <= top and np.isfinite(part.z_mm2)
+    assert (part == full) == (w_top is None) and part.z_mm2 >= full.z_mm2
+    assert w_ceiling(PLAIN, 33) == 49 and w_ceiling(PLAIN, 4) == 14 and w_ceiling(PLAIN, 120) == PLAIN.w_grid.size - 1

@@ -98,8 +98,8 @@ def evaluate_genomes(problem: Problem, config: FitnessConfig, genomes: list[Geno
     layout = layout_for(problem, config.variant)
     parts = [layout.split(np.asarray(g, dtype=np.int64)) for g in genomes]
     bases = [problem.base_design(d, j) for d, j, _ in parts]
-    size = problem.w_grid.size
     gene = config.variant == "w-gene"
+    size = problem.w_grid.size if config.w_top is None else min(problem.w_grid.size, config.w_top + 1)
     n_w = int(max(int(w.max()) for _, _, w in parts)) + 1 if gene else size
     z, failed = z_table(problem, bases, problem.w_grid.values[:n_w])
     pen = failed_solve_penalty_z(problem.length_mm, problem.points, config.penalty_z_mm2)

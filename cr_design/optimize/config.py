@@ -130,9 +130,16 @@ class FitnessConfig:
     z < 4 M L^2); a value below that bound is raised to it
     (`cr_design.optimize.fitness.failed_solve_penalty_z`)."""
 
+    w_top: int | None = None
+    """w-sweep on the batched solver: march each candidate up to this w-grid index only (its best
+    winding up to there); None (default): the whole w grid. The polish sets it (its candidates'
+    best windings lie near those of its starts), never the GA."""
+
     def __post_init__(self) -> None:
         choice("variant", self.variant, VARIANTS)
         integer("sweep_stride", self.sweep_stride, 1)
+        if self.w_top is not None:
+            integer("w_top", self.w_top, 0)
         if self.penalty_z_mm2 is not None:
             non_negative("penalty_z_mm2", self.penalty_z_mm2)
 

@@ -33,7 +33,7 @@ from cr_design.optimize.config import FitnessConfig, OptimizerConfig, Terminatio
 from cr_design.optimize.fitness import Evaluation, Fitness, layout_for
 from cr_design.optimize.ga import GeneticAlgorithm, Genome
 from cr_design.optimize.parallel import evaluate_on, local_executor
-from cr_design.optimize.polish import polish_stage, sweep_settings
+from cr_design.optimize.polish import polish_stage
 from cr_design.optimize.problem import Problem
 from cr_design.optimize.result import OptimizationResult, make_result
 from cr_design.optimize.state import Callback, Generation, Resume, RunState, check_seed, objective_E_percent
@@ -90,9 +90,7 @@ def minimize(problem: Problem, config: OptimizerConfig | None = None, seed: int 
         stop = run_ga(ga, state, problem, config.fitness, config.termination, evaluate, report, t_start, end)
         best = best_evaluated(ga, state)
         if can.grid_best_winding and config.polish.starts and best in state.cache:  # (not one the budget cut)
-            sweep = sweep_settings(config.fitness)
-            best = polish_stage(problem, config.fitness, config.polish, seed, best, state, end,
-                                lambda genomes: evaluate(sweep, genomes))
+            best = polish_stage(problem, config.fitness, config.polish, seed, best, state, end, evaluate)
             state.elapsed_s = time.perf_counter() - t_start  # the run's wall time includes the polish
         if problem.motors > 1 and config.polish.starts and best in state.cache:  # several motors: the
             from cr_design.optimize.motor_fitness import refine  # best body's windings, searched per target

@@ -13,8 +13,9 @@ where a candidate costs one march through the whole w grid), in its w-sweep vari
 2. **Kicks** (an iterated local search, Lourenco, Martin and Stuetzle 2003). The grids' landscapes
    are rugged (from 60 random starts on the plain circle the descents end at 44 different local
    optima, none of them the grid's), and their good optima differ by a rearrangement of the
-   segments rather than by one step: a kick swaps two segments of different length and moves one or
-   two d-grid steps at random (and, with free crossings, may move one crossing anywhere), a descent
+   segments rather than by one step: a kick reverses a block of consecutive segments, or swaps two
+   segments of different length and moves one or two d-grid steps at random (and, with free
+   crossings, may move one crossing anywhere), a descent
    follows, and the result replaces the best design if it is better. After every eight kicks
    without an improvement the kicks get stronger (more swaps and steps, up to four swaps), as in
    variable neighbourhood search. Kicks go on until ``patience`` of them in a row find nothing
@@ -76,10 +77,32 @@ def _crossings_ok(problem: Problem, j: list[int]) -> bool:
 
 def kick(problem: Problem, k: tuple[int, ...], j: tuple[int, ...], rng: np.random.Generator,
          strength: int = 1) -> Point:
-    """A random perturbation of (k, j) larger than one `neighbours` step: ``strength`` times
-    two segments of different length swapped, then 1 to ``strength`` + 1 d-grid steps moved between
-    random segments; with free crossings, one crossing moved to a random free segment half of the
-    time. Keeps sum k and the grid bounds."""
+    """A random perturbation of (k, j) larger than one `neighbours` step. Half of the time a
+    random block of consecutive segments is reversed (one that this moves by more than one
+    `neighbours` step; then, from strength 2 on, a `shuffle` of
+    ``strength`` - 1 follows); else a `shuffle` of ``strength``. Keeps sum k and the grid bounds.
+
+    The reversal moves a part of the rod's stiffness profile end to end, which neither swaps nor
+    steps do in few moves: on the plain circle with rigid 3 mm discs at mu 0.2 (seed 0) the kicks
+    then reach the certified grid optimum (E 0.1298 %, d = 20 30 40 55 30 5) after 1,519 candidates
+    rather than ending at 0.1478 %, and on the frictionless plain circle they reach the grid
+    optimum (0.0844 %) after 1,381 candidates rather than 2,830 (the GA's end state of seed 0, the
+    whole w grid per candidate)."""
+    n = len(k)
+    blocks = [(a, c) for a in range(n) for c in range(a + 2, n + 1)  # reversals that are not one step
+              if sum(abs(x - y) for x, y in zip(k[a:c], k[a:c][::-1])) > 2]
+    if blocks and rng.random() < 0.5:
+        a, c = blocks[int(rng.integers(len(blocks)))]
+        kk = k[:a] + k[a:c][::-1] + k[c:]
+        return shuffle(problem, kk, j, rng, strength - 1) if strength > 1 else (kk, j)
+    return shuffle(problem, k, j, rng, strength)
+
+
+def shuffle(problem: Problem, k: tuple[int, ...], j: tuple[int, ...], rng: np.random.Generator,
+            strength: int = 1) -> Point:
+    """``strength`` times two segments of different length swapped, then 1 to ``strength`` + 1
+    d-grid steps moved between random segments; with free crossings, one crossing moved to a
+    random free segment half of the time. Keeps sum k and the grid bounds."""
     top = problem.d_grid.size - 1
     kk, jj = list(k), list(j)
     n = len(kk)
@@ -198,9 +221,16 @@ def _descend(problem: Problem, here: Point, evaluate: Callable[[list[Point]], li
     return here, best
 
 
+def w_ceiling(problem: Problem, w_index: int) -> int:
+    """The last w-grid index the polish marches its candidates to, from the largest best winding
+    ``w_index`` of its starts: half of it more, at least 10 grid steps (a move of the polish changes a
+    design's best winding by a few steps; the polish's best is checked on the whole grid)."""
+    return min(problem.w_grid.size - 1, w_index + max(10, w_index // 2))
+
+
 def polish_stage(problem: Problem, config: FitnessConfig, settings: PolishConfig, seed: int, genome: Genome,
                  state: RunState, deadline: float | None,
-                 evaluate_many: Callable[[list[Genome]], list[Evaluation]]) -> Genome:
+                 evaluate: Callable[[FitnessConfig, list[Genome]], list[Evaluation]]) -> Genome:
     """The pipeline's stage after the GA: the best genome after `polish` from the run's
     ``settings.starts`` best distinct genomes, then kicks until ``settings.patience`` in a row find
     nothing better (``genome`` itself where all that finds nothing better, or where the problem's
@@ -208,18 +238,26 @@ def polish_stage(problem: Problem, config: FitnessConfig, settings: PolishConfig
 
     The polish costs at most twice as many equilibrium solves as the GA did, and ends at
     ``deadline`` (a ``time.perf_counter()`` value); its kicks draw from their own generator,
-    seeded by ``seed``. ``evaluate_many`` evaluates w-sweep genomes with `sweep_settings`
-    (by a fitness with ``grid_best_winding``). ``state`` counts the polish's evaluations and
-    solves, and its last generation's best E includes the polish."""
+    seeded by ``seed``. ``evaluate(settings, genomes)`` evaluates w-sweep genomes (by a fitness
+    with ``grid_best_winding``): the candidates with `sweep_settings` marched up to the
+    `w_ceiling` of the starts' best windings (``w_top``), the polish's best on the whole grid.
+    ``state`` counts the polish's evaluations and solves, and its last generation's best E
+    includes the polish."""
     if problem.optional_crossings or not settings.starts:
         return genome
     ranked = sorted(state.cache, key=lambda g: state.cache[g].z_mm2)
+    starts = [genome] + ranked[:settings.starts]
+    full = sweep_settings(config)
+    part = replace(full, w_top=w_ceiling(problem, max(max(state.cache[g].w_index) for g in starts)))
     g, ev, count = polish(problem, config, [genome] + ranked, max_starts=settings.starts,
                           max_candidates=max(1, 2 * state.solves // problem.w_grid.size), deadline=deadline,
                           patience=settings.patience, rng=np.random.default_rng([seed, 1]),
-                          evaluate_many=evaluate_many)
-    state.evaluations += count
-    state.solves += count * problem.w_grid.size
+                          evaluate_many=lambda genomes: evaluate(part, genomes))
+    state.evaluations += count + 1
+    state.solves += count * (part.w_top + 1) + problem.w_grid.size
+    n = problem.n_segments + problem.n_free_crossings
+    ev = evaluate(full, [g[:n]])[0]  # the polish's best at its grid-best winding
+    g = g[:n] + (tuple(ev.w_index) if config.variant == "w-gene" else ())
     if not ev.z_mm2 < state.cache[genome].z_mm2:
         return genome
     state.cache[g] = ev

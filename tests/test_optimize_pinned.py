@@ -6,9 +6,10 @@ results do not depend on the machine's load. The numbers are what the runs print
 winding are compared to 1e-12 relative, the segments and crossings exactly.
 
 Re-pinned counts (designs, E, z and history unchanged): the two polished runs' evaluations and
-solves, since the polish marches its candidates up to the ceiling of its starts' best windings,
-kicks with block reversals too, and solves its best once more over the whole w grid (plain circle
-189 -> 193 evaluations, 23,625 -> 15,155 solves; sine 132 -> 133, 9,900 -> 8,985).
+solves, since from the GA's second generation on and in the polish each candidate is marched up to a
+ceiling of the best windings only, the polish kicks with block reversals too, its budget counts
+those shorter marches, and it solves its best once more over the whole w grid (plain circle 189 ->
+227 evaluations, 23,625 -> 13,569 solves, 37 -> 27 failed; sine 132 -> 133, 9,900 -> 7,913).
 """
 
 from __future__ import annotations
@@ -28,8 +29,8 @@ CASES = {
         ("plain", "circle", {}),
         dict(population=12, generations=6, min_generations=6, workers=1, polish_starts=4, polish_patience=8),
         dict(segments_mm=(40.0, 5.0, 40.0, 35.0, 5.0, 55.0), crossings=(), winding_mm=38.0,
-             E_percent=0.10507998915235699, z_mm2=0.21465267209784394, evaluations=193, solves=15155,
-             failed_solves=37, stop_reason="z-threshold", variant="w-sweep",
+             E_percent=0.10507998915235699, z_mm2=0.21465267209784394, evaluations=227, solves=13569,
+             failed_solves=27, stop_reason="z-threshold", variant="w-sweep",
              history=(0.4897789889242889, 0.34985417324245793, 0.34985417324245793, 0.20784856444157385,
                       0.10507998918006208, 0.10507998918006208)),
     ),
@@ -38,7 +39,7 @@ CASES = {
         ("penetration-1", "sine", {}),
         dict(population=10, generations=5, min_generations=5, workers=1, polish_starts=3, polish_patience=4),
         dict(segments_mm=(30.0, 50.0, 20.0, 50.0, 15.0, 15.0), crossings=(3,), winding_mm=41.84094916610265,
-             E_percent=4.855200195522302, z_mm2=687.3877742495702, evaluations=133, solves=8985,
+             E_percent=4.855200195522302, z_mm2=687.3877742495702, evaluations=133, solves=7913,
              failed_solves=0, stop_reason="generations", variant="w-sweep",
              history=(7.08960032070509, 6.817409149546931, 6.628312333477986, 6.41124354184236,
                       4.855200195229967)),

@@ -162,11 +162,12 @@ class PolishConfig:
     grid-best winding, from each of the run's this many best distinct designs (the descents share
     their evaluations), then kicks (``patience``); 0: no polish. On penetration (ii), b = 0.606,
     the GA's best alone descends to the grid optimum for 2 of 5 seeds, the best 24 for 5 of 5."""
-    patience: int = 40
-    """After the descents, kicks (an iterated local search: segments swapped and random steps, then
-    a descent; kept where better) until this many in a row find nothing better; 0: descents only.
-    On the plain circle (seed 0) the descents end 17 % above the grid optimum, the 37th kick
-    reaches it."""
+    patience: int = 24
+    """After the descents, kicks (an iterated local search: a block of segments reversed, or
+    segments swapped and random steps, then a descent; kept where better) until this many in a row
+    find nothing better; 0: descents only. On the plain circle (seed 0) the descents end 17 % above
+    the grid optimum, the 16th kick reaches it; with rigid 3 mm discs at mu 0.2 the 8th kick reaches
+    the certified optimum (40 before the block reversals: the 37th kick reached the plain circle's)."""
 
     def __post_init__(self) -> None:
         integer("polish_starts", self.starts, 0)

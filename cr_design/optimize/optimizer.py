@@ -25,6 +25,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import Executor
+from dataclasses import replace
 
 import numpy as np
 
@@ -33,7 +34,7 @@ from cr_design.optimize.config import FitnessConfig, OptimizerConfig, Terminatio
 from cr_design.optimize.fitness import Evaluation, Fitness, layout_for
 from cr_design.optimize.ga import GeneticAlgorithm, Genome
 from cr_design.optimize.parallel import evaluate_on, local_executor
-from cr_design.optimize.polish import polish_stage
+from cr_design.optimize.polish import polish_stage, w_ceiling
 from cr_design.optimize.problem import Problem
 from cr_design.optimize.result import OptimizationResult, make_result
 from cr_design.optimize.state import Callback, Generation, Resume, RunState, check_seed, objective_E_percent
@@ -87,7 +88,9 @@ def minimize(problem: Problem, config: OptimizerConfig | None = None, seed: int 
             return evaluate_on(ex, workers, fitness, problem, settings, genomes)
 
         end = search_end(t_start, config.termination.budget_s, deadline)
-        stop = run_ga(ga, state, problem, config.fitness, config.termination, evaluate, report, t_start, end)
+        polished = can.grid_best_winding and config.polish.starts > 0 and not problem.optional_crossings
+        stop = run_ga(ga, state, problem, config.fitness, config.termination, evaluate, report, t_start, end,
+                      ceiling=polished and problem.motors == 1)
         best = best_evaluated(ga, state)
         if can.grid_best_winding and config.polish.starts and best in state.cache:  # (not one the budget cut)
             best = polish_stage(problem, config.fitness, config.polish, seed, best, state, end, evaluate)
@@ -118,12 +121,14 @@ def search_end(t_start: float, budget_s: float | None, deadline: float | None) -
 
 def run_ga(ga: GeneticAlgorithm, state: RunState, problem: Problem, settings: FitnessConfig,
            termination: Termination, evaluate: Evaluate, report: Callable[..., None], t_start: float,
-           deadline: float | None = None) -> str:
+           deadline: float | None = None, ceiling: bool = False) -> str:
     """Generations of ``ga`` until ``termination`` gives a reason to stop (returned); ``report``
     sees the run before the first generation and after each (``started``, ``rate_per_s``,
     ``stop_reason``). ``t_start``: the ``time.perf_counter()`` at which the run's clock started;
     ``deadline``: the one at which the search ends (default ``t_start`` + the budget,
-    `search_end`).
+    `search_end`). ``ceiling`` (a w-sweep run that the polish finishes, which solves its best over
+    the whole w grid): from the second generation on, each candidate is marched up to the
+    `cr_design.optimize.polish.w_ceiling` of the best design's winding only (``w_top``).
 
     With a wall-time budget, a generation is evaluated in waves and the budget is checked after
     each: a generation that would end past it stops there (``"budget"``), the GA stays at its
@@ -134,7 +139,11 @@ def run_ga(ga: GeneticAlgorithm, state: RunState, problem: Problem, settings: Fi
     if deadline is None:
         deadline = search_end(t_start, termination.budget_s, None)
     while stop is None:
-        rate, complete = _generation(ga, state, problem, settings, evaluate, deadline)
+        now_settings = settings
+        best = state.cache.get(ga.best[0]) if ceiling and ga.generation and settings.variant == "w-sweep" else None
+        if best is not None:
+            now_settings = replace(settings, w_top=w_ceiling(problem, max(best.w_index)))
+        rate, complete = _generation(ga, state, problem, now_settings, evaluate, deadline)
         now = time.perf_counter()
         state.elapsed_s = now - t_start
         if complete:

@@ -250,7 +250,7 @@ def polish_stage(problem: Problem, config: FitnessConfig, settings: PolishConfig
     full = sweep_settings(config)
     part = replace(full, w_top=w_ceiling(problem, max(max(state.cache[g].w_index) for g in starts)))
     g, ev, count = polish(problem, config, [genome] + ranked, max_starts=settings.starts,
-                          max_candidates=max(1, 2 * state.solves // problem.w_grid.size), deadline=deadline,
+                          max_candidates=max(1, 2 * state.solves // (part.w_top + 1)), deadline=deadline,
                           patience=settings.patience, rng=np.random.default_rng([seed, 1]),
                           evaluate_many=lambda genomes: evaluate(part, genomes))
     state.evaluations += count + 1

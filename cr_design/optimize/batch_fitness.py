@@ -14,6 +14,8 @@ The z table of many designs over a w grid (`z_table`) is also the certified grid
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from cr_design.design import Design
@@ -46,6 +48,21 @@ def batched_solver_covers(problem: Problem) -> bool:
     return not d.tendons  # several tendons: the single-design solver only
 
 
+@functools.lru_cache(maxsize=16)
+def target_points(targets: tuple[str, ...], length_mm: float, points: int) -> tuple[np.ndarray, np.ndarray]:
+    """The representative arc lengths, shape (M,), mm, and each target's points there, shape
+    (T, M, 2), mm (read-only; computed once per process: a generation's fitness asks for them
+    again, and making a target took about a tenth of a friction run's fitness time)."""
+    from cr_design.metrics import representative_arclengths
+    from cr_design.targets import make_target
+
+    s = representative_arclengths(length_mm, points)
+    xy = np.stack([make_target(t, length_mm).representative_points(points)[1] for t in targets])
+    s.flags.writeable = False
+    xy.flags.writeable = False
+    return s, xy
+
+
 def z_table(problem: Problem, designs: list[Design], w_values: np.ndarray
             ) -> tuple[np.ndarray, np.ndarray]:
     """z (Eq. 5) of every design against every target of the problem at each w-grid value, shape
@@ -57,17 +74,13 @@ def z_table(problem: Problem, designs: list[Design], w_values: np.ndarray
     Designs are grouped by their topology class (`cr_design.models.batch.chain.topology_class`
     at the problem's model resolution); each group is one march of the batched solver from straight
     through ``w_values`` (shape (W,), ascending, w-grid units)."""
-    from cr_design.metrics import representative_arclengths
     from cr_design.models.batch.chain import topology_class
     from cr_design.models.batch.friction import sweep_slip
     from cr_design.models.batch.solver import sweep
     from cr_design.models.reduced.config import ReducedConfig
-    from cr_design.targets import make_target
 
     config = ReducedConfig(**problem.model_options)
-    L, M = problem.length_mm, problem.points
-    s = representative_arclengths(L, M)
-    targets = np.stack([make_target(t, L).representative_points(M)[1] for t in problem.targets])  # (T, M, 2)
+    s, targets = target_points(tuple(problem.targets), problem.length_mm, problem.points)  # (M,), (T, M, 2)
     z = np.full((len(designs), len(targets), len(w_values)), np.inf)
     failed = np.zeros(len(designs), dtype=np.int64)
     groups: dict[object, list[int]] = {}

@@ -169,6 +169,9 @@ COMMANDS: tuple[tuple[str, list[str], str | None], ...] = (
     ("plain circle, mu 0.2, rigid 3 mm discs (goal <= 10 s, at the grid optimum)",
      ["--target", "circle", "--study", "plain", "--friction", "0.2", "--base-design",
       "data/designs/bases/rigid_3mm.json"], "table2_circle_mu0.2_wind_rigid3mm"),
+    ("plain circle, mu 0.2, rigid 3 mm discs, --budget-s 5 (goal <= 6 s)",
+     ["--target", "circle", "--study", "plain", "--friction", "0.2", "--base-design",
+      "data/designs/bases/rigid_3mm.json", "--budget-s", "5"], None),
     ("inchworm b=0.606, penetration-2, mu 0.2 (at the grid optimum)",
      ["--target", "inchworm:b=0.606", "--study", "penetration-2", "--friction", "0.2"], "table4_b0606_mu0.2_wind"),
 )

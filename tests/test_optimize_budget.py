@@ -73,3 +73,10 @@ def test_the_command_line_budget_counts_the_start_of_the_process():
 
     age = time.perf_counter() - process_started()
     assert 0.05 < age < 60.0  # this process started (interpreter, pytest, imports) before now
+
+
+def test_the_command_line_budget_keeps_more_time_for_a_recompute_with_friction():
+    from cr_design.cli.optimize import FINISH_MORE_S, FINISH_S, finish_s
+
+    assert finish_s(PROBLEM) == FINISH_S
+    assert finish_s(study_problem("penetration-2", "inchworm:b=0.606", friction_coefficient=0.2)) == FINISH_S + FINISH_MORE_S

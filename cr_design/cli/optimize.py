@@ -22,6 +22,20 @@ OUTPUTS = ("design.json", "report.json", "shape.png", "convergence.png", "checkp
 #: PNGs, about 1.3 s), measured by py-spy on 2 cores at load 2.5 (benchmarks/bench_wall.py has the
 #: phases).
 FINISH_S = 2.0
+#: What it keeps in addition where that recompute has friction, rigid discs, gravity or several
+#: tendons, s (the
+#: single-design model then builds more: the plain circle with rigid 3 mm discs at mu 0.2 and
+#: ``--budget-s 5`` ended 3.2 s after its search, 6.2 s wall in all).
+FINISH_MORE_S = 1.0
+
+
+def finish_s(problem) -> float:
+    """The time ``--budget-s`` keeps after the search of ``problem``, s (`FINISH_S`, `FINISH_MORE_S`)."""
+    if problem.motors > 1:  # several tendons: the single-design model's recompute of every pose
+        return FINISH_S + FINISH_MORE_S
+    d = problem.base_design([0] * problem.n_segments, list(range(1, problem.n_free_crossings + 1)))
+    more = d.tendon.friction_coefficient > 0.0 or d.discs.rigid or bool(problem.model_options.get("gravity"))
+    return FINISH_S + (FINISH_MORE_S if more else 0.0)
 
 
 def process_started() -> float:
@@ -78,8 +92,9 @@ def register(subparsers) -> None:
     p.add_argument("--workers", type=positive_int("--workers"), metavar="K", help="local processes (default: all CPUs; one for the batched solver, which a pool slows down)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (tcp://host:8786)")
     p.add_argument("--budget-s", type=positive_float("--budget-s"), metavar="T", help="wall-time budget of the command, s, from its start to its outputs: the search (checked "
-                        f"within each generation, the polish too) ends {FINISH_S:g} s before it, for the "
-                        "recompute of the best design and the output files")
+                        f"within each generation, the polish too) ends {FINISH_S:g} s before it ({FINISH_S + FINISH_MORE_S:g} s "
+                        "with friction, rigid discs or gravity), for the recompute of the best design and "
+                        "the output files")
     p.add_argument("--generations", type=positive_int("--generations"), metavar="G", help="generation budget (default 100)")
     p.add_argument("--population", type=positive_int("--population"), metavar="P", help="population size (default 24)")
     p.add_argument("--min-generations", type=int, metavar="G", help="generations before the z stop rule (default 100)")
@@ -226,7 +241,6 @@ def run(args) -> int:
 
     if args.seed < 0:
         raise InputError(f"--seed: must be >= 0, got {args.seed}")
-    deadline = None if args.budget_s is None else process_started() + args.budget_s - FINISH_S
     fitness = robust_fitness(args)
     if args.resume:
         from cr_design.optimize.checkpoint import load_run
@@ -248,6 +262,7 @@ def run(args) -> int:
         out = Path(args.out or "optimize-out")
         check_out(out, args.force)
         resume = False
+    deadline = None if args.budget_s is None else process_started() + args.budget_s - finish_s(problem)
     from cr_design.optimize.batch_fitness import REDUCED_MODEL
 
     if REDUCED_MODEL.capabilities(problem).batched:

@@ -155,7 +155,7 @@ class FitnessConfig:
 class PolishConfig:
     """The local search after the GA (`cr_design.optimize.polish`), run for any fitness whose
     w-sweep evaluates a candidate at its grid-best winding (the reduced model's on the batched
-    solver). It evaluates at most twice as many designs as the GA did, within the wall-time budget."""
+    solver). It costs at most twice as many equilibrium solves as the GA did, within the wall-time budget."""
 
     starts: int = 24
     """A steepest descent over one-step moves of d (and of a free crossing), every candidate at its

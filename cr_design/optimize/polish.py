@@ -22,7 +22,11 @@ where a candidate costs one march through the whole w grid), in its w-sweep vari
    better, or the budget is spent. On the plain circle,
    from three local optima (E 0.094-0.128 %) and six seeds each, the kicks reach the grid optimum
    (0.0844 %) in 17 of 18 runs within 2,000 candidates, against 15 of 18 with the first strength
-   only.
+   only (measured before the block reversals, which `kick` quantifies).
+3. **The w ceiling.** A move changes a design's best winding by a few grid steps, so the polish
+   marches its candidates up to `w_ceiling` of its starts' best windings only (``w_top``, about
+   half of the plain circle's w grid), and `polish_stage` solves its best once more over the whole
+   grid, so that the design it returns is at its grid-best winding.
 
 All randomness comes from the ``numpy.random.Generator`` passed in, so a run is repeatable.
 """

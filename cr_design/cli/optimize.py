@@ -17,6 +17,43 @@ from cr_design.cli.problem_args import check_out, crossing_settings, crossings, 
 from cr_design.errors import InputError
 
 OUTPUTS = ("design.json", "report.json", "shape.png", "convergence.png", "checkpoint.json")
+#: What ``--budget-s`` keeps for after the search, s: the recompute of the best design by the
+#: single-design model (its CasADi build, about 0.6 s) and the output files (pyplot's import and two
+#: PNGs, about 1.3 s), measured by py-spy on 2 cores at load 2.5 (benchmarks/bench_wall.py has the
+#: phases).
+FINISH_S = 2.0
+#: What it keeps in addition where that recompute has friction, rigid discs, gravity or several
+#: tendons, s (the
+#: single-design model then builds more: the plain circle with rigid 3 mm discs at mu 0.2 and
+#: ``--budget-s 5`` ended 3.2 s after its search, 6.2 s wall in all).
+FINISH_MORE_S = 1.0
+
+
+def finish_s(problem) -> float:
+    """The time ``--budget-s`` keeps after the search of ``problem``, s (`FINISH_S`, `FINISH_MORE_S`)."""
+    if problem.motors > 1:  # several tendons: the single-design model's recompute of every pose
+        return FINISH_S + FINISH_MORE_S
+    d = problem.base_design([0] * problem.n_segments, list(range(1, problem.n_free_crossings + 1)))
+    more = d.tendon.friction_coefficient > 0.0 or d.discs.rigid or bool(problem.model_options.get("gravity"))
+    return FINISH_S + (FINISH_MORE_S if more else 0.0)
+
+
+def process_started() -> float:
+    """The ``time.perf_counter()`` value at which this process started (Linux: from /proc, to
+    about 10 ms; elsewhere: now), so that a budget counts the interpreter's start and the imports."""
+    import os
+    import time
+
+    now = time.perf_counter()
+    try:
+        with open("/proc/self/stat") as f:
+            started_ticks = float(f.read().rsplit(")", 1)[1].split()[19])
+        with open("/proc/uptime") as f:
+            uptime_s = float(f.read().split()[0])
+        age = uptime_s - started_ticks / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError):
+        return now
+    return now - min(max(age, 0.0), 60.0)
 
 
 def register(subparsers) -> None:
@@ -52,9 +89,12 @@ def register(subparsers) -> None:
                         "target parameters (where a target spec leaves them out)")
     add_robust_arguments(p)
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument("--workers", type=positive_int("--workers"), metavar="K", help="local processes (default: all CPUs)")
+    p.add_argument("--workers", type=positive_int("--workers"), metavar="K", help="local processes (default: all CPUs; one for the batched solver, which a pool slows down)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (tcp://host:8786)")
-    p.add_argument("--budget-s", type=positive_float("--budget-s"), metavar="T", help="wall-time budget of the search, s (checked within each generation; the polish ends with it too)")
+    p.add_argument("--budget-s", type=positive_float("--budget-s"), metavar="T", help="wall-time budget of the command, s, from its start to its outputs: the search (checked "
+                        f"within each generation, the polish too) ends {FINISH_S:g} s before it ({FINISH_S + FINISH_MORE_S:g} s "
+                        "with friction, rigid discs or gravity), for the recompute of the best design and "
+                        "the output files")
     p.add_argument("--generations", type=positive_int("--generations"), metavar="G", help="generation budget (default 100)")
     p.add_argument("--population", type=positive_int("--population"), metavar="P", help="population size (default 24)")
     p.add_argument("--min-generations", type=int, metavar="G", help="generations before the z stop rule (default 100)")
@@ -227,6 +267,7 @@ def run(args) -> int:
         out = Path(args.out or "optimize-out")
         check_out(out, args.force)
         resume = False
+    deadline = None if args.budget_s is None else process_started() + args.budget_s - finish_s(problem)
     from cr_design.optimize.batch_fitness import REDUCED_MODEL
 
     if REDUCED_MODEL.capabilities(problem).batched:
@@ -240,10 +281,10 @@ def run(args) -> int:
             # with an executor given, workers only sets how the evaluations are chunked
             result = optimize(problem, config.with_settings(workers=n_threads), seed, executor=executor,
                               progress=not args.no_progress,
-                              checkpoint_dir=_mkdir(out), resume=resume, fitness=fitness)
+                              checkpoint_dir=_mkdir(out), resume=resume, fitness=fitness, deadline=deadline)
     else:
         result = optimize(problem, config, seed, progress=not args.no_progress, checkpoint_dir=_mkdir(out),
-                          resume=resume, fitness=fitness)
+                          resume=resume, fitness=fitness, deadline=deadline)
     write_outputs(out, result)
     poses = "".join(f"  pose {i + 1} {p.target}: w = {_windings(p)} mm, E = {p.E_percent:.3f} %\n"
                     for i, p in enumerate(result.poses)) if len(result.poses) > 1 else ""

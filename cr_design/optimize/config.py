@@ -130,9 +130,16 @@ class FitnessConfig:
     z < 4 M L^2); a value below that bound is raised to it
     (`cr_design.optimize.fitness.failed_solve_penalty_z`)."""
 
+    w_top: int | None = None
+    """w-sweep on the batched solver: march each candidate up to this w-grid index only (its best
+    winding up to there); None (default): the whole w grid. The polish sets it (its candidates'
+    best windings lie near those of its starts), never the GA."""
+
     def __post_init__(self) -> None:
         choice("variant", self.variant, VARIANTS)
         integer("sweep_stride", self.sweep_stride, 1)
+        if self.w_top is not None:
+            integer("w_top", self.w_top, 0)
         if self.penalty_z_mm2 is not None:
             non_negative("penalty_z_mm2", self.penalty_z_mm2)
 
@@ -148,18 +155,19 @@ class FitnessConfig:
 class PolishConfig:
     """The local search after the GA (`cr_design.optimize.polish`), run for any fitness whose
     w-sweep evaluates a candidate at its grid-best winding (the reduced model's on the batched
-    solver). It evaluates at most twice as many designs as the GA did, within the wall-time budget."""
+    solver). It costs at most twice as many equilibrium solves as the GA did, within the wall-time budget."""
 
     starts: int = 24
     """A steepest descent over one-step moves of d (and of a free crossing), every candidate at its
     grid-best winding, from each of the run's this many best distinct designs (the descents share
     their evaluations), then kicks (``patience``); 0: no polish. On penetration (ii), b = 0.606,
     the GA's best alone descends to the grid optimum for 2 of 5 seeds, the best 24 for 5 of 5."""
-    patience: int = 40
-    """After the descents, kicks (an iterated local search: segments swapped and random steps, then
-    a descent; kept where better) until this many in a row find nothing better; 0: descents only.
-    On the plain circle (seed 0) the descents end 17 % above the grid optimum, the 37th kick
-    reaches it."""
+    patience: int = 24
+    """After the descents, kicks (an iterated local search: a block of segments reversed, or
+    segments swapped and random steps, then a descent; kept where better) until this many in a row
+    find nothing better; 0: descents only. On the plain circle (seed 0) the descents end 17 % above
+    the grid optimum, the 16th kick reaches it; with rigid 3 mm discs at mu 0.2 the 8th kick reaches
+    the certified optimum (40 before the block reversals: the 37th kick reached the plain circle's)."""
 
     def __post_init__(self) -> None:
         integer("polish_starts", self.starts, 0)
@@ -179,7 +187,9 @@ class OptimizerConfig:
     polish: PolishConfig = field(default_factory=PolishConfig)
     """The local search after the GA."""
     workers: int | None = None
-    """Processes for the default local pool; None: all CPUs; 1: evaluate in this process."""
+    """Processes for the default local pool; None: all CPUs for the single-design fitness, this
+    process for a batched one (`cr_design.optimize.parallel.default_workers`); 1: evaluate in
+    this process."""
 
     def __post_init__(self) -> None:
         for name, kind in (("ga", GAConfig), ("termination", Termination), ("fitness", FitnessConfig),

@@ -25,6 +25,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import Executor
+from dataclasses import replace
 
 import numpy as np
 
@@ -33,12 +34,12 @@ from cr_design.optimize.config import FitnessConfig, OptimizerConfig, Terminatio
 from cr_design.optimize.fitness import Evaluation, Fitness, layout_for
 from cr_design.optimize.ga import GeneticAlgorithm, Genome
 from cr_design.optimize.parallel import evaluate_on, local_executor
-from cr_design.optimize.polish import polish_stage, sweep_settings
+from cr_design.optimize.polish import polish_stage, w_ceiling
 from cr_design.optimize.problem import Problem
 from cr_design.optimize.result import OptimizationResult, make_result
 from cr_design.optimize.state import Callback, Generation, Resume, RunState, check_seed, objective_E_percent
 
-__all__ = ["best_evaluated", "minimize", "run_ga"]
+__all__ = ["best_evaluated", "minimize", "run_ga", "search_end"]
 
 Evaluate = Callable[[FitnessConfig, list[Genome]], list[Evaluation]]
 """Evaluates genomes with fitness settings (the fitness on the run's executor)."""
@@ -46,7 +47,8 @@ Evaluate = Callable[[FitnessConfig, list[Genome]], list[Evaluation]]
 
 def minimize(problem: Problem, config: OptimizerConfig | None = None, seed: int = 0,
              executor: Executor | None = None, fitness: Fitness | None = None,
-             callbacks: Sequence[Callback] = (), resume: Resume | None = None) -> OptimizationResult:
+             callbacks: Sequence[Callback] = (), resume: Resume | None = None,
+             deadline: float | None = None) -> OptimizationResult:
     """Optimize a design: the GA, then the polish where the fitness allows it; the best design
     with its recomputed error.
 
@@ -61,6 +63,9 @@ def minimize(problem: Problem, config: OptimizerConfig | None = None, seed: int 
             Must be picklable for process pools.
         callbacks: observers called before the first generation and after each one.
         resume: go on from a completed generation of the same problem, config and seed.
+        deadline: a ``time.perf_counter()`` value at which the search (GA and polish) ends, as at
+            the end of ``config.termination.budget_s`` (whichever comes first; the stop reason is
+            ``"budget"``): a command line's budget that counts its start-up and its outputs.
     """
     fitness = fitness or REDUCED_MODEL
     can = fitness.capabilities(problem)
@@ -82,14 +87,13 @@ def minimize(problem: Problem, config: OptimizerConfig | None = None, seed: int 
         def evaluate(settings: FitnessConfig, genomes: list[Genome]) -> list[Evaluation]:
             return evaluate_on(ex, workers, fitness, problem, settings, genomes)
 
-        stop = run_ga(ga, state, problem, config.fitness, config.termination, evaluate, report, t_start)
+        end = search_end(t_start, config.termination.budget_s, deadline)
+        polished = can.grid_best_winding and config.polish.starts > 0 and not problem.optional_crossings
+        stop = run_ga(ga, state, problem, config.fitness, config.termination, evaluate, report, t_start, end,
+                      ceiling=polished and problem.motors == 1)
         best = best_evaluated(ga, state)
         if can.grid_best_winding and config.polish.starts and best in state.cache:  # (not one the budget cut)
-            budget = config.termination.budget_s
-            sweep = sweep_settings(config.fitness)
-            best = polish_stage(problem, config.fitness, config.polish, seed, best, state,
-                                None if budget is None else t_start + budget,
-                                lambda genomes: evaluate(sweep, genomes))
+            best = polish_stage(problem, config.fitness, config.polish, seed, best, state, end, evaluate)
             state.elapsed_s = time.perf_counter() - t_start  # the run's wall time includes the polish
         if problem.motors > 1 and config.polish.starts and best in state.cache:  # several motors: the
             from cr_design.optimize.motor_fitness import refine  # best body's windings, searched per target
@@ -108,11 +112,23 @@ def _refined(found: tuple[Genome, Evaluation, int, int], state: RunState) -> tup
     return g, ev
 
 
+def search_end(t_start: float, budget_s: float | None, deadline: float | None) -> float | None:
+    """The ``time.perf_counter()`` value at which the search ends: the first of ``t_start +
+    budget_s`` and ``deadline`` (None: no time limit)."""
+    ends = [t for t in (None if budget_s is None else t_start + budget_s, deadline) if t is not None]
+    return min(ends) if ends else None
+
+
 def run_ga(ga: GeneticAlgorithm, state: RunState, problem: Problem, settings: FitnessConfig,
-           termination: Termination, evaluate: Evaluate, report: Callable[..., None], t_start: float) -> str:
+           termination: Termination, evaluate: Evaluate, report: Callable[..., None], t_start: float,
+           deadline: float | None = None, ceiling: bool = False) -> str:
     """Generations of ``ga`` until ``termination`` gives a reason to stop (returned); ``report``
     sees the run before the first generation and after each (``started``, ``rate_per_s``,
-    ``stop_reason``). ``t_start``: the ``time.perf_counter()`` at which the run's clock started.
+    ``stop_reason``). ``t_start``: the ``time.perf_counter()`` at which the run's clock started;
+    ``deadline``: the one at which the search ends (default ``t_start`` + the budget,
+    `search_end`). ``ceiling`` (a w-sweep run that the polish finishes, which solves its best over
+    the whole w grid): from the second generation on, each candidate is marched up to the
+    `cr_design.optimize.polish.w_ceiling` of the best design's winding only (``w_top``).
 
     With a wall-time budget, a generation is evaluated in waves and the budget is checked after
     each: a generation that would end past it stops there (``"budget"``), the GA stays at its
@@ -120,13 +136,19 @@ def run_ga(ga: GeneticAlgorithm, state: RunState, problem: Problem, settings: Fi
     (``state.unfinished``), so that a checkpoint resumes exactly."""
     stop = _stop(ga, state, termination) if ga.generation else None
     report(started=True, stop_reason=stop)
-    deadline = None if termination.budget_s is None else t_start + termination.budget_s
+    if deadline is None:
+        deadline = search_end(t_start, termination.budget_s, None)
     while stop is None:
-        rate, complete = _generation(ga, state, problem, settings, evaluate, deadline)
-        state.elapsed_s = time.perf_counter() - t_start
+        now_settings = settings
+        best = state.cache.get(ga.best[0]) if ceiling and ga.generation and settings.variant == "w-sweep" else None
+        if best is not None:
+            now_settings = replace(settings, w_top=w_ceiling(problem, max(best.w_index)))
+        rate, complete = _generation(ga, state, problem, now_settings, evaluate, deadline)
+        now = time.perf_counter()
+        state.elapsed_s = now - t_start
         if complete:
             state.history_s.append(state.elapsed_s)
-            stop = _stop(ga, state, termination)
+            stop = _stop(ga, state, termination) or ("budget" if deadline is not None and now >= deadline else None)
         else:
             stop = "budget"
         report(started=False, rate_per_s=rate, stop_reason=stop)

@@ -80,3 +80,34 @@ def test_the_command_line_budget_keeps_more_time_for_a_recompute_with_friction()
 
     assert finish_s(PROBLEM) == FINISH_S
     assert finish_s(study_problem("penetration-2", "inchworm:b=0.606", friction_coefficient=0.2)) == FINISH_S + FINISH_MORE_S
+
+
+class _SlowWarmUp:
+    """The real fitness (fast, batched: a generation of 40 takes ~10 ms) behind a warm-up that takes
+    longer than the whole budget, as a first run's compile of the batched solver's kernels does."""
+
+    def __init__(self, warm_s: float) -> None:
+        from cr_design.optimize.batch_fitness import REDUCED_MODEL
+
+        self.inner, self.warm_s, self.warmed = REDUCED_MODEL, warm_s, 0
+
+    def capabilities(self, problem):
+        return self.inner.capabilities(problem)
+
+    def warm_up(self, problem) -> None:
+        self.warmed += 1
+        time.sleep(self.warm_s)
+
+    def __call__(self, problem, config, genomes):
+        return self.inner(problem, config, genomes)
+
+
+def test_the_fitness_warm_up_is_not_spent_from_the_budget():
+    """A budget shorter than the warm-up still runs its generations: the clock starts after it."""
+    fit = _SlowWarmUp(1.0)
+    cfg = OptimizerConfig.from_settings(population=16, generations=2, min_generations=2, workers=1,
+                                        polish_starts=0, budget_s=0.8)
+    r = minimize(PROBLEM, cfg, seed=3, fitness=fit)
+    assert fit.warmed == 1
+    assert r.stop_reason != "budget" and r.generations == 2
+    assert r.wall_s < 0.8  # the run's own clock leaves the warm-up out

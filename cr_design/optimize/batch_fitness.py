@@ -141,6 +141,17 @@ class ReducedModelFitness:
         covered = batched_solver_covers(problem)
         return Capabilities(batched=covered, grid_best_winding=covered)
 
+    def warm_up(self, problem: Problem) -> None:
+        """Load the batched solver's kernels that ``problem`` needs (friction, rigid discs) into this
+        process, compiling them where Numba's cache is empty: one design at the first two windings of
+        the w grid. `cr_design.optimize.optimizer.minimize` calls it before its clock starts, so that a
+        budget is spent on the search, not on a first run's compile (a minute or more)."""
+        if batched_solver_covers(problem):
+            lay = layout_for(problem, "w-sweep")
+            d = np.full(lay.n_d, lay.k_sum // lay.n_d, dtype=np.int64)
+            d[:lay.k_sum - int(d.sum())] += 1  # the segment genes' sum, evenly
+            z_table(problem, [problem.base_design(d, list(range(1, lay.n_j + 1)))], problem.w_grid.values[:2])
+
     def __call__(self, problem: Problem, config: FitnessConfig, genomes: list[Genome]) -> list[Evaluation]:
         if problem.motors > 1:  # several motors: cr_design.optimize.motor_fitness
             from cr_design.optimize.motor_fitness import evaluate_motors

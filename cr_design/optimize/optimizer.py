@@ -60,7 +60,8 @@ def minimize(problem: Problem, config: OptimizerConfig | None = None, seed: int 
             CPUs (this process when 1). A Dask ``Client.get_executor()`` works too.
         fitness: a [`Fitness`][cr_design.optimize.Fitness] (default the reduced model's;
             tests pass a cheap stand-in, [`FunctionFitness`][cr_design.optimize.FunctionFitness]).
-            Must be picklable for process pools.
+            Must be picklable for process pools. Its ``warm_up(problem)``, where it has one, runs
+            before the run's clock starts (the batched solver's kernels: a first run compiles them).
         callbacks: observers called before the first generation and after each one.
         resume: go on from a completed generation of the same problem, config and seed.
         deadline: a ``time.perf_counter()`` value at which the search (GA and polish) ends, as at
@@ -82,6 +83,9 @@ def minimize(problem: Problem, config: OptimizerConfig | None = None, seed: int 
         for callback in callbacks:
             callback(g)
 
+    warm_up = getattr(fitness, "warm_up", None)
+    if warm_up is not None:  # a first run's compile is not the search's time (a forked pool inherits it)
+        warm_up(problem)
     t_start = time.perf_counter() - state.elapsed_s
     with _executor(executor, config.workers, can.batched) as (ex, workers):
         def evaluate(settings: FitnessConfig, genomes: list[Genome]) -> list[Evaluation]:

@@ -76,6 +76,27 @@ def tendon_layout(design: Design, disc_index: NDArray, crossing_s: dict[float, i
     return out
 
 
+def n_params(topo: SeveralTopology) -> int:
+    """Length of `system`'s parameter vector p."""
+    k = topo.n_intervals
+    return k + 1 + 2 * (k + 1) + sum(v * (k + 1) + v + 1 + (v - 2) + 1 for v in topo.vertices)
+
+
+def unpack(topo: SeveralTopology, p: Any, cs: Any) -> tuple[list, Any, Any, Any, list[tuple]]:
+    """The parts of p (CasADi): (g (K scalars), alpha, fx (K + 1), fy (K + 1), per tendon (sel (V_t x (K + 1)),
+    off (V_t), target, c (V_t - 2), taut)); see `system`."""
+    k = topo.n_intervals
+    g = [p[i] for i in range(k)]
+    at = 3 * k + 3
+    tendons = []
+    for v in topo.vertices:
+        sel = cs.reshape(p[at:at + v * (k + 1)], k + 1, v).T
+        at += v * (k + 1)
+        tendons.append((sel, p[at:at + v], p[at + v], p[at + v + 1:at + 2 * v - 1], p[at + 2 * v - 1]))
+        at += 2 * v
+    return g, p[k], p[k + 1:2 * k + 2], p[2 * k + 2:3 * k + 3], tendons
+
+
 @functools.lru_cache(maxsize=16)
 def system(topo: SeveralTopology) -> dict[str, Any]:
     """CasADi functions of one topology: ``F(v, p)``, ``J(v, p)``, ``read(v, p)`` and the frictionless NLP.
@@ -88,12 +109,8 @@ def system(topo: SeveralTopology) -> dict[str, Any]:
     k = topo.n_intervals
     x = cs.SX.sym("x", topo.n_core)
     tau = cs.SX.sym("tau", sum(topo.pieces))
-    n_p = k + 1 + 2 * (k + 1) + sum(v * (k + 1) + v + 1 + (v - 2) + 1 for v in topo.vertices)
-    p = cs.SX.sym("p", n_p)
-    g = [p[i] for i in range(k)]
-    alpha = p[k]
-    fx, fy = p[k + 1:2 * k + 2], p[2 * k + 2:3 * k + 3]
-    at = 3 * k + 3
+    p = cs.SX.sym("p", n_params(topo))
+    g, alpha, fx, fy, tendons = unpack(topo, p, cs)
     theta = [cs.SX(0.0)] + [x[i] for i in range(k)]
     u = [x[k + i] for i in range(k)] if topo.axial else []
     strain = [alpha * ui for ui in u] if topo.axial else None
@@ -104,12 +121,7 @@ def system(topo: SeveralTopology) -> dict[str, Any]:
         energy = energy + kin.axial_energy(u, g, 1.0)
     work, rows_len, rows_slip, paths, verts, constraints = 0.0, [], [], [], [], []
     t0 = 0
-    for v in topo.vertices:
-        sel = cs.reshape(p[at:at + v * (k + 1)], k + 1, v).T
-        at += v * (k + 1)
-        off, target = p[at:at + v], p[at + v]
-        c, taut = p[at + v + 1:at + 2 * v - 1], p[at + 2 * v - 1]
-        at += 2 * v
+    for v, (sel, off, target, c, taut) in zip(topo.vertices, tendons):
         pts = []
         for i in range(v):
             a = cs.dot(sel[i, :].T, TH)
@@ -190,8 +202,18 @@ class SeveralPrepared:
 
     def params(self, windings_mm: NDArray[np.float64], taut: NDArray[np.bool_]) -> NDArray[np.float64]:
         """The parameter vector of `system` at these windings (one per motor) and taut tendons."""
-        parts = [self._head]
-        for (sel, off, c), t, tt in zip(self._tendon_parts, self.targets(windings_mm), taut):
+        return self.params_of(self.targets(windings_mm), taut)
+
+    def params_of(self, targets: NDArray[np.float64], taut: NDArray[np.bool_], load_factor: float = 1.0
+                  ) -> NDArray[np.float64]:
+        """The parameter vector of `system` at these target paths / L (T,), taut tendons and a factor on the loads."""
+        head = self._head
+        if load_factor != 1.0:
+            k = self.topology.n_intervals
+            head = head.copy()
+            head[k + 1:] *= load_factor
+        parts = [head]
+        for (sel, off, c), t, tt in zip(self._tendon_parts, targets, taut):
             parts += [sel, off, [t], c, [float(tt)]]
         return np.concatenate(parts)
 

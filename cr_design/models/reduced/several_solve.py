@@ -1,29 +1,33 @@
 """Several tendons: the solve (continuation in the windings, the active set, IPOPT) and its Shape.
 
 See `cr_design.models.reduced.several` for the equations. A solve starts from the last solution of
-the same design (any windings; with ``warm_start``) or from the straight rod, and continues the
-windings from there to the asked ones in steps that halve on a failed Newton run. Without friction,
-when Newton fails, IPOPT solves the energy minimum (its multipliers are the tensions) and Newton
-polishes its answer.
+the same design (any windings; with ``warm_start``) or from the straight rod. The fast path is the
+condensed Newton (`cr_design.models.reduced.several_fast`, on `cr_design.models.reduced.several_shooting`:
+1 + T + P unknowns). When it fails, the full system (2 K + P unknowns) is continued in the windings
+from there to the asked ones in steps that halve on a failed Newton run; without friction, when
+that fails too, IPOPT solves the energy minimum (its multipliers are the tensions) and Newton
+polishes its answer. Both paths solve the same discrete equations.
 """
 
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from cr_design.design import Design
+from cr_design.models.reduced import several_fast
 from cr_design.models.reduced.config import ReducedConfig
 from cr_design.models.reduced.several import SeveralPrepared, ipopt, newton, system
+from cr_design.models.reduced.several_fast import SLACK, Start, check
+from cr_design.models.reduced.several_shooting import condensed_topology, z_of
 from cr_design.shape import Shape, WarmStart
 
 #: Smallest continuation step (a fraction of the change of the windings).
 MIN_STEP = 1.0 / 512
-#: Slack in the active-set and acceptance checks (scaled tensions and lengths).
-SLACK = 1e-9
 
 
 def _key(design: Design, config: ReducedConfig, direction: str) -> tuple:
@@ -50,28 +54,14 @@ def _continue(prep: SeveralPrepared, v: NDArray, w_from: NDArray, w_to: NDArray,
     return v, True, iters
 
 
+def _read(prep: SeveralPrepared, v: NDArray, w: NDArray, taut: NDArray) -> list[NDArray]:
+    """`several.system`'s read-out of the full system's state ``v`` as numpy arrays."""
+    return [np.asarray(a) for a in system(prep.topology)["read"](v, prep.params(w, taut))]
+
+
 def _check(prep: SeveralPrepared, v: NDArray, w: NDArray, taut: NDArray) -> tuple[NDArray, str]:
     """(the taut set the state asks for, the reason it is not acceptable or "")."""
-    read = system(prep.topology)["read"](v, prep.params(w, taut))
-    paths = np.asarray(read[4]).ravel()
-    targets = prep.targets(w)
-    tau = v[prep.topology.n_core:]
-    want = taut.copy()
-    for t, sl in enumerate(prep.piece_slices()):
-        if taut[t] and tau[sl][0] < -SLACK:
-            want[t] = False
-        if not taut[t] and paths[t] > targets[t] + SLACK:
-            want[t] = True
-    if not np.array_equal(want, taut):
-        return want, "active set"
-    th = np.asarray(read[2]).ravel()
-    for t, (st, _) in enumerate(prep.layout):
-        vx = np.asarray(read[5 + t])
-        d = np.diff(vx, axis=1)
-        along = d[0] * np.cos(th[st[:-1]]) + d[1] * np.sin(th[st[:-1]])
-        if np.any(along <= 0.0):
-            return want, f"tendon {t} piece {int(np.argmin(along)) + 1} reversed (two guide holes met: past the reach)"
-    return want, ""
+    return check(prep, v[prep.topology.n_core:], _read(prep, v, w, taut), w, taut)
 
 
 def _ipopt(prep: SeveralPrepared, v: NDArray, w: NDArray) -> tuple[NDArray | None, NDArray, int]:
@@ -89,23 +79,34 @@ def _ipopt(prep: SeveralPrepared, v: NDArray, w: NDArray) -> tuple[NDArray | Non
     return np.concatenate([np.asarray(sol["x"]).ravel(), tau]), taut, int(stats.get("iter_count", 0))
 
 
-def solve(design: Design, config: ReducedConfig, direction: str, memory: dict, initial: Any = None) -> Shape:
-    """The equilibrium of a several-tendon design at ``design.windings_mm``; never raises on solver failure."""
+def solve(design: Design, config: ReducedConfig, direction: str, memory: dict, initial: Any = None,
+          condensed: bool = True) -> Shape:
+    """The equilibrium of a several-tendon design at ``design.windings_mm``; never raises on solver failure.
+
+    ``condensed`` (the default) tries the condensed Newton path (`cr_design.models.reduced.several_fast`)
+    first; False solves with the full system only (the reference the tests and benchmarks compare with)."""
     t0 = time.perf_counter()
     prep = SeveralPrepared(design, config, direction)
     n = prep.topology.n_core + sum(prep.topology.pieces)
     w = np.array(design.windings_mm, dtype=float)
     taut = w[prep.motor] > 0.0
     key = _key(design, config, direction)
-    last = memory.get(key) if config.warm_start else None
-    w_from, v = (last[0], last[1].copy()) if last is not None else (np.zeros_like(w), np.zeros(n))
+    last: Remembered | None = memory.get(key) if config.warm_start else None
     if not np.any(w) and not prep.has_loads:
-        return shape_of(prep, np.zeros(n), w, np.zeros(len(taut), dtype=bool), True, "ok", 0, t0, "exact")
-    method, iters, why = "newton", 0, ""
-    tol = config.tol
+        return shape_of(prep, np.zeros(n), None, w, np.zeros(len(taut), dtype=bool), True, "ok", 0, t0, "exact")
+    iters, why, tol = 0, "", config.tol
+    if condensed and config.solver in ("auto", "newton"):
+        fast = several_fast.solve(prep, w, None if last is None else last.start, tol)
+        if fast.ok:
+            _remember(memory, key, Remembered(w.copy(), fast.v.copy(), fast.start))
+            return shape_of(prep, fast.v, fast.read, w, fast.taut, True, "ok", fast.iterations, t0, "shooting")
+        iters = fast.iterations
+    w_from, v = (last.windings_mm, last.v.copy()) if last is not None else (np.zeros_like(w), np.zeros(n))
+    method = "newton"
     ok = False
     if config.solver in ("auto", "newton"):
-        v, ok, iters = _continue(prep, v, w_from, w, taut, tol)
+        v, ok, it = _continue(prep, v, w_from, w, taut, tol)
+        iters += it
         for _ in range(2 * len(taut) + 1):
             if not ok:
                 break
@@ -129,17 +130,35 @@ def solve(design: Design, config: ReducedConfig, direction: str, memory: dict, i
         else:
             why = "ipopt: no solution"
     if ok:
-        if len(memory) >= 32:
-            memory.pop(next(iter(memory)))
-        memory[key] = (w.copy(), v.copy())
-        return shape_of(prep, v, w, taut, True, "ok", iters, t0, method)
-    return shape_of(prep, np.zeros(n), w, taut, False, why or "newton: no convergence", iters, t0, method)
+        read = _read(prep, v, w, taut)
+        topo = condensed_topology(prep)
+        z = z_of(prep, topo, float(v[0]), v[prep.topology.n_core:], read[5:])
+        _remember(memory, key, Remembered(w.copy(), v.copy(), Start(w.copy(), z, taut.copy())))
+        return shape_of(prep, v, read, w, taut, True, "ok", iters, t0, method)
+    return shape_of(prep, np.zeros(n), None, w, taut, False, why or "newton: no convergence", iters, t0, method)
 
 
-def shape_of(prep: SeveralPrepared, v: NDArray, w: NDArray, taut: NDArray, ok: bool, message: str, iters: int,
-             t0: float, method: str) -> Shape:
-    """The Shape of a several-tendon state (converged if ``ok``)."""
-    read = system(prep.topology)["read"](v, prep.params(w, taut))
+@dataclass(frozen=True)
+class Remembered:
+    """The last solution of a design: its windings, the full system's variables and the fast path's start."""
+
+    windings_mm: NDArray[np.float64]
+    v: NDArray[np.float64]
+    start: Start
+
+
+def _remember(memory: dict, key: tuple, entry: Remembered) -> None:
+    if key not in memory and len(memory) >= 32:
+        memory.pop(next(iter(memory)))
+    memory[key] = entry
+
+
+def shape_of(prep: SeveralPrepared, v: NDArray, read: list | None, w: NDArray, taut: NDArray, ok: bool, message: str,
+             iters: int, t0: float, method: str) -> Shape:
+    """The Shape of a several-tendon state (converged if ``ok``); ``read``: its read-out (`_read`), None: of the
+    straight rod (computed here without building the full system)."""
+    if read is None:
+        read = _straight_read(prep)
     L, fs = prep.L, prep.force_scale
     X, Y, TH = (np.asarray(read[i]).ravel() for i in range(3))
     strain = np.asarray(read[3]).ravel()
@@ -164,3 +183,13 @@ def shape_of(prep: SeveralPrepared, v: NDArray, w: NDArray, taut: NDArray, ok: b
         segment_tensions_N=pieces[0] if friction else None, warm_start=WarmStart(TH, strain),
         tendon_tensions_N=tensions, tendon_vertices_mm=tuple(verts), tendon_piece_tensions_N=tuple(pieces),
     )
+
+
+def _straight_read(prep: SeveralPrepared) -> list[NDArray]:
+    """The read-out of the straight, unloaded rod (`_read`'s layout)."""
+    k = prep.topology.n_intervals
+    s = prep.grid.s_mm / prep.L
+    verts = [np.vstack([s[st], off / prep.L]) for st, off in prep.layout]
+    paths = np.array([np.hypot(*np.diff(vx, axis=1)).sum() for vx in verts])
+    strain = np.zeros(k if prep.topology.axial else 0)
+    return [s, np.zeros(k + 1), np.zeros(k + 1), strain, paths, *verts]

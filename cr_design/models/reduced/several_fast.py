@@ -3,25 +3,32 @@
 From a start (the last solution of the same design, or the straight rod without tension) the
 parameters move along a straight line to the asked ones: each taut tendon's target path from its
 path at the start to l0_t - w_motor(t), and from the straight rod the loads from 0 to 1. Steps are
-sized by the tangent (its largest predicted change of an angle at most `STEP_RAD`, `LOADED_STEP_RAD`
-under loads), predicted along it and halved on a failed Newton run. Which tendons are taut is
-settled as in `cr_design.models.reduced.several_solve` (an active-set loop, `check`); a tendon that
-turns taut is pulled from its path to its target by the same continuation.
+sized by the tangent (its largest predicted change of an angle or a tension moment at most
+`STEP_RAD`, `LOADED_STEP_RAD` under loads), predicted along it and halved on a failed Newton run.
+Which tendons are taut changes where a tendon's margin crosses 0 (`follow`, `edge_set`); at the
+end the active-set check of `cr_design.models.reduced.several_solve` (`check`) applies, and a
+tendon that it turns taut is pulled from its path to its target by the same continuation.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from cr_design.models.reduced.continuation import LOADED_STEP_RAD, STEP_RAD
+from cr_design.models.reduced.continuation import LOADED_STEP_RAD
 from cr_design.models.reduced.several import SeveralPrepared
 from cr_design.models.reduced.several_shooting import (Condensed, build, condensed_topology, newton,
                                                        straight_z)
 
+#: Continuation steps of at most this predicted change of any angle or tension moment (z), rad. Two
+#: taut tendons that oppose each other start, in linear theory, on a branch of large tensions that
+#: the rod leaves as it bends; a longer step can land on another equilibrium of the same taut set
+#: (3 of 30 random three-tendon designs at 2.2 rad, none at 0.5, each checked by a sweep in 40 steps).
+STEP_RAD = 0.5
 #: Smallest continuation step (a fraction of the way).
 MIN_STEP = 1.0 / 256
 #: Slack in the active-set and acceptance checks (scaled tensions and lengths).
@@ -140,31 +147,28 @@ def follow(c: Condensed, z: NDArray, jac: NDArray | None, taut: NDArray, line: L
     converged, Newton iterations, reason of a failure).
 
     Where a tendon must turn (`margins` < 0 after a step), the step is cut back to where its margin
-    crosses 0 (linear interpolation) and the tendon turns there, so that it turns smoothly."""
+    crosses 0 (linear interpolation); there, and wherever a margin is 0 (the straight rod), `edge_set`
+    chooses which tendons are taut from the tangent, so that they turn smoothly."""
     topo = c.topology
     n_tension = sum(topo.n_tensions)
-    angles = np.ones(topo.n_z, dtype=bool)
-    angles[1:1 + n_tension] = False
     step_rad = LOADED_STEP_RAD if line.prep.has_loads else STEP_RAD
     taut = taut.copy()
     s, step, iters, turns = 0.0, None, 0, 0
     q = margins(c, z, line, s, taut)
+    edge = np.abs(q) <= SLACK
     while s < 1.0:
+        if np.any(edge) and turns < 4 * len(taut):
+            turns += 1
+            new, jac = edge_set(c, z, line, s, taut, edge, q)
+            if not np.array_equal(new, taut):
+                taut, q = new, margins(c, z, line, s, new)
+        edge[:] = False
         if jac is None:
             jac = np.asarray(c.jac(z, line.params(s, taut)))
         tangent = _tangent(c, z, jac, line, s, taut)
-        if np.any(np.abs(q) <= SLACK) and turns < 4 * len(taut):  # on the edge: turn a tendon that leaves it
-            dq = (margins(c, z + 1e-6 * tangent, line, s + 1e-6, taut) - q) / 1e-6
-            leaving = (np.abs(q) <= SLACK) & (dq < 0.0)
-            if np.any(leaving):
-                t = int(np.argmin(np.where(leaving, dq, np.inf)))
-                taut[t] = not taut[t]
-                turns += 1
-                jac, q = None, margins(c, z, line, s, taut)
-                continue
         finite = bool(np.all(np.isfinite(tangent)))
         if step is None:
-            change = float(np.abs(tangent[angles]).max()) if finite else 0.0
+            change = float(np.abs(tangent).max()) if finite else 0.0  # angles and tension moments
             step = 1.0 / max(1, math.ceil(change / step_rad))
         s1 = min(1.0, s + step)
         zn, ok, it, why, jn = newton(c.resid, c.jac, z + (s1 - s) * tangent if finite else z, line.params(s1, taut),
@@ -178,13 +182,12 @@ def follow(c: Condensed, z: NDArray, jac: NDArray | None, taut: NDArray, line: L
         qn = margins(c, zn, line, s1, taut)
         turn = qn < -SLACK
         if np.any(turn) and turns < 4 * len(taut):
-            turns += 1
             frac = np.where(turn, np.clip(q / np.where(turn, q - qn, 1.0), 0.0, 1.0), np.inf)
             t = int(np.argmin(frac))
             s_e = s + float(frac[t]) * (s1 - s)
-            if s_e - s <= 1e-9:  # at the start of the step: turn there and take the step again
-                taut[t] = not taut[t]
-                jac, q = None, margins(c, z, line, s, taut)
+            edge[t] = True
+            if s_e - s <= 1e-9:  # at the start of the step: it turns there, and the step is taken again
+                q[t] = -np.inf
                 continue
             if s1 - s_e > 1e-9:  # inside the step: the equilibrium where the margin crosses 0
                 ze, ok, it, _, je = newton(c.resid, c.jac, z + float(frac[t]) * (zn - z), line.params(s_e, taut),
@@ -192,11 +195,57 @@ def follow(c: Condensed, z: NDArray, jac: NDArray | None, taut: NDArray, line: L
                 iters += it
                 if ok:
                     zn, s1, jn = ze, s_e, je
-            taut[t] = not taut[t]
-            jn, qn = None, margins(c, zn, line, s1, taut)
+                    qn = margins(c, zn, line, s1, taut)
         z, s, q = zn, s1, qn
         jac = jn
     return z, jac, taut, True, iters, ""
+
+
+def edge_set(c: Condensed, z: NDArray, line: Line, s: float, taut: NDArray, edge: NDArray, q: NDArray
+             ) -> tuple[NDArray, NDArray | None]:
+    """The taut set to continue with from an equilibrium where the ``edge`` tendons may turn, and its Jacobian.
+
+    Of the edge tendons' 2^m states (the others keep theirs; one with a negative margin turns), the
+    one whose tangent exists (the linearized equations are consistent: two taut tendons on one route
+    need one target) and keeps every edge margin from falling (a taut tendon's tension, a slack one's
+    target minus its path), with the fewest turns. One exact Jacobian with every tendon taut gives them
+    all: a slack tendon's row is its first tension's."""
+    topo = c.topology
+    n_t = len(taut)
+    every = np.ones(n_t, dtype=bool)
+    p = line.params(s, every)
+    j_all = np.asarray(c.jac(z, p))
+    h = 1e-7
+    dr_all = (c.resid(z, line.params(s + h, every)) - c.resid(z, p)) / h
+    rows = 1 + sum(topo.base.pieces) + np.arange(n_t)
+    first = np.array([sl.start for sl in topo.tension_slices()])
+    forced = edge & (q < -SLACK)
+    free = np.flatnonzero(edge & ~forced)
+    base = taut.copy()
+    base[forced] = ~taut[forced]
+    best: tuple[int, NDArray, NDArray] | None = None
+    for bits in itertools.product((True, False), repeat=len(free)):
+        cand = base.copy()
+        cand[free] = bits
+        J, dr = j_all.copy(), dr_all.copy()
+        for t in np.flatnonzero(~cand):
+            J[rows[t]] = 0.0
+            J[rows[t], first[t]] = 1.0
+            dr[rows[t]] = 0.0
+        tangent = -np.linalg.lstsq(J, dr, rcond=None)[0]
+        if not np.all(np.isfinite(tangent)) or \
+                np.abs(J @ tangent + dr).max() > 1e-6 * max(1.0, float(np.abs(dr).max())):
+            continue  # inconsistent
+        rate = np.where(cand, tangent[first], -(j_all[rows] @ tangent + dr_all[rows]))
+        if np.any(rate[edge] < -1e-9):
+            continue
+        turns = int(np.sum(cand != taut))
+        if best is None or turns < best[0]:
+            best = (turns, cand, J)
+    if best is None:  # (no state keeps every margin: the edge tendons with the lowest margin turn)
+        base[edge & (q <= q[edge].min())] = ~taut[edge & (q <= q[edge].min())]
+        return base, None
+    return best[1], best[2]
 
 
 def _tangent(c: Condensed, z: NDArray, jac: NDArray, line: Line, s: float, taut: NDArray) -> NDArray:

@@ -7,7 +7,7 @@ with a timer around each phase: imports, the problem, the process pool's start, 
 generations (their fitness evaluations, the checkpoints), the final polish, the recompute of the
 best design by the single-design model and the output files (JSON, the two plots).
 
-``commands``: the optimize commands of issue 23's goals (defaults, ``--budget-s 5``, friction with
+``commands``: the optimize commands of the fast-path goals (defaults, ``--budget-s 5``, friction with
 rigid discs, the inchworm with friction), one fresh process each: wall and CPU seconds, the
 result, and the certified optimum of the grid (data/grid_optima.json) beside it.
 
@@ -21,7 +21,7 @@ the load, CPU time much less. Numba's cache must be warm (run any optimize once 
     python benchmarks/bench_wall.py --workers 1 --repeat 1
     python benchmarks/bench_wall.py reproduce              # reproduce --quick
     python benchmarks/bench_wall.py reproduce --full
-    python benchmarks/bench_wall.py commands               # the optimize commands of issue 23, one run each
+    python benchmarks/bench_wall.py commands               # the optimize commands of the fast-path goals, one run each
     python benchmarks/bench_wall.py --json benchmarks/results/bench_wall_optimize.json   # for docs/benchmarks.md
 """
 
@@ -161,7 +161,7 @@ def run_optimize(args, rec: Record) -> None:
             optimize_phases(base + ["--out", str(Path(tmp) / "phases")], rec)
 
 
-#: The optimize commands of issue 23's goals: (label, arguments, key of the certified optimum in
+#: The optimize commands of the fast-path goals: (label, arguments, key of the certified optimum in
 #: data/grid_optima.json friction_optima, or None).
 COMMANDS: tuple[tuple[str, list[str], str | None], ...] = (
     ("plain circle, defaults (goal <= 5 s)", ["--target", "circle", "--study", "plain"], None),
@@ -236,7 +236,7 @@ def main() -> None:
     add_json_option(ap)
     args = ap.parse_args()
     if args.what == "commands":
-        rec = Record("bench_wall_commands", "Wall time of the optimize commands of issue 23 (seed 0, fresh processes)")
+        rec = Record("bench_wall_commands", "Wall time of the optimize commands of the fast-path goals (seed 0, fresh processes)")
         run_commands(args, rec)
         rec.write(args.json)
         return

@@ -15,6 +15,14 @@ The windings of each target are K w genes (one motor-grid index per motor). The 
 `refine` is the same search for the run's best genome
 after the GA (a stage of the pipeline for several motors). A failed solve is counted and given
 the penalty; it never raises.
+
+With the default model, a body that the batched several-tendon solver covers
+(`cr_design.models.batch.several_solver.applies`: frictionless, thin discs, no gravity) is solved
+by it (about a millisecond per equilibrium against about a second): the search's moves continue
+from the state of the point they move from, the cold solves from the straight rod. The same
+equilibria as the reduced model's to its tolerance; a cold solve on which the batch's Newton fails
+is solved by the reduced model (which may still find it with IPOPT), so the evaluations are the
+same; one past the reach (a tendon piece reversed) fails as the reduced model's does, at once.
 """
 
 from __future__ import annotations
@@ -46,14 +54,47 @@ class MotorEvaluator:
         self.layout: GeneLayout = motor_layout(problem, len(problem.targets))
         self.model, self.scout, self.s_m, self.target_xy, self.penalty_z_mm2 = solver_and_targets(problem, config, model)
         self.solves = self.failed = 0
+        self.batch_config = self.model.config if model is None else None
+        """The reduced model's settings that the batched solver follows (None: the given model only)."""
+        self._chains: dict[tuple, Any] = {}
+
+    def _batched(self, design, initial, scout: bool):
+        """(z per target, the batched state or None where it failed) of ``design`` by the batched
+        solver, or None where it does not apply or (not ``scout``) its Newton fails."""
+        from cr_design.models.batch.several_newton import REVERSED
+        from cr_design.models.batch.several_solver import SeveralState, applies, prepare, sweep
+
+        cfg = self.batch_config
+        if cfg is None or not applies(design, cfg):
+            return None
+        key = (design.segments_mm, design.routes)
+        chain = self._chains.get(key)
+        if chain is None:
+            if len(self._chains) > 64:
+                self._chains.clear()
+            chain = self._chains[key] = prepare(design, cfg)
+        start = initial if isinstance(initial, SeveralState) else None
+        sw = sweep(chain, [design.windings_mm], start=start)
+        if not sw.converged[0]:
+            past = sw.status[0] == REVERSED
+            return (np.full(len(self.target_xy), self.penalty_z_mm2), None) if scout or past else None
+        pts = sw.points_at(self.s_m)[0]
+        z = np.sum((pts[None, :, :] - self.target_xy) ** 2, axis=(1, 2))
+        return np.where(np.isfinite(z), z, self.penalty_z_mm2), sw.state(0)
 
     def solve_at(self, body: Body, index: tuple[int, ...], initial=None, scout: bool = False):
-        """(z per target, shape (T,), the Shape or None) of ``body`` at motor-grid ``index``."""
+        """(z per target, shape (T,), the Shape (or the batched solver's state) or None) of ``body``
+        at motor-grid ``index``; ``initial``: the Shape or state of a nearby point to start from."""
         design = body.design(index)
         self.solves += 1
         if design is None:
             self.failed += 1
             return np.full(len(self.target_xy), self.penalty_z_mm2), None
+        fast = self._batched(design, initial, scout)
+        if fast is not None:
+            if fast[1] is None:
+                self.failed += 1
+            return fast
         p = self.problem
         model = self.scout if scout else self.model
         kw = {"direction": p.direction} if p.friction_coefficient > 0.0 else {}

@@ -4,14 +4,18 @@ The equations are `cr_design.models.batch.several_kernel`'s. One equilibrium is 
 model's several-tendon solve finds it (`cr_design.models.reduced.several_solve`): continued from a
 start state (the straight rod, or the last equilibrium of a path) to the asked windings in steps
 that halve on a failed Newton run (down to 1/512 of the change), the first step predicted along the
-tangent, the later ones by the secant; Newton with exact Jacobians, steps limited to 0.5 (a
+tangent, the later ones by the secant, the active-set rule applied at every step (unlike the
+reduced model, whose Newton keeps the start's taut set up to the end and leaves a failure to IPOPT); Newton with exact Jacobians, steps limited to 0.5 (a
 tension's to max(0.5, |z|)) and halved on a growing max |r|. Then the active-set rule: a taut tendon
 whose tension is below -`SLACK` goes slack, a slack one longer than its length goes taut, and the
 state is solved again, at most 2 T + 1 times; an accepted state has no piece reversed (a piece
 running backward along the disc it starts at: two guide holes met, past the reach).
 
 `sweep_rows` solves a path of windings (rows), each from the last accepted state, retrying a failed
-row from the straight rod when asked.
+row from the straight rod when asked: with the tendons that its windings wind taut, as the reduced
+model starts, and where Newton fails there (not past the reach), with every other taut set (two
+tendons sharing their first pieces can have a second, spurious root with one pushing, to which
+the first start may lead, and the active set then cycles).
 """
 
 from __future__ import annotations
@@ -116,40 +120,73 @@ def newton(z, tgt, taut, g, a2, geo, tol, ws):
 
 
 @njit(cache=True)
-def continue_to(z, t_from, t_to, taut, g, a2, geo, tol, ws):
-    """Newton continued from (``z`` at targets t_from) to t_to, ``z`` updated; (converged, iterations)."""
+def flip(z, tgt, taut, rt, paths):
+    """The active-set rule on a converged state (``paths`` its tendons' paths): a taut tendon below
+    -`SLACK` goes slack, a slack one longer than its target goes taut (``taut`` updated); whether any flipped."""
+    changed = False
+    for t in range(tgt.shape[0]):
+        if taut[t] and z[1 + t] / rt[t] < -SLACK:
+            taut[t] = False
+            changed = True
+        elif not taut[t] and paths[t] > tgt[t] + SLACK:
+            taut[t] = True
+            changed = True
+    return changed
+
+
+@njit(cache=True)
+def tangent_at(z, tgt, dt, taut, g, a2, geo, ws, tangent):
+    """tangent = dz/ds at (z, targets tgt) where the targets change by dt per unit s (0 if singular)."""
     vst, voff, vstart, rt, lst, vslot = geo
     r, J, W, D, paths, A, b, step, zn, rn = ws
-    T = t_from.shape[0]
-    n = z.shape[0]
-    tangent = np.zeros(n)
-    evaluate_several(z, t_from, taut, g, a2, vst, voff, vstart, rt, lst, vslot, True, r, J, W, D, paths)
+    evaluate_several(z, tgt, taut, g, a2, vst, voff, vstart, rt, lst, vslot, True, r, J, W, D, paths)
     A[:] = J
     b[:] = 0.0
-    for t in range(T):
+    for t in range(tgt.shape[0]):
         if taut[t]:
-            b[1 + t] = t_to[t] - t_from[t]
+            b[1 + t] = dt[t]
     if not solve_linear(A, b, tangent):
         tangent[:] = 0.0
+
+
+@njit(cache=True)
+def continue_to(z, t_from, t_to, taut, g, a2, geo, tol, ws):
+    """Newton continued from (``z`` at targets t_from) to t_to, ``z`` and ``taut`` updated; (converged,
+    iterations). The active-set rule is applied at every accepted step (a tendon that a taut start
+    would have to push goes slack on the way rather than at the end)."""
+    rt = geo[3]
+    paths = ws[4]
+    T = t_from.shape[0]
+    n = z.shape[0]
+    tangent, dt = np.zeros(n), t_to - t_from
+    tangent_at(z, t_from, dt, taut, g, a2, geo, ws, tangent)
     s, ds, iters = 0.0, 1.0, 0
     sp, have_prev = 0.0, False
-    zp, guess, tgt = np.zeros(n), np.zeros(n), np.zeros(T)
+    zp, guess, tgt, keep = np.zeros(n), np.zeros(n), np.zeros(T), taut.copy()
     while s < 1.0:
         s1 = min(1.0, s + ds)
         for i in range(n):
             guess[i] = z[i] + ((z[i] - zp[i]) * (s1 - s) / (s - sp) if have_prev else (s1 - s) * tangent[i])
         for t in range(T):
-            tgt[t] = t_from[t] + s1 * (t_to[t] - t_from[t])
+            tgt[t] = t_from[t] + s1 * dt[t]
+        keep[:] = taut
         ok, it = newton(guess, tgt, taut, g, a2, geo, tol, ws)
         iters += it
+        flipped = ok and flip(guess, tgt, taut, rt, paths)
+        if flipped:
+            ok, it = newton(guess, tgt, taut, g, a2, geo, tol, ws)
+            iters += it
         if ok:
             zp[:] = z
             sp = s
             z[:] = guess
             s = s1
-            have_prev = True
+            have_prev = not flipped
+            if flipped:
+                tangent_at(z, tgt, dt, taut, g, a2, geo, ws, tangent)
             ds = min(2.0 * ds, 1.0)
         else:
+            taut[:] = keep
             ds /= 2.0
             if ds < MIN_STEP:
                 return False, iters
@@ -180,22 +217,12 @@ def solve_point(z, t_from, t_to, taut, g, a2, geo, tol, ws):
     ok, iters = continue_to(z, t_from, t_to, taut, g, a2, geo, tol, ws)
     if not ok:
         return NO_CONVERGENCE, iters
-    want = taut.copy()
     for _ in range(2 * T + 1):
         evaluate_several(z, t_to, taut, g, a2, vst, voff, vstart, rt, lst, vslot, False, r, J, W, D, paths)
-        same = True
-        for t in range(T):
-            want[t] = taut[t]
-            if taut[t] and z[1 + t] / rt[t] < -SLACK:
-                want[t] = False
-            if not taut[t] and paths[t] > t_to[t] + SLACK:
-                want[t] = True
-            same = same and want[t] == taut[t]
-        if same:
+        if not flip(z, t_to, taut, rt, paths):
             if reversed_piece(vst, voff, vstart, W):
                 return REVERSED, iters
             return OK, iters
-        taut[:] = want
         ok, it = newton(z, t_to, taut, g, a2, geo, tol, ws)
         iters += it
         if not ok:
@@ -224,6 +251,19 @@ def sweep_rows(z0, taut0, t0, targets, cold_taut, straight, t_straight, retry_co
             zt, tt = straight.copy(), cold_taut[w].copy()
             code, it2 = solve_point(zt, t_straight, targets[w], tt, g, a2, geo, tol, ws)
             it += it2
+            cold = 0
+            for t in range(T):
+                cold += (1 << t) * cold_taut[w, t]
+            for mask in range(1 << T):  # Newton failed: the other taut sets at the start
+                if code == OK or code == REVERSED:
+                    break
+                if mask == cold:
+                    continue
+                zt = straight.copy()
+                for t in range(T):
+                    tt[t] = (mask >> t) & 1 == 1
+                code, it2 = solve_point(zt, t_straight, targets[w], tt, g, a2, geo, tol, ws)
+                it += it2
         status[w] = code
         iters[w] = it
         if code != OK:

@@ -59,13 +59,13 @@ class SeveralChain:
     alpha2: float
     """alpha^2 = EI / (EA L^2) (0: inextensible rod)."""
     vertex_station: NDArray[np.int64]
-    """Station of every tendon vertex, tendon-major, shape (NV,)."""
+    """Station of every vertex of the solved tendons (one per distinct route), tendon-major, shape (NV,)."""
     vertex_offset: NDArray[np.float64]
     """Signed offset / L of every vertex (0 at a crossing point), shape (NV,)."""
     vertex_start: NDArray[np.int64]
-    """First vertex of each tendon, shape (T + 1,)."""
+    """First vertex of each solved tendon, shape (G + 1,)."""
     tension_scale: NDArray[np.float64]
-    """R_t / L, shape (T,) (the unknown of tendon t is its scaled tension times this)."""
+    """R_g / L, shape (G,) (the unknown of solved tendon g is its scaled tension times this)."""
     loaded: NDArray[np.int64]
     """The stations that carry a vertex other than a base guide, increasing, shape (S,)."""
     vertex_slot: NDArray[np.int64]
@@ -74,6 +74,11 @@ class SeveralChain:
     """Each tendon's path on the straight rod, shape (T,), mm."""
     motor: NDArray[np.int64]
     """The motor of each tendon, shape (T,)."""
+    group: NDArray[np.int64]
+    """The solved tendon of each tendon, shape (T,): tendons on one route (vertices and offsets) are
+    one solved tendon of their summed tension, whose length is the shortest of theirs; the tendons
+    at that length share the tension evenly (as the reduced model's least-squares steps from the
+    straight rod share it), the others are slack."""
     straight: NDArray[np.float64]
     """The unknowns of the straight rod, shape (n,)."""
     tol: float
@@ -92,6 +97,23 @@ class SeveralChain:
     def targets(self, windings_mm: NDArray[np.float64]) -> NDArray[np.float64]:
         """(l0_t - w_motor(t)) / L, shape (W, T), for windings of shape (W, K)."""
         return (self.l0_mm[None, :] - windings_mm[:, self.motor]) / self.length_mm
+
+    def solved_targets(self, windings_mm: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The shortest target of each solved tendon's tendons, shape (W, G)."""
+        t = self.targets(windings_mm)
+        out = np.full((t.shape[0], len(self.tension_scale)), np.inf)
+        for i, g in enumerate(self.group):
+            out[:, g] = np.minimum(out[:, g], t[:, i])
+        return out
+
+    def shares(self, windings_mm: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Each tendon's share of its solved tendon's tension, shape (W, T) (0: slack, at a longer length)."""
+        t = self.targets(windings_mm)
+        binding = t <= self.solved_targets(windings_mm)[:, self.group] + 1e-12
+        count = np.zeros((t.shape[0], len(self.tension_scale)))
+        for i, g in enumerate(self.group):
+            count[:, g] += binding[:, i]
+        return binding / count[:, self.group]
 
     @property
     def geometry(self) -> tuple:
@@ -115,34 +137,36 @@ def prepare(design: Design, config: ReducedConfig | None = None) -> SeveralChain
     grid = station_grid(grid_design, config.resolution_mm)
     crossing_at = {j: int(i) for j, i in zip(union, grid.crossing_index)}
     L = design.length_mm
-    stations, offsets, starts = [], [], [0]
+    routes: list[tuple[tuple[int, ...], tuple[float, ...]]] = []
     for r in design.routes:
-        side = r.side
+        side, st, off = r.side, [], []
         for n in range(int(r.end_disc) + 1):
             if n in r.crossings:
-                stations.append(crossing_at[n])
-                offsets.append(0.0)
+                st.append(crossing_at[n])
+                off.append(0.0)
                 side = -side
-            stations.append(int(grid.disc_index[n]))
-            offsets.append(side * r.radius_mm / L)
-        starts.append(len(stations))
-    vst = np.array(stations, dtype=np.int64)
-    voff = np.array(offsets)
-    vstart = np.array(starts, dtype=np.int64)
+            st.append(int(grid.disc_index[n]))
+            off.append(side * r.radius_mm / L)
+        routes.append((tuple(st), tuple(off)))
+    unique = list(dict.fromkeys(routes))  # tendons on one route: one solved tendon (their summed tension)
+    group = np.array([unique.index(rt) for rt in routes], dtype=np.int64)
+    vst = np.array([v for st, _ in unique for v in st], dtype=np.int64)
+    voff = np.array([o for _, off in unique for o in off])
+    vstart = np.cumsum([0] + [len(st) for st, _ in unique]).astype(np.int64)
     base = np.zeros(len(vst), dtype=bool)
     base[vstart[:-1]] = True
     loaded = np.unique(vst[~base])
     slot = np.where(base, -1, np.searchsorted(loaded, vst))
     s = grid.s_mm[vst] / L
     phi = [np.arctan2(np.diff(voff[a:b]), np.diff(s[a:b])) for a, b in zip(vstart[:-1], vstart[1:])]
-    n_t = len(design.routes)
-    straight = np.concatenate([np.zeros(1 + n_t), *phi])
+    straight = np.concatenate([np.zeros(1 + len(unique)), *phi])
+    radius = np.array([abs(off[0]) for _, off in unique])
     ei = design.rod.bending_stiffness_Nmm2
     a2 = scale_alpha(ei, design.rod.axial_stiffness_N, L) ** 2 if config.axial else 0.0
-    return SeveralChain(design, grid.s_mm, grid.spacing_mm / L, float(a2), vst, voff, vstart,
-                        np.array([r.radius_mm for r in design.routes]) / L, loaded.astype(np.int64),
-                        slot.astype(np.int64), np.array([route_length_mm(design.segments_mm, r) for r in design.routes]),
-                        np.array([r.motor for r in design.routes], dtype=np.int64), straight, float(config.tol))
+    return SeveralChain(design, grid.s_mm, grid.spacing_mm / L, float(a2), vst, voff, vstart, radius,
+                        loaded.astype(np.int64), slot.astype(np.int64),
+                        np.array([route_length_mm(design.segments_mm, r) for r in design.routes]),
+                        np.array([r.motor for r in design.routes], dtype=np.int64), group, straight, float(config.tol))
 
 
 @dataclass(frozen=True, eq=False)
@@ -152,7 +176,7 @@ class SeveralState:
     z: NDArray[np.float64]
     """Shooting unknowns, shape (n,)."""
     taut: NDArray[np.bool_]
-    """Which tendons are taut, shape (T,)."""
+    """Which solved tendons are taut, shape (G,)."""
     windings_mm: NDArray[np.float64]
     """The motors' windings, shape (K,), mm."""
 
@@ -171,7 +195,7 @@ class SeveralSweep:
     z: NDArray[np.float64]
     """The unknowns of each row, shape (W, n) (NaN where failed)."""
     taut: NDArray[np.bool_]
-    """Which tendons are taut, shape (W, T)."""
+    """Which solved tendons are taut, shape (W, G)."""
     xy_mm: NDArray[np.float64]
     """Station positions, shape (W, K + 1, 2), mm (NaN where failed)."""
 
@@ -183,9 +207,15 @@ class SeveralSweep:
     @property
     def tensions_N(self) -> NDArray[np.float64]:
         """Each tendon's tension (0 when slack), shape (W, T), N (NaN where failed)."""
-        n_t = len(self.chain.motor)
-        tau = self.z[:, 1:1 + n_t] / self.chain.tension_scale
-        return np.where(self.taut, np.maximum(tau, 0.0), 0.0) * self.chain.force_scale
+        ch = self.chain
+        ng = len(ch.tension_scale)
+        tau = np.where(self.taut, np.maximum(self.z[:, 1:1 + ng] / ch.tension_scale, 0.0), 0.0)
+        return tau[:, ch.group] * ch.shares(self.windings_mm) * ch.force_scale
+
+    @property
+    def tendons_taut(self) -> NDArray[np.bool_]:
+        """Which tendons are taut (the reduced model's ``info["taut"]``), shape (W, T)."""
+        return self.taut[:, self.chain.group] & (self.chain.shares(self.windings_mm) > 0.0)
 
     def points_at(self, s_mm: NDArray[np.float64]) -> NDArray[np.float64]:
         """Centreline points at arc lengths ``s_mm`` (M,) by linear interpolation between stations (as
@@ -217,18 +247,20 @@ def sweep(chain: SeveralChain, windings_mm: NDArray[np.float64] | list[list[floa
     ws = np.atleast_2d(np.asarray(windings_mm, dtype=float))
     if ws.ndim != 2 or ws.shape[1] != n_motors or not np.all(np.isfinite(ws)):
         raise InputError(f"windings_mm: expected rows of {n_motors} finite windings (one per motor), mm")
-    targets = chain.targets(ws)
-    t_straight = chain.l0_mm / chain.length_mm
-    cold = ws[:, chain.motor] > 0.0
+    targets = chain.solved_targets(ws)
+    ng = len(chain.tension_scale)
+    t_straight = np.zeros(ng)
+    t_straight[chain.group] = chain.l0_mm / chain.length_mm
+    cold = targets < t_straight[None, :]  # a motor winds one of its tendons in (w > 0)
     if start is None:
         z0, taut0, t0 = chain.straight, cold[0].copy(), t_straight
     else:
-        z0, taut0, t0 = start.z, start.taut, chain.targets(start.windings_mm[None, :])[0]
+        z0, taut0, t0 = start.z, start.taut, chain.solved_targets(start.windings_mm[None, :])[0]
     nw, n = ws.shape[0], chain.straight.shape[0]
     status = np.zeros(nw, dtype=np.int8)
     iters = np.zeros(nw, dtype=np.int32)
     z = np.full((nw, n), np.nan)
-    taut = np.zeros((nw, len(chain.motor)), dtype=np.bool_)
+    taut = np.zeros((nw, ng), dtype=np.bool_)
     xy = np.full((nw, len(chain.s_mm), 2), np.nan)
     sweep_rows(np.ascontiguousarray(z0, dtype=float), np.ascontiguousarray(taut0, dtype=np.bool_), t0, targets,
                cold, chain.straight, t_straight, bool(retry_cold), chain.spacing, chain.alpha2, chain.geometry,

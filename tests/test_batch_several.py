@@ -58,7 +58,7 @@ def test_the_random_designs_cover_slack_tendons_mid_rod_ends_and_crossings():
 
 
 PAST = Design((25.0, 25.0, 25.0, 25.0, 25.0, 25.0),
-              tendons=(TendonRoute(10.0, (), 6, 0.0, 0), TendonRoute(-10.0, (), 3, 0.0, 1)), windings_mm=(80.0, 2.0))
+              tendons=(TendonRoute(10.0, (), 6, 0.0, 0), TendonRoute(-10.0, (), 3, 0.0, 1)), windings_mm=(120.0, 2.0))
 
 
 def test_past_the_reach_both_fail():
@@ -71,8 +71,9 @@ def test_past_the_reach_both_fail():
 def test_two_tendons_on_one_route_are_one_tendon_of_the_summed_tension(motors):
     segs = (40.0, 50.0, 10.0, 35.0, 20.0, 25.0)
     legacy = ReducedModel(CFG).solve(Design(segs, (2,), 16.342))  # one tendon (its antagonist slack)
-    two = Design(segs, tendons=(TendonRoute(10.0, (2,), 6, 0.0, motors[0]), TendonRoute(10.0, (2,), 6, 0.0, motors[1])),
-                 windings_mm=(16.342,) * (max(motors) + 1))
+    two = Design(segs, tendons=(TendonRoute(10.0, (2,), 6, 0.0, motors[0]), TendonRoute(10.0, (2,), 6, 0.0, motors[1])))
+    two = two.with_windings((16.342,) * two.n_motors)
+    assert two.windings_mm == (16.342,) * (max(motors) + 1)
     s = sweep(prepare(two, CFG), [two.windings_mm])
     assert s.converged[0], s.message(0)
     assert np.abs(s.xy_mm[0] - legacy.xy_mm).max() < 1e-8

@@ -41,7 +41,7 @@ def agree(design: Design, reduced, batched, w: int = 0) -> None:
     assert batched.tendons_taut[w].tolist() == reduced.info["taut"]
 
 
-@pytest.mark.parametrize("seed,n_tendons", [(0, 2), (1, 2), (2, 2), (3, 3), (4, 3)])
+@pytest.mark.parametrize("seed,n_tendons", [(0, 2), (1, 2), (8, 2), (3, 3), (4, 3)])
 def test_random_designs_agree_with_the_reduced_model(seed, n_tendons):
     d = random_design(seed, n_tendons)
     assert applies(d, CFG)
@@ -49,7 +49,7 @@ def test_random_designs_agree_with_the_reduced_model(seed, n_tendons):
 
 
 def test_the_random_designs_cover_slack_tendons_mid_rod_ends_and_crossings():
-    designs = [random_design(s, n) for s, n in [(0, 2), (1, 2), (2, 2), (3, 3), (4, 3)]]
+    designs = [random_design(s, n) for s, n in [(0, 2), (1, 2), (8, 2), (3, 3), (4, 3)]]
     runs = [sweep(prepare(d, CFG), [d.windings_mm]) for d in designs]
     assert all(r.converged[0] for r in runs)
     assert any(not t for r in runs for t in r.tendons_taut[0])  # a slack tendon

@@ -6,5 +6,7 @@
 compiled (Numba) march and continuation, thin or rigid discs. Capstan friction (no gravity, inextensible
 tendon, either tendon taut): `cr_design.models.batch.friction.sweep_slip` on a slip branch
 (`friction_kernel`, `friction_lanes`),
-`cr_design.models.batch.hysteresis.sweep_path` along a path with reversals.
+`cr_design.models.batch.hysteresis.sweep_path` along a path with reversals. Several tendons
+(``Design.tendons``, frictionless, thin discs): `cr_design.models.batch.several_solver.sweep` on a path of
+windings of one body (`several_kernel`, `several_newton`).
 """

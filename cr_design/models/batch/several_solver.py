@@ -13,6 +13,11 @@ says whether a design and configuration are covered (otherwise use the reduced m
 
 A failure is a status of that row (`STATUS`), never an exception; a row that fails from the last
 state is tried again from the straight rod (``retry_cold``), as the reduced model solves it cold.
+
+Known limit: two tendons on opposite sides both taut (co-contraction) can have several equilibria
+at one set of windings (one body of benchmarks/bench_several_batch.py has at least four, with
+elastic energies 91, 34, 24 and 12 EI / L); this solver and the reduced model each find one of
+them, not always the same one, and neither looks for the one of least energy.
 """
 
 from __future__ import annotations

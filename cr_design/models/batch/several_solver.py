@@ -7,7 +7,7 @@ solves the same discrete equations as the reduced model's several-tendon solve
 ([`cr_design.models.ReducedModel`][cr_design.models.ReducedModel] on a design with ``tendons``:
 frictionless, no gravity, inextensible tendons, thin discs, the default ``ReducedConfig``) with the
 same active-set rule and checks, so the two agree to the solver tolerance
-(tests/test_batch_several.py: <= 1e-6 mm); [`applies`][cr_design.models.batch.several_solver.applies]
+(tests/test_batch_several.py: <= 1e-6 mm); `applies`
 says whether a design and configuration are covered (otherwise use the reduced model). The march is
 `cr_design.models.batch.several_kernel`, the solve `cr_design.models.batch.several_newton`.
 

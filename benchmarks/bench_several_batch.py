@@ -9,8 +9,9 @@ motor t, random sides, crossings and end discs). For each body:
   grid need);
 * batched cold: single solves from the straight rod at ``--cold`` random windings per body;
 * reduced: cold ``ReducedModel.solve`` (the several-motor evaluator's model) at the first
-  ``--single`` of those windings, and the largest deviation of the two centrelines where both
-  solved (mm).
+  ``--single`` of those windings, the largest deviation of the two centrelines where both
+  solved (mm) and the points where they differ (co-contracted antagonists have several
+  equilibria: `cr_design.models.batch.several_solver`).
 
 Printed: equilibria, CPU seconds (``time.process_time``), wall seconds, equilibria per CPU second,
 failed points, the deviation and the load average (this project's machine has two cores shared by
@@ -91,7 +92,7 @@ def main() -> None:
                 n, failed = n + 1, failed + int(not s.converged[0])
         return n, failed
 
-    dev = [0.0]
+    dev = [0.0, 0, 0]  # largest deviation, points both solved, points that differ by more than 1e-6 mm
 
     def reduced():
         n = failed = 0
@@ -100,19 +101,24 @@ def main() -> None:
                 shape = ev.model.solve(d.with_windings(body.windings_mm(row)))
                 b = cold[k * args.cold + j]
                 if shape.converged and b.converged[0]:
-                    dev[0] = max(dev[0], float(np.abs(b.xy_mm[0] - shape.xy_mm).max()))
+                    e = float(np.abs(b.xy_mm[0] - shape.xy_mm).max())
+                    dev[0], dev[1], dev[2] = max(dev[0], e), dev[1] + 1, dev[2] + int(e > 1e-6)
+                elif shape.converged != bool(b.converged[0]):
+                    dev[2] += 1
                 n, failed = n + 1, failed + int(not shape.converged)
         return n, failed
 
     timed("batched sweep", batched_sweep)
     timed("batched cold", batched_cold)
     timed("reduced cold", reduced)
-    print(f"largest centreline deviation batched vs reduced: {dev[0]:.2e} mm;  load average {os.getloadavg()}")
+    print(f"largest centreline deviation batched vs reduced: {dev[0]:.2e} mm on {dev[1]} points both solved; "
+          f"{dev[2]} points differ (> 1e-6 mm, or one of the two failed);  load average {os.getloadavg()}")
     for label, (n, failed, c, w) in rows.items():
         rec.figure(f"{label}, equilibria per CPU second", round(n / c, 2), "1/s")
         rec.figure(f"{label}, equilibria", n, "")
         rec.figure(f"{label}, failed", failed, "")
     rec.figure("largest centreline deviation, batched vs reduced", dev[0], "mm")
+    rec.figure("points where batched and reduced differ (> 1e-6 mm or one failed)", dev[2], "")
     rec.write(args.json)
 
 

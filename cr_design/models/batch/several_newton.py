@@ -13,10 +13,9 @@ running backward along the disc it starts at: two guide holes met, past the reac
 
 `sweep_rows` solves a path of windings (rows), each from the last accepted state, retrying a failed
 row from the straight rod when asked: with the tendons that its windings wind taut, as the reduced
-model starts, and where that fails (Newton, or a piece reversed), with every other taut set (two
+model starts, and where Newton fails there (not past the reach), with every other taut set (two
 tendons sharing their first pieces can have a second, spurious root with one pushing, to which
-the first start may lead, and the active set then cycles; near the reach another start can
-find the reduced model's state with no piece reversed).
+the first start may lead, and the active set then cycles).
 """
 
 from __future__ import annotations
@@ -255,8 +254,8 @@ def sweep_rows(z0, taut0, t0, targets, cold_taut, straight, t_straight, retry_co
             cold = 0
             for t in range(T):
                 cold += (1 << t) * cold_taut[w, t]
-            for mask in range(1 << T):  # failed: the other taut sets at the start
-                if code == OK:
+            for mask in range(1 << T):  # Newton failed: the other taut sets at the start
+                if code == OK or code == REVERSED:
                     break
                 if mask == cold:
                     continue

@@ -182,7 +182,8 @@ def follow(c: Condensed, z: NDArray, jac: NDArray | None, taut: NDArray, line: L
         qn = margins(c, zn, line, s1, taut)
         turn = qn < -SLACK
         if np.any(turn) and turns < 4 * len(taut):
-            frac = np.where(turn, np.clip(q / np.where(turn, q - qn, 1.0), 0.0, 1.0), np.inf)
+            with np.errstate(divide="ignore", invalid="ignore"):  # a margin already below 0: q = qn
+                frac = np.where(turn, np.clip(q / np.where(turn, q - qn, 1.0), 0.0, 1.0), np.inf)
             t = int(np.argmin(frac))
             s_e = s + float(frac[t]) * (s1 - s)
             edge[t] = True

@@ -107,7 +107,8 @@ TWO = ["circle", "two-half-circles"]
 
 @pytest.mark.slow
 @pytest.mark.skipif(not os.environ.get("CR_DESIGN_MULTI_OPTIMUM"),
-                    reason="more than 15 min (a several-tendon solve costs ~1 s): CR_DESIGN_MULTI_OPTIMUM=1 runs it")
+                    reason="opt-in (CR_DESIGN_MULTI_OPTIMUM=1, about 10 s): on its tiny grid (d 90 + 90, w 30) a second "
+                           "motor gains nothing, so its first check fails; a grid where two motors gain is to replace it")
 def test_two_motors_beat_the_one_motor_body_and_reach_the_certified_optimum():
     from cr_design.optimize.motor_exhaustive import certify
 

@@ -31,7 +31,7 @@ from cr_design.design import Design
 from cr_design.errors import InputError
 from cr_design.models.batch.several_newton import OK, STATUS, sweep_rows
 from cr_design.models.reduced.config import ReducedConfig
-from cr_design.models.reduced.grid import station_grid
+from cr_design.models.reduced.several import several_grid
 from cr_design.models.reduced.topology import scale_alpha
 from cr_design.tendons import route_length_mm
 
@@ -137,22 +137,9 @@ def prepare(design: Design, config: ReducedConfig | None = None) -> SeveralChain
     if not applies(design, config):
         raise InputError("design: the batched several-tendon solver covers several frictionless tendons on thin "
                          "discs without gravity, inextensible (use ReducedModel)")
-    union = tuple(sorted({j for r in design.routes for j in r.crossings}))
-    grid_design = Design(design.segments_mm, union, 0.0, design.rod, design.discs, tendon=design.tendon)
-    grid = station_grid(grid_design, config.resolution_mm)
-    crossing_at = {j: int(i) for j, i in zip(union, grid.crossing_index)}
+    _, grid, layout = several_grid(design, config.resolution_mm)  # the reduced model's stations and routes
     L = design.length_mm
-    routes: list[tuple[tuple[int, ...], tuple[float, ...]]] = []
-    for r in design.routes:
-        side, st, off = r.side, [], []
-        for n in range(int(r.end_disc) + 1):
-            if n in r.crossings:
-                st.append(crossing_at[n])
-                off.append(0.0)
-                side = -side
-            st.append(int(grid.disc_index[n]))
-            off.append(side * r.radius_mm / L)
-        routes.append((tuple(st), tuple(off)))
+    routes = [(tuple(int(v) for v in st), tuple(float(o) / L for o in off)) for st, off in layout]
     unique = list(dict.fromkeys(routes))  # tendons on one route: one solved tendon (their summed tension)
     group = np.array([unique.index(rt) for rt in routes], dtype=np.int64)
     vst = np.array([v for st, _ in unique for v in st], dtype=np.int64)

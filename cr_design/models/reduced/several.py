@@ -97,6 +97,18 @@ def unpack(topo: SeveralTopology, p: Any, cs: Any) -> tuple[list, Any, Any, Any,
     return g, p[k], p[k + 1:2 * k + 2], p[2 * k + 2:3 * k + 3], tendons
 
 
+def several_grid(design: Design, resolution_mm: float) -> tuple[Design, Any, list[tuple[NDArray[np.int64], NDArray[np.float64]]]]:
+    """The stations of a several-tendon design and its routes on them: (the one-tendon design whose
+    crossings are the union of the tendons', which the one mesher grids; its `station_grid`; each
+    route's `tendon_layout`). The reduced model and the batched solver share it."""
+    union = tuple(sorted({j for r in design.routes for j in r.crossings}))
+    grid_design = Design(design.segments_mm, union, 0.0, design.rod, design.discs, tendon=design.tendon)
+    grid = station_grid(grid_design, resolution_mm)
+    pos = design.disc_positions_mm
+    crossing_s = {0.5 * (pos[j - 1] + pos[j]): int(i) for j, i in zip(union, grid.crossing_index)}
+    return grid_design, grid, tendon_layout(design, grid.disc_index, crossing_s, grid.s_mm)
+
+
 @functools.lru_cache(maxsize=16)
 def system(topo: SeveralTopology) -> dict[str, Any]:
     """CasADi functions of one topology: ``F(v, p)``, ``J(v, p)``, ``read(v, p)`` and the frictionless NLP.
@@ -171,12 +183,8 @@ class SeveralPrepared:
         if config.tendon != "inextensible":
             raise InputError("tendon: several tendons are modelled inextensible (ReducedConfig.tendon)")
         self.design, self.config = design, config
-        union = tuple(sorted({j for r in design.routes for j in r.crossings}))
-        grid_design = Design(design.segments_mm, union, 0.0, design.rod, design.discs, tendon=design.tendon)
-        self.grid = grid = station_grid(grid_design, config.resolution_mm)
-        pos = design.disc_positions_mm
-        crossing_s = {0.5 * (pos[j - 1] + pos[j]): int(i) for j, i in zip(union, grid.crossing_index)}
-        self.layout = tendon_layout(design, grid.disc_index, crossing_s, grid.s_mm)
+        grid_design, grid, self.layout = several_grid(design, config.resolution_mm)
+        self.grid = grid
         k = grid.n_intervals
         self.topology = SeveralTopology(k, config.axial, tuple(len(st) for st, _ in self.layout))
         L, ei = design.length_mm, design.rod.bending_stiffness_Nmm2

@@ -39,7 +39,7 @@ from cr_design.models.reduced import kinematics as kin
 from cr_design.models.reduced import several
 from cr_design.models.reduced.codegen import ForwardDifferenceJacobian
 from cr_design.models.reduced.several import SeveralPrepared, SeveralTopology
-from cr_design.models.reduced.shooting import SYMBOLIC_JACOBIAN_WORK, Buffered
+from cr_design.models.reduced.shooting import SYMBOLIC_JACOBIAN_WORK, Buffered, interval_moment
 
 #: Newton steps after convergence (`_polish`).
 POLISH = 2
@@ -182,17 +182,9 @@ def march(k: int, axial: bool, g: list, alpha: Any, theta1: Any, Fx: Any, Fy: An
         base = moment - (-s * b * Qx[j - 1] + c * b * Qy[j - 1]) + (c * Gx[j] + s * Gy[j])
         if j == k:
             return theta, eps, base
+        moment, e = interval_moment(th, c, s, base, g[j], Qx[j], Qy[j], a2, axial, FIXED_POINT, cs)
         if axial:
-            e = a2 * (c * Qx[j] + s * Qy[j])
-            for _ in range(FIXED_POINT):
-                a = 0.5 * g[j] * (1.0 + e)
-                nxt = th + g[j] * (base - (-s * a * Qx[j] + c * a * Qy[j]))
-                e = a2 * (0.5 * (c + cs.cos(nxt)) * Qx[j] + 0.5 * (s + cs.sin(nxt)) * Qy[j])
             eps.append(e)
-            a = 0.5 * g[j] * (1.0 + e)
-        else:
-            a = 0.5 * g[j]
-        moment = base - (-s * a * Qx[j] + c * a * Qy[j])
         theta.append(th + g[j] * moment)
     return theta, eps, moment
 

@@ -190,17 +190,9 @@ def _march(topology: _topo.Topology, q: _topo.Parameters, theta1: Any, tx: Any, 
         if j == k:
             moment = base
             break
+        moment, e = interval_moment(th, c, s, base, g[j], Qx[j], Qy[j], a2, topology.axial, _FIXED_POINT, cs)
         if topology.axial:
-            e = a2 * (c * Qx[j] + s * Qy[j])
-            for _ in range(_FIXED_POINT):
-                a = 0.5 * g[j] * (1.0 + e)
-                nxt = th + g[j] * (base - (-s * a * Qx[j] + c * a * Qy[j]))
-                e = a2 * (0.5 * (c + cs.cos(nxt)) * Qx[j] + 0.5 * (s + cs.sin(nxt)) * Qy[j])
             eps.append(e)
-            a = 0.5 * g[j] * (1.0 + e)
-        else:
-            a = 0.5 * g[j]
-        moment = base - (-s * a * Qx[j] + c * a * Qy[j])
         theta.append(th + (comp[j] * g[j] if comp else g[j]) * moment)
     return theta, eps, moment
 
@@ -359,3 +351,21 @@ class Buffered:
                 dense[rows, cols] = o
                 results.append(dense)
         return results[0] if len(results) == 1 else results
+
+
+def interval_moment(th: Any, c: Any, s: Any, base: Any, g_j: Any, qx: Any, qy: Any, a2: Any, axial: bool,
+                    fixed_point: int, cs: Any) -> tuple[Any, Any]:
+    """The spring moment of interval j (station j at angle ``th``, cos ``c``, sin ``s``) from the
+    moment ``base`` at the station and the force (``qx``, ``qy``) beyond the interval, with its axial
+    strain resolved by ``fixed_point`` passes (None without ``axial``); CasADi expressions.
+    The one-tendon and the several-tendon marches share it."""
+    if axial:
+        e = a2 * (c * qx + s * qy)
+        for _ in range(fixed_point):
+            a = 0.5 * g_j * (1.0 + e)
+            nxt = th + g_j * (base - (-s * a * qx + c * a * qy))
+            e = a2 * (0.5 * (c + cs.cos(nxt)) * qx + 0.5 * (s + cs.sin(nxt)) * qy)
+        a = 0.5 * g_j * (1.0 + e)
+    else:
+        e, a = None, 0.5 * g_j
+    return base - (-s * a * qx + c * a * qy), e

@@ -74,6 +74,29 @@ def nudge_series(c, s, d):
     return c * cd - s * sd, s * cd + c * sd
 
 
+@njit(cache=True, inline="always", fastmath=FAST_MATH)
+def integrate_positions(g, EPS, C, S, X, Y, dEPS, dC, dS, dX, dY, need_jac, n):
+    """The stations' positions X, Y (K + 1,) from their cos C, sin S and the intervals' strains
+    EPS (trapezoid rule from the clamp at the origin) and, with ``need_jac``, their derivatives
+    dX, dY (K + 1, n) from dC, dS, dEPS: the one step of the marches of one tendon, of the friction
+    system and of several tendons."""
+    X[0], Y[0] = 0.0, 0.0
+    if need_jac:
+        for i in range(n):
+            dX[0, i] = 0.0
+            dY[0, i] = 0.0
+    for k in range(g.shape[0]):
+        h = 0.5 * g[k] * (1.0 + EPS[k])
+        X[k + 1] = X[k] + h * (C[k] + C[k + 1])
+        Y[k + 1] = Y[k] + h * (S[k] + S[k + 1])
+        if need_jac:
+            hk = 0.5 * g[k]
+            for i in range(n):
+                dh = hk * dEPS[k, i]
+                dX[k + 1, i] = dX[k, i] + dh * (C[k] + C[k + 1]) + h * (dC[k, i] + dC[k + 1, i])
+                dY[k + 1, i] = dY[k, i] + dh * (S[k] + S[k + 1]) + h * (dS[k, i] + dS[k + 1, i])
+
+
 @njit(cache=True, fastmath=FAST_MATH)
 def evaluate(z, t_main, g, gc, vst, vside, R, a2, need_jac, r, J, W, D):
     """Residual ``r`` (n,) at ``z`` and, with ``need_jac``, the Jacobian ``J`` (n, n).
@@ -252,21 +275,7 @@ def _march(z, t_main, g, gc, vst, vside, R, a2, need_jac, r, J, W, D, P):
     if need_jac:
         for i in range(n):
             J[0, i] = dmom[i]
-    X[0], Y[0] = 0.0, 0.0
-    if need_jac:
-        for i in range(n):
-            dX[0, i] = 0.0
-            dY[0, i] = 0.0
-    for k in range(K):
-        h = 0.5 * g[k] * (1.0 + EPS[k])
-        X[k + 1] = X[k] + h * (C[k] + C[k + 1])
-        Y[k + 1] = Y[k] + h * (S[k] + S[k + 1])
-        if need_jac:
-            hk = 0.5 * g[k]
-            for i in range(n):
-                dh = hk * dEPS[k, i]
-                dX[k + 1, i] = dX[k, i] + dh * (C[k] + C[k + 1]) + h * (dC[k, i] + dC[k + 1, i])
-                dY[k + 1, i] = dY[k, i] + dh * (S[k] + S[k + 1]) + h * (dS[k, i] + dS[k + 1, i])
+    integrate_positions(g, EPS, C, S, X, Y, dEPS, dC, dS, dX, dY, need_jac, n)
     length = 0.0
     st = 0  # guide 0 is held by the clamp: station 0's (zero) derivatives
     off = vside[0] * R

@@ -24,7 +24,7 @@ import math
 import numpy as np
 from numba import njit
 
-from cr_design.models.batch.kernel import FAST_MATH, nudge, rotate
+from cr_design.models.batch.kernel import FAST_MATH, integrate_positions, nudge, rotate
 
 
 @njit(cache=True, fastmath=FAST_MATH)
@@ -216,21 +216,7 @@ def _march(z, tgt, taut, g, a2, vst, voff, vstart, rt, lst, vslot, need_jac, r, 
     if need_jac:
         for i in range(n):
             J[0, i] = dmom[i]
-    X[0], Y[0] = 0.0, 0.0
-    if need_jac:
-        for i in range(n):
-            dX[0, i] = 0.0
-            dY[0, i] = 0.0
-    for k in range(K):
-        h = 0.5 * g[k] * (1.0 + EPS[k])
-        X[k + 1] = X[k] + h * (C[k] + C[k + 1])
-        Y[k + 1] = Y[k] + h * (SN[k] + SN[k + 1])
-        if need_jac:
-            hk = 0.5 * g[k]
-            for i in range(n):
-                dh = hk * dEPS[k, i]
-                dX[k + 1, i] = dX[k, i] + dh * (C[k] + C[k + 1]) + h * (dC[k, i] + dC[k + 1, i])
-                dY[k + 1, i] = dY[k, i] + dh * (SN[k] + SN[k + 1]) + h * (dS[k, i] + dS[k + 1, i])
+    integrate_positions(g, EPS, C, SN, X, Y, dEPS, dC, dS, dX, dY, need_jac, n)
     _tendons(z, tgt, taut, vst, voff, vstart, need_jac, r, J, W, D, paths, ux, uy)
 
 

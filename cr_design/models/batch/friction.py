@@ -6,8 +6,8 @@ rod through its windings on the slip branch ``direction`` (every guide slides: t
 and returns, per design and winding, the centreline at the given arc lengths, the tension of each
 piece of the taut tendon and a status. It solves the same discrete equations as the single-design
 reduced model's friction shooting system (`cr_design.models.reduced.friction`, thin or rigid discs, no
-gravity, inextensible tendon, the antagonist taut and under friction where w < 0) to the same
-tolerance, so that each converged winding agrees with
+gravity, inextensible or spring tendon, any per-guide friction factors (`cr_design.models.batch.tendon`),
+the antagonist taut and under friction where w < 0) to the same tolerance, so that each converged winding agrees with
 ``ReducedModel(config).solve(design at w, direction=direction)`` to rounding
 (tests/test_batch_friction.py: <= 1e-6 mm, 1e-6 relative on the piece tensions). A slip branch
 does not depend on the path that reached it, so a row of increasing |w| is also the reduced
@@ -22,7 +22,7 @@ are `cr_design.models.batch.hysteresis.sweep_path`.
 Rigid discs (the guides at the disc faces; `cr_design.models.batch.chain`) are covered: the
 runs inside the holes carry their own tensions and guide laws in the kernel, as in the reduced
 model, and the returned tensions are those of the pieces (the runs outside the holes). Gravity
-and the spring tendon are not ([`cr_design.models.batch.solver.applies`][cr_design.models.batch.solver.applies] refuses them).
+is not ([`cr_design.models.batch.solver.applies`][cr_design.models.batch.solver.applies] refuses it).
 """
 
 from __future__ import annotations
@@ -41,6 +41,7 @@ from cr_design.models.batch.lanes import NL
 from cr_design.models.batch.newton import OK, STATUS
 from cr_design.models.batch.solver import applies
 from cr_design.models.batch.sweep_kernel import REFRESH
+from cr_design.models.batch.tendon import compliance, guide_laws
 from cr_design.models.reduced.config import ReducedConfig
 
 
@@ -91,7 +92,8 @@ def straight_start(chain: Chain, sides: NDArray[np.float64]) -> NDArray[np.float
 def sweep_slip(designs: list[Design], windings_mm: NDArray[np.float64] | list[list[float]],
                sample_s_mm: NDArray[np.float64] | list[float], direction: str = "wind",
                config: ReducedConfig | None = None, keep_xy: bool = False, chain: Chain | None = None,
-               refresh: float = REFRESH, lanes: int = NL) -> FrictionSweep:
+               refresh: float = REFRESH, lanes: int = NL, tendon_stiffness_N_mm: NDArray[np.float64] | None = None,
+               guide_factors: NDArray[np.float64] | None = None) -> FrictionSweep:
     """Friction equilibria of every design at each of its windings on the slip branch ``direction``.
 
     Args:
@@ -107,13 +109,17 @@ def sweep_slip(designs: list[Design], windings_mm: NDArray[np.float64] | list[li
         lanes: designs wound together, their residuals marched at once
             (`cr_design.models.batch.friction_lanes`, 1..NL); 0: one design at a time
             (`cr_design.models.batch.friction_sweep`, the reference of the same continuation).
+        tendon_stiffness_N_mm: with ``config.tendon == "spring"``, each design's own k, shape (B,),
+            N/mm (default: ``config.tendon_stiffness_N_mm``).
+        guide_factors: each design's own per-guide friction factors, shape (B, V - 1) (default:
+            ``config.guide_friction_factors``; `cr_design.models.batch.tendon.guide_laws`).
     Raises:
         InputError: a configuration or design the kernel does not cover, or bad windings / arc lengths.
     """
     config = config or ReducedConfig()
     if not applies(config):
-        raise InputError("config: the batched solver covers only the model without gravity, with an "
-                         "inextensible tendon and its antagonist (use ReducedModel)")
+        raise InputError("config: the batched solver covers only the model without gravity, with its "
+                         "antagonist and the shooting solver (use ReducedModel)")
     sign = direction_sign(direction)
     chain = chain or prepare(designs, config.resolution_mm, config.axial, friction=True)
     ws = np.atleast_2d(np.asarray(windings_mm, dtype=float))
@@ -136,7 +142,8 @@ def sweep_slip(designs: list[Design], windings_mm: NDArray[np.float64] | list[li
     nv = len(chain.vertex_side) - 1
     targets = np.concatenate([chain.l0_mm[:, None], chain.l0_mm[:, None] - np.abs(ws)], axis=1) / L[:, None]
     others = (chain.l0_mm[:, None] + np.abs(ws)) / L[:, None]
-    cg = np.repeat((sign * mu)[:, None], max(nv - 1, 0), axis=1)
+    cg = guide_laws(designs, nv - 1, sign, config, guide_factors)
+    ik = compliance(designs, config, tendon_stiffness_N_mm)
     points = np.full((nb, ws.shape[1], len(s), 2), np.nan)
     status = np.zeros(ws.shape, dtype=np.int8)
     tension = np.full((nb, ws.shape[1], nv), np.nan)
@@ -148,12 +155,12 @@ def sweep_slip(designs: list[Design], windings_mm: NDArray[np.float64] | list[li
     gc = np.ascontiguousarray(chain.compliant.T)
     if lanes <= 0:
         _sweep_slip(z0, targets, others, g, gc, vst, np.ascontiguousarray(sides), chain.radius, chain.alpha**2, cg,
-                    config.tol, float(refresh), idx, wt, L, points, status, tension, iters, xy, cnt)
+                    config.tol, float(refresh), idx, wt, L, points, status, tension, iters, xy, cnt, ik)
     else:
         marches = np.zeros(1, dtype=np.int64)
         sweep_lanes(z0, targets[:, 0].copy(), np.ascontiguousarray(targets[:, 1:]), others, g, gc, vst,
                     np.ascontiguousarray(sides), chain.radius, chain.alpha**2, cg, config.tol, float(refresh), idx, wt,
-                    L, points, status, tension, iters, xy, cnt, marches, min(int(lanes), NL))
+                    L, points, status, tension, iters, xy, cnt, marches, min(int(lanes), NL), ik)
     ei = np.array([d.rod.bending_stiffness_Nmm2 for d in designs])
     tension = tension[:, :, ~chain.hole_run] * (ei / L**2)[:, None, None]
     return FrictionSweep(ws, direction, points, status, tension, iters, xy if keep_xy else None, cnt)

@@ -3,14 +3,15 @@ per tendon piece and its forward-mode derivatives.
 
 The same discrete equations as the single-design friction shooting system
 (`cr_design.models.reduced.shooting.build` with ``friction=True``, thin or rigid discs, no gravity,
-inextensible tendon; `cr_design.models.reduced.friction`): each piece pulls its two end points
+inextensible or spring tendon; `cr_design.models.reduced.friction`): each piece pulls its two end points
 toward each other with its own tension, the chain is marched from the clamp as in the
 frictionless kernel (`cr_design.models.batch.kernel`, whose rotations it shares) and the
 residual gains one row per guide point.
 
 Unknowns z (n = 2 V + 1): theta_1, tau_1..tau_V (tau_g = T_g R L / EI), the directions
 phi_1..phi_V of the taut tendon's straight pieces. Residuals: the free-end moment, u_g x (chord g)
-for g = 1..V, path length - target, then per guide g = 1..V-1 (between pieces g and g + 1) the slip
+for g = 1..V, path length - target (less the stretch of a spring tendon, its pieces' length-weighted
+mean tension / k), then per guide g = 1..V-1 (between pieces g and g + 1) the slip
 law tau_{g+1} - tau_g exp(c_g |phi_{g+1} - phi_g|) (c_g = -mu winding, +mu releasing) or, where
 the tendon sticks there, (length of tendon beyond the guide) - its frozen value.
 
@@ -30,7 +31,7 @@ from cr_design.models.batch.kernel import FAST_MATH, integrate_positions, nudge,
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def evaluate(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, need_jac, r, J, W, D):
+def evaluate(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, need_jac, r, J, W, D, ik=0.0):
     """Residual ``r`` (n,) at ``z`` and, with ``need_jac``, the Jacobian ``J`` (n, n).
 
     Args:
@@ -41,8 +42,11 @@ def evaluate(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, need_jac, r
             stuck: 1.0 where the tendon sticks at the guide (V - 1,). beyond: frozen scaled
             length beyond each stuck guide (V - 1,). W: (6, K + 1) work space, filled with
             theta, cos, sin, strain, x, y of the stations. D: (6, K + 1, n) their derivatives.
+        ik: EI / (k L^3) of a spring tendon of stiffness k (0: inextensible): the length row is
+            path / L - target - (mean T L^2 / EI) ik, the mean weighted by the pieces' lengths
+            (the reduced model's spring law, `cr_design.models.reduced.shooting`).
     """
-    evaluate_into(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, need_jac, r, J, W, D, work(z.shape[0]))
+    evaluate_into(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, need_jac, r, J, W, D, work(z.shape[0]), ik)
 
 
 @njit(cache=True)
@@ -53,28 +57,28 @@ def work(n):
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def evaluate_into(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, need_jac, r, J, W, D, wk):
+def evaluate_into(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, need_jac, r, J, W, D, wk, ik=0.0):
     """`evaluate` with its work space ``wk`` (`work`) given: nothing is allocated."""
     if need_jac:
-        _jacobian(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, r, J, W, D, wk)
+        _jacobian(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, r, J, W, D, wk, ik)
     else:
-        _residual(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, r, J, W, D, wk)
+        _residual(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, r, J, W, D, wk, ik)
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def _residual(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, r, J, W, D, wk):
+def _residual(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, r, J, W, D, wk, ik):
     """The residual alone (the march compiled without its derivative code)."""
-    _march(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, False, r, J, W, D, wk)
+    _march(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, False, r, J, W, D, wk, ik)
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def _jacobian(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, r, J, W, D, wk):
+def _jacobian(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, r, J, W, D, wk, ik):
     """Residual and Jacobian."""
-    _march(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, True, r, J, W, D, wk)
+    _march(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, True, r, J, W, D, wk, ik)
 
 
 @njit(cache=True, inline="always", fastmath=FAST_MATH)
-def _march(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, need_jac, r, J, W, D, wk):
+def _march(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, need_jac, r, J, W, D, wk, ik):
     """The body of `evaluate` (inlined, so that a constant ``need_jac`` removes the unused branch)."""
     K = g.shape[0]
     nv = vst.shape[0] - 1
@@ -242,7 +246,30 @@ def _march(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, need_jac, r, 
             J[v, ph + v - 1] += -uy[v - 1] * cy - ux[v - 1] * cx
         px, py, st, off = qxv, qyv, sv, offv
     r[nv + 1] = length - target
+    if ik != 0.0:
+        _spring(T, ln, dln, length, nv, R, ik, need_jac, r, J)
     _guides(z, nv, ln, dln, cg, stuck, beyond, need_jac, r, J)
+
+
+@njit(cache=True, inline="always", fastmath=FAST_MATH)
+def _spring(T, ln, dln, length, nv, R, ik, need_jac, r, J):
+    """A spring tendon's stretch in the length row: (sum_g T_g l_g / length) ik, the pieces'
+    tensions T (scaled, T L^2 / EI) weighted by their lengths ln (scaled by L; derivatives dln)."""
+    n = 2 * nv + 1
+    tl = 0.0
+    for v in range(nv):
+        tl += T[v] * ln[v]
+    mean = tl / length
+    r[nv + 1] -= mean * ik
+    if need_jac:
+        f = ik / length
+        for i in range(n):
+            acc = 0.0
+            for v in range(nv):
+                acc += T[v] * dln[v, i]
+            J[nv + 1, i] -= f * (acc - mean * J[nv + 1, i])
+        for v in range(nv):
+            J[nv + 1, 1 + v] -= f * ln[v] / R
 
 
 @njit(cache=True, inline="always", fastmath=FAST_MATH)

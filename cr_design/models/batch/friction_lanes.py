@@ -38,19 +38,20 @@ def _slack(z, nv):
 
 @njit(cache=True)
 def sweep_lanes(z0, t0, targets, ant_targets, g, gc, vst, vside, R, a2, cg, tol, refresh, s_idx, s_wt, L,
-                points, status, tension, iters, xy, cnt, marches, lanes=NL):
+                points, status, tension, iters, xy, cnt, marches, lanes=NL, ik=None):
     """Every design b of a batch wound from straight (z0[b] at t0[b]) through targets[b] (the taut
     tendon's length / L, decreasing) on the slip branch of the guide laws cg[b] (V - 1,).
 
     The arrays as in `cr_design.models.batch.friction_sweep.sweep_slip` (vside: each design's
     taut tendon's sides, ant_targets: the slack tendon's lengths / L), and marches[0]: the marches of
-    the group of lanes. The designs take ``lanes`` (<= NL) lanes in turn; every lane goes through
+    the group of lanes, ik (B,): each design's EI / (k L^3) of a spring tendon (None: inextensible).
+    The designs take ``lanes`` (<= NL) lanes in turn; every lane goes through
     its windings at its own pace.
     """
     nb, n, K, nw = z0.shape[0], z0.shape[1], g.shape[1], targets.shape[1]
     G = max(1, min(lanes, NL))
     gg, vv, RR, aa = np.zeros((NL, K)), np.zeros((NL, vst.shape[1]), dtype=np.int64), np.ones(NL), np.zeros(NL)
-    gk = np.zeros((NL, K))
+    gk, kk = np.zeros((NL, K)), np.zeros(NL)
     nv = (n - 1) // 2
     ss, cc = np.zeros((NL, vst.shape[1])), np.zeros((NL, max(nv - 1, 0)))
     zero = np.zeros(max(nv - 1, 0))
@@ -83,11 +84,12 @@ def sweep_lanes(z0, t0, targets, ant_targets, g, gc, vst, vside, R, a2, cg, tol,
                     nxt += 1
                     gg[q], vv[q], ss[q], cc[q], RR[q], aa[q] = g[b], vst[b], vside[b], cg[b], R[b], a2[b]
                     gk[q] = gc[b]
+                    kk[q] = 0.0 if ik is None else ik[b]
                     lane_setup(q, gg[q], gk[q], vv[q], ss[q], RR[q], aa[q], M, IM)
                     Z[q] = z0[b]
                     evaluate_into(Z[q], t0[b], gg[q], gk[q], vv[q], ss[q], RR[q], aa[q], cc[q], zero, zero, True,
                                   R_[q], Jn,
-                                  W[q], D, wk)
+                                  W[q], D, wk, kk[q])
                     jok[q, 0] = invert(Jn, H[q])
                     ht[q, 0] = t0[b]
                     hz[q, 0] = Z[q]
@@ -125,7 +127,7 @@ def sweep_lanes(z0, t0, targets, ant_targets, g, gc, vst, vside, R, a2, cg, tol,
                             if not jok[q, 0]:
                                 evaluate_into(Z[q], TT[q] - (t_end - t_last) / parts, gg[q], gk[q], vv[q], ss[q],
                                               RR[q], aa[q],
-                                              cc[q], zero, zero, True, R_[q], Jn, W[q], D, wk)
+                                              cc[q], zero, zero, True, R_[q], Jn, W[q], D, wk, kk[q])
                                 cnt[b, 1] += 1
                                 jok[q, 0] = invert(Jn, H[q])
                             dt = (t_end - t_last) / parts if jok[q, 0] else 0.0
@@ -135,7 +137,7 @@ def sweep_lanes(z0, t0, targets, ant_targets, g, gc, vst, vside, R, a2, cg, tol,
                             Z[q] = ZN[q]
                             evaluate_into(Z[q], TT[q], gg[q], gk[q], vv[q], ss[q], RR[q], aa[q], cc[q], zero, zero,
                                           True,
-                                          R_[q], Jn, W[q], D, wk)
+                                          R_[q], Jn, W[q], D, wk, kk[q])
                             cnt[b, 1] += 1
                             jok[q, 0] = exact[q] = invert(Jn, H[q])
                             fresh[q] = False
@@ -165,7 +167,7 @@ def sweep_lanes(z0, t0, targets, ant_targets, g, gc, vst, vside, R, a2, cg, tol,
                         while phase[q] == _STEP:
                             if not jok[q, 0]:  # an exact Jacobian at Z (this lane alone)
                                 evaluate_into(Z[q], TT[q], gg[q], gk[q], vv[q], ss[q], RR[q], aa[q], cc[q], zero, zero,
-                                              True, R_[q], Jn, W[q], D, wk)
+                                              True, R_[q], Jn, W[q], D, wk, kk[q])
                                 cnt[b, 1] += 1
                                 fresh[q] = False
                                 jok[q, 0] = exact[q] = invert(Jn, H[q])
@@ -211,7 +213,7 @@ def sweep_lanes(z0, t0, targets, ant_targets, g, gc, vst, vside, R, a2, cg, tol,
                 nl += 1
         if nl == 0:
             return
-        residual_group_friction(ZN, TT, RR, vv, ss, act, M, IM, P, RN, cc)
+        residual_group_friction(ZN, TT, RR, vv, ss, act, M, IM, P, RN, cc, kk)
         marches[0] += 1
         for q in range(G):
             if not act[q]:

@@ -28,6 +28,7 @@ from cr_design.models.batch.friction_sweep import check, newton, newton_work
 from cr_design.models.batch.newton import NO_CONVERGENCE, OK
 from cr_design.models.batch.solver import applies
 from cr_design.models.batch.sweep_kernel import REFRESH
+from cr_design.models.batch.tendon import compliance, guide_laws
 from cr_design.models.reduced.config import ReducedConfig
 from cr_design.models.reduced.hysteresis import MAX_HALVINGS, SLIP_TOL
 
@@ -37,19 +38,20 @@ _DEGREE = 4  # the predictor's largest degree (through the last states solved in
 
 @njit(cache=True)
 def settle(z, t, t_other, g, gc, vst, vside, R, a2, mu, signs, stuck, beyond, tol, refresh, H, jok, r, W, D, cnt, wk,
-           nk):
+           nk, ik=0.0):
     """Solve at target t with the guide modes (signs, stuck: 1.0 where stuck, beyond); where a
-    stuck guide's log tension ratio passes +-mu phi_g by more than SLIP_TOL, the worst one slips
-    (signs and stuck are updated in place) and the step is solved again. A status code; z, W the
-    state."""
+    stuck guide's log tension ratio passes +-mu_g phi_g by more than SLIP_TOL, the worst one slips
+    (signs and stuck are updated in place) and the step is solved again. mu: each guide's
+    coefficient (V - 1,); ik: EI / (k L^3) of a spring tendon (0: inextensible). A status code;
+    z, W the state."""
     n = z.shape[0]
     nv = (n - 1) // 2
     cg = np.empty(max(nv - 1, 0))
     for _ in range(nv):
         for gi in range(nv - 1):
-            cg[gi] = signs[gi] * mu
+            cg[gi] = signs[gi] * mu[gi]
         conv, its = newton(z, t, g, gc, vst, vside, R, a2, cg, stuck, beyond, tol, refresh, H, jok, r, W, D, cnt, wk,
-                           nk)
+                           nk, ik)
         if not conv:
             return NO_CONVERGENCE
         code = check(z, t_other, vst, vside, R, W, tol, g[0] - gc[0])
@@ -59,7 +61,7 @@ def settle(z, t, t_other, g, gc, vst, vside, R, a2, mu, signs, stuck, beyond, to
         for gi in range(nv - 1):
             if stuck[gi] > 0.0:
                 lr = np.log(max(z[2 + gi], 1e-300) / max(z[1 + gi], 1e-300))
-                bound = mu * abs(z[2 + nv + gi] - z[1 + nv + gi])
+                bound = mu[gi] * abs(z[2 + nv + gi] - z[1 + nv + gi])
                 o = max(lr - bound, -bound - lr)
                 if o > over:
                     worst, over, sgn = gi, o, 1.0 if lr > bound else -1.0
@@ -74,13 +76,13 @@ def settle(z, t, t_other, g, gc, vst, vside, R, a2, mu, signs, stuck, beyond, to
 class _Path:
     """The compiled state of one design along its path (z, the inverse Jacobian, work spaces)."""
 
-    def __init__(self, chain, b: int, mu: float, config: ReducedConfig, refresh: float) -> None:
+    def __init__(self, chain, b: int, mu: NDArray, config: ReducedConfig, refresh: float, ik: float = 0.0) -> None:
         self.g = np.ascontiguousarray(chain.spacing[:, b])
         self.gc = np.ascontiguousarray(chain.compliant[:, b])
         self.vst = np.ascontiguousarray(chain.vertex_station[:, b])
         self.side0 = chain.vertex_side.copy()
         self.R, self.a2 = float(chain.radius[b]), float(chain.alpha[b] ** 2)
-        self.L, self.l0, self.mu = float(chain.length_mm[b]), float(chain.l0_mm[b]), mu
+        self.L, self.l0, self.mu, self.ik = float(chain.length_mm[b]), float(chain.l0_mm[b]), mu, ik
         self.tol, self.refresh = config.tol, refresh
         nv = len(self.side0) - 1
         n = 2 * nv + 1
@@ -97,7 +99,7 @@ class _Path:
         return settle(z, (self.l0 - abs(w)) / self.L, (self.l0 + abs(w)) / self.L, self.g, self.gc, self.vst, sides,
                       self.R,
                       self.a2, self.mu, signs, stuck, beyond, self.tol, self.refresh, self.H, self.jok, self.r, self.W,
-                      self.D, self.cnt, self.wk, self.nk)
+                      self.D, self.cnt, self.wk, self.nk, self.ik)
 
     def slip_branch(self, w: float, sign: float) -> tuple[int, NDArray]:
         """The slip branch ``sign`` at w, from the straight rod in steps of at most _RAMP_MM (resumed
@@ -141,7 +143,9 @@ class _Path:
 
 def sweep_path(designs: list[Design], windings_mm: NDArray[np.float64] | list[list[float]],
                sample_s_mm: NDArray[np.float64] | list[float], direction: str = "wind",
-               config: ReducedConfig | None = None, refresh: float = REFRESH) -> tuple[FrictionSweep, NDArray]:
+               config: ReducedConfig | None = None, refresh: float = REFRESH,
+               tendon_stiffness_N_mm: NDArray[np.float64] | None = None,
+               guide_factors: NDArray[np.float64] | None = None) -> tuple[FrictionSweep, NDArray]:
     """Friction equilibria along each design's windings in order, with hysteresis
     (``ReducedModel(config).sweep(design, row, direction=direction)`` of every row).
 
@@ -150,6 +154,8 @@ def sweep_path(designs: list[Design], windings_mm: NDArray[np.float64] | list[li
         windings_mm: shape (B, W), any order, |w| below l0 (0: the straight rod).
         sample_s_mm: arc lengths of the returned centreline points, shape (M,), mm.
         direction: the first step's (``wind`` or ``release``).
+        tendon_stiffness_N_mm, guide_factors: each design's own k and per-guide friction factors
+            (`cr_design.models.batch.friction.sweep_slip`).
     Returns:
         The sweep (a failed step leaves the state where it was, as the reduced model does: the
         next winding starts from the last converged one; its iterations are not counted, zeros;
@@ -161,8 +167,8 @@ def sweep_path(designs: list[Design], windings_mm: NDArray[np.float64] | list[li
     config = config or ReducedConfig()
     check_direction(direction)
     if not applies(config):
-        raise InputError("config: the batched solver covers only the model without gravity, with an "
-                         "inextensible tendon and its antagonist (use ReducedModel)")
+        raise InputError("config: the batched solver covers only the model without gravity, with its "
+                         "antagonist and the shooting solver (use ReducedModel)")
     chain = prepare(designs, config.resolution_mm, config.axial, friction=True)
     ws = np.atleast_2d(np.asarray(windings_mm, dtype=float))
     if ws.shape[0] != chain.size or not np.all(np.isfinite(ws)) or np.any(np.abs(ws) >= chain.l0_mm[:, None]):
@@ -177,8 +183,10 @@ def sweep_path(designs: list[Design], windings_mm: NDArray[np.float64] | list[li
     iters = np.zeros((nb, nw), dtype=np.int32)
     stuck_out = np.zeros((nb, nw, max(nv - 1, 0)), dtype=bool)
     cnt = np.zeros((nb, 2), dtype=np.int64)
+    mus = guide_laws(designs, nv - 1, 1.0, config, guide_factors)  # each guide's mu, (B, V - 1)
+    iks = compliance(designs, config, tendon_stiffness_N_mm)
     for b, d in enumerate(designs):
-        p = _Path(chain, b, d.tendon.friction_coefficient, config, refresh)
+        p = _Path(chain, b, np.ascontiguousarray(mus[b]), config, refresh, float(iks[b]))
         scale = d.rod.bending_stiffness_Nmm2 / p.L**2 / p.R
         sb = chain.s_mm[:, b]
         for i, w, z, stuck, code in _walk(p, ws[b], direction):

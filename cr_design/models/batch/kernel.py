@@ -13,7 +13,8 @@ of the first pass's rotation (`nudge`, exact to rounding), and the residual alon
 compiled without the derivative code.
 
 Unknowns z: theta_1, T R L / EI, the directions phi_1..phi_V of the tendon's straight pieces.
-Residuals: the free-end moment, u_i x (chord i) for i = 1..V, path length - (l0 - w) / L.
+Residuals: the free-end moment, u_i x (chord i) for i = 1..V, path length - (l0 - w) / L, less
+T / (k L) for a spring tendon of stiffness k (``ik`` = EI / (k L^3), as the reduced model scales it).
 
 Rigid discs (`cr_design.models.reduced.shooting`): ``gc`` is g_k times the interval's compliance
 (0 inside a disc's span): the angle steps by gc_k M there while the strain's fixed point and the
@@ -98,7 +99,7 @@ def integrate_positions(g, EPS, C, S, X, Y, dEPS, dC, dS, dX, dY, need_jac, n):
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def evaluate(z, t_main, g, gc, vst, vside, R, a2, need_jac, r, J, W, D):
+def evaluate(z, t_main, g, gc, vst, vside, R, a2, need_jac, r, J, W, D, ik=0.0):
     """Residual ``r`` (n,) at ``z`` and, with ``need_jac``, the Jacobian ``J`` (n, n).
 
     Args:
@@ -107,33 +108,35 @@ def evaluate(z, t_main, g, gc, vst, vside, R, a2, need_jac, r, J, W, D):
         vside: main tendon's side at each vertex, 0 at a crossing (V + 1,). R: R / L.
         a2: alpha^2 (0: inextensible rod). W: (6, K + 1) work space, filled with theta, cos,
             sin, strain, x, y of the stations. D: (6, K + 1, n) their derivatives.
+        ik: EI / (k L^3) of a spring tendon of stiffness k (0: inextensible): the length row is
+            path / L - t_main - (T L^2 / EI) ik, the reduced model's spring law.
     """
-    evaluate_into(z, t_main, g, gc, vst, vside, R, a2, need_jac, r, J, W, D, np.zeros((6, z.shape[0])))
+    evaluate_into(z, t_main, g, gc, vst, vside, R, a2, need_jac, r, J, W, D, np.zeros((6, z.shape[0])), ik)
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def evaluate_into(z, t_main, g, gc, vst, vside, R, a2, need_jac, r, J, W, D, P):
+def evaluate_into(z, t_main, g, gc, vst, vside, R, a2, need_jac, r, J, W, D, P, ik=0.0):
     """`evaluate` with its work space P (shape (6, n)) given: a residual alone allocates nothing."""
     if need_jac:
-        _jacobian(z, t_main, g, gc, vst, vside, R, a2, r, J, W, D, P)
+        _jacobian(z, t_main, g, gc, vst, vside, R, a2, r, J, W, D, P, ik)
     else:
-        _residual(z, t_main, g, gc, vst, vside, R, a2, r, J, W, D, P)
+        _residual(z, t_main, g, gc, vst, vside, R, a2, r, J, W, D, P, ik)
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def _residual(z, t_main, g, gc, vst, vside, R, a2, r, J, W, D, P):
+def _residual(z, t_main, g, gc, vst, vside, R, a2, r, J, W, D, P, ik):
     """The residual alone (the march compiled without its derivative code)."""
-    _march(z, t_main, g, gc, vst, vside, R, a2, False, r, J, W, D, P)
+    _march(z, t_main, g, gc, vst, vside, R, a2, False, r, J, W, D, P, ik)
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def _jacobian(z, t_main, g, gc, vst, vside, R, a2, r, J, W, D, P):
+def _jacobian(z, t_main, g, gc, vst, vside, R, a2, r, J, W, D, P, ik):
     """Residual and Jacobian."""
-    _march(z, t_main, g, gc, vst, vside, R, a2, True, r, J, W, D, P)
+    _march(z, t_main, g, gc, vst, vside, R, a2, True, r, J, W, D, P, ik)
 
 
 @njit(cache=True, inline="always", fastmath=FAST_MATH)
-def _march(z, t_main, g, gc, vst, vside, R, a2, need_jac, r, J, W, D, P):
+def _march(z, t_main, g, gc, vst, vside, R, a2, need_jac, r, J, W, D, P, ik):
     """The body of `evaluate` (inlined, so that a constant ``need_jac`` removes the unused branch)."""
     K = g.shape[0]
     nv = vst.shape[0] - 1
@@ -300,6 +303,10 @@ def _march(z, t_main, g, gc, vst, vside, R, a2, need_jac, r, J, W, D, P):
             J[v, 1 + v] += -uy[v - 1] * cy - ux[v - 1] * cx
         px, py, st, off = qxv, qyv, sv, offv
     r[nv + 1] = length - t_main
+    if ik != 0.0:  # a spring tendon: it stretches by T / k
+        r[nv + 1] -= tau * ik
+        if need_jac:
+            J[nv + 1, 1] -= ik / R
 
 
 @njit(cache=True)

@@ -169,14 +169,15 @@ def _station(M, jm, l, exact):
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def residual_group(Z, T, R, vst, vside, active, M, IM, P, RES):
+def residual_group(Z, T, R, vst, vside, active, M, IM, P, RES, IK=None):
     """Residuals RES[l] of the lanes l with ``active[l]`` (the others are marched too, on their
     previous inputs, and left alone), the geometry in the group's work M.
 
     Args:
         Z: unknowns, shape (NL, n). T: (l0 - w) / L, (NL,). R: R / L, (NL,). vst: vertex
             stations, (NL, V + 1). vside: sides (V + 1,). active: (NL,) bool. M, IM: the group's
-            work (`group_setup`). P: (NL, 6, n) work space. RES: (NL, n).
+            work (`group_setup`). P: (NL, 6, n) work space. RES: (NL, n). IK: EI / (k L^3) of
+            each lane's spring tendon, (NL,) (None or 0: inextensible; the kernel's ``ik``).
     """
     K = IM.shape[1] - 1
     for l in range(NL):
@@ -243,6 +244,8 @@ def residual_group(Z, T, R, vst, vside, active, M, IM, P, RES):
             length += math.sqrt(cx * cx + cy * cy)
             px, py = qxv, qyv
         r[nv + 1] = length - T[l]
+        if IK is not None and IK[l] != 0.0:  # a spring tendon: it stretches by T / k
+            r[nv + 1] -= Z[l, 1] / R[l] * IK[l]
 
 
 @njit(cache=True)
@@ -280,7 +283,7 @@ def _forces_friction(z, R, P):
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def residual_group_friction(Z, T, R, vst, vside, active, M, IM, P, RES, CG):
+def residual_group_friction(Z, T, R, vst, vside, active, M, IM, P, RES, CG, IK=None):
     """`residual_group` of the friction shooting system on a slip branch (the residual of
     `cr_design.models.batch.friction_kernel.evaluate` without stuck guides).
 
@@ -289,6 +292,8 @@ def residual_group_friction(Z, T, R, vst, vside, active, M, IM, P, RES, CG):
             vst: vertex stations, (NL, V + 1). vside: each lane's taut tendon's sides, (NL, V + 1)
             (lane_setup with the same). active: (NL,) bool. M, IM: the group's work. P: (NL, 6, n)
             work space. RES: (NL, n). CG: the slip law's c_g per lane and guide, (NL, V - 1).
+            IK: EI / (k L^3) of each lane's spring tendon, (NL,) (None or 0: inextensible;
+            `cr_design.models.batch.friction_kernel.evaluate`'s ``ik``).
     """
     K = IM.shape[1] - 1
     for l in range(NL):
@@ -342,7 +347,7 @@ def residual_group_friction(Z, T, R, vst, vside, active, M, IM, P, RES, CG):
         z = Z[l]
         r[0] = base
         ux, uy = P[l, 0], P[l, 1]
-        length = 0.0
+        length = tl = 0.0
         off = vside[l, 0] * R[l]
         q = l  # guide 0 is held by the clamp, (g_0 - gc_0, 0) from station 0
         px = M[q + _X * NL] + (M[q + _G * NL] - M[q + _GC * NL]) - off * M[q + _S * NL]
@@ -353,9 +358,13 @@ def residual_group_friction(Z, T, R, vst, vside, active, M, IM, P, RES, CG):
             qxv, qyv = M[q + _X * NL] - offv * M[q + _S * NL], M[q + _Y * NL] + offv * M[q + _C * NL]
             cx, cy = qxv - px, qyv - py
             r[v] = ux[v - 1] * cy - uy[v - 1] * cx
-            length += math.sqrt(cx * cx + cy * cy)
+            ln = math.sqrt(cx * cx + cy * cy)
+            length += ln
+            tl += z[v] * ln
             px, py = qxv, qyv
         r[nv + 1] = length - T[l]
+        if IK is not None and IK[l] != 0.0:  # a spring tendon: it stretches by its length-weighted mean tension / k
+            r[nv + 1] -= tl / (R[l] * length) * IK[l]
         for gi in range(nv - 1):
             d = z[2 + nv + gi] - z[1 + nv + gi]
             r[nv + 2 + gi] = z[2 + gi] - z[1 + gi] * math.exp(CG[l, gi] * abs(d))

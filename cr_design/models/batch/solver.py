@@ -4,8 +4,9 @@
 centreline points at the given arc lengths, the tension and a status; a failure is a status of
 that design and winding, never an exception. It solves the same discrete equations as the
 single-design reduced model ([`cr_design.models.ReducedModel`][cr_design.models.ReducedModel], frictionless, no gravity,
-inextensible tendon, the default ``ReducedConfig``; thin or rigid discs) to the same tolerance, so the two
-agree to rounding (tests/test_batch_solver.py, tests/test_batch_rigid.py: <= 1e-6 mm);
+inextensible or spring tendon (``ReducedConfig.tendon``; `cr_design.models.batch.tendon`); thin or rigid
+discs) to the same tolerance, so the two agree to rounding (tests/test_batch_solver.py,
+tests/test_batch_rigid.py, tests/test_batch_spring.py: <= 1e-6 mm);
 [`applies`][cr_design.models.batch.solver.applies] says whether a configuration is covered (otherwise
 use the single-design model).
 
@@ -25,6 +26,7 @@ from cr_design.design import Design
 from cr_design.errors import InputError
 from cr_design.models.batch.chain import Chain, prepare, sample_stations
 from cr_design.models.batch.sweep_kernel import OK, REFRESH, STATUS, sweep_many
+from cr_design.models.batch.tendon import compliance
 from cr_design.models.reduced.config import ReducedConfig
 
 
@@ -41,9 +43,10 @@ def compiled() -> bool:
 
 
 def applies(config: ReducedConfig) -> bool:
-    """Whether the batched solver covers the reduced model with ``config`` (else: single-design solver)."""
-    return (not config.gravity and config.tendon == "inextensible" and config.antagonist
-            and config.solver in ("auto", "newton"))
+    """Whether the batched solver covers the reduced model with ``config`` (else: single-design solver):
+    no gravity, the antagonist, the shooting solver; an inextensible or a spring tendon, and any
+    per-guide friction factors."""
+    return not config.gravity and config.antagonist and config.solver in ("auto", "newton")
 
 
 @dataclass(frozen=True, eq=False)
@@ -90,7 +93,8 @@ def straight_start(chain: Chain) -> NDArray[np.float64]:
 
 def sweep(designs: list[Design], windings_mm: NDArray[np.float64] | list[list[float]],
           sample_s_mm: NDArray[np.float64] | list[float], config: ReducedConfig | None = None,
-          keep_xy: bool = False, chain: Chain | None = None, refresh: float = REFRESH) -> BatchSweep:
+          keep_xy: bool = False, chain: Chain | None = None, refresh: float = REFRESH,
+          tendon_stiffness_N_mm: NDArray[np.float64] | None = None) -> BatchSweep:
     """Equilibria of every design at each of its windings (continuation from the straight rod).
 
     Args:
@@ -102,13 +106,15 @@ def sweep(designs: list[Design], windings_mm: NDArray[np.float64] | list[list[fl
         keep_xy: also return every station's position (memory B x W x (K + 1) x 2).
         chain: the prepared batch, if the caller has it already.
         refresh: Newton takes a fresh Jacobian after a step that reduced max |r| by less than this factor.
+        tendon_stiffness_N_mm: with ``config.tendon == "spring"``, each design's own k, shape (B,),
+            N/mm (default: ``config.tendon_stiffness_N_mm`` for all).
     Raises:
         InputError: a configuration the batch does not cover, or bad windings / arc lengths.
     """
     config = config or ReducedConfig()
     if not applies(config):
-        raise InputError("config: the batched solver covers only the frictionless model without gravity, "
-                         "with an inextensible tendon and its antagonist (use ReducedModel)")
+        raise InputError("config: the batched solver covers only the model without gravity, with its "
+                         "antagonist and the shooting solver (use ReducedModel)")
     chain = chain or prepare(designs, config.resolution_mm, config.axial)
     ws = np.atleast_2d(np.asarray(windings_mm, dtype=float))
     nb = chain.size
@@ -131,10 +137,12 @@ def sweep(designs: list[Design], windings_mm: NDArray[np.float64] | list[list[fl
     xy = np.zeros((nb, ws.shape[1] if keep_xy else 0, k + 1, 2))
     cnt = np.zeros((nb, 2), dtype=np.int64)
     marches = np.zeros(1, dtype=np.int64)
+    ik = compliance(designs, config, tendon_stiffness_N_mm)
     sweep_many(straight_start(chain), t0, targets, ant, np.ascontiguousarray(chain.spacing.T),
                np.ascontiguousarray(chain.compliant.T), np.ascontiguousarray(chain.vertex_station.T),
                    chain.vertex_side, chain.radius,
-               chain.alpha**2, config.tol, float(refresh), idx, wt, L, points, status, tension, iters, xy, cnt, marches)
+               chain.alpha**2, config.tol, float(refresh), idx, wt, L, points, status, tension, iters, xy, cnt, marches,
+               ik=ik)
     ei = np.array([d.rod.bending_stiffness_Nmm2 for d in designs]) if designs else np.ones(nb)
     tension = tension / chain.radius[:, None] * (ei / L**2)[:, None]
     return BatchSweep(ws, points, status, tension, iters, xy if keep_xy else None, cnt, int(marches[0]))

@@ -92,14 +92,15 @@ LEVELS = 5  # a winding in 1 step, else in 2, 4, 8 and 16 sub-steps from the las
 
 @njit(cache=True)
 def sweep_many(z0, t0, targets, ant_targets, g, gc, vst, vside, R, a2, tol, refresh, s_idx, s_wt, L,
-               points, status, tension, iters, xy, cnt, marches, lanes=LANES):
+               points, status, tension, iters, xy, cnt, marches, lanes=LANES, ik=None):
     """Every design b of a batch (batch on the first axis of every array) wound from straight
     through targets[b] (decreasing).
 
     Fills points (B, W, M, 2) mm, status (B, W), tension T R L / EI... as z_1 (B, W), iterations
     (B, W), the residuals and Jacobians (evaluated for the design alone) cnt (B, 2), the marches of
     the group of lanes marches[0] and, if ``xy`` has W rows, the station positions (B, W, K + 1, 2)
-    mm. The designs take ``lanes`` (<= LANES) lanes in turn: a lane that is done with its design
+    mm; ``ik`` (B,): each design's EI / (k L^3) of a spring tendon (None: inextensible;
+    `cr_design.models.batch.kernel.evaluate`). The designs take ``lanes`` (<= LANES) lanes in turn: a lane that is done with its design
     takes the next one. Every lane goes through its windings at its own pace: each march of the
     group evaluates the point that each lane waits for (the predictor of its next winding or
     sub-step, or the trial point of its Newton step), so that a lane that needs more iterations
@@ -108,7 +109,7 @@ def sweep_many(z0, t0, targets, ant_targets, g, gc, vst, vside, R, a2, tol, refr
     nb, n, K, nw = z0.shape[0], z0.shape[1], g.shape[1], targets.shape[1]
     G = max(1, min(lanes, NL))
     gg, vv, RR, aa = np.zeros((NL, K)), np.zeros((NL, vst.shape[1]), dtype=np.int64), np.ones(NL), np.zeros(NL)
-    cc = np.zeros((NL, K))
+    cc, kk = np.zeros((NL, K)), np.zeros(NL)
     M, IM = np.zeros((K + 1) * ROW), np.zeros((NL, K + 1), dtype=np.int64)
     for q in range(NL):  # the lanes never marched: the first design's stations
         lane_setup(q, g[0], gc[0], vst[0], vside, R[0], a2[0], M, IM)
@@ -136,9 +137,10 @@ def sweep_many(z0, t0, targets, ant_targets, g, gc, vst, vside, R, a2, tol, refr
                     b = lane_b[q] = nxt
                     nxt += 1
                     gg[q], cc[q], vv[q], RR[q], aa[q] = g[b], gc[b], vst[b], R[b], a2[b]
+                    kk[q] = 0.0 if ik is None else ik[b]
                     lane_setup(q, gg[q], cc[q], vv[q], vside, RR[q], aa[q], M, IM)
                     Z[q] = z0[b]
-                    evaluate_into(Z[q], t0[b], gg[q], cc[q], vv[q], vside, RR[q], aa[q], True, R_[q], Jn, W[q], D, P[q])
+                    evaluate_into(Z[q], t0[b], gg[q], cc[q], vv[q], vside, RR[q], aa[q], True, R_[q], Jn, W[q], D, P[q], kk[q])
                     jok[q, 0] = invert(Jn, H[q])
                     ht[q, 0] = t0[b]
                     hz[q, 0] = Z[q]
@@ -176,7 +178,7 @@ def sweep_many(z0, t0, targets, ant_targets, g, gc, vst, vside, R, a2, tol, refr
                             if not jok[q, 0]:
                                 evaluate_into(Z[q], TT[q] - (t_end - t_last) / parts, gg[q], cc[q], vv[q], vside,
                                               RR[q], aa[q],
-                                              True, R_[q], Jn, W[q], D, P[q])
+                                              True, R_[q], Jn, W[q], D, P[q], kk[q])
                                 cnt[b, 1] += 1
                                 jok[q, 0] = invert(Jn, H[q])
                             dt = (t_end - t_last) / parts if jok[q, 0] else 0.0
@@ -186,7 +188,7 @@ def sweep_many(z0, t0, targets, ant_targets, g, gc, vst, vside, R, a2, tol, refr
                             Z[q] = ZN[q]
                             evaluate_into(Z[q], TT[q], gg[q], cc[q], vv[q], vside, RR[q], aa[q], True, R_[q], Jn,
                                           W[q], D,
-                                          P[q])
+                                          P[q], kk[q])
                             cnt[b, 1] += 1
                             jok[q, 0] = exact[q] = invert(Jn, H[q])
                             fresh[q] = False
@@ -217,7 +219,7 @@ def sweep_many(z0, t0, targets, ant_targets, g, gc, vst, vside, R, a2, tol, refr
                             if not jok[q, 0]:  # an exact Jacobian at Z (this lane alone)
                                 evaluate_into(Z[q], TT[q], gg[q], cc[q], vv[q], vside, RR[q], aa[q], True, R_[q], Jn,
                                               W[q], D,
-                                              P[q])
+                                              P[q], kk[q])
                                 cnt[b, 1] += 1
                                 fresh[q] = False
                                 jok[q, 0] = exact[q] = invert(Jn, H[q])
@@ -263,7 +265,7 @@ def sweep_many(z0, t0, targets, ant_targets, g, gc, vst, vside, R, a2, tol, refr
                 nl += 1
         if nl == 0:
             return
-        residual_group(ZN, TT, RR, vv, vside, act, M, IM, P, RN)
+        residual_group(ZN, TT, RR, vv, vside, act, M, IM, P, RN, kk)
         marches[0] += 1
         for q in range(G):
             if not act[q]:

@@ -34,16 +34,16 @@ def _rigid(design: Design, mu: float = 0.0, w: float = 0.0, thickness_mm: float 
                    tendon=replace(design.tendon, friction_coefficient=mu))
 
 
-def _frictionless(design, ws, s, cold=True):
+def _frictionless(design, ws, s, cold=True, config=ReducedConfig()):
     """Batched sweep vs cold single-design solves (or, not ``cold``, the reduced model's sweep of the
-    same row): (max deviation mm, max relative tension deviation, converged by (single, batch) per
-    winding, statuses)."""
-    res = sweep([design], np.asarray(ws)[None], s)
+    same row), both with ``config``: (max deviation mm, max relative tension deviation, converged by
+    (single, batch) per winding, statuses)."""
+    res = sweep([design], np.asarray(ws)[None], s, config)
     dev = tdev = 0.0
     both = []
-    shapes = None if cold else ReducedModel(ReducedConfig()).sweep(design, np.asarray(ws))
+    shapes = None if cold else ReducedModel(config).sweep(design, np.asarray(ws))
     for i, w in enumerate(ws):
-        shape = ReducedModel(ReducedConfig()).solve(replace(design, winding_mm=float(w))) if cold else shapes[i]
+        shape = ReducedModel(config).solve(replace(design, winding_mm=float(w))) if cold else shapes[i]
         both.append((shape.converged, bool(res.converged[0, i])))
         if shape.converged and res.converged[0, i]:
             dev = max(dev, float(np.abs(shape.point_at(s) - res.points_mm[0, i]).max()))

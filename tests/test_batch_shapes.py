@@ -68,8 +68,7 @@ def test_a_sweep_the_batch_does_not_cover_is_left_to_the_reduced_model() -> None
     d = _design("table2_circle")
     ws = np.linspace(0.0, 10.0, 3)
     assert not covers(d, ws, "wind", ReducedConfig(gravity=True), compile=True)
-    assert not covers(replace(d, discs=replace(d.discs, rigid=True, thickness_mm=3.0)), ws, "wind",
-                      ReducedConfig(), compile=True)
+    assert not covers(d, ws, "wind", ReducedConfig(solver="ipopt"), compile=True)
     assert sweep_shapes(d, ws, "wind", ReducedConfig(gravity=True), compile=True) is None
 
 

@@ -20,6 +20,7 @@ from cr_design.models.batch import friction_kernel, kernel
 from cr_design.models.batch.friction import sweep_slip
 from cr_design.models.batch.hysteresis import sweep_path
 from cr_design.models.batch.newton import PAST
+from cr_design.models.batch.shapes import sweep_shapes
 from cr_design.models.batch.solver import applies, sweep
 from cr_design.models.batch.tendon import compliance
 from cr_design.models.reduced import friction as reduced_friction
@@ -27,6 +28,7 @@ from cr_design.models.reduced.problem import Prepared
 from cr_design.models.reduced.topology import guide_holes
 from tests.test_batch_friction import MM, PUBLISHED, REL, _with_mu, agree_with_single_model, taut_tensions
 from tests.test_batch_rigid import _frictionless, _rigid
+from tests.test_batch_shapes import _check as check_shapes
 
 STIFF = (0.2, 2.0, 20.0)  # k, N/mm: a soft monofilament, the truth prototype's ~1 N/mm, the paper's 20 N/mm
 _MODELS: dict[ReducedConfig, ReducedModel] = {}
@@ -255,3 +257,17 @@ def test_applies_and_bad_input():
     with pytest.raises(InputError, match="tendon_stiffness_N_mm"):
         sweep([d0], [[5.0]], [0.0], ReducedConfig(), tendon_stiffness_N_mm=[1.0])
     assert sweep([d0], [[5.0]], [0.0], spring(1.0), tendon_stiffness_N_mm=[2.0]).converged.all()
+
+
+@pytest.mark.parametrize("rigid", [False, True])
+@pytest.mark.parametrize("mu", [0.0, 0.2])
+def test_the_batched_shapes_are_the_reduced_models(mu, rigid):
+    """`sweep_shapes` (what simulate, view, calibrate and the truth prototype ride) with a spring
+    tendon and per-guide factors, thin or rigid discs, gives ReducedModel.sweep's Shapes along a loop."""
+    d = _with_mu(load_design(PUBLISHED[0]), mu)
+    d = _rigid(d, mu) if rigid else d
+    cfg = spring(1.0, factors_of(d, 7))
+    ws = np.concatenate([np.linspace(0.0, 30.0, 7), np.linspace(30.0, 0.0, 7)[1:]])
+    batched = sweep_shapes(d, ws, "wind", cfg, compile=True)
+    assert batched is not None
+    check_shapes(batched, model(cfg).sweep(d, ws, direction="wind"))

@@ -298,5 +298,9 @@ class Prototype:
 
 
 def _sweep(model, design: Design, windings_mm, direction: str):
-    """The model's sweep from ``direction``'s branch (the agreed API: ``sweep(..., direction=)``)."""
-    return model.sweep(design, windings_mm, direction=direction)
+    """The model's sweep from ``direction``'s branch (the agreed API: ``sweep(..., direction=)``), on the
+    batched solver where it covers the sweep (`cr_design.models.batch.shapes.sweep_or_model`: the same
+    Shapes; rigid discs, the per-hole friction and the spring tendon included, gravity not)."""
+    from cr_design.models.batch.shapes import sweep_or_model
+
+    return sweep_or_model(model, design, windings_mm, direction)

@@ -35,7 +35,7 @@ from cr_design.optimize.problem import Problem
 
 def batched_solver_covers(problem: Problem) -> bool:
     """Whether the batched solver covers every design of the problem and its model: the reduced
-    model without gravity, with the inextensible tendon and its antagonist
+    model without gravity, with its antagonist, an inextensible or a spring tendon
     ([`cr_design.models.batch.solver.applies`][cr_design.models.batch.solver.applies]), thin or
     rigid discs; with capstan friction, on the problem's slip branch
     (`cr_design.models.batch.friction.sweep_slip`)."""

@@ -3,7 +3,8 @@
 `evaluate` takes a list of as-built designs (and, to re-wind them, each one's windings to try)
 and returns their E against one target, with each failure recorded as an outcome, never raised.
 Where the batched solver covers the model and the robots (`cr_design.models.batch`: the reduced
-model without gravity, inextensible tendon and its antagonist,
+model without gravity, with its antagonist, an inextensible or a spring tendon and any per-guide
+friction factors,
 [`cr_design.models.batch.solver.applies`][cr_design.models.batch.solver.applies]; robots of
 one topology class whose discs ``cr_design.models.batch.chain.prepare`` accepts, each with its
 own friction coefficient), the robots are solved together: one call of
@@ -11,9 +12,8 @@ own friction coefficient), the robots are solved together: one call of
 ``cr_design.models.batch.friction.sweep_slip``
 (capstan friction, the ``wind`` slip branch, as the single-design model's solve and increasing
 sweep) per topology class, each robot wound from straight through its windings. Everything else
-(rigid discs while the batch refuses them, gravity, a spring tendon, another model, a winding
-row the batch cannot take) runs on the single-design model, one warm-started solve (or
-``sweep`` over its windings) per robot. Both give the same E to rounding
+(gravity, another model, a winding row the batch cannot take) runs on the single-design model,
+one warm-started solve (or ``sweep`` over its windings) per robot. Both give the same E to rounding
 (tests/test_robustness_batched.py).
 """
 

@@ -66,6 +66,9 @@ class FrictionSweep:
     """Station positions, shape (B, W, K + 1, 2), mm (only when asked for)."""
     evaluations: NDArray[np.int64]
     """Residual evaluations without and with the Jacobian spent on each design, shape (B, 2)."""
+    run_tension_N: NDArray[np.float64] | None = None
+    """Tension of every straight run of the taut tendon, the runs inside rigid discs' holes
+    included, shape (B, W, V), N (the reduced model's Shape.info ``run_tensions_N``)."""
 
     @property
     def converged(self) -> NDArray[np.bool_]:
@@ -162,5 +165,6 @@ def sweep_slip(designs: list[Design], windings_mm: NDArray[np.float64] | list[li
                     np.ascontiguousarray(sides), chain.radius, chain.alpha**2, cg, config.tol, float(refresh), idx, wt,
                     L, points, status, tension, iters, xy, cnt, marches, min(int(lanes), NL), ik)
     ei = np.array([d.rod.bending_stiffness_Nmm2 for d in designs])
-    tension = tension[:, :, ~chain.hole_run] * (ei / L**2)[:, None, None]
-    return FrictionSweep(ws, direction, points, status, tension, iters, xy if keep_xy else None, cnt)
+    runs = tension * (ei / L**2)[:, None, None]
+    return FrictionSweep(ws, direction, points, status, runs[:, :, ~chain.hole_run], iters, xy if keep_xy else None,
+                         cnt, runs)

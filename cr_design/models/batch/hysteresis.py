@@ -202,8 +202,8 @@ def sweep_path(designs: list[Design], windings_mm: NDArray[np.float64] | list[li
             tension[b, i] = z[1:1 + nv] * scale
             stuck_out[b, i] = stuck > 0.0
         cnt[b] = p.cnt
-    tension = tension[:, :, ~chain.hole_run]  # rigid discs: the pieces, not the runs inside the holes
-    return FrictionSweep(ws, direction, points, status, tension, iters, None, cnt), stuck_out
+    pieces = tension[:, :, ~chain.hole_run]  # rigid discs: the pieces, not the runs inside the holes
+    return FrictionSweep(ws, direction, points, status, pieces, iters, None, cnt, tension), stuck_out
 
 
 def _walk(p: _Path, row: NDArray, direction: str):

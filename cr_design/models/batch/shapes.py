@@ -10,11 +10,12 @@ other path (reversals, the tendon sticking) by `cr_design.models.batch.hysteresi
 centreline, disc poses, both tendons' vertices, the tensions and the diagnostics are read from the
 stations' positions (the Hencky chain's angles and strains recovered exactly,
 `chain_angles`), so the Shapes agree with the single-design model's to rounding
-(tests/test_batch_shapes.py: <= 1e-6 mm).
+(tests/test_batch_shapes.py, with a spring tendon, per-guide friction factors and rigid discs
+tests/test_batch_spring.py: <= 1e-6 mm).
 
 A frictionless winding w < 0 is the mirror image (y -> -y) of |w|, the antagonist taut: the discrete
-equations are symmetric. Where the batch does not cover the sweep (`covers`: gravity, a spring
-tendon, rigid discs, a kernel not yet compiled) or any winding fails (the reduced model
+equations are symmetric. Where the batch does not cover the sweep (`covers`: gravity,
+a kernel not yet compiled) or any winding fails (the reduced model
 then says why, its reach included), it returns None and the caller solves with the reduced model.
 """
 
@@ -64,7 +65,7 @@ def covers(design: Design, windings_mm: NDArray[np.float64], direction: str, con
     from cr_design.models.batch import solver
 
     ws = np.asarray(windings_mm, dtype=float).ravel()
-    if not solver.applies(config) or design.discs.rigid or len(ws) == 0:
+    if not solver.applies(config) or len(ws) == 0:
         return False
     plan = _plan(design, ws, direction)
     if plan is None:
@@ -92,7 +93,7 @@ def sweep_shapes(design: Design, windings_mm: NDArray[np.float64] | list[float],
     """The reduced model's sweep of ``design`` through ``windings_mm`` (in order) on the batched solver.
 
     Args:
-        design: thin discs; any friction coefficient (its design winding is ignored).
+        design: thin or rigid discs; any friction coefficient (its design winding is ignored).
         windings_mm: the sweep, shape (W,), mm, each below l0 in size.
         direction: the first step's slip branch with friction (``wind`` or ``release``).
         config: the reduced model's settings.
@@ -116,6 +117,7 @@ def sweep_shapes(design: Design, windings_mm: NDArray[np.float64] | list[float],
     chain = prepare([design], config.resolution_mm, config.axial, friction=plan != "frictionless")
     s = chain.s_mm[:, 0]
     stuck: NDArray | None = None
+    runs: NDArray | None = None  # with friction every run's tension (rigid discs: the runs in the holes too)
     dirs = step_directions(ws, direction)
     if plan == "frictionless":
         from cr_design.models.batch.solver import sweep
@@ -148,9 +150,10 @@ def sweep_shapes(design: Design, windings_mm: NDArray[np.float64] | list[float],
         res = sweep_slip([design], row[None, :], s, dirs[lead], config, chain=chain)
         if not res.converged.all():
             return None
-        pts, ten, its = res.points_mm[0], res.tension_N[0], res.iterations[0]
+        pts, ten, its, run = res.points_mm[0], res.tension_N[0], res.iterations[0], res.run_tension_N[0]
         if dirs[lead] != "wind":
-            pts, ten, its = pts[::-1], ten[::-1], its[::-1]
+            pts, ten, its, run = pts[::-1], ten[::-1], its[::-1], run[::-1]
+        runs = np.concatenate([np.zeros((lead, run.shape[1])), run])
         xy = np.concatenate([np.stack([np.broadcast_to(s, (lead, len(s))), np.zeros((lead, len(s)))], axis=-1), pts])
         tension = np.concatenate([np.zeros((lead, ten.shape[1])), ten])
         iters = np.concatenate([np.zeros(lead, dtype=np.int64), its])
@@ -162,8 +165,10 @@ def sweep_shapes(design: Design, windings_mm: NDArray[np.float64] | list[float],
         if not res.converged.all():
             return None
         xy, tension, iters, stuck = res.points_mm[0], res.tension_N[0], res.iterations[0], stuck_b[0]
+        runs = res.run_tension_N[0]
     ms = (time.perf_counter() - t0) * 1e3 / len(ws)
-    return _shapes(design, chain, config, ws, xy, tension, iters, ms, dirs if stuck is not None else None, stuck)
+    return _shapes(design, chain, config, ws, xy, tension, iters, ms, dirs if stuck is not None else None, stuck,
+                   runs)
 
 
 def step_directions(ws, first: str) -> list[str]:
@@ -213,7 +218,8 @@ def _vertices(X, Y, TH, st, side, disc, R):
 
 
 def _shapes(design: Design, chain: Any, config: ReducedConfig, ws: NDArray, xy: NDArray, tension: NDArray,
-            iters: NDArray, ms: float, dirs: list[str] | None, stuck: NDArray | None) -> list[Shape]:
+            iters: NDArray, ms: float, dirs: list[str] | None, stuck: NDArray | None,
+            runs: NDArray | None = None) -> list[Shape]:
     """One Shape per winding from the stations' positions (W, K + 1, 2) and tensions (W, V) (one
     column without friction), in the reduced model's form (`cr_design.models.reduced.assemble.shape_of`)."""
     from cr_design.models.reduced.grid import station_grid, straight_tendon_mm
@@ -225,6 +231,9 @@ def _shapes(design: Design, chain: Any, config: ReducedConfig, ws: NDArray, xy: 
     st, side, disc = chain.vertex_station[:, 0], chain.vertex_side, chain.vertex_disc
     R = design.discs.radius_mm
     vm, va = _vertices(X, Y, TH, st, side, disc, R), _vertices(X, Y, TH, st, -side, disc, R)
+    if design.discs.rigid:  # guide 0, the base disc's face, is held by the clamp unstretched (kernel.py)
+        b0 = float(chain.base_guide[0]) * design.length_mm
+        vm[:, 0], va[:, 0] = (b0, side[0] * R), (b0, -side[0] * R)
     lm, la = (np.hypot(*np.moveaxis(np.diff(v, axis=1), -1, 0)).sum(axis=1) for v in (vm, va))
     l0 = straight_tendon_mm(design, grid)
     di = grid.disc_index
@@ -248,6 +257,8 @@ def _shapes(design: Design, chain: Any, config: ReducedConfig, ws: NDArray, xy: 
             info.update(direction=dirs[i], friction_coefficient=mu,
                         stuck_guides=[int(g) + 1 for g in np.flatnonzero(stuck[i])])
             pieces = tension[i].copy()
+            if design.discs.rigid:  # every run's tension, the runs inside the holes included
+                info["run_tensions_N"] = runs[i].tolist()
             if w < 0.0:
                 info["antagonist_segment_tensions_N"] = pieces.tolist()
                 main, ant, pieces = 0.0, main, np.zeros_like(pieces)

@@ -16,6 +16,10 @@ topology class) is wound through the study's whole w grid:
 * rigid, rigid friction wind / release: the same segmentations with rigid discs ``--rigid-mm``
   thick (the guides at the disc faces), frictionless and with friction ``--mu`` on both slip
   branches, against cold ``ReducedModel.solve`` of the first one at every fourth winding.
+* spring, spring per-guide: the same segmentations with a spring tendon of ``--spring-k`` N/mm
+  (``ReducedConfig.tendon = "spring"``), frictionless and with friction ``--mu`` on the wind branch
+  with per-guide friction factors (seeded, in [0.5, 1.5]), against cold ``ReducedModel.solve``
+  of the first one at every fourth winding.
 
 Printed per study: equilibria, CPU seconds (``time.process_time``) and wall seconds, equilibria per
 CPU second (one process, one core: the figure that the machine's load distorts least), the work
@@ -58,6 +62,8 @@ def main() -> None:
                     help="segmentations per study and branch solved by the single-design friction model")
     ap.add_argument("--rigid-mm", type=float, default=3.0,
                     help="disc thickness of the rigid-disc rows (frictionless and friction wind / release; 0: none)")
+    ap.add_argument("--spring-k", type=float, default=1.0,
+                    help="tendon stiffness of the spring rows, N/mm (frictionless and per-guide friction wind; 0: none)")
     ap.add_argument("--loops", type=int, default=100,
                     help="segmentations per study wound up and back (friction loop row)")
     args = ap.parse_args()
@@ -123,6 +129,8 @@ def main() -> None:
             _friction_rows(designs, ws, s, args, totals, sweep_slip, model)
         if args.rigid_mm > 0.0:
             _rigid_rows(designs, ws, s, args, totals, sweep, sweep_slip)
+        if args.spring_k > 0.0:
+            _spring_rows(designs, ws, s, args, totals, sweep, sweep_slip)
     for name, (n, c, t) in totals.items():
         if n == 0:
             continue
@@ -200,6 +208,46 @@ def _rigid_rows(designs, ws, s, args, totals, sweep, sweep_slip) -> None:
             totals[key][i] += v
         ev = res.evaluations.sum(axis=0) / n
         label = "rigid" if direction is None else "rg " + direction[:4]
+        print(f"{'':34s} {label:8s} {n:10d} {cb:7.2f} {tb:7.2f} {n / cb:8.0f} {ev[0]:6.2f} {ev[1]:6.2f} "
+              f"{'':>6s} {int((~res.converged).sum()):6d} {dev:10.2e}", flush=True)
+
+
+def _spring_rows(designs, ws, s, args, totals, sweep, sweep_slip) -> None:
+    """The spring-tendon rows of a study (k = ``args.spring_k``): frictionless, and with friction
+    ``args.mu`` and per-guide factors on the wind branch; the deviation against cold single-design
+    solves of the first segmentation at every fourth winding."""
+    from dataclasses import replace
+
+    from cr_design.models import ReducedConfig, ReducedModel
+    from cr_design.models.reduced.topology import guide_holes
+
+    d0 = designs[0]
+    n = len(guide_holes(d0.n_segments, d0.crossings, d0.discs.rigid))
+    factors = tuple(float(v) for v in np.random.default_rng(0).uniform(0.5, 1.5, n))
+    fr = [replace(d, tendon=replace(d.tendon, friction_coefficient=args.mu)) for d in designs]
+    runs = [("spring", designs, None, ReducedConfig(tendon="spring", tendon_stiffness_N_mm=args.spring_k))]
+    if args.mu > 0.0:
+        runs.append(("spring per-guide wind", fr, "wind", ReducedConfig(
+            tendon="spring", tendon_stiffness_N_mm=args.spring_k, guide_friction_factors=factors)))
+    for key, ds, direction, cfg in runs:
+        solve = (lambda d_, w_, s_, cfg=cfg: sweep(d_, w_, s_, cfg)) if direction is None else (
+            lambda d_, w_, s_, cfg=cfg: sweep_slip(d_, w_, s_, "wind", cfg))
+        solve(ds[:1], ws[:1], s)  # compile / load the kernel
+        t0, c0 = time.perf_counter(), time.process_time()
+        res = solve(ds, ws, s)
+        tb, cb = time.perf_counter() - t0, time.process_time() - c0
+        dev = 0.0
+        model = ReducedModel(cfg)
+        for w in range(0, ws.shape[1], 4):
+            sh = model.solve(replace(ds[0], winding_mm=float(ws[0, w])), direction="wind")
+            if sh.converged and res.converged[0, w]:
+                dev = max(dev, float(np.abs(sh.point_at(s) - res.points_mm[0, w]).max()))
+        n = ws.size
+        row = totals.setdefault(key, [0, 0.0, 0.0])
+        for i, v in enumerate((n, cb, tb)):
+            row[i] += v
+        ev = res.evaluations.sum(axis=0) / n
+        label = "spring" if direction is None else "sp guide"
         print(f"{'':34s} {label:8s} {n:10d} {cb:7.2f} {tb:7.2f} {n / cb:8.0f} {ev[0]:6.2f} {ev[1]:6.2f} "
               f"{'':>6s} {int((~res.converged).sum()):6d} {dev:10.2e}", flush=True)
 

@@ -89,8 +89,8 @@ def test_a_design_past_its_reach_fails_there_and_the_others_go_on():
 
 
 @pytest.mark.parametrize("config,ok", [(ReducedConfig(), True), (ReducedConfig(gravity=True), False),
-                                       (ReducedConfig(tendon="spring"), False), (ReducedConfig(solver="ipopt"), False)])
-def test_applies_to_the_frictionless_model_only(config, ok):
+                                       (ReducedConfig(tendon="spring"), True), (ReducedConfig(solver="ipopt"), False)])
+def test_applies_to_the_model_without_gravity_only(config, ok):
     assert applies(config) is ok
 
 

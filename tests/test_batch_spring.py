@@ -271,3 +271,34 @@ def test_the_batched_shapes_are_the_reduced_models(mu, rigid):
     batched = sweep_shapes(d, ws, "wind", cfg, compile=True)
     assert batched is not None
     check_shapes(batched, model(cfg).sweep(d, ws, direction="wind"))
+
+
+def test_robots_with_their_own_stiffness_and_factors_in_the_robustness_evaluation():
+    """`robustness.evaluation.evaluate` with each robot's own k and per-guide factors: every robot on
+    the batch (the single-design model is never called) gives the E of the single-design model with
+    that robot's k and factors, and the draws matter (E differs from the nominal k and factors)."""
+    import cr_design as cr
+    from cr_design.robustness import FrictionRange, Tolerances, Uncertainty, scenarios
+    from cr_design.robustness.evaluation import evaluate
+    from tests.test_robustness_batched import CIRCLE, _SingleForbidden
+
+    design = cr.load_design(CIRCLE)
+    u = Uncertainty(FrictionRange(0.1, 0.3), Tolerances(segment_mm=0.3))
+    robots = scenarios.robots(design, u, scenarios.draw(design, u, 6, seed=2))
+    rng = np.random.default_rng(4)
+    ks = rng.uniform(0.5, 2.0, 6)
+    fs = rng.uniform(0.7, 1.3, (6, len(guide_holes(6, (), False))))
+    target = cr.make_target("circle", design.length_mm)
+    ws = [design.winding_mm + np.arange(-4.0, 5.0) for _ in robots]
+    cfg = {"tendon": "spring", "tendon_stiffness_N_mm": 1.0}
+    forbidden = _SingleForbidden()
+    forbidden.config = spring(1.0)
+    a = evaluate(robots, target, 6, forbidden, ws, tendon_stiffness_N_mm=ks, guide_factors=fs)
+    b = evaluate(robots, target, 6, cr.models.get_model("reduced", **cfg), ws, batched=False,
+                 tendon_stiffness_N_mm=ks, guide_factors=fs)
+    nominal = evaluate(robots, target, 6, cr.models.get_model("reduced", **cfg), ws)
+    assert all(k == "ok" for k in a.kinds) and a.kinds == b.kinds
+    np.testing.assert_allclose(a.E_percent, b.E_percent, rtol=0, atol=1e-6)
+    assert np.abs(a.E_percent - nominal.E_percent).max() > 1e-3
+    with pytest.raises(InputError, match="tendon_stiffness_N_mm"):
+        evaluate(robots, target, 6, cr.models.get_model("reduced"), ws, tendon_stiffness_N_mm=ks)

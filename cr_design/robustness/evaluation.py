@@ -7,7 +7,8 @@ model without gravity, with its antagonist, an inextensible or a spring tendon a
 friction factors,
 [`cr_design.models.batch.solver.applies`][cr_design.models.batch.solver.applies]; robots of
 one topology class whose discs ``cr_design.models.batch.chain.prepare`` accepts, each with its
-own friction coefficient), the robots are solved together: one call of
+own friction coefficient, and optionally its own spring tendon k and per-guide friction
+factors), the robots are solved together: one call of
 [`cr_design.models.batch.solver.sweep`][cr_design.models.batch.solver.sweep] (frictionless) or
 ``cr_design.models.batch.friction.sweep_slip``
 (capstan friction, the ``wind`` slip branch, as the single-design model's solve and increasing
@@ -58,7 +59,9 @@ class Outcomes:
 
 def evaluate(designs: Sequence[Design], target: Any, points: int, model: Any,
              windings_mm: Sequence[NDArray[np.float64]] | None = None,
-             on_robot: Callable[[int], None] | None = None, batched: bool = True) -> Outcomes:
+             on_robot: Callable[[int], None] | None = None, batched: bool = True,
+             tendon_stiffness_N_mm: Sequence[float] | None = None,
+             guide_factors: Sequence[Sequence[float]] | None = None) -> Outcomes:
     """E (Eq. 6) of each design against ``target`` at M = ``points`` representative points.
 
     Args:
@@ -73,12 +76,26 @@ def evaluate(designs: Sequence[Design], target: Any, points: int, model: Any,
         on_robot: called with the number of robots done since the last call (a progress bar).
         batched: solve on the batched solver where it covers the robots (module docstring);
             False: every robot on the single-design model.
+        tendon_stiffness_N_mm: each robot's own spring tendon k, N/mm (the model's
+            ``tendon="spring"``; default its ``tendon_stiffness_N_mm``).
+        guide_factors: each robot's own per-guide friction factors (one per guide point of its
+            tendon; default the model's ``guide_friction_factors``).
 
     Returns:
         The `Outcomes`, in the order of ``designs``.
     """
     if windings_mm is not None and len(windings_mm) != len(designs):
         raise InputError(f"windings_mm: expected one array per design ({len(designs)}), got {len(windings_mm)}")
+    for name, per in (("tendon_stiffness_N_mm", tendon_stiffness_N_mm), ("guide_factors", guide_factors)):
+        if per is not None and len(per) != len(designs):
+            raise InputError(f"{name}: expected one per design ({len(designs)}), got {len(per)}")
+    cfg = getattr(model, "config", None)
+    if tendon_stiffness_N_mm is not None and getattr(cfg, "tendon", None) != "spring":
+        raise InputError("tendon_stiffness_N_mm: per-robot stiffnesses need the reduced model's spring tendon "
+                         "(tendon='spring')")
+    if guide_factors is not None and not hasattr(cfg, "guide_friction_factors"):
+        raise InputError(f"guide_factors: per-robot friction factors need the reduced model, not {model.name}")
+    own = _Own(tendon_stiffness_N_mm, guide_factors)
     if not model.capabilities.friction and any(d.tendon.friction_coefficient > 0 for d in designs):
         raise InputError(f"--model {model.name}: this model has no friction; use --model reduced")
     n = len(designs)
@@ -90,10 +107,11 @@ def evaluate(designs: Sequence[Design], target: Any, points: int, model: Any,
     single = list(range(n))
     config = _batch_config(model) if batched else None
     if config is not None:
-        single = _evaluate_batched(designs, rows, target, points, config, e, w, best, kinds, on_robot)
+        single = _evaluate_batched(designs, rows, target, points, config, e, w, best, kinds, on_robot, own)
     for i in single:
         design = designs[i]
-        shapes = [model.solve(design)] if windings_mm is None else _sweep(model, design, rows[i])
+        m = own.model(model, i)
+        shapes = [m.solve(design)] if windings_mm is None else _sweep(m, design, rows[i])
         scores = [target_error(s, target, points) for s in shapes]
         ok = [k for k, s in enumerate(scores) if s is not None]
         if ok:
@@ -105,6 +123,38 @@ def evaluate(designs: Sequence[Design], target: Any, points: int, model: Any,
         if on_robot is not None:
             on_robot(1)
     return Outcomes(e, tuple(kinds), w, best)
+
+
+@dataclass(frozen=True)
+class _Own:
+    """Each robot's own tendon stiffness and per-guide friction factors (None: the model's)."""
+
+    stiffness: Sequence[float] | None
+    factors: Sequence[Sequence[float]] | None
+
+    def model(self, model: Any, i: int) -> Any:
+        """The model of robot i: ``model``, or a reduced model of its own k and factors."""
+        if self.stiffness is None and self.factors is None:
+            return model
+        from dataclasses import replace
+
+        from cr_design.models import ReducedModel
+
+        cfg = model.config
+        if self.stiffness is not None:
+            cfg = replace(cfg, tendon_stiffness_N_mm=float(self.stiffness[i]))
+        if self.factors is not None:
+            cfg = replace(cfg, guide_friction_factors=tuple(float(f) for f in self.factors[i]))
+        return ReducedModel(cfg)
+
+    def batch(self, part: list[int]) -> dict:
+        """The batched sweeps' per-design arguments of the robots ``part``."""
+        out: dict = {}
+        if self.stiffness is not None:
+            out["tendon_stiffness_N_mm"] = np.array([self.stiffness[i] for i in part], dtype=float)
+        if self.factors is not None:
+            out["guide_factors"] = np.array([self.factors[i] for i in part], dtype=float)
+        return out
 
 
 def _sweep(model: Any, design: Design, ws: NDArray[np.float64]) -> list:
@@ -128,7 +178,7 @@ def _batch_config(model: Any) -> Any:
 
 def _evaluate_batched(designs: Sequence[Design], rows: list[NDArray[np.float64]], target: Any, points: int,
                       config: Any, e: NDArray[np.float64], w: NDArray[np.float64], best: NDArray[np.int64],
-                      kinds: list[str], on_robot: Callable[[int], None] | None) -> list[int]:
+                      kinds: list[str], on_robot: Callable[[int], None] | None, own: _Own) -> list[int]:
     """Fill in the robots the batched solver covers, grouped by topology class and row length;
     return the indices of the others (for the single-design model)."""
     from cr_design.models.batch.chain import prepare, topology_class
@@ -152,7 +202,7 @@ def _evaluate_batched(designs: Sequence[Design], rows: list[NDArray[np.float64]]
                 rest.extend(part)
                 continue
             _score_batch(ds, np.stack([rows[i] for i in part]), chain, friction, config, s, t_xy, target.length_mm,
-                         part, e, w, best, kinds)
+                         part, e, w, best, kinds, own.batch(part))
             if on_robot is not None:
                 on_robot(len(part))
     return sorted(rest)
@@ -160,8 +210,10 @@ def _evaluate_batched(designs: Sequence[Design], rows: list[NDArray[np.float64]]
 
 def _score_batch(ds: list[Design], ws: NDArray[np.float64], chain: Any, friction: bool, config: Any,
                  s: NDArray[np.float64], t_xy: NDArray[np.float64], length_mm: float, part: list[int],
-                 e: NDArray[np.float64], w: NDArray[np.float64], best: NDArray[np.int64], kinds: list[str]) -> None:
-    """E of one batch of robots (B, rows ws of shape (B, W)) into the outputs at ``part``."""
+                 e: NDArray[np.float64], w: NDArray[np.float64], best: NDArray[np.int64], kinds: list[str],
+                 own: dict) -> None:
+    """E of one batch of robots (B, rows ws of shape (B, W)) into the outputs at ``part``; ``own``: the
+    robots' own k and factors (`_Own.batch`)."""
     from cr_design.failures import classify
     from cr_design.models.batch.friction import sweep_slip
     from cr_design.models.batch.newton import PAST
@@ -170,9 +222,10 @@ def _score_batch(ds: list[Design], ws: NDArray[np.float64], chain: Any, friction
     # every station, so that each robot is sampled at the target's arc lengths on its own stations,
     # clamped to its own length as Shape.point_at does (a robot as built may be shorter than L)
     if friction:
-        res = sweep_slip(ds, ws, [0.0], "wind", config, keep_xy=True, chain=chain)
+        res = sweep_slip(ds, ws, [0.0], "wind", config, keep_xy=True, chain=chain, **own)
     else:
-        res = sweep(ds, ws, [0.0], config, keep_xy=True, chain=chain)
+        res = sweep(ds, ws, [0.0], config, keep_xy=True, chain=chain,
+                    tendon_stiffness_N_mm=own.get("tendon_stiffness_N_mm"))
     m = len(s)
     for b, i in enumerate(part):
         st = chain.s_mm[:, b]

@@ -36,14 +36,16 @@ def taut_tensions(shape, w):
     return np.asarray(shape.segment_tensions_N if w > 0 else shape.info["antagonist_segment_tensions_N"])
 
 
-def agree_with_single_model(design, ws, direction, s):
-    """Batched sweep vs cold single-design solves at each winding: (max deviation mm, max relative
-    tension deviation, converged by both, statuses)."""
-    res = sweep_slip([design], np.asarray(ws)[None], s, direction)
+def agree_with_single_model(design, ws, direction, s, config=None):
+    """Batched sweep vs cold single-design solves at each winding (with the reduced model's ``config``,
+    default ``ReducedConfig()``): (max deviation mm, max relative tension deviation, converged by
+    both, statuses)."""
+    res = sweep_slip([design], np.asarray(ws)[None], s, direction, config)
+    model = MODEL if config is None else ReducedModel(config)
     dev = tdev = 0.0
     both = []
     for i, w in enumerate(ws):
-        shape = MODEL.solve(replace(design, winding_mm=float(w)), direction=direction)
+        shape = model.solve(replace(design, winding_mm=float(w)), direction=direction)
         both.append((shape.converged, bool(res.converged[0, i])))
         if shape.converged and res.converged[0, i]:
             dev = max(dev, float(np.abs(shape.point_at(s) - res.points_mm[0, i]).max()))

@@ -1,7 +1,7 @@
 """The shooting system of the reduced model, vectorized over a batch of designs.
 
 The same discrete equations as the single-design fast path (`cr_design.models.reduced.shooting`,
-frictionless, no gravity, inextensible tendon): the Hencky chain is marched from the clamp to the
+frictionless, inextensible tendon, with or without gravity): the Hencky chain is marched from the clamp to the
 tip once the tendon's tension and the directions of its straight pieces are known, and the
 residuals are the free-end moment, the pieces' alignment with the marched holes and the path
 length. Every array carries the batch on its last axis, so that one pass of the station loop
@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 
 from cr_design.design import Design
 from cr_design.errors import InputError
-from cr_design.models.reduced.grid import station_grid, straight_tendon_mm
+from cr_design.models.reduced.grid import station_grid, station_loads_N, straight_tendon_mm
 from cr_design.models.reduced.topology import Topology, guide_sides, hole_runs, scale_alpha
 from cr_design.models.reduced.shooting import vertex_rows
 
@@ -59,6 +59,10 @@ class Chain:
     """g_k / L times the interval's compliance (1 where the rod bends, 0 inside a rigid disc), shape (K, B)."""
     hole_run: NDArray[np.bool_]
     """Whether the straight run v of the tendon lies inside a rigid disc's hole (no piece), shape (V,)."""
+    weight_beyond: NDArray[np.float64] | None = None
+    """Gravity: the weight of the stations beyond interval j (stations j + 1..K), the part of the
+    force beyond the interval that the tendon does not give, (x, y) scaled by L^2 / EI, shape
+    (2, K + 1, B) (row K: 0); None without gravity."""
 
     @property
     def size(self) -> int:
@@ -74,12 +78,19 @@ class Chain:
         """The sub-batch of the designs ``idx``."""
         return Chain(self.topology, self.spacing[:, idx], self.vertex_station[:, idx], self.vertex_disc,
                      self.vertex_side, self.radius[idx], self.alpha[idx], self.length_mm[idx], self.l0_mm[idx],
-                     self.s_mm[:, idx], self.compliant[:, idx], self.hole_run)
+                     self.s_mm[:, idx], self.compliant[:, idx], self.hole_run,
+                     None if self.weight_beyond is None else self.weight_beyond[:, :, idx])
 
     @property
     def base_guide(self) -> NDArray[np.float64]:
         """x / L of guide 0 on the straight clamp (0; with rigid discs the base disc's face), shape (B,)."""
         return self.spacing[0] - self.compliant[0]
+
+    def loads(self) -> NDArray[np.float64]:
+        """The kernels' station loads: `weight_beyond` per design, shape (B, 2, K + 1) (zeros without gravity)."""
+        if self.weight_beyond is None:
+            return np.zeros((self.size, 2, self.spacing.shape[0] + 1))
+        return np.ascontiguousarray(self.weight_beyond.transpose(2, 0, 1))
 
 
 def topology_class(design: Design, resolution_mm: float, axial: bool = True) -> Topology:
@@ -88,10 +99,13 @@ def topology_class(design: Design, resolution_mm: float, axial: bool = True) -> 
     return Topology(design.n_segments, design.crossings, grid.n_intervals, axial, False, True, design.discs.rigid)
 
 
-def prepare(designs: list[Design], resolution_mm: float = 1.25, axial: bool = True, friction: bool = False) -> Chain:
+def prepare(designs: list[Design], resolution_mm: float = 1.25, axial: bool = True, friction: bool = False,
+            gravity_direction_deg: float | None = None) -> Chain:
     """The batch arrays of ``designs``, which must share one topology class.
 
     ``friction``: the designs may carry capstan friction (for `cr_design.models.batch.friction`).
+    ``gravity_direction_deg``: the weight of rod and discs acts in this in-plane direction (degrees
+    from +x; the reduced model's ``station_loads_N``), None: no gravity.
 
     Raises:
         InputError: an empty batch, or designs of different classes.
@@ -126,9 +140,16 @@ def prepare(designs: list[Design], resolution_mm: float = 1.25, axial: bool = Tr
     compliant = spacing.copy()
     for b, g in enumerate(grids):
         compliant[g.rigid_intervals, b] = 0.0
+    beyond = None
+    if gravity_direction_deg is not None:
+        beyond = np.zeros((2, topo.n_intervals + 1, len(designs)))
+        for b, (d, g) in enumerate(zip(designs, grids)):
+            loads = station_loads_N(d, g, gravity_direction_deg) * (d.length_mm**2 / d.rod.bending_stiffness_Nmm2)
+            beyond[:, :-1, b] = np.cumsum(loads[:0:-1], axis=0)[::-1].T  # stations j + 1..K
     return Chain(topo, spacing, stations, np.array([r < ng for r in rows]), vertex_side,
                  np.array([d.discs.radius_mm for d in designs]) / L, alpha, L,
-                 np.array([straight_tendon_mm(d, g) for d, g in zip(designs, grids)]), s, compliant, hole_runs(topo))
+                 np.array([straight_tendon_mm(d, g) for d, g in zip(designs, grids)]), s, compliant, hole_runs(topo),
+                 beyond)
 
 
 def sample_stations(chain: Chain, sample_s_mm: NDArray[np.float64] | list[float]

@@ -5,8 +5,8 @@ rod through its windings on the slip branch ``direction`` (every guide slides: t
 ``wind``, c = -mu, or toward the tip, ``release``, c = +mu; NOTES.md, "Friction and rigid discs")
 and returns, per design and winding, the centreline at the given arc lengths, the tension of each
 piece of the taut tendon and a status. It solves the same discrete equations as the single-design
-reduced model's friction shooting system (`cr_design.models.reduced.friction`, thin or rigid discs, no
-gravity, inextensible tendon, the antagonist taut and under friction where w < 0) to the same
+reduced model's friction shooting system (`cr_design.models.reduced.friction`, thin or rigid discs, with
+or without gravity, inextensible tendon, the antagonist taut and under friction where w < 0) to the same
 tolerance, so that each converged winding agrees with
 ``ReducedModel(config).solve(design at w, direction=direction)`` to rounding
 (tests/test_batch_friction.py: <= 1e-6 mm, 1e-6 relative on the piece tensions). A slip branch
@@ -21,8 +21,10 @@ are `cr_design.models.batch.hysteresis.sweep_path`.
 
 Rigid discs (the guides at the disc faces; `cr_design.models.batch.chain`) are covered: the
 runs inside the holes carry their own tensions and guide laws in the kernel, as in the reduced
-model, and the returned tensions are those of the pieces (the runs outside the holes). Gravity
-and the spring tendon are not ([`cr_design.models.batch.solver.applies`][cr_design.models.batch.solver.applies] refuses them).
+model, and the returned tensions are those of the pieces (the runs outside the holes). Gravity is
+(`cr_design.models.batch.gravity`: each design first settles under its weight at w = 0 on the slip
+branch, then is wound); the spring tendon is not
+([`cr_design.models.batch.solver.applies`][cr_design.models.batch.solver.applies] refuses it).
 """
 
 from __future__ import annotations
@@ -34,12 +36,12 @@ from numpy.typing import NDArray
 
 from cr_design.design import Design, direction_sign
 from cr_design.errors import InputError
-from cr_design.models.batch.chain import Chain, prepare, sample_stations
+from cr_design.models.batch.chain import Chain, sample_stations
 from cr_design.models.batch.friction_lanes import sweep_lanes
 from cr_design.models.batch.friction_sweep import sweep_slip as _sweep_slip
 from cr_design.models.batch.lanes import NL
 from cr_design.models.batch.newton import OK, STATUS
-from cr_design.models.batch.solver import applies
+from cr_design.models.batch.solver import applies, check_chain, prepare_for, settled_start
 from cr_design.models.batch.sweep_kernel import REFRESH
 from cr_design.models.reduced.config import ReducedConfig
 
@@ -102,7 +104,7 @@ def sweep_slip(designs: list[Design], windings_mm: NDArray[np.float64] | list[li
         config: the reduced model's settings (resolution, axial, tol); must satisfy
             [`cr_design.models.batch.solver.applies`][cr_design.models.batch.solver.applies].
         keep_xy: also return every station's position (memory B x W x (K + 1) x 2).
-        chain: the prepared batch (``prepare(..., friction=True)``), if the caller has it already.
+        chain: the prepared batch (``prepare_for(designs, config, friction=True)``), if the caller has it already.
         refresh: Newton takes a fresh Jacobian after a step that reduced max |r| by less than this factor.
         lanes: designs wound together, their residuals marched at once
             (`cr_design.models.batch.friction_lanes`, 1..NL); 0: one design at a time
@@ -112,10 +114,11 @@ def sweep_slip(designs: list[Design], windings_mm: NDArray[np.float64] | list[li
     """
     config = config or ReducedConfig()
     if not applies(config):
-        raise InputError("config: the batched solver covers only the model without gravity, with an "
+        raise InputError("config: the batched solver covers only the model with an "
                          "inextensible tendon and its antagonist (use ReducedModel)")
     sign = direction_sign(direction)
-    chain = chain or prepare(designs, config.resolution_mm, config.axial, friction=True)
+    chain = chain or prepare_for(designs, config, friction=True)
+    check_chain(chain, config)
     ws = np.atleast_2d(np.asarray(windings_mm, dtype=float))
     nb = chain.size
     if ws.shape[0] != nb:
@@ -143,17 +146,26 @@ def sweep_slip(designs: list[Design], windings_mm: NDArray[np.float64] | list[li
     iters = np.zeros(ws.shape, dtype=np.int32)
     xy = np.zeros((nb, ws.shape[1] if keep_xy else 0, k + 1, 2))
     cnt = np.zeros((nb, 2), dtype=np.int64)
-    z0, g, vst = straight_start(chain, sides), np.ascontiguousarray(chain.spacing.T), np.ascontiguousarray(
-        chain.vertex_station.T)
-    gc = np.ascontiguousarray(chain.compliant.T)
-    if lanes <= 0:
-        _sweep_slip(z0, targets, others, g, gc, vst, np.ascontiguousarray(sides), chain.radius, chain.alpha**2, cg,
-                    config.tol, float(refresh), idx, wt, L, points, status, tension, iters, xy, cnt)
+    sides = np.ascontiguousarray(sides)
+    z0, settled, cnt0 = settled_start(chain, straight_start(chain, sides), targets[:, 0], config.tol, sides, cg)
+    on = np.flatnonzero(settled == OK)  # the designs that settled under their weight (all without gravity)
+    status[settled != OK] = settled[settled != OK, None]
+    sub = chain if len(on) == nb else chain.take(on)
+    parts = [points[on], status[on], tension[on], iters[on], xy[on], cnt[on]]
+    g, vst = np.ascontiguousarray(sub.spacing.T), np.ascontiguousarray(sub.vertex_station.T)
+    gc, gw = np.ascontiguousarray(sub.compliant.T), sub.loads()
+    if not len(on):
+        pass
+    elif lanes <= 0:
+        _sweep_slip(z0[on], targets[on], others[on], g, gc, vst, sides[on], sub.radius, sub.alpha**2, gw, cg[on],
+                    config.tol, float(refresh), idx[on], wt[on], L[on], *parts)
     else:
         marches = np.zeros(1, dtype=np.int64)
-        sweep_lanes(z0, targets[:, 0].copy(), np.ascontiguousarray(targets[:, 1:]), others, g, gc, vst,
-                    np.ascontiguousarray(sides), chain.radius, chain.alpha**2, cg, config.tol, float(refresh), idx, wt,
-                    L, points, status, tension, iters, xy, cnt, marches, min(int(lanes), NL))
+        sweep_lanes(z0[on], targets[on, 0].copy(), np.ascontiguousarray(targets[on, 1:]), others[on], g, gc, vst,
+                    sides[on], sub.radius, sub.alpha**2, gw, cg[on], config.tol, float(refresh), idx[on], wt[on],
+                    L[on], *parts, marches, min(int(lanes), NL))
+    points[on], status[on], tension[on], iters[on], xy[on], cnt[on] = parts
+    cnt += cnt0
     ei = np.array([d.rod.bending_stiffness_Nmm2 for d in designs])
     tension = tension[:, :, ~chain.hole_run] * (ei / L**2)[:, None, None]
     return FrictionSweep(ws, direction, points, status, tension, iters, xy if keep_xy else None, cnt)

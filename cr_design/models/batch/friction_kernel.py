@@ -2,11 +2,11 @@
 per tendon piece and its forward-mode derivatives.
 
 The same discrete equations as the single-design friction shooting system
-(`cr_design.models.reduced.shooting.build` with ``friction=True``, thin or rigid discs, no gravity,
-inextensible tendon; `cr_design.models.reduced.friction`): each piece pulls its two end points
-toward each other with its own tension, the chain is marched from the clamp as in the
-frictionless kernel (`cr_design.models.batch.kernel`, whose rotations it shares) and the
-residual gains one row per guide point.
+(`cr_design.models.reduced.shooting.build` with ``friction=True``, thin or rigid discs, with or
+without gravity, inextensible tendon; `cr_design.models.reduced.friction`): each piece pulls its two
+end points toward each other with its own tension, the chain is marched from the clamp as in the
+frictionless kernel (`cr_design.models.batch.kernel`, whose rotations it shares, and so the
+weights beyond each interval, ``gw``) and the residual gains one row per guide point.
 
 Unknowns z (n = 2 V + 1): theta_1, tau_1..tau_V (tau_g = T_g R L / EI), the directions
 phi_1..phi_V of the taut tendon's straight pieces. Residuals: the free-end moment, u_g x (chord g)
@@ -30,7 +30,7 @@ from cr_design.models.batch.kernel import FAST_MATH, integrate_positions, nudge,
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def evaluate(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, need_jac, r, J, W, D):
+def evaluate(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, need_jac, r, J, W, D, gw=None):
     """Residual ``r`` (n,) at ``z`` and, with ``need_jac``, the Jacobian ``J`` (n, n).
 
     Args:
@@ -41,8 +41,10 @@ def evaluate(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, need_jac, r
             stuck: 1.0 where the tendon sticks at the guide (V - 1,). beyond: frozen scaled
             length beyond each stuck guide (V - 1,). W: (6, K + 1) work space, filled with
             theta, cos, sin, strain, x, y of the stations. D: (6, K + 1, n) their derivatives.
+        gw: gravity, the weight beyond each interval (2, K + 1), scaled (None: no gravity).
     """
-    evaluate_into(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, need_jac, r, J, W, D, work(z.shape[0]))
+    loads = np.zeros((2, g.shape[0] + 1)) if gw is None else gw
+    evaluate_into(z, target, g, gc, vst, vside, R, a2, loads, cg, stuck, beyond, need_jac, r, J, W, D, work(z.shape[0]))
 
 
 @njit(cache=True)
@@ -53,28 +55,28 @@ def work(n):
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def evaluate_into(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, need_jac, r, J, W, D, wk):
-    """`evaluate` with its work space ``wk`` (`work`) given: nothing is allocated."""
+def evaluate_into(z, target, g, gc, vst, vside, R, a2, gw, cg, stuck, beyond, need_jac, r, J, W, D, wk):
+    """`evaluate` with the loads ``gw`` (2, K + 1) and its work space ``wk`` (`work`) given: nothing is allocated."""
     if need_jac:
-        _jacobian(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, r, J, W, D, wk)
+        _jacobian(z, target, g, gc, vst, vside, R, a2, gw, cg, stuck, beyond, r, J, W, D, wk)
     else:
-        _residual(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, r, J, W, D, wk)
+        _residual(z, target, g, gc, vst, vside, R, a2, gw, cg, stuck, beyond, r, J, W, D, wk)
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def _residual(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, r, J, W, D, wk):
+def _residual(z, target, g, gc, vst, vside, R, a2, gw, cg, stuck, beyond, r, J, W, D, wk):
     """The residual alone (the march compiled without its derivative code)."""
-    _march(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, False, r, J, W, D, wk)
+    _march(z, target, g, gc, vst, vside, R, a2, gw, cg, stuck, beyond, False, r, J, W, D, wk)
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def _jacobian(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, r, J, W, D, wk):
+def _jacobian(z, target, g, gc, vst, vside, R, a2, gw, cg, stuck, beyond, r, J, W, D, wk):
     """Residual and Jacobian."""
-    _march(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, True, r, J, W, D, wk)
+    _march(z, target, g, gc, vst, vside, R, a2, gw, cg, stuck, beyond, True, r, J, W, D, wk)
 
 
 @njit(cache=True, inline="always", fastmath=FAST_MATH)
-def _march(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, need_jac, r, J, W, D, wk):
+def _march(z, target, g, gc, vst, vside, R, a2, gw, cg, stuck, beyond, need_jac, r, J, W, D, wk):
     """The body of `evaluate` (inlined, so that a constant ``need_jac`` removes the unused branch)."""
     K = g.shape[0]
     nv = vst.shape[0] - 1
@@ -140,7 +142,9 @@ def _march(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, need_jac, r, 
             dqy[i] = dqsy[1, i]
     mom = z[0] / g[0]
     ptr = 1  # the first vertex beyond the current interval
-    qx, qy = qsx[1], qsy[1]
+    gwx, gwy = gw[0], gw[1]
+    tqx, tqy = qsx[1], qsy[1]  # the tendon's part of the force beyond the interval; the weights' is gw
+    qx, qy = tqx + gwx[0], tqy + gwy[0]
     EPS[0] = a2 * (0.5 * (1.0 + c) * qx + 0.5 * s * qy)
     if need_jac:
         for i in range(n):
@@ -162,11 +166,12 @@ def _march(z, target, g, gc, vst, vside, R, a2, cg, stuck, beyond, need_jac, r, 
                 for i in range(n):
                     dbase[i] += arm * (ds[i] * fy[ptr] + s * dfy[ptr, i] + dc[i] * fx[ptr] + c * dfx[ptr, i])
             ptr += 1
-            qx, qy = qsx[ptr], qsy[ptr]
+            tqx, tqy = qsx[ptr], qsy[ptr]
             if need_jac:
                 for i in range(n):
                     dqx[i] = dqsx[ptr, i]
                     dqy[i] = dqsy[ptr, i]
+        qx, qy = tqx + gwx[j], tqy + gwy[j]
         if j == K:
             mom = base
             if need_jac:

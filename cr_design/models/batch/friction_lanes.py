@@ -19,7 +19,7 @@ from cr_design.models.batch.friction_kernel import evaluate_into, work
 from cr_design.models.batch.friction_sweep import check, kinked, limit, record
 from cr_design.models.batch.sweep_kernel import LEVELS, RING, lagrange
 from cr_design.models.batch.kernel import invert
-from cr_design.models.batch.lanes import NL, ROW, export, lane_setup, residual_group_friction
+from cr_design.models.batch.lanes import NL, ROW, export, lane_loads, lane_setup, residual_group_friction
 from cr_design.models.batch.newton import NO_CONVERGENCE, OK, PAST, broyden, maxabs, newton_step
 
 # what a lane of a group does next (as in sweep_kernel): start its next winding, start a part of it,
@@ -37,12 +37,12 @@ def _slack(z, nv):
 
 
 @njit(cache=True)
-def sweep_lanes(z0, t0, targets, ant_targets, g, gc, vst, vside, R, a2, cg, tol, refresh, s_idx, s_wt, L,
+def sweep_lanes(z0, t0, targets, ant_targets, g, gc, vst, vside, R, a2, gw, cg, tol, refresh, s_idx, s_wt, L,
                 points, status, tension, iters, xy, cnt, marches, lanes=NL):
     """Every design b of a batch wound from straight (z0[b] at t0[b]) through targets[b] (the taut
     tendon's length / L, decreasing) on the slip branch of the guide laws cg[b] (V - 1,).
 
-    The arrays as in `cr_design.models.batch.friction_sweep.sweep_slip` (vside: each design's
+    The arrays as in `cr_design.models.batch.friction_sweep.sweep_slip` (gw: the weights, (B, 2, K + 1); vside: each design's
     taut tendon's sides, ant_targets: the slack tendon's lengths / L), and marches[0]: the marches of
     the group of lanes. The designs take ``lanes`` (<= NL) lanes in turn; every lane goes through
     its windings at its own pace.
@@ -84,8 +84,9 @@ def sweep_lanes(z0, t0, targets, ant_targets, g, gc, vst, vside, R, a2, cg, tol,
                     gg[q], vv[q], ss[q], cc[q], RR[q], aa[q] = g[b], vst[b], vside[b], cg[b], R[b], a2[b]
                     gk[q] = gc[b]
                     lane_setup(q, gg[q], gk[q], vv[q], ss[q], RR[q], aa[q], M, IM)
+                    lane_loads(q, gw[b], M)
                     Z[q] = z0[b]
-                    evaluate_into(Z[q], t0[b], gg[q], gk[q], vv[q], ss[q], RR[q], aa[q], cc[q], zero, zero, True,
+                    evaluate_into(Z[q], t0[b], gg[q], gk[q], vv[q], ss[q], RR[q], aa[q], gw[b], cc[q], zero, zero, True,
                                   R_[q], Jn,
                                   W[q], D, wk)
                     jok[q, 0] = invert(Jn, H[q])
@@ -124,7 +125,7 @@ def sweep_lanes(z0, t0, targets, ant_targets, g, gc, vst, vside, R, a2, cg, tol,
                         else:  # the tangent predictor dz/dt = J^-1 e_n, J at the last state
                             if not jok[q, 0]:
                                 evaluate_into(Z[q], TT[q] - (t_end - t_last) / parts, gg[q], gk[q], vv[q], ss[q],
-                                              RR[q], aa[q],
+                                              RR[q], aa[q], gw[b],
                                               cc[q], zero, zero, True, R_[q], Jn, W[q], D, wk)
                                 cnt[b, 1] += 1
                                 jok[q, 0] = invert(Jn, H[q])
@@ -133,7 +134,7 @@ def sweep_lanes(z0, t0, targets, ant_targets, g, gc, vst, vside, R, a2, cg, tol,
                                 ZN[q, i] = Z[q, i] + dt * H[q, i, nv + 1]
                         if not jok[q, 0]:  # an exact Jacobian at the predictor (this lane alone)
                             Z[q] = ZN[q]
-                            evaluate_into(Z[q], TT[q], gg[q], gk[q], vv[q], ss[q], RR[q], aa[q], cc[q], zero, zero,
+                            evaluate_into(Z[q], TT[q], gg[q], gk[q], vv[q], ss[q], RR[q], aa[q], gw[b], cc[q], zero, zero,
                                           True,
                                           R_[q], Jn, W[q], D, wk)
                             cnt[b, 1] += 1
@@ -164,7 +165,7 @@ def sweep_lanes(z0, t0, targets, ant_targets, g, gc, vst, vside, R, a2, cg, tol,
                             continue
                         while phase[q] == _STEP:
                             if not jok[q, 0]:  # an exact Jacobian at Z (this lane alone)
-                                evaluate_into(Z[q], TT[q], gg[q], gk[q], vv[q], ss[q], RR[q], aa[q], cc[q], zero, zero,
+                                evaluate_into(Z[q], TT[q], gg[q], gk[q], vv[q], ss[q], RR[q], aa[q], gw[b], cc[q], zero, zero,
                                               True, R_[q], Jn, W[q], D, wk)
                                 cnt[b, 1] += 1
                                 fresh[q] = False

@@ -46,7 +46,7 @@ def newton_work(n):
 
 
 @njit(cache=True)
-def newton(z, t, g, gc, vst, vside, R, a2, cg, stuck, beyond, tol, refresh, H, jok, r, W, D, cnt, wk, nk):
+def newton(z, t, g, gc, vst, vside, R, a2, gw, cg, stuck, beyond, tol, refresh, H, jok, r, W, D, cnt, wk, nk):
     """Newton's method from z (overwritten) at target t; jok[0]: whether H holds (an update of) the
     inverse Jacobian at z. Returns (converged, steps); r holds the residual at z, W its geometry.
     wk: the march's work (`cr_design.models.batch.friction_kernel.work`), nk: Newton's
@@ -55,11 +55,11 @@ def newton(z, t, g, gc, vst, vside, R, a2, cg, stuck, beyond, tol, refresh, H, j
     nv = (n - 1) // 2
     Jn, step, zn, rn, V = nk
     if jok[0]:
-        evaluate_into(z, t, g, gc, vst, vside, R, a2, cg, stuck, beyond, False, r, Jn, W, D, wk)
+        evaluate_into(z, t, g, gc, vst, vside, R, a2, gw, cg, stuck, beyond, False, r, Jn, W, D, wk)
         cnt[0] += 1
         exact = False
     else:
-        evaluate_into(z, t, g, gc, vst, vside, R, a2, cg, stuck, beyond, True, r, Jn, W, D, wk)
+        evaluate_into(z, t, g, gc, vst, vside, R, a2, gw, cg, stuck, beyond, True, r, Jn, W, D, wk)
         cnt[1] += 1
         jok[0] = exact = invert(Jn, H)
         if not exact:
@@ -71,7 +71,7 @@ def newton(z, t, g, gc, vst, vside, R, a2, cg, stuck, beyond, tol, refresh, H, j
         if norm <= tol:
             return True, it
         if not jok[0]:
-            evaluate_into(z, t, g, gc, vst, vside, R, a2, cg, stuck, beyond, True, r, Jn, W, D, wk)
+            evaluate_into(z, t, g, gc, vst, vside, R, a2, gw, cg, stuck, beyond, True, r, Jn, W, D, wk)
             cnt[1] += 1
             jok[0] = exact = invert(Jn, H)
             norm = maxabs(r)
@@ -88,7 +88,7 @@ def newton(z, t, g, gc, vst, vside, R, a2, cg, stuck, beyond, tol, refresh, H, j
         for _ in range(9 if exact else 1):
             for i in range(n):
                 zn[i] = z[i] + step[i]
-            evaluate_into(zn, t, g, gc, vst, vside, R, a2, cg, stuck, beyond, False, rn, Jn, W, D, wk)
+            evaluate_into(zn, t, g, gc, vst, vside, R, a2, gw, cg, stuck, beyond, False, rn, Jn, W, D, wk)
             cnt[0] += 1
             nn = maxabs(rn)
             if np.isfinite(nn) and (nn < norm or nn <= tol):
@@ -126,7 +126,7 @@ def check(z, t_other, vst, vside, R, W, tol, b0):
 
 
 @njit(cache=True)
-def sweep_slip(z0, targets, others, g, gc, vst, vside, R, a2, cg, tol, refresh, s_idx, s_wt, L,
+def sweep_slip(z0, targets, others, g, gc, vst, vside, R, a2, gw, cg, tol, refresh, s_idx, s_wt, L,
                points, status, tension, iters, xy, cnt):
     """Every design b wound from straight (z0[b], target t0 = targets[b, 0]) through targets[b, 1:]
     (decreasing) on the slip branch of the guide laws cg[b] (V - 1,).
@@ -135,6 +135,7 @@ def sweep_slip(z0, targets, others, g, gc, vst, vside, R, a2, cg, tol, refresh, 
         z0: straight starts (B, n). targets: the taut tendon's length / L, the straight rod's
             first (B, W + 1). others: the slack tendon's length / L (B, W). g, gc: (B, K). vst:
             (B, V + 1). vside: the taut tendon's sides per design (B, V + 1). R, a2, L: (B,).
+            gw: the weights beyond each interval (gravity, (B, 2, K + 1); zeros without).
             cg: (B, V - 1). s_idx, s_wt: sample stations and weights (B, M).
         points: (B, W, M, 2) mm. status, iters: (B, W). tension: tau / R per piece (B, W, V).
         xy: (B, W, K + 1, 2) mm if it has W columns. cnt: residuals and Jacobians per design (B, 2).
@@ -150,8 +151,9 @@ def sweep_slip(z0, targets, others, g, gc, vst, vside, R, a2, cg, tol, refresh, 
     wk, nk = work(n), newton_work(n)
     for b in range(nb):
         gb, gcb, vb, sb, Rb, ab, cb = g[b], gc[b], vst[b], vside[b], R[b], a2[b], cg[b]
+        gwb = gw[b]
         z[:] = z0[b]
-        evaluate_into(z, targets[b, 0], gb, gcb, vb, sb, Rb, ab, cb, zero, zero, True, r, Jn, W, D, wk)
+        evaluate_into(z, targets[b, 0], gb, gcb, vb, sb, Rb, ab, gwb, cb, zero, zero, True, r, Jn, W, D, wk)
         cnt[b, 1] += 1
         jok[0] = invert(Jn, H)
         ht[0] = targets[b, 0]
@@ -182,13 +184,13 @@ def sweep_slip(z0, targets, others, g, gc, vst, vside, R, a2, cg, tol, refresh, 
                         lagrange(tt, ht, hz, nh, zp)
                     else:  # the tangent dz/dt = J^-1 e_len at the current state
                         if not jok[0]:
-                            evaluate_into(z, tt - dt, gb, gcb, vb, sb, Rb, ab, cb, zero, zero, True, r, Jn, W, D, wk)
+                            evaluate_into(z, tt - dt, gb, gcb, vb, sb, Rb, ab, gwb, cb, zero, zero, True, r, Jn, W, D, wk)
                             cnt[b, 1] += 1
                             jok[0] = invert(Jn, H)
                         for i in range(n):
                             zp[i] = z[i] + (dt * H[i, nv + 1] if jok[0] else 0.0)
                     z[:] = zp
-                    conv, its = newton(z, tt, gb, gcb, vb, sb, Rb, ab, cb, zero, zero, tol, refresh, H, jok, r, W, D,
+                    conv, its = newton(z, tt, gb, gcb, vb, sb, Rb, ab, gwb, cb, zero, zero, tol, refresh, H, jok, r, W, D,
                                        cnt[b], wk, nk)
                     spent += its
                     if conv:

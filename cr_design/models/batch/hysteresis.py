@@ -21,12 +21,11 @@ from numpy.typing import NDArray
 
 from cr_design.design import Design, check_direction, direction_sign
 from cr_design.errors import InputError
-from cr_design.models.batch.chain import prepare
 from cr_design.models.batch.friction import FrictionSweep, straight_start
 from cr_design.models.batch.friction_kernel import evaluate_into, work
 from cr_design.models.batch.friction_sweep import check, newton, newton_work
-from cr_design.models.batch.newton import NO_CONVERGENCE, OK
-from cr_design.models.batch.solver import applies
+from cr_design.models.batch.newton import NEGATIVE_TENSION, NO_CONVERGENCE, OK
+from cr_design.models.batch.solver import applies, prepare_for, settled_start
 from cr_design.models.batch.sweep_kernel import REFRESH
 from cr_design.models.reduced.config import ReducedConfig
 from cr_design.models.reduced.hysteresis import MAX_HALVINGS, SLIP_TOL
@@ -36,7 +35,7 @@ _DEGREE = 4  # the predictor's largest degree (through the last states solved in
 
 
 @njit(cache=True)
-def settle(z, t, t_other, g, gc, vst, vside, R, a2, mu, signs, stuck, beyond, tol, refresh, H, jok, r, W, D, cnt, wk,
+def settle(z, t, t_other, g, gc, vst, vside, R, a2, gw, mu, signs, stuck, beyond, tol, refresh, H, jok, r, W, D, cnt, wk,
            nk):
     """Solve at target t with the guide modes (signs, stuck: 1.0 where stuck, beyond); where a
     stuck guide's log tension ratio passes +-mu phi_g by more than SLIP_TOL, the worst one slips
@@ -48,7 +47,7 @@ def settle(z, t, t_other, g, gc, vst, vside, R, a2, mu, signs, stuck, beyond, to
     for _ in range(nv):
         for gi in range(nv - 1):
             cg[gi] = signs[gi] * mu
-        conv, its = newton(z, t, g, gc, vst, vside, R, a2, cg, stuck, beyond, tol, refresh, H, jok, r, W, D, cnt, wk,
+        conv, its = newton(z, t, g, gc, vst, vside, R, a2, gw, cg, stuck, beyond, tol, refresh, H, jok, r, W, D, cnt, wk,
                            nk)
         if not conv:
             return NO_CONVERGENCE
@@ -77,6 +76,7 @@ class _Path:
     def __init__(self, chain, b: int, mu: float, config: ReducedConfig, refresh: float) -> None:
         self.g = np.ascontiguousarray(chain.spacing[:, b])
         self.gc = np.ascontiguousarray(chain.compliant[:, b])
+        self.gw = chain.loads()[b]
         self.vst = np.ascontiguousarray(chain.vertex_station[:, b])
         self.side0 = chain.vertex_side.copy()
         self.R, self.a2 = float(chain.radius[b]), float(chain.alpha[b] ** 2)
@@ -96,7 +96,7 @@ class _Path:
         sides = np.sign(w) * self.side0
         return settle(z, (self.l0 - abs(w)) / self.L, (self.l0 + abs(w)) / self.L, self.g, self.gc, self.vst, sides,
                       self.R,
-                      self.a2, self.mu, signs, stuck, beyond, self.tol, self.refresh, self.H, self.jok, self.r, self.W,
+                      self.a2, self.gw, self.mu, signs, stuck, beyond, self.tol, self.refresh, self.H, self.jok, self.r, self.W,
                       self.D, self.cnt, self.wk, self.nk)
 
     def slip_branch(self, w: float, sign: float) -> tuple[int, NDArray]:
@@ -110,7 +110,9 @@ class _Path:
         if hist:
             w_from, z = hist[-1][0], hist[-1][1].copy()
         else:
-            w_from, z = 0.0, straight_start(self.chain.take(np.array([self.b])), sides[None, :])[0]
+            w_from, z = 0.0, self.settled(sides, sign)
+            if z is None:
+                return NEGATIVE_TENSION, straight_start(self.chain.take(np.array([self.b])), sides[None, :])[0]
         if w_from == w:
             return self.solve(z, w, np.full(self.nv - 1, sign), np.zeros(self.nv - 1), np.zeros(self.nv - 1)), z
         self.jok[0] = False
@@ -128,12 +130,23 @@ class _Path:
                 ramp.append(hist[-1])
         return OK, z
 
+    def settled(self, sides: NDArray, sign: float) -> NDArray | None:
+        """The state at w = 0 of the tendon of ``sides`` on the slip branch ``sign``: the straight rod,
+        or under gravity the rod settled under its weight (`cr_design.models.batch.gravity`; None
+        where it does not settle with that tendon taut)."""
+        one = self.chain.take(np.array([self.b]))
+        z0 = straight_start(one, sides[None, :])
+        z, code, cnt = settled_start(one, z0, np.array([self.l0 / self.L]), self.tol, sides[None, :],
+                                     np.full((1, self.nv - 1), sign * self.mu))
+        self.cnt += cnt[0]
+        return z[0] if code[0] == OK else None
+
     def beyond(self, z: NDArray, w: float) -> NDArray:
         """The length of the taut tendon beyond each guide at state z (scaled by L)."""
         sides = np.sign(w) * self.side0
         zero = np.zeros(self.nv - 1)
-        evaluate_into(z, (self.l0 - abs(w)) / self.L, self.g, self.gc, self.vst, sides, self.R, self.a2, zero, zero,
-                      zero,
+        evaluate_into(z, (self.l0 - abs(w)) / self.L, self.g, self.gc, self.vst, sides, self.R, self.a2, self.gw, zero,
+                      zero, zero,
                       False, self.r, self.H, self.W, self.D, self.wk)  # H: not written without the Jacobian
         pieces = self.wk[0][7, :self.nv]
         return np.cumsum(pieces[::-1])[::-1][1:].copy()
@@ -161,12 +174,15 @@ def sweep_path(designs: list[Design], windings_mm: NDArray[np.float64] | list[li
     config = config or ReducedConfig()
     check_direction(direction)
     if not applies(config):
-        raise InputError("config: the batched solver covers only the model without gravity, with an "
+        raise InputError("config: the batched solver covers only the model with an "
                          "inextensible tendon and its antagonist (use ReducedModel)")
-    chain = prepare(designs, config.resolution_mm, config.axial, friction=True)
+    chain = prepare_for(designs, config, friction=True)
     ws = np.atleast_2d(np.asarray(windings_mm, dtype=float))
     if ws.shape[0] != chain.size or not np.all(np.isfinite(ws)) or np.any(np.abs(ws) >= chain.l0_mm[:, None]):
         raise InputError(f"windings_mm: expected {chain.size} rows of finite windings with |w| below l0")
+    if config.gravity and np.any(ws == 0.0):
+        raise InputError("windings_mm: under gravity the batched path takes no w = 0 (the rod settled under its "
+                         "weight there: use ReducedModel)")
     s = np.asarray(sample_s_mm, dtype=float).ravel()
     if len(s) == 0 or np.any(~np.isfinite(s)) or np.any(s < 0) or np.any(s > chain.length_mm.min() + 1e-9):
         raise InputError("sample_s_mm: expected arc lengths in [0, L] mm")

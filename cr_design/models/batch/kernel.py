@@ -15,6 +15,12 @@ compiled without the derivative code.
 Unknowns z: theta_1, T R L / EI, the directions phi_1..phi_V of the tendon's straight pieces.
 Residuals: the free-end moment, u_i x (chord i) for i = 1..V, path length - (l0 - w) / L.
 
+Gravity (the weights of rod and discs lumped at the stations, `cr_design.models.reduced.grid.station_loads_N`):
+the weights are known, so the force beyond interval j is the tendon's (which changes only at its
+vertices) plus the known weight beyond it, ``gw[:, j]`` (`cr_design.models.batch.chain.Chain.weight_beyond`):
+the march from the clamp carries it with no further unknown (the moment's recursion adds the lever
+of that force at each station, as for the tendon's) and its derivatives are the tendon's alone.
+
 Rigid discs (`cr_design.models.reduced.shooting`): ``gc`` is g_k times the interval's compliance
 (0 inside a disc's span): the angle steps by gc_k M there while the strain's fixed point and the
 positions use g_k, as the reference does. The first interval is rigid then (theta_1 = 0), so the
@@ -98,7 +104,7 @@ def integrate_positions(g, EPS, C, S, X, Y, dEPS, dC, dS, dX, dY, need_jac, n):
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def evaluate(z, t_main, g, gc, vst, vside, R, a2, need_jac, r, J, W, D):
+def evaluate(z, t_main, g, gc, vst, vside, R, a2, need_jac, r, J, W, D, gw=None):
     """Residual ``r`` (n,) at ``z`` and, with ``need_jac``, the Jacobian ``J`` (n, n).
 
     Args:
@@ -107,33 +113,36 @@ def evaluate(z, t_main, g, gc, vst, vside, R, a2, need_jac, r, J, W, D):
         vside: main tendon's side at each vertex, 0 at a crossing (V + 1,). R: R / L.
         a2: alpha^2 (0: inextensible rod). W: (6, K + 1) work space, filled with theta, cos,
             sin, strain, x, y of the stations. D: (6, K + 1, n) their derivatives.
+        gw: gravity, the weight beyond each interval (2, K + 1), scaled (None: no gravity).
     """
-    evaluate_into(z, t_main, g, gc, vst, vside, R, a2, need_jac, r, J, W, D, np.zeros((6, z.shape[0])))
+    loads = np.zeros((2, g.shape[0] + 1)) if gw is None else gw
+    evaluate_into(z, t_main, g, gc, vst, vside, R, a2, loads, need_jac, r, J, W, D, np.zeros((6, z.shape[0])))
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def evaluate_into(z, t_main, g, gc, vst, vside, R, a2, need_jac, r, J, W, D, P):
-    """`evaluate` with its work space P (shape (6, n)) given: a residual alone allocates nothing."""
+def evaluate_into(z, t_main, g, gc, vst, vside, R, a2, gw, need_jac, r, J, W, D, P):
+    """`evaluate` with the loads ``gw`` (2, K + 1) and its work space P (shape (6, n)) given: a
+    residual alone allocates nothing."""
     if need_jac:
-        _jacobian(z, t_main, g, gc, vst, vside, R, a2, r, J, W, D, P)
+        _jacobian(z, t_main, g, gc, vst, vside, R, a2, gw, r, J, W, D, P)
     else:
-        _residual(z, t_main, g, gc, vst, vside, R, a2, r, J, W, D, P)
+        _residual(z, t_main, g, gc, vst, vside, R, a2, gw, r, J, W, D, P)
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def _residual(z, t_main, g, gc, vst, vside, R, a2, r, J, W, D, P):
+def _residual(z, t_main, g, gc, vst, vside, R, a2, gw, r, J, W, D, P):
     """The residual alone (the march compiled without its derivative code)."""
-    _march(z, t_main, g, gc, vst, vside, R, a2, False, r, J, W, D, P)
+    _march(z, t_main, g, gc, vst, vside, R, a2, gw, False, r, J, W, D, P)
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def _jacobian(z, t_main, g, gc, vst, vside, R, a2, r, J, W, D, P):
+def _jacobian(z, t_main, g, gc, vst, vside, R, a2, gw, r, J, W, D, P):
     """Residual and Jacobian."""
-    _march(z, t_main, g, gc, vst, vside, R, a2, True, r, J, W, D, P)
+    _march(z, t_main, g, gc, vst, vside, R, a2, gw, True, r, J, W, D, P)
 
 
 @njit(cache=True, inline="always", fastmath=FAST_MATH)
-def _march(z, t_main, g, gc, vst, vside, R, a2, need_jac, r, J, W, D, P):
+def _march(z, t_main, g, gc, vst, vside, R, a2, gw, need_jac, r, J, W, D, P):
     """The body of `evaluate` (inlined, so that a constant ``need_jac`` removes the unused branch)."""
     K = g.shape[0]
     nv = vst.shape[0] - 1
@@ -199,7 +208,9 @@ def _march(z, t_main, g, gc, vst, vside, R, a2, need_jac, r, J, W, D, P):
             dqy[i] = dqsy[1, i]
     mom = z[0] / g[0]
     ptr = 1  # the first vertex beyond the current interval
-    qx, qy = qsx[1], qsy[1]
+    gwx, gwy = gw[0], gw[1]
+    tqx, tqy = qsx[1], qsy[1]  # the tendon's part of the force beyond the interval; the weights' is gw
+    qx, qy = tqx + gwx[0], tqy + gwy[0]
     EPS[0] = a2 * (0.5 * (1.0 + c) * qx + 0.5 * s * qy)
     if need_jac:
         for i in range(n):
@@ -221,11 +232,12 @@ def _march(z, t_main, g, gc, vst, vside, R, a2, need_jac, r, J, W, D, P):
                 for i in range(n):
                     dbase[i] += arm * (ds[i] * fy[ptr] + s * dfy[ptr, i] + dc[i] * fx[ptr] + c * dfx[ptr, i])
             ptr += 1
-            qx, qy = qsx[ptr], qsy[ptr]
+            tqx, tqy = qsx[ptr], qsy[ptr]
             if need_jac:
                 for i in range(n):
                     dqx[i] = dqsx[ptr, i]
                     dqy[i] = dqsy[ptr, i]
+        qx, qy = tqx + gwx[j], tqy + gwy[j]
         if j == K:
             mom = base
             if need_jac:

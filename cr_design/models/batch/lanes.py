@@ -8,7 +8,8 @@ every lane's data sits next to the other lanes': one flat work array per group, 
 by station, quantity by quantity, lane by lane (`group_work`), so that every access of the
 body is at a compile-time offset from the station's row (no aliasing the compiler has to rule
 out). The tendon's force beyond a station changes only at the lane's vertices (a select in
-the loop); the rotation series of
+the loop); under gravity the known weight beyond the station is added to it (a static row,
+`lane_loads`); the rotation series of
 `cr_design.models.batch.kernel.rotate` is evaluated without its large-angle branch, and a
 station where some lane's rotation is outside the series' range is recomputed for that lane with
 the exact scalar code. The equations and the order of the operations are those of the residual of
@@ -31,9 +32,9 @@ NL = 8
 # the quantities of a station row: state entering the station (theta, cos, sin, moment), the strain
 # of its interval, position; static inputs (spacing, vertex arm, alpha^2, 1 where a vertex); the
 # tendon's force beyond the station, the same at a vertex (input) and the vertex's force; the
-# compliant spacing (gc)
-_TH, _C, _S, _MOM, _EPS, _X, _Y, _G, _ARM, _A2, _VM, _QX, _QY, _VQX, _VQY, _FX, _FY, _GC = range(18)
-NQ = 18
+# compliant spacing (gc); the weight beyond the station's interval (gravity, static: `lane_loads`)
+_TH, _C, _S, _MOM, _EPS, _X, _Y, _G, _ARM, _A2, _VM, _QX, _QY, _VQX, _VQY, _FX, _FY, _GC, _WX, _WY = range(20)
+NQ = 20
 ROW = NQ * NL
 
 
@@ -75,6 +76,15 @@ def lane_setup(l, g, gc, vst, vside, R, a2, M, IM):
             ptr += 1
 
 
+@njit(cache=True)
+def lane_loads(l, gw, M):
+    """Lane l's weights beyond each interval (gravity; `cr_design.models.batch.chain.Chain.weight_beyond`),
+    gw (2, K + 1), into the group's work (after `lane_setup`, which zeroes them)."""
+    for j in range(gw.shape[1]):
+        M[j * ROW + _WX * NL + l] = gw[0, j]
+        M[j * ROW + _WY * NL + l] = gw[1, j]
+
+
 @njit(cache=True, inline="always", fastmath=FAST_MATH)
 def _forces(z, R, P):
     """The tendon's forces at the vertices (P[2], P[3]) and beyond them (P[4], P[5]); P[0], P[1] = u."""
@@ -108,14 +118,16 @@ def _station(M, jm, l, exact):
     o = p + ROW
     th, c, s, mom = M[o + _TH * NL], M[o + _C * NL], M[o + _S * NL], M[o + _MOM * NL]
     b = 0.5 * M[p + _G * NL] * (1.0 + M[p + _EPS * NL])
-    lev = s * M[p + _QX * NL] - c * M[p + _QY * NL]
+    lev = s * (M[p + _QX * NL] + M[p + _WX * NL]) - c * (M[p + _QY * NL] + M[p + _WY * NL])
     base = mom + b * lev
     base += M[o + _ARM * NL] * (s * M[o + _FY * NL] + c * M[o + _FX * NL])  # 0 where no vertex
     vm = M[o + _VM * NL] > 0.0  # a vertex: the force beyond drops its force
     qx = M[o + _VQX * NL] if vm else M[p + _QX * NL]
     qy = M[o + _VQY * NL] if vm else M[p + _QY * NL]
-    M[o + _QX * NL] = qx
+    M[o + _QX * NL] = qx  # the tendon's part; the weights' is static
     M[o + _QY * NL] = qy
+    qx = qx + M[o + _WX * NL]
+    qy = qy + M[o + _WY * NL]
     gj, a2 = M[o + _G * NL], M[o + _A2 * NL]
     lev = s * qx - c * qy
     e = a2 * (c * qx + s * qy)
@@ -199,7 +211,8 @@ def residual_group(Z, T, R, vst, vside, active, M, IM, P, RES):
         g0, a2 = M[_G * NL + l], M[_A2 * NL + l]
         th = Z[l, 0] if M[_GC * NL + l] != 0.0 else 0.0  # theta_1 = 0 where the first interval is rigid
         c, s = math.cos(th), math.sin(th)
-        e = a2 * (0.5 * (1.0 + c) * M[_QX * NL + l] + 0.5 * s * M[_QY * NL + l])
+        e = a2 * (0.5 * (1.0 + c) * (M[_QX * NL + l] + M[_WX * NL + l])
+                  + 0.5 * s * (M[_QY * NL + l] + M[_WY * NL + l]))
         M[_EPS * NL + l] = e
         h = 0.5 * g0 * (1.0 + e)
         o = ROW + l
@@ -223,7 +236,7 @@ def residual_group(Z, T, R, vst, vside, active, M, IM, P, RES):
         p = o - ROW
         c, s = M[o + _C * NL], M[o + _S * NL]
         b = 0.5 * M[p + _G * NL] * (1.0 + M[p + _EPS * NL])
-        lev = s * M[p + _QX * NL] - c * M[p + _QY * NL]
+        lev = s * (M[p + _QX * NL] + M[p + _WX * NL]) - c * (M[p + _QY * NL] + M[p + _WY * NL])
         base = M[o + _MOM * NL] + b * lev
         base += M[o + _ARM * NL] * (s * M[o + _FY * NL] + c * M[o + _FX * NL])
         r = RES[l]
@@ -311,7 +324,8 @@ def residual_group_friction(Z, T, R, vst, vside, active, M, IM, P, RES, CG):
         g0, a2 = M[_G * NL + l], M[_A2 * NL + l]
         th = Z[l, 0] if M[_GC * NL + l] != 0.0 else 0.0  # theta_1 = 0 where the first interval is rigid
         c, s = math.cos(th), math.sin(th)
-        e = a2 * (0.5 * (1.0 + c) * M[_QX * NL + l] + 0.5 * s * M[_QY * NL + l])
+        e = a2 * (0.5 * (1.0 + c) * (M[_QX * NL + l] + M[_WX * NL + l])
+                  + 0.5 * s * (M[_QY * NL + l] + M[_WY * NL + l]))
         M[_EPS * NL + l] = e
         h = 0.5 * g0 * (1.0 + e)
         o = ROW + l
@@ -335,7 +349,7 @@ def residual_group_friction(Z, T, R, vst, vside, active, M, IM, P, RES, CG):
         p = o - ROW
         c, s = M[o + _C * NL], M[o + _S * NL]
         b = 0.5 * M[p + _G * NL] * (1.0 + M[p + _EPS * NL])
-        lev = s * M[p + _QX * NL] - c * M[p + _QY * NL]
+        lev = s * (M[p + _QX * NL] + M[p + _WX * NL]) - c * (M[p + _QY * NL] + M[p + _WY * NL])
         base = M[o + _MOM * NL] + b * lev
         base += M[o + _ARM * NL] * (s * M[o + _FY * NL] + c * M[o + _FX * NL])
         r = RES[l]

@@ -41,9 +41,50 @@ def compiled() -> bool:
 
 
 def applies(config: ReducedConfig) -> bool:
-    """Whether the batched solver covers the reduced model with ``config`` (else: single-design solver)."""
-    return (not config.gravity and config.tendon == "inextensible" and config.antagonist
-            and config.solver in ("auto", "newton"))
+    """Whether the batched solver covers the reduced model with ``config`` (else: single-design solver):
+    the inextensible tendon and its antagonist, with or without gravity (any in-plane direction)."""
+    return config.tendon == "inextensible" and config.antagonist and config.solver in ("auto", "newton")
+
+
+def prepare_for(designs: list[Design], config: ReducedConfig, friction: bool = False) -> Chain:
+    """The batch arrays of ``designs`` for the reduced model's ``config`` (its resolution, axial
+    stretch and gravity; `cr_design.models.batch.chain.prepare`)."""
+    return prepare(designs, config.resolution_mm, config.axial, friction,
+                   config.gravity_direction_deg if config.gravity else None)
+
+
+def check_chain(chain: Chain, config: ReducedConfig) -> None:
+    """Refuse a prepared batch whose gravity is not the config's.
+
+    Raises:
+        InputError: ``chain`` prepared with gravity for a config without, or the other way round.
+    """
+    if config.gravity != (chain.weight_beyond is not None):
+        raise InputError(f"chain: prepared {'without' if config.gravity else 'with'} gravity, but config.gravity is "
+                         f"{config.gravity} (prepare it with prepare_for(designs, config))")
+
+
+def settled_start(chain: Chain, z0: NDArray[np.float64], t0: NDArray[np.float64], tol: float,
+                  sides: NDArray[np.float64] | None = None, cg: NDArray[np.float64] | None = None
+                  ) -> tuple[NDArray[np.float64], NDArray[np.int8], NDArray[np.int64]]:
+    """Under gravity, the straight starts z0 (B, n) at the targets t0 (B,) settled under the weight
+    (`cr_design.models.batch.gravity.settle`; with ``sides`` (B, V + 1) and ``cg`` (B, V - 1): the
+    friction system of those sides on that slip branch): (z, status per design, evaluations (B, 2))."""
+    from cr_design.models.batch.gravity import settle_many
+
+    nb = chain.size
+    z = np.ascontiguousarray(z0, dtype=float).copy()
+    status = np.zeros(nb, dtype=np.int8)
+    cnt = np.zeros((nb, 2), dtype=np.int64)
+    if chain.weight_beyond is None:
+        return z, status, cnt
+    fr = cg is not None
+    vs = sides if fr else np.broadcast_to(chain.vertex_side, (nb, len(chain.vertex_side)))
+    settle_many(fr, z, np.ascontiguousarray(t0, dtype=float), np.ascontiguousarray(chain.spacing.T),
+                np.ascontiguousarray(chain.compliant.T), np.ascontiguousarray(chain.vertex_station.T),
+                np.ascontiguousarray(vs, dtype=float), chain.radius, chain.alpha**2, chain.loads(),
+                np.ascontiguousarray(cg if fr else np.zeros((nb, 0))), tol, status, cnt)
+    return z, status, cnt
 
 
 @dataclass(frozen=True, eq=False)
@@ -107,9 +148,10 @@ def sweep(designs: list[Design], windings_mm: NDArray[np.float64] | list[list[fl
     """
     config = config or ReducedConfig()
     if not applies(config):
-        raise InputError("config: the batched solver covers only the frictionless model without gravity, "
+        raise InputError("config: the batched solver covers only the frictionless model "
                          "with an inextensible tendon and its antagonist (use ReducedModel)")
-    chain = chain or prepare(designs, config.resolution_mm, config.axial)
+    chain = chain or prepare_for(designs, config)
+    check_chain(chain, config)
     ws = np.atleast_2d(np.asarray(windings_mm, dtype=float))
     nb = chain.size
     if ws.shape[0] != nb:
@@ -131,10 +173,23 @@ def sweep(designs: list[Design], windings_mm: NDArray[np.float64] | list[list[fl
     xy = np.zeros((nb, ws.shape[1] if keep_xy else 0, k + 1, 2))
     cnt = np.zeros((nb, 2), dtype=np.int64)
     marches = np.zeros(1, dtype=np.int64)
-    sweep_many(straight_start(chain), t0, targets, ant, np.ascontiguousarray(chain.spacing.T),
-               np.ascontiguousarray(chain.compliant.T), np.ascontiguousarray(chain.vertex_station.T),
-                   chain.vertex_side, chain.radius,
-               chain.alpha**2, config.tol, float(refresh), idx, wt, L, points, status, tension, iters, xy, cnt, marches)
+    z0, settled, cnt0 = settled_start(chain, straight_start(chain), t0, config.tol)
+    on = np.flatnonzero(settled == OK)  # the designs that settled under their weight (all without gravity)
+    status[settled != OK] = settled[settled != OK, None]
+    if len(on) == nb:
+        sweep_many(z0, t0, targets, ant, np.ascontiguousarray(chain.spacing.T),
+                   np.ascontiguousarray(chain.compliant.T), np.ascontiguousarray(chain.vertex_station.T),
+                   chain.vertex_side, chain.radius, chain.alpha**2, chain.loads(), config.tol, float(refresh), idx, wt,
+                   L, points, status, tension, iters, xy, cnt, marches)
+    elif len(on):
+        sub = chain.take(on)
+        parts = [points[on], status[on], tension[on], iters[on], xy[on], cnt[on]]
+        sweep_many(z0[on], t0[on], targets[on], ant[on], np.ascontiguousarray(sub.spacing.T),
+                   np.ascontiguousarray(sub.compliant.T), np.ascontiguousarray(sub.vertex_station.T),
+                   sub.vertex_side, sub.radius, sub.alpha**2, sub.loads(), config.tol, float(refresh), idx[on], wt[on],
+                   L[on], *parts, marches)
+        points[on], status[on], tension[on], iters[on], xy[on], cnt[on] = parts
+    cnt += cnt0
     ei = np.array([d.rod.bending_stiffness_Nmm2 for d in designs]) if designs else np.ones(nb)
     tension = tension / chain.radius[:, None] * (ei / L**2)[:, None]
     return BatchSweep(ws, points, status, tension, iters, xy if keep_xy else None, cnt, int(marches[0]))

@@ -25,7 +25,7 @@ import numpy as np
 from numba import njit
 
 from cr_design.models.batch.kernel import evaluate_into, invert
-from cr_design.models.batch.lanes import NL, ROW, export, lane_setup, residual_group
+from cr_design.models.batch.lanes import NL, ROW, export, lane_loads, lane_setup, residual_group
 from cr_design.models.batch.newton import (NO_CONVERGENCE, OK, PAST, STATUS, broyden, check, limit_step, maxabs,
                                            newton_step)
 
@@ -91,12 +91,14 @@ LEVELS = 5  # a winding in 1 step, else in 2, 4, 8 and 16 sub-steps from the las
 
 
 @njit(cache=True)
-def sweep_many(z0, t0, targets, ant_targets, g, gc, vst, vside, R, a2, tol, refresh, s_idx, s_wt, L,
+def sweep_many(z0, t0, targets, ant_targets, g, gc, vst, vside, R, a2, gw, tol, refresh, s_idx, s_wt, L,
                points, status, tension, iters, xy, cnt, marches, lanes=LANES):
     """Every design b of a batch (batch on the first axis of every array) wound from straight
     through targets[b] (decreasing).
 
-    Fills points (B, W, M, 2) mm, status (B, W), tension T R L / EI... as z_1 (B, W), iterations
+    gw: gravity, the weights beyond each interval (B, 2, K + 1) (zeros without;
+    `cr_design.models.batch.chain.Chain.loads`), z0 the equilibria at t0 (under gravity: settled,
+    `cr_design.models.batch.gravity`). Fills points (B, W, M, 2) mm, status (B, W), tension T R L / EI... as z_1 (B, W), iterations
     (B, W), the residuals and Jacobians (evaluated for the design alone) cnt (B, 2), the marches of
     the group of lanes marches[0] and, if ``xy`` has W rows, the station positions (B, W, K + 1, 2)
     mm. The designs take ``lanes`` (<= LANES) lanes in turn: a lane that is done with its design
@@ -137,8 +139,9 @@ def sweep_many(z0, t0, targets, ant_targets, g, gc, vst, vside, R, a2, tol, refr
                     nxt += 1
                     gg[q], cc[q], vv[q], RR[q], aa[q] = g[b], gc[b], vst[b], R[b], a2[b]
                     lane_setup(q, gg[q], cc[q], vv[q], vside, RR[q], aa[q], M, IM)
+                    lane_loads(q, gw[b], M)
                     Z[q] = z0[b]
-                    evaluate_into(Z[q], t0[b], gg[q], cc[q], vv[q], vside, RR[q], aa[q], True, R_[q], Jn, W[q], D, P[q])
+                    evaluate_into(Z[q], t0[b], gg[q], cc[q], vv[q], vside, RR[q], aa[q], gw[b], True, R_[q], Jn, W[q], D, P[q])
                     jok[q, 0] = invert(Jn, H[q])
                     ht[q, 0] = t0[b]
                     hz[q, 0] = Z[q]
@@ -175,7 +178,7 @@ def sweep_many(z0, t0, targets, ant_targets, g, gc, vst, vside, R, a2, tol, refr
                         else:  # the tangent predictor dz/dt = J^-1 e_n, J at the last state
                             if not jok[q, 0]:
                                 evaluate_into(Z[q], TT[q] - (t_end - t_last) / parts, gg[q], cc[q], vv[q], vside,
-                                              RR[q], aa[q],
+                                              RR[q], aa[q], gw[b],
                                               True, R_[q], Jn, W[q], D, P[q])
                                 cnt[b, 1] += 1
                                 jok[q, 0] = invert(Jn, H[q])
@@ -184,7 +187,7 @@ def sweep_many(z0, t0, targets, ant_targets, g, gc, vst, vside, R, a2, tol, refr
                                 ZN[q, i] = Z[q, i] + dt * H[q, i, n - 1]
                         if not jok[q, 0]:  # an exact Jacobian at the predictor (this lane alone)
                             Z[q] = ZN[q]
-                            evaluate_into(Z[q], TT[q], gg[q], cc[q], vv[q], vside, RR[q], aa[q], True, R_[q], Jn,
+                            evaluate_into(Z[q], TT[q], gg[q], cc[q], vv[q], vside, RR[q], aa[q], gw[b], True, R_[q], Jn,
                                           W[q], D,
                                           P[q])
                             cnt[b, 1] += 1
@@ -215,7 +218,7 @@ def sweep_many(z0, t0, targets, ant_targets, g, gc, vst, vside, R, a2, tol, refr
                             continue
                         while phase[q] == _STEP:
                             if not jok[q, 0]:  # an exact Jacobian at Z (this lane alone)
-                                evaluate_into(Z[q], TT[q], gg[q], cc[q], vv[q], vside, RR[q], aa[q], True, R_[q], Jn,
+                                evaluate_into(Z[q], TT[q], gg[q], cc[q], vv[q], vside, RR[q], aa[q], gw[b], True, R_[q], Jn,
                                               W[q], D,
                                               P[q])
                                 cnt[b, 1] += 1

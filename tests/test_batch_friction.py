@@ -37,14 +37,14 @@ def taut_tensions(shape, w):
 
 
 def agree_with_single_model(design, ws, direction, s, config=None):
-    """Batched sweep vs cold single-design solves at each winding (with the reduced model's ``config``,
-    default ``ReducedConfig()``): (max deviation mm, max relative tension deviation, converged by
-    both, statuses)."""
+    """Batched sweep vs cold single-design solves at each winding (with ``config``: a fresh reduced model
+    of that config for each, nothing remembered): (max deviation mm, max relative tension deviation,
+    converged by both, statuses)."""
     res = sweep_slip([design], np.asarray(ws)[None], s, direction, config)
-    model = MODEL if config is None else ReducedModel(config)
     dev = tdev = 0.0
     both = []
     for i, w in enumerate(ws):
+        model = MODEL if config is None else ReducedModel(config)
         shape = model.solve(replace(design, winding_mm=float(w)), direction=direction)
         both.append((shape.converged, bool(res.converged[0, i])))
         if shape.converged and res.converged[0, i]:

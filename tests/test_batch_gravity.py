@@ -129,14 +129,15 @@ def test_lanes_carry_each_designs_weights():
 
 @pytest.mark.parametrize("path", PUBLISHED, ids=lambda p: p.stem)
 def test_published_designs_agree_under_gravity(path):
-    """Each published design with heavy discs, gravity at -90 deg (thin discs) and -120 deg (rigid discs),
-    frictionless and with mu = 0.2 on both slip branches: every winding converges in both solvers and
-    they agree to 1e-6 mm and 1e-6 relative; the weight moves the centreline by millimetres."""
+    """Each published design with heavy discs (three of them rigid, 3 mm thick), gravity at -90 deg,
+    frictionless and with mu = 0.2 on both slip branches: each winding converges in both solvers or in
+    neither (past the reach with friction), and they agree to 1e-6 mm and 1e-6 relative; the weight
+    moves the centreline by millimetres."""
     base = load_design(path)
     s = np.linspace(0.0, base.length_mm, 7)
     ws = np.array([0.3, 0.7, 1.0]) * base.winding_mm
-    rigid = "circle" in path.stem or "inchworm" in path.stem
-    config = _gravity(-120.0 if rigid else -90.0)
+    rigid = path.stem in ("table2_circle", "table3_sine", "table4_b0606")
+    config = _gravity(-90.0)
     d = _heavy(base, rigid=rigid)
     dev, tdev, both, _ = frictionless_agree(d, ws, s, config)
     assert all(b == (True, True) for b in both), both
@@ -146,7 +147,7 @@ def test_published_designs_agree_under_gravity(path):
     assert np.abs(free.points_mm - gravity.points_mm).max() > 1.0
     for direction in ("wind", "release"):
         dev, tdev, both, _ = agree_with_single_model(_heavy(base, 0.2, rigid), ws, direction, s, config)
-        assert all(b == (True, True) for b in both), (direction, both)
+        assert all(a == b for a, b in both) and both[1] == (True, True), (direction, both)
         assert dev <= MM and tdev <= REL, (direction, dev, tdev)
 
 

@@ -41,7 +41,7 @@ from cr_design.models.batch.friction_lanes import sweep_lanes
 from cr_design.models.batch.friction_sweep import sweep_slip as _sweep_slip
 from cr_design.models.batch.lanes import NL
 from cr_design.models.batch.newton import OK, STATUS
-from cr_design.models.batch.solver import applies, check_chain, prepare_for, settled_start
+from cr_design.models.batch.solver import LOADED_STEP_MM, applies, check_chain, prepare_for, refine, settled_start
 from cr_design.models.batch.sweep_kernel import REFRESH
 from cr_design.models.reduced.config import ReducedConfig
 
@@ -132,6 +132,12 @@ def sweep_slip(designs: list[Design], windings_mm: NDArray[np.float64] | list[li
     mu = np.array([d.tendon.friction_coefficient for d in designs])
     if np.any(mu < 0) or not np.all(np.isfinite(mu)):
         raise InputError("designs: tendon.friction_coefficient must be >= 0")
+    if chain.weight_beyond is not None:  # under gravity: in steps of at most LOADED_STEP_MM
+        fine, cols = refine(ws, LOADED_STEP_MM)
+        if fine.shape[1] > ws.shape[1]:
+            r = sweep_slip(designs, fine, sample_s_mm, direction, config, keep_xy, chain, refresh, lanes)
+            return FrictionSweep(ws, direction, r.points_mm[:, cols], r.status[:, cols], r.tension_N[:, cols],
+                                 r.iterations[:, cols], None if r.xy_mm is None else r.xy_mm[:, cols], r.evaluations)
     s, idx, wt = sample_stations(chain, sample_s_mm)
     k = chain.topology.n_intervals
     L = chain.length_mm

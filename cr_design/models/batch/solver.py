@@ -64,6 +64,30 @@ def check_chain(chain: Chain, config: ReducedConfig) -> None:
                          f"{config.gravity} (prepare it with prepare_for(designs, config))")
 
 
+LOADED_STEP_MM = 2.0
+"""Under gravity a long, heavy rod can have several stable equilibria at one winding: the sweeps wind
+in steps of at most this much (mm; intermediate windings are solved and dropped), so that the
+continuation stays on the branch that the rod reached by settling at w = 0 (the single-design model
+steps by the predicted change of the tendon's angles, `cr_design.models.reduced.continuation`)."""
+
+
+def refine(ws: NDArray[np.float64], step_mm: float) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """The rows ``ws`` (B, W) with windings inserted (evenly, the same count in every row) so that no
+    row moves by more than ``step_mm`` in |w| from 0 or between two windings: (rows (B, W'), the columns
+    of the given windings in them (W,))."""
+    ws = np.asarray(ws, dtype=float)
+    prev = np.zeros(ws.shape[0])
+    cols, parts, at = [], [], -1
+    for j in range(ws.shape[1]):
+        n = max(1, int(np.ceil(float(np.abs(np.abs(ws[:, j]) - np.abs(prev)).max(initial=0.0)) / step_mm - 1e-9)))
+        parts.append(prev[:, None] + (ws[:, j] - prev)[:, None] * (np.arange(1, n + 1) / n)[None, :])
+        parts[-1][:, -1] = ws[:, j]
+        at += n
+        cols.append(at)
+        prev = ws[:, j]
+    return np.concatenate(parts, axis=1), np.array(cols, dtype=np.int64)
+
+
 def settled_start(chain: Chain, z0: NDArray[np.float64], t0: NDArray[np.float64], tol: float,
                   sides: NDArray[np.float64] | None = None, cg: NDArray[np.float64] | None = None
                   ) -> tuple[NDArray[np.float64], NDArray[np.int8], NDArray[np.int64]]:
@@ -160,6 +184,12 @@ def sweep(designs: list[Design], windings_mm: NDArray[np.float64] | list[list[fl
         raise InputError("windings_mm: every row must be finite, > 0 and increasing")
     if np.any(ws >= chain.l0_mm[:, None]):
         raise InputError("windings_mm: every winding must be below the design's tendon path l0")
+    if chain.weight_beyond is not None:  # under gravity: in steps of at most LOADED_STEP_MM
+        fine, cols = refine(ws, LOADED_STEP_MM)
+        if fine.shape[1] > ws.shape[1]:
+            r = sweep(designs, fine, sample_s_mm, config, keep_xy, chain, refresh)
+            return BatchSweep(ws, r.points_mm[:, cols], r.status[:, cols], r.tension_N[:, cols], r.iterations[:, cols],
+                              None if r.xy_mm is None else r.xy_mm[:, cols], r.evaluations, r.marches)
     s, idx, wt = sample_stations(chain, sample_s_mm)
     k = chain.topology.n_intervals
     L = chain.length_mm

@@ -88,7 +88,7 @@ def test_a_design_past_its_reach_fails_there_and_the_others_go_on():
     assert not single.solve(far.with_winding(116.0)).converged
 
 
-@pytest.mark.parametrize("config,ok", [(ReducedConfig(), True), (ReducedConfig(gravity=True), False),
+@pytest.mark.parametrize("config,ok", [(ReducedConfig(), True), (ReducedConfig(gravity=True), True),
                                        (ReducedConfig(tendon="spring"), False), (ReducedConfig(solver="ipopt"), False)])
 def test_applies_to_the_frictionless_model_only(config, ok):
     assert applies(config) is ok
@@ -105,7 +105,7 @@ def test_bad_input():
     with pytest.raises(InputError, match="sample_s_mm"):
         sweep([a], [[1.0]], [500.0])
     with pytest.raises(InputError, match="config"):
-        sweep([a], [[1.0]], [10.0], config=ReducedConfig(gravity=True))
+        sweep([a], [[1.0]], [10.0], config=ReducedConfig(tendon="spring"))
     from dataclasses import replace
 
     from cr_design.design import Tendon

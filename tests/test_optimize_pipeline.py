@@ -58,13 +58,15 @@ def test_the_reduced_fitness_declares_the_batch_where_the_batched_solver_covers_
     friction = study_problem("plain", "circle", friction_coefficient=0.1)
     rigid = study_problem("plain", "circle", friction_coefficient=0.1, disc_template=Discs(rigid=True))
     weight = study_problem("plain", "circle", gravity=True)
+    motors = study_problem("plain", "circle", motors=2)
     assert batched_solver_covers(PLAIN) and batched_solver_covers(friction)  # friction on its slip branch
     assert batched_solver_covers(rigid)  # rigid discs, with friction too
-    assert not batched_solver_covers(weight)  # gravity: the single-design model
-    for covered in (PLAIN, friction, rigid):
+    assert batched_solver_covers(weight)  # gravity (-y: the wound tendon stays taut as the rod settles)
+    assert not batched_solver_covers(motors)  # several motors: the single-design model
+    for covered in (PLAIN, friction, rigid, weight):
         assert REDUCED_MODEL.capabilities(covered) == Capabilities(batched=True, grid_best_winding=True)
-    assert REDUCED_MODEL.capabilities(weight) == Capabilities()
-    assert OptimizerConfig().resolved(1, REDUCED_MODEL.capabilities(weight).batched).fitness.variant == "w-gene"
+    assert REDUCED_MODEL.capabilities(motors) == Capabilities()
+    assert OptimizerConfig().resolved(1, REDUCED_MODEL.capabilities(motors).batched).fitness.variant == "w-gene"
 
 
 @pytest.mark.parametrize("direction", ["wind", "release"])

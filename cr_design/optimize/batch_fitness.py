@@ -35,15 +35,23 @@ from cr_design.optimize.problem import Problem
 
 def batched_solver_covers(problem: Problem) -> bool:
     """Whether the batched solver covers every design of the problem and its model: the reduced
-    model without gravity, with the inextensible tendon and its antagonist
+    model with the inextensible tendon and its antagonist
     ([`cr_design.models.batch.solver.applies`][cr_design.models.batch.solver.applies]), thin or
     rigid discs; with capstan friction, on the problem's slip branch
-    (`cr_design.models.batch.friction.sweep_slip`)."""
+    (`cr_design.models.batch.friction.sweep_slip`); under gravity where it pulls the rod away from
+    the main tendon's side (direction in (-180, 0) deg: the wound tendon stays taut as the rod
+    settles, `cr_design.models.batch.gravity`; otherwise the single-design model, which leaves a
+    slack tendon to IPOPT)."""
+    import math
+
     from cr_design.models.batch import solver
     from cr_design.models.reduced.config import ReducedConfig
 
-    if problem.motors > 1 or not solver.applies(ReducedConfig(**problem.model_options)):
+    config = ReducedConfig(**problem.model_options)
+    if problem.motors > 1 or not solver.applies(config):
         return False  # (several motors: the single-design path, cr_design.optimize.motor_fitness)
+    if config.gravity and not math.sin(math.radians(config.gravity_direction_deg)) < -1e-9:
+        return False
     d = problem.base_design([0] * problem.n_segments, list(range(1, problem.n_free_crossings + 1)))
     return not d.tendons  # several tendons: the single-design solver only
 

@@ -131,7 +131,8 @@ def _evaluate_batched(designs: Sequence[Design], rows: list[NDArray[np.float64]]
                       kinds: list[str], on_robot: Callable[[int], None] | None) -> list[int]:
     """Fill in the robots the batched solver covers, grouped by topology class and row length;
     return the indices of the others (for the single-design model)."""
-    from cr_design.models.batch.chain import prepare, topology_class
+    from cr_design.models.batch.chain import topology_class
+    from cr_design.models.batch.solver import prepare_for
 
     s, t_xy = target.representative_points(points)
     groups: dict[tuple, list[int]] = {}
@@ -147,7 +148,7 @@ def _evaluate_batched(designs: Sequence[Design], rows: list[NDArray[np.float64]]
             part = idx[c:c + BATCH_CHUNK]
             ds = [designs[i] for i in part]
             try:  # the batch's own refusal (rigid discs today) is the one predicate of what it covers
-                chain = prepare(ds, config.resolution_mm, config.axial, friction=friction)
+                chain = prepare_for(ds, config, friction=friction)
             except InputError:
                 rest.extend(part)
                 continue

@@ -13,8 +13,9 @@ stations' positions (the Hencky chain's angles and strains recovered exactly,
 (tests/test_batch_shapes.py: <= 1e-6 mm).
 
 A frictionless winding w < 0 is the mirror image (y -> -y) of |w|, the antagonist taut: the discrete
-equations are symmetric. Where the batch does not cover the sweep (`covers`: gravity, a spring
-tendon, rigid discs, a kernel not yet compiled) or any winding fails (the reduced model
+equations are symmetric. Where the batch does not cover the sweep (`covers`: gravity, whose w < 0
+is no mirror image and whose w = 0 is no straight rod; a spring tendon, rigid discs, a kernel not
+yet compiled) or any winding fails (the reduced model
 then says why, its reach included), it returns None and the caller solves with the reduced model.
 """
 
@@ -64,7 +65,7 @@ def covers(design: Design, windings_mm: NDArray[np.float64], direction: str, con
     from cr_design.models.batch import solver
 
     ws = np.asarray(windings_mm, dtype=float).ravel()
-    if not solver.applies(config) or design.discs.rigid or len(ws) == 0:
+    if not solver.applies(config) or config.gravity or design.discs.rigid or len(ws) == 0:
         return False
     plan = _plan(design, ws, direction)
     if plan is None:

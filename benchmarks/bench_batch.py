@@ -15,7 +15,11 @@ topology class) is wound through the study's whole w grid:
   :func:`cr_design.models.batch.hysteresis.sweep_path`), against ``ReducedModel.sweep`` of the same path;
 * rigid, rigid friction wind / release: the same segmentations with rigid discs ``--rigid-mm``
   thick (the guides at the disc faces), frictionless and with friction ``--mu`` on both slip
-  branches, against cold ``ReducedModel.solve`` of the first one at every fourth winding.
+  branches, against cold ``ReducedModel.solve`` of the first one at every fourth winding;
+* gravity, rigid gravity, friction gravity: the same segmentations under the weight of rod and
+  discs (``--gravity-deg``, -90: -y; each design settles under its weight first), thin and rigid
+  discs frictionless and thin discs with friction ``--mu`` winding, against cold
+  ``ReducedModel.solve`` with gravity of the first one at every fourth winding.
 
 Printed per study: equilibria, CPU seconds (``time.process_time``) and wall seconds, equilibria per
 CPU second (one process, one core: the figure that the machine's load distorts least), the work
@@ -28,6 +32,7 @@ too: this project's machine has two cores shared by several users, so figures va
     python benchmarks/bench_batch.py --batch 2000 --single 5
     python benchmarks/bench_batch.py --json benchmarks/results/bench_batch.json   # for docs/benchmarks.md
     python benchmarks/bench_batch.py --mu 0               # without the friction rows
+    python benchmarks/bench_batch.py --no-gravity         # without the gravity rows
 """
 
 from __future__ import annotations
@@ -60,6 +65,9 @@ def main() -> None:
                     help="disc thickness of the rigid-disc rows (frictionless and friction wind / release; 0: none)")
     ap.add_argument("--loops", type=int, default=100,
                     help="segmentations per study wound up and back (friction loop row)")
+    ap.add_argument("--gravity-deg", type=float, default=-90.0,
+                    help="direction of gravity of the gravity rows, degrees from +x (default -90: -y)")
+    ap.add_argument("--no-gravity", action="store_true", help="without the gravity rows")
     args = ap.parse_args()
     rec = Record("bench_batch", "Batched solver: equilibria per CPU second")
     published = read_json(data_path("published.json"), "published.json")
@@ -69,7 +77,8 @@ def main() -> None:
     seen = set()
     totals = {"single": [0, 0.0, 0.0], "batched": [0, 0.0, 0.0], "friction wind": [0, 0.0, 0.0],
               "friction release": [0, 0.0, 0.0], "friction loop": [0, 0.0, 0.0], "rigid": [0, 0.0, 0.0],
-              "rigid friction wind": [0, 0.0, 0.0], "rigid friction release": [0, 0.0, 0.0]}
+              "rigid friction wind": [0, 0.0, 0.0], "rigid friction release": [0, 0.0, 0.0],
+              "gravity": [0, 0.0, 0.0], "rigid gravity": [0, 0.0, 0.0], "friction gravity": [0, 0.0, 0.0]}
     for entry in _designs(published):
         study, target, seg, crossings = entry
         key = (study, crossings)
@@ -123,6 +132,8 @@ def main() -> None:
             _friction_rows(designs, ws, s, args, totals, sweep_slip, model)
         if args.rigid_mm > 0.0:
             _rigid_rows(designs, ws, s, args, totals, sweep, sweep_slip)
+        if not args.no_gravity:
+            _gravity_rows(designs, ws, s, args, totals, sweep, sweep_slip)
     for name, (n, c, t) in totals.items():
         if n == 0:
             continue
@@ -200,6 +211,43 @@ def _rigid_rows(designs, ws, s, args, totals, sweep, sweep_slip) -> None:
             totals[key][i] += v
         ev = res.evaluations.sum(axis=0) / n
         label = "rigid" if direction is None else "rg " + direction[:4]
+        print(f"{'':34s} {label:8s} {n:10d} {cb:7.2f} {tb:7.2f} {n / cb:8.0f} {ev[0]:6.2f} {ev[1]:6.2f} "
+              f"{'':>6s} {int((~res.converged).sum()):6d} {dev:10.2e}", flush=True)
+
+
+def _gravity_rows(designs, ws, s, args, totals, sweep, sweep_slip) -> None:
+    """The gravity rows of a study (``args.gravity_deg``): thin discs and rigid discs (``args.rigid_mm``,
+    if any) frictionless, thin discs with friction ``args.mu`` (if any) winding; the deviation against
+    cold single-design solves with gravity of the first segmentation at every fourth winding."""
+    from dataclasses import replace
+
+    from cr_design.models import ReducedConfig, ReducedModel
+
+    config = ReducedConfig(gravity=True, gravity_direction_deg=args.gravity_deg)
+    runs = [("gravity", designs, None)]
+    if args.rigid_mm > 0.0:
+        runs.append(("rigid gravity", [replace(d, discs=replace(d.discs, rigid=True, thickness_mm=args.rigid_mm))
+                                       for d in designs], None))
+    if args.mu > 0.0:
+        runs.append(("friction gravity", [replace(d, tendon=replace(d.tendon, friction_coefficient=args.mu))
+                                          for d in designs], "wind"))
+    for key, ds, direction in runs:
+        solve = (lambda d_, w_, s_: sweep(d_, w_, s_, config)) if direction is None else (
+            lambda d_, w_, s_, direction=direction: sweep_slip(d_, w_, s_, direction, config))
+        solve(ds[:1], ws[:1], s)  # compile / load the kernels
+        t0, c0 = time.perf_counter(), time.process_time()
+        res = solve(ds, ws, s)
+        tb, cb = time.perf_counter() - t0, time.process_time() - c0
+        dev = 0.0
+        for w in range(0, ws.shape[1], 4):
+            sh = ReducedModel(config).solve(replace(ds[0], winding_mm=float(ws[0, w])), direction=direction or "wind")
+            if sh.converged and res.converged[0, w]:
+                dev = max(dev, float(np.abs(sh.point_at(s) - res.points_mm[0, w]).max()))
+        n = ws.size
+        for i, v in enumerate((n, cb, tb)):
+            totals[key][i] += v
+        ev = res.evaluations.sum(axis=0) / n
+        label = {"gravity": "gravity", "rigid gravity": "rg grav", "friction gravity": "fr grav"}[key]
         print(f"{'':34s} {label:8s} {n:10d} {cb:7.2f} {tb:7.2f} {n / cb:8.0f} {ev[0]:6.2f} {ev[1]:6.2f} "
               f"{'':>6s} {int((~res.converged).sum()):6d} {dev:10.2e}", flush=True)
 

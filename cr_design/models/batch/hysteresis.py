@@ -11,6 +11,8 @@ the worst one slips with the law of the bound it reached and the step is solved 
 step is retried in halvings of the winding step (at most MAX_HALVINGS), its modes settled at each
 part, as the reduced model does. The solves are those of `cr_design.models.batch.friction_kernel`
 (`settle`, compiled); the loop over the windings runs in Python (a few microseconds per step).
+Under gravity each run starts from the rod settled under its weight at w = 0 on its slip branch
+(`cr_design.models.batch.gravity`); a path through w = 0 is refused there.
 """
 
 from __future__ import annotations

@@ -3,11 +3,17 @@
 ``sweep(designs, windings_mm, sample_s_mm)`` returns, for every design and winding, the
 centreline points at the given arc lengths, the tension and a status; a failure is a status of
 that design and winding, never an exception. It solves the same discrete equations as the
-single-design reduced model ([`cr_design.models.ReducedModel`][cr_design.models.ReducedModel], frictionless, no gravity,
-inextensible tendon, the default ``ReducedConfig``; thin or rigid discs) to the same tolerance, so the two
-agree to rounding (tests/test_batch_solver.py, tests/test_batch_rigid.py: <= 1e-6 mm);
+single-design reduced model ([`cr_design.models.ReducedModel`][cr_design.models.ReducedModel], frictionless,
+inextensible tendon, the default ``ReducedConfig`` or with gravity; thin or rigid discs) to the same tolerance,
+so the two agree to rounding (tests/test_batch_solver.py, tests/test_batch_rigid.py, tests/test_batch_gravity.py:
+<= 1e-6 mm);
 [`applies`][cr_design.models.batch.solver.applies] says whether a configuration is covered (otherwise
 use the single-design model).
+
+Gravity (``config.gravity``; `cr_design.models.batch.gravity`): each design first settles under its weight
+at w = 0 (load continuation from the straight rod, as the single-design model's cold path), then is wound
+in steps of at most `LOADED_STEP_MM`; a design whose tendon goes slack as it settles fails with
+NEGATIVE_TENSION at every winding (the reduced model's Newton fails there too and leaves it to IPOPT).
 
 Cost: one compiled call per batch; in a w-sweep each further winding is one predictor and one or
 two Newton corrections, their residuals marched for a group of eight designs at once

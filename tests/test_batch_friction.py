@@ -36,13 +36,18 @@ def taut_tensions(shape, w):
     return np.asarray(shape.segment_tensions_N if w > 0 else shape.info["antagonist_segment_tensions_N"])
 
 
-def agree_with_single_model(design, ws, direction, s, model=MODEL):
-    """Batched sweep vs cold single-design solves at each winding (both with ``model.config``): (max
-    deviation mm, max relative tension deviation, converged by both, statuses)."""
-    res = sweep_slip([design], np.asarray(ws)[None], s, direction, model.config)
+def agree_with_single_model(design, ws, direction, s, setting=None):
+    """Batched sweep vs cold single-design solves at each winding: (max deviation mm, max relative
+    tension deviation, converged by both, statuses). ``setting``: None (the default model), a
+    ReducedModel (its config, solves on it) or a ReducedConfig (a fresh reduced model of that config
+    for each winding, nothing remembered)."""
+    fresh = isinstance(setting, ReducedConfig)
+    config = setting if fresh else (MODEL if setting is None else setting).config
+    res = sweep_slip([design], np.asarray(ws)[None], s, direction, config)
     dev = tdev = 0.0
     both = []
     for i, w in enumerate(ws):
+        model = ReducedModel(config) if fresh else (MODEL if setting is None else setting)
         shape = model.solve(replace(design, winding_mm=float(w)), direction=direction)
         both.append((shape.converged, bool(res.converged[0, i])))
         if shape.converged and res.converged[0, i]:

@@ -5,9 +5,10 @@ rod through its windings on the slip branch ``direction`` (every guide slides: t
 ``wind``, c = -mu, or toward the tip, ``release``, c = +mu; NOTES.md, "Friction and rigid discs")
 and returns, per design and winding, the centreline at the given arc lengths, the tension of each
 piece of the taut tendon and a status. It solves the same discrete equations as the single-design
-reduced model's friction shooting system (`cr_design.models.reduced.friction`, thin or rigid discs, no
-gravity, inextensible or spring tendon, any per-guide friction factors (`cr_design.models.batch.tendon`),
-the antagonist taut and under friction where w < 0) to the same tolerance, so that each converged winding agrees with
+reduced model's friction shooting system (`cr_design.models.reduced.friction`, thin or rigid discs, with
+or without gravity, inextensible or spring tendon, any per-guide friction factors
+(`cr_design.models.batch.tendon`), the antagonist taut and under friction where w < 0) to the same
+tolerance, so that each converged winding agrees with
 ``ReducedModel(config).solve(design at w, direction=direction)`` to rounding
 (tests/test_batch_friction.py: <= 1e-6 mm, 1e-6 relative on the piece tensions). A slip branch
 does not depend on the path that reached it, so a row of increasing |w| is also the reduced
@@ -21,8 +22,9 @@ are `cr_design.models.batch.hysteresis.sweep_path`.
 
 Rigid discs (the guides at the disc faces; `cr_design.models.batch.chain`) are covered: the
 runs inside the holes carry their own tensions and guide laws in the kernel, as in the reduced
-model, and the returned tensions are those of the pieces (the runs outside the holes). Gravity
-is not ([`cr_design.models.batch.solver.applies`][cr_design.models.batch.solver.applies] refuses it).
+model, and the returned tensions are those of the pieces (the runs outside the holes). Gravity is
+(`cr_design.models.batch.gravity`: each design first settles under its weight at w = 0 on the slip
+branch, then is wound).
 """
 
 from __future__ import annotations
@@ -34,12 +36,12 @@ from numpy.typing import NDArray
 
 from cr_design.design import Design, direction_sign
 from cr_design.errors import InputError
-from cr_design.models.batch.chain import Chain, prepare, sample_stations
+from cr_design.models.batch.chain import Chain, sample_stations
 from cr_design.models.batch.friction_lanes import sweep_lanes
 from cr_design.models.batch.friction_sweep import sweep_slip as _sweep_slip
 from cr_design.models.batch.lanes import NL
 from cr_design.models.batch.newton import OK, STATUS
-from cr_design.models.batch.solver import applies
+from cr_design.models.batch.solver import LOADED_STEP_MM, applies, check_chain, prepare_for, refine, settled_start
 from cr_design.models.batch.sweep_kernel import REFRESH
 from cr_design.models.batch.tendon import compliance, guide_laws
 from cr_design.models.reduced.config import ReducedConfig
@@ -107,7 +109,7 @@ def sweep_slip(designs: list[Design], windings_mm: NDArray[np.float64] | list[li
         config: the reduced model's settings (resolution, axial, tol); must satisfy
             [`cr_design.models.batch.solver.applies`][cr_design.models.batch.solver.applies].
         keep_xy: also return every station's position (memory B x W x (K + 1) x 2).
-        chain: the prepared batch (``prepare(..., friction=True)``), if the caller has it already.
+        chain: the prepared batch (``prepare_for(designs, config, friction=True)``), if the caller has it already.
         refresh: Newton takes a fresh Jacobian after a step that reduced max |r| by less than this factor.
         lanes: designs wound together, their residuals marched at once
             (`cr_design.models.batch.friction_lanes`, 1..NL); 0: one design at a time
@@ -121,10 +123,11 @@ def sweep_slip(designs: list[Design], windings_mm: NDArray[np.float64] | list[li
     """
     config = config or ReducedConfig()
     if not applies(config):
-        raise InputError("config: the batched solver covers only the model without gravity, with its "
+        raise InputError("config: the batched solver covers only the model with its "
                          "antagonist and the shooting solver (use ReducedModel)")
     sign = direction_sign(direction)
-    chain = chain or prepare(designs, config.resolution_mm, config.axial, friction=True)
+    chain = chain or prepare_for(designs, config, friction=True)
+    check_chain(chain, config)
     ws = np.atleast_2d(np.asarray(windings_mm, dtype=float))
     nb = chain.size
     if ws.shape[0] != nb:
@@ -138,6 +141,14 @@ def sweep_slip(designs: list[Design], windings_mm: NDArray[np.float64] | list[li
     mu = np.array([d.tendon.friction_coefficient for d in designs])
     if np.any(mu < 0) or not np.all(np.isfinite(mu)):
         raise InputError("designs: tendon.friction_coefficient must be >= 0")
+    if chain.weight_beyond is not None:  # under gravity: in steps of at most LOADED_STEP_MM
+        fine, cols = refine(ws, LOADED_STEP_MM)
+        if fine.shape[1] > ws.shape[1]:
+            r = sweep_slip(designs, fine, sample_s_mm, direction, config, keep_xy, chain, refresh, lanes,
+                           tendon_stiffness_N_mm, guide_factors)
+            return FrictionSweep(ws, direction, r.points_mm[:, cols], r.status[:, cols], r.tension_N[:, cols],
+                                 r.iterations[:, cols], None if r.xy_mm is None else r.xy_mm[:, cols], r.evaluations,
+                                 None if r.run_tension_N is None else r.run_tension_N[:, cols])
     s, idx, wt = sample_stations(chain, sample_s_mm)
     k = chain.topology.n_intervals
     L = chain.length_mm
@@ -153,17 +164,26 @@ def sweep_slip(designs: list[Design], windings_mm: NDArray[np.float64] | list[li
     iters = np.zeros(ws.shape, dtype=np.int32)
     xy = np.zeros((nb, ws.shape[1] if keep_xy else 0, k + 1, 2))
     cnt = np.zeros((nb, 2), dtype=np.int64)
-    z0, g, vst = straight_start(chain, sides), np.ascontiguousarray(chain.spacing.T), np.ascontiguousarray(
-        chain.vertex_station.T)
-    gc = np.ascontiguousarray(chain.compliant.T)
-    if lanes <= 0:
-        _sweep_slip(z0, targets, others, g, gc, vst, np.ascontiguousarray(sides), chain.radius, chain.alpha**2, cg,
-                    config.tol, float(refresh), idx, wt, L, points, status, tension, iters, xy, cnt, ik)
+    sides = np.ascontiguousarray(sides)
+    z0, settled, cnt0 = settled_start(chain, straight_start(chain, sides), targets[:, 0], config.tol, sides, cg, ik)
+    on = np.flatnonzero(settled == OK)  # the designs that settled under their weight (all without gravity)
+    status[settled != OK] = settled[settled != OK, None]
+    sub = chain if len(on) == nb else chain.take(on)
+    parts = [points[on], status[on], tension[on], iters[on], xy[on], cnt[on]]
+    g, vst = np.ascontiguousarray(sub.spacing.T), np.ascontiguousarray(sub.vertex_station.T)
+    gc, gw = np.ascontiguousarray(sub.compliant.T), sub.loads()
+    if not len(on):
+        pass
+    elif lanes <= 0:
+        _sweep_slip(z0[on], targets[on], others[on], g, gc, vst, sides[on], sub.radius, sub.alpha**2, gw, cg[on],
+                    config.tol, float(refresh), idx[on], wt[on], L[on], *parts, ik[on])
     else:
         marches = np.zeros(1, dtype=np.int64)
-        sweep_lanes(z0, targets[:, 0].copy(), np.ascontiguousarray(targets[:, 1:]), others, g, gc, vst,
-                    np.ascontiguousarray(sides), chain.radius, chain.alpha**2, cg, config.tol, float(refresh), idx, wt,
-                    L, points, status, tension, iters, xy, cnt, marches, min(int(lanes), NL), ik)
+        sweep_lanes(z0[on], targets[on, 0].copy(), np.ascontiguousarray(targets[on, 1:]), others[on], g, gc, vst,
+                    sides[on], sub.radius, sub.alpha**2, gw, cg[on], config.tol, float(refresh), idx[on], wt[on],
+                    L[on], *parts, marches, min(int(lanes), NL), ik[on])
+    points[on], status[on], tension[on], iters[on], xy[on], cnt[on] = parts
+    cnt += cnt0
     ei = np.array([d.rod.bending_stiffness_Nmm2 for d in designs])
     runs = tension * (ei / L**2)[:, None, None]
     return FrictionSweep(ws, direction, points, status, runs[:, :, ~chain.hole_run], iters, xy if keep_xy else None,

@@ -25,6 +25,7 @@ from cr_design.models.batch.newton import NEGATIVE_TENSION, PAST
 from cr_design.models.batch.solver import applies, prepare_for, straight_start, sweep
 from cr_design.models.reduced import friction as reduced_friction
 from cr_design.models.reduced.problem import Prepared
+from cr_design.models.reduced.topology import guide_holes
 from tests.test_batch_friction import agree_with_single_model, taut_tensions
 
 MM, REL = 1e-6, 1e-6  # the agreement asked for: centreline (mm), piece tensions (relative)
@@ -176,6 +177,29 @@ def test_random_designs_agree_under_gravity(cuts, crossings, mu, rigid, directio
     assert dev <= MM and tdev <= REL, (dev, tdev)
 
 
+@pytest.mark.parametrize("rigid", [False, True])
+def test_gravity_with_a_spring_tendon_and_per_guide_friction_agrees(rigid):
+    """Gravity with an elastic tendon (k = 0.5 N/mm) and per-guide friction factors: the design settles
+    under its weight with the tendon's own compliance and then winds; frictionless and on both slip
+    branches each winding agrees with cold single-design solves to 1e-6 mm and 1e-6 relative, and the
+    spring changes the shape by more than 0.1 mm (so a kernel that dropped it fails here)."""
+    d = _heavy(Design(segments_mm=(50.0, 15.0, 20.0, 25.0, 30.0, 40.0), crossings=(3,)), rigid=rigid)
+    s = np.linspace(0.0, d.length_mm, 7)
+    ws = np.array([6.0, 15.0, 24.0])
+    n_guides = len(guide_holes(d.n_segments, d.crossings, d.discs.rigid))
+    config = replace(_gravity(-90.0), tendon="spring", tendon_stiffness_N_mm=0.5,
+                     guide_friction_factors=tuple(0.6 + 0.15 * k for k in range(n_guides)))
+    dev, tdev, both, _ = frictionless_agree(d, ws, s, config)
+    assert all(b == (True, True) for b in both), both
+    assert dev <= MM and tdev <= REL, (dev, tdev)
+    stiff = sweep([d], ws[None], s, _gravity(-90.0))
+    assert np.abs(sweep([d], ws[None], s, config).points_mm - stiff.points_mm).max() > 0.1
+    for direction in ("wind", "release"):
+        dev, tdev, both, _ = agree_with_single_model(_heavy(d, 0.2, rigid), ws, direction, s, config)
+        assert all(b == (True, True) for b in both), (direction, both)
+        assert dev <= MM and tdev <= REL, (direction, dev, tdev)
+
+
 def test_a_tendon_slack_under_the_weight_fails_as_the_reduced_newton_does():
     """Gravity toward the main tendon's side (+90 deg): at w = 0 the weight pulls the rod toward that
     tendon, which goes slack (the antagonist holds the rod). The batch reports NEGATIVE_TENSION at
@@ -216,7 +240,7 @@ def test_gravity_is_accepted_and_a_mismatched_batch_refused():
     the other way round) and a path through w = 0 under gravity are refused with the field's name."""
     d = _heavy(Design(segments_mm=(50.0, 15.0, 20.0, 25.0, 30.0, 40.0)))
     config = _gravity(-90.0)
-    assert applies(config) and not applies(replace(config, tendon="spring"))
+    assert applies(config) and applies(replace(config, tendon="spring")) and not applies(replace(config, solver="ipopt"))
     with pytest.raises(InputError, match="chain"):
         sweep([d], [[5.0]], [0.0], config, chain=ch.prepare([d]))
     with pytest.raises(InputError, match="chain"):

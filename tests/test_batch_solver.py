@@ -105,7 +105,7 @@ def test_bad_input():
     with pytest.raises(InputError, match="sample_s_mm"):
         sweep([a], [[1.0]], [500.0])
     with pytest.raises(InputError, match="config"):
-        sweep([a], [[1.0]], [10.0], config=ReducedConfig(tendon="spring"))
+        sweep([a], [[1.0]], [10.0], config=ReducedConfig(solver="ipopt"))
     from dataclasses import replace
 
     from cr_design.design import Tendon

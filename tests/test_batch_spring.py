@@ -75,7 +75,7 @@ def test_kernels_equal_the_reduced_spring_systems(segments, crossings, w, rigid)
         z[1] = 0.4
         r, J = np.zeros(n), np.zeros((n, n))
         kernel.evaluate(z, target, g, gc, vst, sides, R, a2, True, r, J, np.zeros((6, k + 1)), np.zeros((6, k + 1, n)),
-                        ik)
+                        ik=ik)
         r_ref, j_ref = np.asarray(resid(z, prob.pd, prob.pw)).ravel(), np.asarray(jac(z, prob.pd, prob.pw))
         assert np.abs(r - r_ref).max() <= 1e-12 * max(1.0, float(np.abs(r_ref).max()))
         assert np.abs(J - j_ref).max() <= 1e-10 * max(1.0, float(np.abs(j_ref).max()))
@@ -91,7 +91,7 @@ def test_kernels_equal_the_reduced_spring_systems(segments, crossings, w, rigid)
         pf = reduced_friction.guide_parameters(signs, 0.2, held, beyond)
         r, J = np.zeros(n), np.zeros((n, n))
         friction_kernel.evaluate(z, target, g, gc, vst, sides, R, a2, 0.2 * signs, held, beyond, True, r, J,
-                                 np.zeros((6, k + 1)), np.zeros((6, k + 1, n)), ik)
+                                 np.zeros((6, k + 1)), np.zeros((6, k + 1, n)), ik=ik)
         r_ref, j_ref = np.asarray(resid(z, prob.pd, prob.pw, pf)).ravel(), np.asarray(jac(z, prob.pd, prob.pw, pf))
         assert np.abs(r - r_ref).max() <= 1e-12 * max(1.0, float(np.abs(r_ref).max()))
         assert np.abs(J - j_ref).max() <= 1e-10 * max(1.0, float(np.abs(j_ref).max()))
@@ -243,9 +243,10 @@ def test_each_design_its_own_stiffness_and_factors():
 
 
 def test_applies_and_bad_input():
-    """`applies` takes the spring tendon and per-guide factors (not gravity); factors of another count
+    """`applies` takes the spring tendon and per-guide factors (with or without gravity); factors of another count
     than the guide points, negative ones and bad per-design stiffnesses are refused naming the field."""
-    assert applies(spring(1.0, (0.5, 1.0))) and not applies(replace(spring(1.0), gravity=True))
+    assert applies(spring(1.0, (0.5, 1.0))) and applies(replace(spring(1.0), gravity=True))
+    assert not applies(replace(spring(1.0), solver="ipopt"))
     d = _with_mu(Design(segments_mm=(50.0, 15.0, 20.0, 25.0, 30.0, 40.0)), 0.2)
     with pytest.raises(InputError, match="guide_friction_factors"):
         sweep_slip([d], [[5.0]], [0.0], "wind", spring(1.0, (1.0, 1.0)))

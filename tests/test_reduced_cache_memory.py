@@ -40,3 +40,22 @@ def test_the_cache_keeps_the_topologies_that_fit_its_memory_bound(monkeypatch):
     assert next(iter(compiled._CACHE.values())).topology.n_segments == 3
     for a, b in zip(first, again):
         assert a.converged and b.converged and abs(a.tip_mm - b.tip_mm).max() < 1e-9
+
+
+def test_more_topologies_than_the_cap_keep_at_most_the_cap_and_free_the_rest(monkeypatch):
+    """N topologies past the cap keep at most the cap built, and an evicted topology (with its
+    friction functions) is freed: nothing else in the model (warm starts, prepared designs) keeps
+    its CasADi functions alive, so the process's memory stays bounded by the cache's."""
+    import gc
+    import weakref
+
+    monkeypatch.setattr(compiled, "CACHE_SIZE", 2)
+    monkeypatch.setattr(compiled, "_CACHE", compiled.OrderedDict())
+    model = ReducedModel(ReducedConfig(resolution_mm=10.0))
+    built = []
+    for d in _designs(0.2) + [Design(segments_mm=(40.0,) * 4, winding_mm=5.0, tendon=Tendon(friction_coefficient=0.2))]:
+        assert model.solve(d).converged
+        assert compiled.kept() <= 2
+        built.append(weakref.ref(compiled._CACHE[next(reversed(compiled._CACHE))]))
+    gc.collect()
+    assert [ref() is None for ref in built] == [True, True, False, False]

@@ -274,18 +274,21 @@ def run(args) -> int:
         announce_first_compile()
     if fitness is not None:
         fitness.capabilities(problem)  # a problem robust optimization does not take: one line, before the run
-    if args.scheduler:
-        from cr_design.optimize.parallel import dask_executor
+    from cr_design.cli.plot_ahead import PlotAhead
 
-        with dask_executor(args.scheduler) as (executor, n_threads):
-            # with an executor given, workers only sets how the evaluations are chunked
-            result = optimize(problem, config.with_settings(workers=n_threads), seed, executor=executor,
-                              progress=not args.no_progress,
-                              checkpoint_dir=_mkdir(out), resume=resume, fitness=fitness, deadline=deadline)
-    else:
-        result = optimize(problem, config, seed, progress=not args.no_progress, checkpoint_dir=_mkdir(out),
-                          resume=resume, fitness=fitness, deadline=deadline)
-    write_outputs(out, result)
+    with PlotAhead() as plots:  # pyplot imported by a child while the search runs
+        if args.scheduler:
+            from cr_design.optimize.parallel import dask_executor
+
+            with dask_executor(args.scheduler) as (executor, n_threads):
+                # with an executor given, workers only sets how the evaluations are chunked
+                result = optimize(problem, config.with_settings(workers=n_threads), seed, executor=executor,
+                                  progress=not args.no_progress,
+                                  checkpoint_dir=_mkdir(out), resume=resume, fitness=fitness, deadline=deadline)
+        else:
+            result = optimize(problem, config, seed, progress=not args.no_progress, checkpoint_dir=_mkdir(out),
+                              resume=resume, fitness=fitness, deadline=deadline)
+        write_outputs(out, result, plots)
     poses = "".join(f"  pose {i + 1} {p.target}: w = {_windings(p)} mm, E = {p.E_percent:.3f} %\n"
                     for i, p in enumerate(result.poses)) if len(result.poses) > 1 else ""
     print(f"E = {result.E_percent:.3f} % (z = {result.z_mm2:.4g} mm^2) after {result.generations} generations, "
@@ -322,15 +325,13 @@ def _mkdir(out: Path) -> Path:
     return out
 
 
-def write_outputs(out: Path, result) -> None:
-    """design.json, report.json, shape.png and convergence.png of a result."""
+def write_outputs(out: Path, result, plots=None) -> None:
+    """design.json, report.json, shape.png and convergence.png of a result (the figures by
+    ``plots``, a [`PlotAhead`][cr_design.cli.plot_ahead.PlotAhead], where given)."""
     from dataclasses import replace
 
-    from cr_design.cli._common import save_figure
     from cr_design.io import save_design, write_json
     from cr_design.models import simulate
-    from cr_design.plotting.optimization import plot_convergence, plot_optimized
-    from cr_design.targets import make_target
 
     save_design(out / "design.json", result.design)
     write_json(out / "report.json", result.to_report_dict())
@@ -340,7 +341,23 @@ def write_outputs(out: Path, result) -> None:
     # the recompute's own shapes where they are of these designs (poses aside)
     shapes = [p.shape if p.shape is not None and replace(p.shape.design, poses=()) == replace(d, poses=()) else
               simulate(d, direction=result.problem.direction, **options) for p, d in zip(result.poses, designs)]
-    targets = [make_target(p.target, L) for p in result.poses]
     title = f"{', '.join(p.target for p in result.poses)}: E = {result.E_percent:.2f} %"
-    save_figure(plot_optimized(shapes, targets, M, [p.E_percent for p in result.poses], title), out / "shape.png")
-    save_figure(plot_convergence(list(result.history), title="convergence"), out / "convergence.png")
+    job = (out, shapes, [p.target for p in result.poses], L, M, [p.E_percent for p in result.poses], title,
+           list(result.history))
+    if plots is None:
+        write_plots(*job)
+    else:
+        plots.run(write_plots, *job)
+
+
+def write_plots(out: Path, shapes: list, targets: list[str], length_mm: float, points: int,
+                errors_percent: list[float], title: str, history: list[float]) -> None:
+    """shape.png (the shapes of each pose with its target, spec ``targets``, and the ``points``
+    representative points) and convergence.png (``history``: best E per generation, %) in ``out``."""
+    from cr_design.cli._common import save_figure
+    from cr_design.plotting.optimization import plot_convergence, plot_optimized
+    from cr_design.targets import make_target
+
+    curves = [make_target(t, length_mm) for t in targets]
+    save_figure(plot_optimized(shapes, curves, points, errors_percent, title), out / "shape.png")
+    save_figure(plot_convergence(history, title="convergence"), out / "convergence.png")

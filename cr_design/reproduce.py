@@ -146,6 +146,19 @@ def _collect(child, names: list[str]) -> dict[str, tuple[StudyOutput, bool]]:
     return got
 
 
+#: The gap (% of the optimum's E) below which our design counts as the grid optimum: the same
+#: design's E, recomputed, differs by rounding only.
+AT_OPTIMUM_GAP_PERCENT = 1e-3
+
+
+def at_optimum(gap_percent: float | None) -> str:
+    """``yes`` where our E is the grid optimum's (a gap below `AT_OPTIMUM_GAP_PERCENT`), else
+    ``no, N % above``; ``-`` where the grid is not enumerated yet."""
+    if gap_percent is None:
+        return "-"
+    return "yes" if gap_percent < AT_OPTIMUM_GAP_PERCENT else f"no, {gap_percent:.1f} % above"
+
+
 def summary_table(outputs: dict[str, StudyOutput]) -> Table | None:
     """The nine targets in one table: our E (both models), the grid optimum's E and our gap to it, the
     paper's design's E, the bound."""
@@ -158,17 +171,19 @@ def summary_table(outputs: dict[str, StudyOutput]) -> Table | None:
         col = {c: i for i, c in enumerate(t.columns)}
         for r in t.rows:
             ours, paper, bound = r[col["E reduced (%)"]], r[col["paper design E reduced (%)"]], r[col["paper bound (%)"]]
+            gap = r[col["gap to the optimum (% of it)"]]
             rows.append((r[0], int(name[-1]), ours, r[col["E Exudyn (%)"]], r[col["grid optimum E reduced (%)"]],
-                         r[col["gap to the optimum (% of it)"]], paper, r[col["constant curvature E (%)"]],
+                         gap, at_optimum(gap), paper, r[col["constant curvature E (%)"]],
                          bound, "yes" if bound is not None and ours is not None and ours <= bound else "no"))
     if not rows:
         return None
     return Table("summary", "All nine targets: shape error E",
                  ("target", "table", "ours, reduced (%)", "ours, Exudyn (%)", "grid optimum, reduced (%)",
-                  "gap to the optimum (% of it)", "paper's design, our model (%)", "constant curvature (%)",
-                  "paper's bound (%)", "ours within bound"),
-                 tuple(rows), ("s", "d", ".2f", ".2f", ".4f", ".1f", ".2f", ".2f", "g", "s"),
-                 note="Grid optimum: the certified best E of the study's whole grid (data/grid_optima.json). "
+                  "gap to the optimum (% of it)", "at the grid optimum", "paper's design, our model (%)",
+                  "constant curvature (%)", "paper's bound (%)", "ours within bound"),
+                 tuple(rows), ("s", "d", ".2f", ".2f", ".4f", ".1f", "s", ".2f", ".2f", "g", "s"),
+                 note="Grid optimum: the certified best E of the study's whole grid (data/grid_optima.json); "
+                      "'at the grid optimum' says 'no, N % above' where our design is not it. "
                       "Constant curvature: the best single circular arc of length L for the target (its curvature "
                       "optimized), the baseline the paper's conclusion compares with.")
 
@@ -261,11 +276,11 @@ def format_summary(result: ReproduceResult) -> str:
         if o.name == "summary":
             t = o.tables[0]
             lines.append(f"{'target':<22s} {'ours %':>8s} {'Exudyn %':>9s} {'optimum %':>10s} {'gap %':>7s} "
-                         f"{'paper %':>8s} {'arc %':>8s} {'bound %':>8s}")
+                         f"{'paper %':>8s} {'arc %':>8s} {'bound %':>8s}  at the optimum")
             for i, r in enumerate(t.rows):
                 lines.append(f"{r[0]:<22s} {t.cell_text(i, 2):>8s} {t.cell_text(i, 3):>9s} {t.cell_text(i, 4):>10s} "
-                             f"{t.cell_text(i, 5):>7s} {t.cell_text(i, 6):>8s} {t.cell_text(i, 7):>8s} "
-                             f"{t.cell_text(i, 8):>8s}")
+                             f"{t.cell_text(i, 5):>7s} {t.cell_text(i, 7):>8s} {t.cell_text(i, 8):>8s} "
+                             f"{t.cell_text(i, 9):>8s}  {t.cell_text(i, 6)}")
     if result.failed:
         lines.append(f"failed studies: {', '.join(result.failed)}")
     for f in result.failed_solves:

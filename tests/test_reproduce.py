@@ -104,6 +104,26 @@ def test_summary_shows_the_grid_optimum_and_the_gap(quick_run):
         assert ours >= opt * (1 - 1e-6) and gap == pytest.approx(100 * (ours - opt) / opt, rel=1e-9, abs=1e-9)
 
 
+def test_summary_says_whether_each_target_is_at_the_grid_optimum(quick_run):
+    """'at the grid optimum' is 'yes' where the gap is rounding only, else 'no, N % above'; quick mode's
+    GA and polish (seed 0) reach the certified optimum of all nine published problems (pinned: at
+    the polish's old cap of 2x the GA's solves, 0 of 9 without the polish and 4 of 9 with it)."""
+    _, out = quick_run
+    t = _table(out, "summary")
+    col = {c: i for i, c in enumerate(t["columns"])}
+    for r in t["rows"]:
+        gap = r[col["gap to the optimum (% of it)"]]
+        assert r[col["at the grid optimum"]] == ("yes" if gap < 1e-3 else f"no, {gap:.1f} % above"), r[0]
+    assert [r[0] for r in t["rows"] if r[col["at the grid optimum"]] != "yes"] == []
+
+
+def test_at_optimum_words():
+    from cr_design.reproduce import at_optimum
+
+    assert (at_optimum(None), at_optimum(0.0), at_optimum(-1e-9), at_optimum(42.123)) == (
+        "-", "yes", "yes", "no, 42.1 % above")
+
+
 def test_summary_has_the_constant_curvature_baseline(quick_run):
     """The best single arc: exact for the half circle, worse than the paper's design on the S-curves."""
     _, out = quick_run

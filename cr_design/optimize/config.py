@@ -169,9 +169,15 @@ class PolishConfig:
     the grid optimum, the 16th kick reaches it; with rigid 3 mm discs at mu 0.2 the 8th kick reaches
     the certified optimum (40 before the block reversals: the 37th kick reached the plain circle's)."""
 
+    solve_factor: int = 2
+    """The polish's cap: at most this many times as many equilibrium solves as the GA did (its
+    candidates count ``w_top`` + 1 solves each). A short GA (quick mode's 16 x 12) leaves the
+    polish too few solves at 2 to reach the grid optima; quick mode raises it."""
+
     def __post_init__(self) -> None:
         integer("polish_starts", self.starts, 0)
         integer("polish_patience", self.patience, 0)
+        integer("polish_solve_factor", self.solve_factor, 1)
 
 
 @dataclass(frozen=True)
@@ -256,5 +262,6 @@ SETTINGS: dict[str, tuple[str | None, str]] = {
     **{f.name: ("fitness", f.name) for f in fields(FitnessConfig)},
     "polish_starts": ("polish", "starts"),
     "polish_patience": ("polish", "patience"),
+    "polish_solve_factor": ("polish", "solve_factor"),
     "workers": (None, "workers"),
 }

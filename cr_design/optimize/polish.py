@@ -240,7 +240,8 @@ def polish_stage(problem: Problem, config: FitnessConfig, settings: PolishConfig
     nothing better (``genome`` itself where all that finds nothing better, or where the problem's
     crossings are optional: their genes may be 0).
 
-    The polish costs at most twice as many equilibrium solves as the GA did, and ends at
+    The polish costs at most ``settings.solve_factor`` times as many equilibrium solves as the GA
+    did, and ends at
     ``deadline`` (a ``time.perf_counter()`` value); its kicks draw from their own generator,
     seeded by ``seed``. ``evaluate(settings, genomes)`` evaluates w-sweep genomes (by a fitness
     with ``grid_best_winding``): the candidates with `sweep_settings` marched up to the
@@ -254,7 +255,7 @@ def polish_stage(problem: Problem, config: FitnessConfig, settings: PolishConfig
     full = sweep_settings(config)
     part = replace(full, w_top=w_ceiling(problem, max(max(state.cache[g].w_index) for g in starts)))
     g, ev, count = polish(problem, config, [genome] + ranked, max_starts=settings.starts,
-                          max_candidates=max(1, 2 * state.solves // (part.w_top + 1)), deadline=deadline,
+                          max_candidates=max(1, settings.solve_factor * state.solves // (part.w_top + 1)), deadline=deadline,
                           patience=settings.patience, rng=np.random.default_rng([seed, 1]),
                           evaluate_many=lambda genomes: evaluate(part, genomes))
     state.evaluations += count + 1

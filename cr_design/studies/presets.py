@@ -28,6 +28,11 @@ class Purpose(Enum):
     """The multi_tendon study's one body for three targets with 1-3 motors (one seed each)."""
 
 
+#: The quick tables' polish cap, in multiples of the GA's equilibrium solves (the optimizer's default: 2).
+#: At 2 the polish of quick mode's 16 x 12 GA ended at the grid optimum for 4 of the nine published
+#: problems; at 20 (with 4 starts and patience 24) for all nine (seed 0).
+QUICK_POLISH_SOLVE_FACTOR = 20
+
 #: Wall-time budget of a full run per purpose, s.
 FULL_BUDGET_S = {Purpose.TABLE: 75.0, Purpose.CONVERGENCE: 75.0, Purpose.GAIT: 120.0, Purpose.SETUP: 75.0,
                  Purpose.ROBUST: 40.0,
@@ -80,6 +85,11 @@ class Settings:
             # start-up); it stops on the generation cap alone, never on wall time, so that a quick
             # run writes the same tables on a busy machine as on an idle one
             kw = {"population": 16, "generations": 12, "workers": 1, "polish_starts": 0}
+            if purpose is Purpose.TABLE:
+                # then the polish (descents from the 4 best designs, kicks until 24 in a row find
+                # nothing better): its cap is QUICK_POLISH_SOLVE_FACTOR times the GA's solves, as
+                # 2 leaves too few after so short a GA to reach the grid optima
+                kw.update(polish_starts=4, polish_patience=24, polish_solve_factor=QUICK_POLISH_SOLVE_FACTOR)
         else:
             kw = {"budget_s": FULL_BUDGET_S[purpose]}
         if self.workers is not None:

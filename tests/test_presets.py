@@ -25,14 +25,15 @@ def test_a_purpose_must_be_a_purpose():
 
 
 def test_the_quick_tables_polish_with_a_raised_solve_cap():
-    """Quick mode's tables polish after the GA (4 starts, patience 24) with 20x the GA's solves; the
-    other quick purposes keep no polish, and the optimizer's default cap stays 2."""
+    """Quick mode's tables polish after the GA (4 starts, patience 24) with 12x the GA's solves; the
+    other quick purposes (the two_crossings study's too) keep no polish, and the optimizer's default cap stays 2."""
     from cr_design.optimize import OptimizerConfig
     from cr_design.studies.presets import QUICK_POLISH_SOLVE_FACTOR
 
     p = Settings(quick=True).optimizer_config(Purpose.TABLE).polish
-    assert (p.starts, p.patience, p.solve_factor) == (4, 24, QUICK_POLISH_SOLVE_FACTOR) == (4, 24, 20)
+    assert (p.starts, p.patience, p.solve_factor) == (4, 24, QUICK_POLISH_SOLVE_FACTOR) == (4, 24, 12)
     assert Settings(quick=True).optimizer_config(Purpose.GAIT).polish.starts == 0
+    assert Settings(quick=True).optimizer_config(Purpose.CROSSINGS).polish.starts == 0
     assert OptimizerConfig().polish.solve_factor == 2
 
 

@@ -16,7 +16,7 @@ from pathlib import Path
 from cr_design.setups import Setup
 from cr_design.studies.common import StudyOutput, Table, write_figure, write_output
 from cr_design.studies.paper_data import published_for_table
-from cr_design.studies.presets import Settings
+from cr_design.studies.presets import Purpose, Settings
 from cr_design.studies.records import best_run, optimized_runs
 from cr_design.studies.scoring import evaluate
 from cr_design.studies.tables import paper_winding_mm, target_results
@@ -49,7 +49,8 @@ def run(out_dir: str | Path, quick: bool = False, workers: int | None = None,
     study, m = pubs[0].study, pubs[0].points
     for name, spec, label, bound in cases:
         key = f"{name}_two_crossings"
-        runs = optimized_runs(key, spec, study, settings, out_dir, crossings="free", free_crossings=2)
+        runs = optimized_runs(key, spec, study, settings, out_dir, purpose=Purpose.CROSSINGS, crossings="free",
+                              free_crossings=2)
         ours = best_run(runs, out_dir, key)
         walls.append(sum(x.wall_s for x in runs))
         red, exu = evaluate(ours.design, spec, m, "reduced"), evaluate(ours.design, spec, m, "exudyn")

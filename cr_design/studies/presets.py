@@ -16,6 +16,8 @@ class Purpose(Enum):
 
     TABLE = "table"
     """A design of Tables 2-4 (and the figures and studies that reuse it)."""
+    CROSSINGS = "crossings"
+    """A design of the two_crossings study (two free crossings; as TABLE, without quick mode's polish)."""
     CONVERGENCE = "convergence"
     """A run of the convergence study."""
     GAIT = "gait"
@@ -29,13 +31,14 @@ class Purpose(Enum):
 
 
 #: The quick tables' polish cap, in multiples of the GA's equilibrium solves (the optimizer's default: 2).
-#: At 2 the polish of quick mode's 16 x 12 GA ended at the grid optimum for 4 of the nine published
-#: problems; at 20 (with 4 starts and patience 24) for all nine (seed 0).
-QUICK_POLISH_SOLVE_FACTOR = 20
+#: After quick mode's 16 x 12 GA (seed 0, 4 starts, patience 24) the polish ends at the grid optimum
+#: of 6 of the nine published problems at 5, 8 of 9 at 8 (inchworm b = 0.912 42 % above), 9 of 9 at
+#: 12 (14 CPU s for the nine beyond the GA's 3.6 s; 9 of 9 at 20: 23 CPU s).
+QUICK_POLISH_SOLVE_FACTOR = 12
 
 #: Wall-time budget of a full run per purpose, s.
-FULL_BUDGET_S = {Purpose.TABLE: 75.0, Purpose.CONVERGENCE: 75.0, Purpose.GAIT: 120.0, Purpose.SETUP: 75.0,
-                 Purpose.ROBUST: 40.0,
+FULL_BUDGET_S = {Purpose.TABLE: 75.0, Purpose.CROSSINGS: 75.0, Purpose.CONVERGENCE: 75.0, Purpose.GAIT: 120.0,
+                 Purpose.SETUP: 75.0, Purpose.ROBUST: 40.0,
                  Purpose.MULTI: 150.0}
 
 

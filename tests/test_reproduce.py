@@ -91,7 +91,7 @@ def test_summary_lists_all_nine_targets(quick_run):
     rows = _table(out, "summary")["rows"]
     assert [r[0] for r in rows] == list(TARGETS)
     for r in rows:
-        assert all(isinstance(v, float) and math.isfinite(v) for v in r[2:8]), r
+        assert all(isinstance(v, float) and math.isfinite(v) for v in r[2:6] + r[7:9]), r  # r[6]: at the optimum
 
 
 def test_summary_shows_the_grid_optimum_and_the_gap(quick_run):

@@ -16,6 +16,8 @@ class Purpose(Enum):
 
     TABLE = "table"
     """A design of Tables 2-4 (and the figures and studies that reuse it)."""
+    CROSSINGS = "crossings"
+    """A design of the two_crossings study (two free crossings; as TABLE, without quick mode's polish)."""
     CONVERGENCE = "convergence"
     """A run of the convergence study."""
     GAIT = "gait"
@@ -28,9 +30,15 @@ class Purpose(Enum):
     """The multi_tendon study's one body for three targets with 1-3 motors (one seed each)."""
 
 
+#: The quick tables' polish cap, in multiples of the GA's equilibrium solves (the optimizer's default: 2).
+#: After quick mode's 16 x 12 GA (seed 0, 4 starts, patience 24) the polish ends at the grid optimum
+#: of 6 of the nine published problems at 5, 8 of 9 at 8 (inchworm b = 0.912 42 % above), 9 of 9 at
+#: 12 (14 CPU s for the nine beyond the GA's 3.6 s; 9 of 9 at 20: 23 CPU s).
+QUICK_POLISH_SOLVE_FACTOR = 12
+
 #: Wall-time budget of a full run per purpose, s.
-FULL_BUDGET_S = {Purpose.TABLE: 75.0, Purpose.CONVERGENCE: 75.0, Purpose.GAIT: 120.0, Purpose.SETUP: 75.0,
-                 Purpose.ROBUST: 40.0,
+FULL_BUDGET_S = {Purpose.TABLE: 75.0, Purpose.CROSSINGS: 75.0, Purpose.CONVERGENCE: 75.0, Purpose.GAIT: 120.0,
+                 Purpose.SETUP: 75.0, Purpose.ROBUST: 40.0,
                  Purpose.MULTI: 150.0}
 
 
@@ -80,6 +88,11 @@ class Settings:
             # start-up); it stops on the generation cap alone, never on wall time, so that a quick
             # run writes the same tables on a busy machine as on an idle one
             kw = {"population": 16, "generations": 12, "workers": 1, "polish_starts": 0}
+            if purpose is Purpose.TABLE:
+                # then the polish (descents from the 4 best designs, kicks until 24 in a row find
+                # nothing better): its cap is QUICK_POLISH_SOLVE_FACTOR times the GA's solves, as
+                # 2 leaves too few after so short a GA to reach the grid optima
+                kw.update(polish_starts=4, polish_patience=24, polish_solve_factor=QUICK_POLISH_SOLVE_FACTOR)
         else:
             kw = {"budget_s": FULL_BUDGET_S[purpose]}
         if self.workers is not None:

@@ -109,7 +109,8 @@ def run(table: int, out_dir: str | Path, quick: bool = False, workers: int | Non
                 if not ev.converged]
     seeds = ", ".join(str(v) for v in settings.seeds)
     notes = (
-        (f"Optimizer: quick smoke settings (population 16, 12 generations), seed {seeds}; " if quick else
+        (f"Optimizer: quick settings (population 16, 12 generations, then the polish with a larger solve cap), "
+          f"seed {seeds}; " if quick else
          f"Optimizer: its default settings (population 24, the paper's stop rule: z <= 1 mm^2 after at least 100 "
          f"generations, else 100 generations), best of seeds {seeds}; ")
         + f"optimizer wall time per target {', '.join(f'{sum(x.wall_s for x in r.runs):.0f} s' for r in results)}; "

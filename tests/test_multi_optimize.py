@@ -3,7 +3,6 @@ motors reach what one cannot (on grids small enough to certify)."""
 
 from __future__ import annotations
 
-import os
 
 import numpy as np
 import pytest
@@ -98,27 +97,26 @@ def test_bad_motors_is_one_line_exit_2(tmp_path, capsys, argv, match):
     assert code == 2 and len(err.splitlines()) == 1 and match in err, err
 
 
-#: A grid small enough to certify with the several-tendon solver (about 1 s a solve): N = 2,
-#: d = 90 + 90, no crossings, the motor grid -30, 0, 30: (2 sides x 2 end discs)^2 = 16 bodies x 9
-#: winding pairs. One motor winds its tendon (and the antagonist) over w = 30.
-TINY = dict(n_segments=2, points=6, d_grid=Grid(90, 90, 5), w_grid=Grid(30, 30, 5), crossings="none")
+#: A grid small enough to certify in a test: N = 2, d = 60 + 120 or 120 + 60, no crossings, the
+#: motor grid -60, -30, 0, 30, 60: 2 segmentations x (2 sides x 2 end discs)^2 = 32 bodies x 25
+#: winding pairs. One motor winds its tendon (and the antagonist) over w = 30, 60.
+SMALL = dict(n_segments=2, points=6, d_grid=Grid(60, 120, 60), w_grid=Grid(30, 60, 30), crossings="none")
 TWO = ["circle", "two-half-circles"]
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(not os.environ.get("CR_DESIGN_MULTI_OPTIMUM"),
-                    reason="opt-in (CR_DESIGN_MULTI_OPTIMUM=1, about 10 s): on its tiny grid (d 90 + 90, w 30) a second "
-                           "motor gains nothing, so its first check fails; a grid where two motors gain is to replace it")
 def test_two_motors_beat_the_one_motor_body_and_reach_the_certified_optimum():
+    """The run's result (recomputed as simulate does) is within 1 % of the certified optimum, whose
+    poses are confirmed the same way; two motors beat the one-motor body on the same grid."""
     from cr_design.optimize.motor_exhaustive import certify
 
-    settings = dict(population=6, generations=3, min_generations=3, workers=1, polish_starts=1)
-    one = optimize(study_problem("plain", TWO, **TINY), OptimizerConfig.from_settings(**settings), seed=0,
+    settings = dict(population=8, generations=4, min_generations=4, workers=1, polish_starts=1)
+    one = optimize(study_problem("plain", TWO, **SMALL), OptimizerConfig.from_settings(**settings), seed=0,
                    progress=False)
-    two_problem = study_problem("plain", TWO, motors=2, **TINY)
+    two_problem = study_problem("plain", TWO, motors=2, **SMALL)
     two = optimize(two_problem, OptimizerConfig.from_settings(**settings), seed=0, progress=False)
     assert len(two.design.tendons) == 2 and all(len(p.windings_mm) == 2 for p in two.design.poses)
-    assert max(two.pose_E_percent) < 0.8 * max(one.pose_E_percent)
     best = certify(two_problem)
-    assert (best.bodies, best.solves) == (16, 16 * 9)
+    assert (best.bodies, best.solves - best.confirmed) == (32, 32 * 25)
+    assert best.z_mm2 < 0.5 * one.z_mm2  # a second motor gains
     assert two.z_mm2 <= best.z_mm2 * 1.01

@@ -55,11 +55,13 @@ def run_motors(args) -> int:
         "schema_version": 1, "targets": list(problem.targets), "study": problem.study, "motors": problem.motors,
         "objective": problem.objective, "z_mm2": best.z_mm2,
         "E_percent": error_percent_from_z(sum(best.pose_z_mm2), len(poses) * M, L), "poses": poses,
-        "bodies": best.bodies, "solves": best.solves, "failed": best.failed, "wall_s": wall,
+        "bodies": best.bodies, "solves": best.solves, "failed": best.failed, "confirmed": best.confirmed,
+        "batched_z_mm2": best.batched_z_mm2, "wall_s": wall,
         "design": design_to_dict(design), "problem": problem.to_dict(),
-        "solver": "ReducedModel (cold start), every grid point"})
+        "solver": "ReducedModel (cold start), every grid point; the best bodies' poses confirmed by simulate"})
     pose_E = ", ".join(f"{p['E_percent']:.3f}" for p in poses)
     print(f"exhaustive: {best.bodies} bodies x {best.solves // max(best.bodies, 1)} windings ({best.failed} of "
-          f"{best.solves} solves failed) in {wall:.1f} s; optimum z = {best.z_mm2:.4g} mm^2, E per pose "
+          f"{best.solves} solves failed, {best.confirmed} by simulate) in {wall:.1f} s; optimum z = {best.z_mm2:.4g} mm^2 "
+          f"(batched alone {best.batched_z_mm2:.4g}), E per pose "
           f"{pose_E} %\nwrote {out}/design.json, report.json")
     return 0

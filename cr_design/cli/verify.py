@@ -68,7 +68,12 @@ def run(args) -> int:
 def _summary(name: str, c, out) -> None:
     r, e = c.reference, c.other
     print(f"design        {name}", file=out)
-    print(f"winding       {r.winding_mm:g} mm, L = {r.length_mm:g} mm", file=out)
+    ws = tuple(r.design.windings_mm)
+    if len(ws) > 1:  # several motors: every motor's winding
+        each = ", ".join(f"motor {m} {w:g} mm" for m, w in enumerate(ws))
+        print(f"windings      {each}, L = {r.length_mm:g} mm", file=out)
+    else:
+        print(f"winding       {r.winding_mm:g} mm, L = {r.length_mm:g} mm", file=out)
     for sh in (r, e):
         print(f"{sh.model:13s} {'converged' if sh.converged else 'FAILED'} ({sh.message}), T = {sh.tension_N:.4f} N, "
               f"tip ({sh.tip_mm[0]:.3f}, {sh.tip_mm[1]:.3f}) mm, {math.degrees(sh.disc_angle_rad[-1]):.2f} deg, "

@@ -102,7 +102,8 @@ def minimize(problem: Problem, config: OptimizerConfig | None = None, seed: int 
         if problem.motors > 1 and config.polish.starts and best in state.cache:  # several motors: the
             from cr_design.optimize.motor_fitness import refine  # best body's windings, searched per target
 
-            best, state.cache[best] = _refined(refine(problem, config.fitness, best, state.cache[best]), state)
+            best, state.cache[best] = _refined(refine(problem, config.fitness, best, state.cache[best], state.cache),
+                                               state)
             state.elapsed_s = time.perf_counter() - t_start
     return make_result(problem, config, seed, best, state.cache.get(best) or state.unfinished[best], ga.generation,
                        state, stop)

@@ -120,3 +120,16 @@ def test_two_motors_beat_the_one_motor_body_and_reach_the_certified_optimum():
     assert (best.bodies, best.solves - best.confirmed) == (32, 32 * 25)
     assert best.z_mm2 < 0.5 * one.z_mm2  # a second motor gains
     assert two.z_mm2 <= best.z_mm2 * 1.01
+
+
+def test_verify_prints_every_motors_winding(tmp_path, capsys):
+    """verify's header names each motor's winding of the pose, not only motor 0's."""
+    import json
+
+    design = {"schema_version": 1, "segments_mm": [60, 60, 60],
+              "tendons": [{"offset_mm": 10.0, "motor": 0}, {"offset_mm": -10.0, "end_disc": 2, "motor": 1}],
+              "windings_mm": [12.0, 0.0], "poses": [{"target": "circle", "windings_mm": [12.0, 3.5]}]}
+    path = tmp_path / "d.json"
+    path.write_text(json.dumps(design))
+    main(["verify", str(path), "--pose", "1", "--resolution", "5", "--element-length", "10"])
+    assert "winding       12 3.5 mm (one per motor), L = 180 mm" in capsys.readouterr().out

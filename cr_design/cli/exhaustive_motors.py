@@ -61,7 +61,7 @@ def run_motors(args) -> int:
         "solver": "ReducedModel (cold start), every grid point; the best bodies' poses confirmed by simulate"})
     pose_E = ", ".join(f"{p['E_percent']:.3f}" for p in poses)
     print(f"exhaustive: {best.bodies} bodies x {best.solves // max(best.bodies, 1)} windings ({best.failed} of "
-          f"{best.solves} solves failed, {best.confirmed} by simulate) in {wall:.1f} s; optimum z = {best.z_mm2:.4g} mm^2 "
-          f"(batched alone {best.batched_z_mm2:.4g}), E per pose "
+          f"{best.solves} solves failed, {best.confirmed} by simulate) in {wall:.1f} s; "
+          f"optimum z = {best.z_mm2:.4g} mm^2 (batched alone {best.batched_z_mm2:.4g}), E per pose "
           f"{pose_E} %\nwrote {out}/design.json, report.json")
     return 0

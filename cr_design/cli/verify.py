@@ -70,8 +70,7 @@ def _summary(name: str, c, out) -> None:
     print(f"design        {name}", file=out)
     ws = tuple(r.design.windings_mm)
     if len(ws) > 1:  # several motors: every motor's winding
-        each = ", ".join(f"motor {m} {w:g} mm" for m, w in enumerate(ws))
-        print(f"windings      {each}, L = {r.length_mm:g} mm", file=out)
+        print(f"winding       {' '.join(f'{w:g}' for w in ws)} mm (one per motor), L = {r.length_mm:g} mm", file=out)
     else:
         print(f"winding       {r.winding_mm:g} mm, L = {r.length_mm:g} mm", file=out)
     for sh in (r, e):

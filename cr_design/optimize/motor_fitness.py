@@ -12,19 +12,22 @@ The windings of each target are K w genes (one motor-grid index per motor). The 
   improves at h = 1; each solve scores every target, so the targets share them. The chosen
   windings are then solved cold, as in ``"w-gene"``.
 
-`refine` is the same search for the run's best genome
-after the GA (a stage of the pipeline for several motors), followed by its route polish
-(`route_polish`: every side and end disc of each tendon on the best segmentation, each body's
-windings from a coarse scan). A failed solve is counted and given
-the penalty; it never raises.
+`refine` is the same search for the run's best genome after the GA (a stage of the pipeline for
+several motors), followed by its route polish (`route_polish`: every side and end disc of each
+tendon on the GA's best three segmentations, each body's windings from a coarse scan and the
+search, the best bodies' poses confirmed as ``simulate`` solves them). A failed solve is counted
+and given the penalty; it never raises.
 
 With the default model, a body that the batched several-tendon solver covers
 (`cr_design.models.batch.several_solver.applies`: frictionless, thin discs, no gravity) is solved
 by it (about a millisecond per equilibrium against about a second): the search's moves continue
 from the state of the point they move from, the cold solves from the straight rod. The same
-equilibria as the reduced model's to its tolerance; a cold solve on which the batch's Newton fails
-is solved by the reduced model (which may still find it with IPOPT), so the evaluations are the
-same; one past the reach (a tendon piece reversed) fails as the reduced model's does, at once.
+equilibria as the reduced model's to its tolerance where the equilibrium is unique; a cold solve
+on which the batch's Newton fails is solved by the reduced model (which may still find it with
+IPOPT); one past the reach (a tendon piece reversed) fails as the reduced model's does, at once.
+Two opposing taut tendons can have several equilibria, and the batched cold solve may find one
+that the reduced model's (``simulate``'s) does not: the GA ranks by the batched solve, `refine`
+confirms its choice with ``simulate`` (`MotorEvaluator.confirm`).
 """
 
 from __future__ import annotations
@@ -279,15 +282,15 @@ def route_genomes(problem, layout: GeneLayout, genome: Genome) -> list[Genome]:
     return list(out.values())
 
 
-def route_polish(me: MotorEvaluator, genomes: list[Genome], own: dict[Genome, dict[tuple[int, ...], NDArray[np.float64]]],
-                 most_bodies: int = 12) -> tuple[Genome, Evaluation, int, int]:
+def route_polish(me: MotorEvaluator, genomes: list[Genome],
+                 own: dict[Genome, dict[tuple[int, ...], NDArray[np.float64]]], most_bodies: int = 12) -> tuple[Genome, Evaluation, int, int]:
     """Every route of each of ``genomes``' segmentations (`route_genomes`), each with its windings found
     afresh: a coarse scan of every motor's winding (`MotorEvaluator.scan`), then the coordinate
-    search from each target's best; then, in ascending order of their batched objective, each
-    body's poses confirmed as ``simulate`` solves them (`MotorEvaluator.confirmed_best`) until the
-    next body's batched objective is no better than the best confirmed one (at most
-    ``most_bodies`` bodies). ``own``: per genome, windings of its body already solved (index ->
-    batched z per target). Returns the best confirmed genome (its windings as w genes), its
+    search from each target's best for the ``most_bodies`` best scanned; then, in ascending order of
+    their batched objective, each body's poses confirmed as ``simulate`` solves them
+    (`MotorEvaluator.confirmed_best`) until the next body's batched objective is no better than the
+    best confirmed one. ``own``: per genome, windings of its body already solved (index -> batched
+    z per target). Returns the best confirmed genome (its windings as w genes), its
     evaluation (z per pose as confirmed), and the solves and failed solves it took.
 
     Why: on N = 3, d 30..90/30, w 20..60/20, circle and two half circles, the certified grid
@@ -296,21 +299,23 @@ def route_polish(me: MotorEvaluator, genomes: list[Genome], own: dict[Genome, di
     finds an S-shaped equilibrium of two opposing taut tendons that ``simulate`` does not. And two
     tendons that trade end discs or sides are two GA moves apart, each alone worse."""
     stride = me.scan_stride()
-    bodies = []
     routes = dict.fromkeys(r for g in genomes for r in route_genomes(me.problem, me.layout, g))
+    scanned = []
     for g in routes:
         body = Body(me.problem, me.layout, g)
         table = me.scan(body, stride)
         table.update(own.get(g, {}))
+        scanned.append((_low(me, table), len(scanned), g, body, table))
+    bodies = []
+    for _, order, g, body, table in sorted(scanned, key=lambda b: (b[0], b[1]))[:most_bodies]:
         starts = np.array([min(table, key=lambda k: table[k][t]) for t in range(len(me.target_xy))], dtype=np.int64)
         for row in me.search(body, starts, first_step=max(1, stride // 2)):
             key = tuple(int(v) for v in row)
             if key not in table:
                 table[key] = me.solve_at(body, key)[0]
-        low = combine(me.problem, np.min(np.stack(list(table.values())), axis=0))
-        bodies.append((low, len(bodies), g, body, table))
+        bodies.append((_low(me, table), order, g, body, table))
     best: tuple[float, Genome, NDArray[np.int64], NDArray[np.float64]] | None = None
-    for low, _, g, body, table in sorted(bodies, key=lambda b: (b[0], b[1]))[:most_bodies]:
+    for low, _, g, body, table in sorted(bodies, key=lambda b: (b[0], b[1])):
         if best is not None and low >= best[0]:
             break
         pick, z = me.confirmed_best(body, table)
@@ -320,6 +325,11 @@ def route_polish(me: MotorEvaluator, genomes: list[Genome], own: dict[Genome, di
     obj, g, pick, z = best
     ev = Evaluation(obj, tuple(float(v) for v in z), tuple(int(v) for v in pick.ravel()), me.solves, me.failed)
     return with_windings(me.layout, g, pick), ev, me.solves, me.failed
+
+
+def _low(me: MotorEvaluator, table: dict[tuple[int, ...], NDArray[np.float64]]) -> float:
+    """The batched objective of a body's best windings per target in ``table``."""
+    return combine(me.problem, np.min(np.stack(list(table.values())), axis=0))
 
 
 _EVALUATORS: dict[tuple, MotorEvaluator] = {}

@@ -299,7 +299,8 @@ def route_polish(me: MotorEvaluator, genomes: list[Genome],
     finds an S-shaped equilibrium of two opposing taut tendons that ``simulate`` does not. And two
     tendons that trade end discs or sides are two GA moves apart, each alone worse."""
     stride = me.scan_stride()
-    routes = dict.fromkeys(r for g in genomes for r in route_genomes(me.problem, me.layout, g))
+    routes = list(dict.fromkeys(r for g in genomes for r in route_genomes(me.problem, me.layout, g)))
+    routes, stride = _within(me, routes, route_genomes(me.problem, me.layout, genomes[0]), stride)
     scanned = []
     for g in routes:
         body = Body(me.problem, me.layout, g)
@@ -325,6 +326,26 @@ def route_polish(me: MotorEvaluator, genomes: list[Genome],
     obj, g, pick, z = best
     ev = Evaluation(obj, tuple(float(v) for v in z), tuple(int(v) for v in pick.ravel()), me.solves, me.failed)
     return with_windings(me.layout, g, pick), ev, me.solves, me.failed
+
+
+#: Most scan solves of a route polish (about 90 s at about 7 ms a solve).
+SCAN_BUDGET = 12_000
+
+
+def _within(me: MotorEvaluator, routes: list[Genome], first: list[Genome], stride: int) -> tuple[list[Genome], int]:
+    """The route genomes and scan stride of a route polish within `SCAN_BUDGET` scan solves: all of
+    ``routes`` where they fit, else the first segmentation's (``first``), else those with three
+    windings per motor, else the first of those that fit (three or four motors)."""
+    def cost(n: int, h: int) -> int:
+        values = len({m for m in range(0, me.layout.w_max // 2 + 1, h)}) * 2 - 1
+        return n * values ** me.problem.motors
+
+    if cost(len(routes), stride) <= SCAN_BUDGET:
+        return routes, stride
+    if cost(len(first), stride) <= SCAN_BUDGET:
+        return first, stride
+    wide = max(stride, me.layout.w_max // 2)
+    return first[:max(1, SCAN_BUDGET // cost(1, wide))], wide
 
 
 def _low(me: MotorEvaluator, table: dict[tuple[int, ...], NDArray[np.float64]]) -> float:

@@ -9,139 +9,31 @@ guide is frozen at its value there; each step is solved with the current guide m
 stuck guide's tension ratio passes its bound exp(+-mu phi_g) by more than SLIP_TOL (in log ratio)
 the worst one slips with the law of the bound it reached and the step is solved again. A failed
 step is retried in halvings of the winding step (at most MAX_HALVINGS), its modes settled at each
-part, as the reduced model does. The solves are those of `cr_design.models.batch.friction_kernel`
-(`settle`, compiled); the loop over the windings runs in Python (a few microseconds per step).
+part, as the reduced model does. The whole walk, every design of the batch, is one compiled call
+(`cr_design.models.batch.path_kernel.walk`).
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
 from cr_design.design import Design, check_direction, direction_sign
 from cr_design.errors import InputError
 from cr_design.models.batch.chain import prepare
 from cr_design.models.batch.friction import FrictionSweep, straight_start
-from cr_design.models.batch.friction_kernel import evaluate_into, work
-from cr_design.models.batch.friction_sweep import check, newton, newton_work
-from cr_design.models.batch.newton import NO_CONVERGENCE, OK
+from cr_design.models.batch.path_kernel import MEMO, RAMP_MM, walk
 from cr_design.models.batch.solver import applies
 from cr_design.models.batch.sweep_kernel import REFRESH
 from cr_design.models.reduced.config import ReducedConfig
-from cr_design.models.reduced.hysteresis import MAX_HALVINGS, SLIP_TOL
 
-_RAMP_MM = 2.0  # the largest winding step on the way from the straight rod to a run's first winding
-_DEGREE = 4  # the predictor's largest degree (through the last states solved in the same guide modes)
-
-
-@njit(cache=True)
-def settle(z, t, t_other, g, gc, vst, vside, R, a2, mu, signs, stuck, beyond, tol, refresh, H, jok, r, W, D, cnt, wk,
-           nk):
-    """Solve at target t with the guide modes (signs, stuck: 1.0 where stuck, beyond); where a
-    stuck guide's log tension ratio passes +-mu phi_g by more than SLIP_TOL, the worst one slips
-    (signs and stuck are updated in place) and the step is solved again. A status code; z, W the
-    state."""
-    n = z.shape[0]
-    nv = (n - 1) // 2
-    cg = np.empty(max(nv - 1, 0))
-    for _ in range(nv):
-        for gi in range(nv - 1):
-            cg[gi] = signs[gi] * mu
-        conv, its = newton(z, t, g, gc, vst, vside, R, a2, cg, stuck, beyond, tol, refresh, H, jok, r, W, D, cnt, wk,
-                           nk)
-        if not conv:
-            return NO_CONVERGENCE
-        code = check(z, t_other, vst, vside, R, W, tol, g[0] - gc[0])
-        if code != OK:
-            return code
-        worst, over, sgn = -1, SLIP_TOL, 0.0
-        for gi in range(nv - 1):
-            if stuck[gi] > 0.0:
-                lr = np.log(max(z[2 + gi], 1e-300) / max(z[1 + gi], 1e-300))
-                bound = mu * abs(z[2 + nv + gi] - z[1 + nv + gi])
-                o = max(lr - bound, -bound - lr)
-                if o > over:
-                    worst, over, sgn = gi, o, 1.0 if lr > bound else -1.0
-        if worst < 0:
-            return OK
-        stuck[worst] = 0.0
-        signs[worst] = sgn
-        jok[0] = False  # another system: its Jacobian
-    return NO_CONVERGENCE
-
-
-class _Path:
-    """The compiled state of one design along its path (z, the inverse Jacobian, work spaces)."""
-
-    def __init__(self, chain, b: int, mu: float, config: ReducedConfig, refresh: float) -> None:
-        self.g = np.ascontiguousarray(chain.spacing[:, b])
-        self.gc = np.ascontiguousarray(chain.compliant[:, b])
-        self.vst = np.ascontiguousarray(chain.vertex_station[:, b])
-        self.side0 = chain.vertex_side.copy()
-        self.R, self.a2 = float(chain.radius[b]), float(chain.alpha[b] ** 2)
-        self.L, self.l0, self.mu = float(chain.length_mm[b]), float(chain.l0_mm[b]), mu
-        self.tol, self.refresh = config.tol, refresh
-        nv = len(self.side0) - 1
-        n = 2 * nv + 1
-        k = len(self.g)
-        self.n, self.nv = n, nv
-        self.H, self.jok, self.r = np.zeros((n, n)), np.zeros(1, dtype=np.bool_), np.zeros(n)
-        self.W, self.D, self.cnt = np.zeros((6, k + 1)), np.zeros((6, k + 1, n)), np.zeros(2, dtype=np.int64)
-        self.wk, self.nk = work(n), newton_work(n)
-        self.chain, self.b = chain, b
-        self.ramps: dict[tuple[float, float], list[tuple[float, NDArray]]] = {}
-
-    def solve(self, z: NDArray, w: float, signs: NDArray, stuck: NDArray, beyond: NDArray) -> int:
-        sides = np.sign(w) * self.side0
-        return settle(z, (self.l0 - abs(w)) / self.L, (self.l0 + abs(w)) / self.L, self.g, self.gc, self.vst, sides,
-                      self.R,
-                      self.a2, self.mu, signs, stuck, beyond, self.tol, self.refresh, self.H, self.jok, self.r, self.W,
-                      self.D, self.cnt, self.wk, self.nk)
-
-    def slip_branch(self, w: float, sign: float) -> tuple[int, NDArray]:
-        """The slip branch ``sign`` at w, from the straight rod in steps of at most _RAMP_MM (resumed
-        from the furthest state of an earlier ramp of the same branch below |w|: a slip branch does
-        not depend on the path that reached it)."""
-        sides = np.sign(w) * self.side0
-        ramp = self.ramps.setdefault((float(np.sign(w)), sign), [])  # (w, z) of increasing |w|
-        below = [e for e in ramp if abs(e[0]) <= abs(w)]
-        hist = below[-2:]
-        if hist:
-            w_from, z = hist[-1][0], hist[-1][1].copy()
-        else:
-            w_from, z = 0.0, straight_start(self.chain.take(np.array([self.b])), sides[None, :])[0]
-        if w_from == w:
-            return self.solve(z, w, np.full(self.nv - 1, sign), np.zeros(self.nv - 1), np.zeros(self.nv - 1)), z
-        self.jok[0] = False
-        signs, stuck, beyond = np.full(self.nv - 1, sign), np.zeros(self.nv - 1), np.zeros(self.nv - 1)
-        steps = int(np.ceil(abs(w - w_from) / _RAMP_MM))
-        for wi in w_from + (w - w_from) * np.arange(1, steps + 1) / steps:
-            if len(hist) == 2:
-                (wa, za), (wb, zb) = hist
-                z = zb + (wi - wb) / (wb - wa) * (zb - za)
-            code = self.solve(z, float(wi), signs, stuck, beyond)
-            if code != OK:
-                return code, z
-            hist = [*hist[-1:], (float(wi), z.copy())]
-            if not ramp or abs(wi) > abs(ramp[-1][0]):
-                ramp.append(hist[-1])
-        return OK, z
-
-    def beyond(self, z: NDArray, w: float) -> NDArray:
-        """The length of the taut tendon beyond each guide at state z (scaled by L)."""
-        sides = np.sign(w) * self.side0
-        zero = np.zeros(self.nv - 1)
-        evaluate_into(z, (self.l0 - abs(w)) / self.L, self.g, self.gc, self.vst, sides, self.R, self.a2, zero, zero,
-                      zero,
-                      False, self.r, self.H, self.W, self.D, self.wk)  # H: not written without the Jacobian
-        pieces = self.wk[0][7, :self.nv]
-        return np.cumsum(pieces[::-1])[::-1][1:].copy()
+__all__ = ["sweep_path", "walk"]
 
 
 def sweep_path(designs: list[Design], windings_mm: NDArray[np.float64] | list[list[float]],
                sample_s_mm: NDArray[np.float64] | list[float], direction: str = "wind",
-               config: ReducedConfig | None = None, refresh: float = REFRESH) -> tuple[FrictionSweep, NDArray]:
+               config: ReducedConfig | None = None, refresh: float = REFRESH, memo_rows: int = MEMO
+               ) -> tuple[FrictionSweep, NDArray]:
     """Friction equilibria along each design's windings in order, with hysteresis
     (``ReducedModel(config).sweep(design, row, direction=direction)`` of every row).
 
@@ -150,6 +42,10 @@ def sweep_path(designs: list[Design], windings_mm: NDArray[np.float64] | list[li
         windings_mm: shape (B, W), any order, |w| below l0 (0: the straight rod).
         sample_s_mm: arc lengths of the returned centreline points, shape (M,), mm.
         direction: the first step's (``wind`` or ``release``).
+        config: the reduced model's settings (`cr_design.models.batch.solver.applies`).
+        refresh: Newton takes a fresh Jacobian after a step that reduced max |r| by less than this factor.
+        memo_rows: halving solves of a failed step remembered per last state
+            (`cr_design.models.batch.path_kernel`; 0: none, each solved again: the same results).
     Returns:
         The sweep (a failed step leaves the state where it was, as the reduced model does: the
         next winding starts from the last converged one; its iterations are not counted, zeros;
@@ -171,103 +67,26 @@ def sweep_path(designs: list[Design], windings_mm: NDArray[np.float64] | list[li
     if len(s) == 0 or np.any(~np.isfinite(s)) or np.any(s < 0) or np.any(s > chain.length_mm.min() + 1e-9):
         raise InputError("sample_s_mm: expected arc lengths in [0, L] mm")
     nb, nw, nv = chain.size, ws.shape[1], len(chain.vertex_side) - 1
+    n = 2 * nv + 1
+    z0 = np.zeros((2, nb, n))  # the straight starts of the antagonist (0) and the main tendon (1) taut
+    for b in range(nb):
+        one = chain.take(np.array([b]))
+        for k, sign in ((0, -1.0), (1, 1.0)):
+            z0[k, b] = straight_start(one, (sign * chain.vertex_side)[None, :])[0]
     points = np.full((nb, nw, len(s), 2), np.nan)
     status = np.zeros((nb, nw), dtype=np.int8)
     tension = np.full((nb, nw, nv), np.nan)
-    iters = np.zeros((nb, nw), dtype=np.int32)
     stuck_out = np.zeros((nb, nw, max(nv - 1, 0)), dtype=bool)
     cnt = np.zeros((nb, 2), dtype=np.int64)
-    for b, d in enumerate(designs):
-        p = _Path(chain, b, d.tendon.friction_coefficient, config, refresh)
-        scale = d.rod.bending_stiffness_Nmm2 / p.L**2 / p.R
-        sb = chain.s_mm[:, b]
-        for i, w, z, stuck, code in _walk(p, ws[b], direction):
-            status[b, i] = code
-            if code != OK:
-                continue
-            if z is None:  # the straight rod
-                points[b, i, :, 0], points[b, i, :, 1] = s, 0.0
-                tension[b, i] = 0.0
-                continue
-            X, Y = p.W[4] * p.L, p.W[5] * p.L
-            points[b, i, :, 0], points[b, i, :, 1] = np.interp(s, sb, X), np.interp(s, sb, Y)
-            tension[b, i] = z[1:1 + nv] * scale
-            stuck_out[b, i] = stuck > 0.0
-        cnt[b] = p.cnt
+    L = chain.length_mm
+    ei = np.array([d.rod.bending_stiffness_Nmm2 for d in designs])
+    mu = np.array([d.tendon.friction_coefficient for d in designs], dtype=float)
+    ramp_cap = int(np.ceil(np.abs(ws).max(initial=0.0) / RAMP_MM)) + nw + 2
+    walk(z0, ws, direction_sign(direction), np.ascontiguousarray(chain.spacing.T),
+         np.ascontiguousarray(chain.compliant.T), np.ascontiguousarray(chain.vertex_station.T),
+         chain.vertex_side.astype(float), chain.radius, chain.alpha**2, L, chain.l0_mm, mu, config.tol,
+         float(refresh), np.ascontiguousarray(chain.s_mm.T), s, ei / L**2 / chain.radius, points, status, tension,
+         stuck_out, cnt, ramp_cap, int(memo_rows))
+    iters = np.zeros((nb, nw), dtype=np.int32)
     tension = tension[:, :, ~chain.hole_run]  # rigid discs: the pieces, not the runs inside the holes
     return FrictionSweep(ws, direction, points, status, tension, iters, None, cnt), stuck_out
-
-
-def _walk(p: _Path, row: NDArray, direction: str):
-    """(index, w, state z or None for the straight rod, stuck modes, status) of each winding of ``row``."""
-    z = None
-    signs = stuck = beyond = None
-    hist: list[tuple[float, NDArray]] = []
-    prev_w, prev_dir = 0.0, direction
-    for i, w in enumerate(float(v) for v in row):
-        step_dir = direction if i == 0 else ("wind" if abs(w) > abs(prev_w) else
-                                             "release" if abs(w) < abs(prev_w) else prev_dir)
-        if z is not None and np.sign(w) != np.sign(hist[-1][0]):
-            z = None
-        if w == 0.0:
-            z = None
-            yield i, w, None, np.zeros(p.nv - 1), OK
-        elif z is None:
-            code, zn = p.slip_branch(w, direction_sign(step_dir))
-            if code == OK:
-                z, hist = zn, [(w, zn.copy())]
-                signs = np.full(p.nv - 1, direction_sign(step_dir))
-                stuck, beyond = np.zeros(p.nv - 1), np.zeros(p.nv - 1)
-            yield i, w, zn, np.zeros(p.nv - 1), code
-        else:
-            if step_dir != prev_dir:  # a reversal: the tendon sticks at every guide
-                stuck, beyond = np.ones(p.nv - 1), p.beyond(z, hist[-1][0])
-                hist = hist[-1:]
-                p.jok[0] = False  # another system: its Jacobian
-            code, zn, modes = _advance(p, w, z, hist, signs, stuck, beyond)
-            if code == OK:
-                same = np.array_equal(modes[0], signs) and np.array_equal(modes[1], stuck)
-                z, (signs, stuck) = zn, modes
-                hist = [*(hist[-_DEGREE:] if same else hist[-1:]), (w, zn.copy())]  # one mode set
-            yield i, w, zn, modes[1], code
-        prev_w, prev_dir = w, step_dir
-
-
-def _predict(hist: list[tuple[float, NDArray]], w: float) -> NDArray:
-    """The Lagrange extrapolation to w through the states of ``hist`` (distinct windings)."""
-    z = np.zeros_like(hist[-1][1])
-    for i, (wi, zi) in enumerate(hist):
-        c = 1.0
-        for k, (wk, _) in enumerate(hist):
-            if k != i:
-                c *= (w - wk) / (wi - wk)
-        z += c * zi
-    return z
-
-
-def _advance(p: _Path, w: float, z: NDArray, hist: list, signs: NDArray, stuck: NDArray, beyond: NDArray):
-    """One step from the last state to w in the current modes; on failure in halvings of the step
-    (`cr_design.models.reduced.hysteresis._advance`). (status, state, (signs, stuck))."""
-    z0 = _predict(hist, w) if len({h[0] for h in hist}) == len(hist) else z.copy()
-    sg, st = signs.copy(), stuck.copy()
-    code = p.solve(z0, w, sg, st, beyond)
-    w_last = hist[-1][0]
-    if code == OK or abs(w - w_last) < 1e-9:
-        return code, z0, (sg, st)
-    done, cur, mode = w_last, z.copy(), (signs.copy(), stuck.copy())
-    step = 0.5 * (w - done)
-    halvings = 1
-    while halvings <= MAX_HALVINGS:
-        wi = w if abs(w - (done + step)) < 1e-12 else done + step
-        zi, sg, st = cur.copy(), mode[0].copy(), mode[1].copy()
-        p.jok[0] = False
-        code = p.solve(zi, wi, sg, st, beyond)
-        if code != OK:
-            step *= 0.5
-            halvings += 1
-            continue
-        done, cur, mode = wi, zi, (sg, st)
-        if wi == w:
-            return OK, zi, mode
-        step = w - done if abs(step) >= abs(w - done) else step
-    return code, z, (signs, stuck)

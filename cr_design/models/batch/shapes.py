@@ -82,9 +82,9 @@ def _kernels(plan: str) -> list[Any]:
         from cr_design.models.batch.friction_lanes import sweep_lanes
 
         return [sweep_lanes]
-    from cr_design.models.batch.hysteresis import settle
+    from cr_design.models.batch.path_kernel import walk
 
-    return [settle]
+    return [walk]
 
 
 def sweep_shapes(design: Design, windings_mm: NDArray[np.float64] | list[float], direction: str = "wind",

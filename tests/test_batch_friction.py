@@ -262,3 +262,17 @@ def test_random_loops_agree(cuts, crossings, mu, top, sign, direction):
             assert np.abs(sh.point_at(s) - res.points_mm[0, i]).max() <= MM
             assert np.abs(res.tension_N[0, i] / taut_tensions(sh, w) - 1.0).max() <= REL
             assert [g + 1 for g in np.flatnonzero(stuck[0, i])] == sorted(sh.info.get("stuck_guides", []))
+
+
+def test_a_loop_past_the_reach_is_the_same_with_and_without_the_table_of_halvings():
+    """Wound past its reach (w = 95 mm fails) and back: each failed winding's halvings are solved once
+    per last state and then taken from the table (path_memo); every output is bit for bit the one of
+    solving them again, for less work."""
+    d = _with_mu(Design(segments_mm=(50.0, 15.0, 20.0, 25.0, 30.0, 40.0)), 0.2)
+    row = np.concatenate([np.arange(86.0, 104.0), np.arange(102.0, 85.0, -1.0)])
+    s = np.linspace(0.0, d.length_mm, 9)
+    (a, sa), (b, sb) = sweep_path([d], row[None], s), sweep_path([d], row[None], s, memo_rows=0)
+    assert (~a.converged).sum() >= 10 and a.converged[0, :8].all() and a.converged[0, -6:].all()
+    for x, y in ((a.points_mm, b.points_mm), (a.tension_N, b.tension_N), (a.status, b.status), (sa, sb)):
+        assert np.array_equal(x, y, equal_nan=True)
+    assert a.evaluations.sum() < 0.9 * b.evaluations.sum()

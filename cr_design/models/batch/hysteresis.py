@@ -10,7 +10,10 @@ stuck guide's tension ratio passes its bound exp(+-mu phi_g) by more than SLIP_T
 the worst one slips with the law of the bound it reached and the step is solved again. A failed
 step is retried in halvings of the winding step (at most MAX_HALVINGS), its modes settled at each
 part, as the reduced model does. The whole walk, every design of the batch, is one compiled call
-(`cr_design.models.batch.path_kernel.walk`).
+(`cr_design.models.batch.path_kernel.walk`; the Python walk it equals bit for bit is kept as a
+test reference, `cr_design.models.reference.hysteresis_walk`).
+Under gravity each run starts from the rod settled under its weight at w = 0 on its slip branch
+(`cr_design.models.batch.gravity`); a path through w = 0 is refused there.
 """
 
 from __future__ import annotations
@@ -20,11 +23,11 @@ from numpy.typing import NDArray
 
 from cr_design.design import Design, check_direction, direction_sign
 from cr_design.errors import InputError
-from cr_design.models.batch.chain import prepare
 from cr_design.models.batch.friction import FrictionSweep, straight_start
 from cr_design.models.batch.path_kernel import MEMO, RAMP_MM, walk
-from cr_design.models.batch.solver import applies
+from cr_design.models.batch.solver import applies, prepare_for
 from cr_design.models.batch.sweep_kernel import REFRESH
+from cr_design.models.batch.tendon import compliance, guide_laws
 from cr_design.models.reduced.config import ReducedConfig
 
 __all__ = ["sweep_path", "walk"]
@@ -32,7 +35,9 @@ __all__ = ["sweep_path", "walk"]
 
 def sweep_path(designs: list[Design], windings_mm: NDArray[np.float64] | list[list[float]],
                sample_s_mm: NDArray[np.float64] | list[float], direction: str = "wind",
-               config: ReducedConfig | None = None, refresh: float = REFRESH, memo_rows: int = MEMO
+               config: ReducedConfig | None = None, refresh: float = REFRESH,
+               tendon_stiffness_N_mm: NDArray[np.float64] | None = None,
+               guide_factors: NDArray[np.float64] | None = None, memo_rows: int = MEMO
                ) -> tuple[FrictionSweep, NDArray]:
     """Friction equilibria along each design's windings in order, with hysteresis
     (``ReducedModel(config).sweep(design, row, direction=direction)`` of every row).
@@ -44,6 +49,8 @@ def sweep_path(designs: list[Design], windings_mm: NDArray[np.float64] | list[li
         direction: the first step's (``wind`` or ``release``).
         config: the reduced model's settings (`cr_design.models.batch.solver.applies`).
         refresh: Newton takes a fresh Jacobian after a step that reduced max |r| by less than this factor.
+        tendon_stiffness_N_mm, guide_factors: each design's own k and per-guide friction factors
+            (`cr_design.models.batch.friction.sweep_slip`).
         memo_rows: halving solves of a failed step remembered per last state
             (`cr_design.models.batch.path_kernel`; 0: none, each solved again: the same results).
     Returns:
@@ -57,12 +64,15 @@ def sweep_path(designs: list[Design], windings_mm: NDArray[np.float64] | list[li
     config = config or ReducedConfig()
     check_direction(direction)
     if not applies(config):
-        raise InputError("config: the batched solver covers only the model without gravity, with an "
-                         "inextensible tendon and its antagonist (use ReducedModel)")
-    chain = prepare(designs, config.resolution_mm, config.axial, friction=True)
+        raise InputError("config: the batched solver covers only the model with its "
+                         "antagonist and the shooting solver (use ReducedModel)")
+    chain = prepare_for(designs, config, friction=True)
     ws = np.atleast_2d(np.asarray(windings_mm, dtype=float))
     if ws.shape[0] != chain.size or not np.all(np.isfinite(ws)) or np.any(np.abs(ws) >= chain.l0_mm[:, None]):
         raise InputError(f"windings_mm: expected {chain.size} rows of finite windings with |w| below l0")
+    if config.gravity and np.any(ws == 0.0):
+        raise InputError("windings_mm: under gravity the batched path takes no w = 0 (the rod settled under its "
+                         "weight there: use ReducedModel)")
     s = np.asarray(sample_s_mm, dtype=float).ravel()
     if len(s) == 0 or np.any(~np.isfinite(s)) or np.any(s < 0) or np.any(s > chain.length_mm.min() + 1e-9):
         raise InputError("sample_s_mm: expected arc lengths in [0, L] mm")
@@ -80,13 +90,14 @@ def sweep_path(designs: list[Design], windings_mm: NDArray[np.float64] | list[li
     cnt = np.zeros((nb, 2), dtype=np.int64)
     L = chain.length_mm
     ei = np.array([d.rod.bending_stiffness_Nmm2 for d in designs])
-    mu = np.array([d.tendon.friction_coefficient for d in designs], dtype=float)
+    mu = np.ascontiguousarray(guide_laws(designs, nv - 1, 1.0, config, guide_factors), dtype=float)  # (B, V - 1)
+    ik = np.ascontiguousarray(compliance(designs, config, tendon_stiffness_N_mm), dtype=float)
     ramp_cap = int(np.ceil(np.abs(ws).max(initial=0.0) / RAMP_MM)) + nw + 2
     walk(z0, ws, direction_sign(direction), np.ascontiguousarray(chain.spacing.T),
          np.ascontiguousarray(chain.compliant.T), np.ascontiguousarray(chain.vertex_station.T),
-         chain.vertex_side.astype(float), chain.radius, chain.alpha**2, L, chain.l0_mm, mu, config.tol,
-         float(refresh), np.ascontiguousarray(chain.s_mm.T), s, ei / L**2 / chain.radius, points, status, tension,
-         stuck_out, cnt, ramp_cap, int(memo_rows))
+         chain.vertex_side.astype(float), chain.radius, chain.alpha**2, chain.loads(), L, chain.l0_mm, mu,
+         config.tol, float(refresh), np.ascontiguousarray(chain.s_mm.T), s, ei / L**2 / chain.radius, points, status,
+         tension, stuck_out, cnt, ramp_cap, ik, chain.weight_beyond is not None, int(memo_rows))
     iters = np.zeros((nb, nw), dtype=np.int32)
-    tension = tension[:, :, ~chain.hole_run]  # rigid discs: the pieces, not the runs inside the holes
-    return FrictionSweep(ws, direction, points, status, tension, iters, None, cnt), stuck_out
+    pieces = tension[:, :, ~chain.hole_run]  # rigid discs: the pieces, not the runs inside the holes
+    return FrictionSweep(ws, direction, points, status, pieces, iters, None, cnt, tension), stuck_out

@@ -8,7 +8,8 @@ every lane's data sits next to the other lanes': one flat work array per group, 
 by station, quantity by quantity, lane by lane (`group_work`), so that every access of the
 body is at a compile-time offset from the station's row (no aliasing the compiler has to rule
 out). The tendon's force beyond a station changes only at the lane's vertices (a select in
-the loop); the rotation series of
+the loop); under gravity the known weight beyond the station is added to it (a static row,
+`lane_loads`); the rotation series of
 `cr_design.models.batch.kernel.rotate` is evaluated without its large-angle branch, and a
 station where some lane's rotation is outside the series' range is recomputed for that lane with
 the exact scalar code. The equations and the order of the operations are those of the residual of
@@ -31,9 +32,9 @@ NL = 8
 # the quantities of a station row: state entering the station (theta, cos, sin, moment), the strain
 # of its interval, position; static inputs (spacing, vertex arm, alpha^2, 1 where a vertex); the
 # tendon's force beyond the station, the same at a vertex (input) and the vertex's force; the
-# compliant spacing (gc)
-_TH, _C, _S, _MOM, _EPS, _X, _Y, _G, _ARM, _A2, _VM, _QX, _QY, _VQX, _VQY, _FX, _FY, _GC = range(18)
-NQ = 18
+# compliant spacing (gc); the weight beyond the station's interval (gravity, static: `lane_loads`)
+_TH, _C, _S, _MOM, _EPS, _X, _Y, _G, _ARM, _A2, _VM, _QX, _QY, _VQX, _VQY, _FX, _FY, _GC, _WX, _WY = range(20)
+NQ = 20
 ROW = NQ * NL
 
 
@@ -75,6 +76,15 @@ def lane_setup(l, g, gc, vst, vside, R, a2, M, IM):
             ptr += 1
 
 
+@njit(cache=True)
+def lane_loads(l, gw, M):
+    """Lane l's weights beyond each interval (gravity; `cr_design.models.batch.chain.Chain.weight_beyond`),
+    gw (2, K + 1), into the group's work (after `lane_setup`, which zeroes them)."""
+    for j in range(gw.shape[1]):
+        M[j * ROW + _WX * NL + l] = gw[0, j]
+        M[j * ROW + _WY * NL + l] = gw[1, j]
+
+
 @njit(cache=True, inline="always", fastmath=FAST_MATH)
 def _forces(z, R, P):
     """The tendon's forces at the vertices (P[2], P[3]) and beyond them (P[4], P[5]); P[0], P[1] = u."""
@@ -108,14 +118,16 @@ def _station(M, jm, l, exact):
     o = p + ROW
     th, c, s, mom = M[o + _TH * NL], M[o + _C * NL], M[o + _S * NL], M[o + _MOM * NL]
     b = 0.5 * M[p + _G * NL] * (1.0 + M[p + _EPS * NL])
-    lev = s * M[p + _QX * NL] - c * M[p + _QY * NL]
+    lev = s * (M[p + _QX * NL] + M[p + _WX * NL]) - c * (M[p + _QY * NL] + M[p + _WY * NL])
     base = mom + b * lev
     base += M[o + _ARM * NL] * (s * M[o + _FY * NL] + c * M[o + _FX * NL])  # 0 where no vertex
     vm = M[o + _VM * NL] > 0.0  # a vertex: the force beyond drops its force
     qx = M[o + _VQX * NL] if vm else M[p + _QX * NL]
     qy = M[o + _VQY * NL] if vm else M[p + _QY * NL]
-    M[o + _QX * NL] = qx
+    M[o + _QX * NL] = qx  # the tendon's part; the weights' is static
     M[o + _QY * NL] = qy
+    qx = qx + M[o + _WX * NL]
+    qy = qy + M[o + _WY * NL]
     gj, a2 = M[o + _G * NL], M[o + _A2 * NL]
     lev = s * qx - c * qy
     e = a2 * (c * qx + s * qy)
@@ -169,14 +181,15 @@ def _station(M, jm, l, exact):
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def residual_group(Z, T, R, vst, vside, active, M, IM, P, RES):
+def residual_group(Z, T, R, vst, vside, active, M, IM, P, RES, IK=None):
     """Residuals RES[l] of the lanes l with ``active[l]`` (the others are marched too, on their
     previous inputs, and left alone), the geometry in the group's work M.
 
     Args:
         Z: unknowns, shape (NL, n). T: (l0 - w) / L, (NL,). R: R / L, (NL,). vst: vertex
             stations, (NL, V + 1). vside: sides (V + 1,). active: (NL,) bool. M, IM: the group's
-            work (`group_setup`). P: (NL, 6, n) work space. RES: (NL, n).
+            work (`group_setup`). P: (NL, 6, n) work space. RES: (NL, n). IK: EI / (k L^3) of
+            each lane's spring tendon, (NL,) (None or 0: inextensible; the kernel's ``ik``).
     """
     K = IM.shape[1] - 1
     for l in range(NL):
@@ -199,7 +212,8 @@ def residual_group(Z, T, R, vst, vside, active, M, IM, P, RES):
         g0, a2 = M[_G * NL + l], M[_A2 * NL + l]
         th = Z[l, 0] if M[_GC * NL + l] != 0.0 else 0.0  # theta_1 = 0 where the first interval is rigid
         c, s = math.cos(th), math.sin(th)
-        e = a2 * (0.5 * (1.0 + c) * M[_QX * NL + l] + 0.5 * s * M[_QY * NL + l])
+        e = a2 * (0.5 * (1.0 + c) * (M[_QX * NL + l] + M[_WX * NL + l])
+                  + 0.5 * s * (M[_QY * NL + l] + M[_WY * NL + l]))
         M[_EPS * NL + l] = e
         h = 0.5 * g0 * (1.0 + e)
         o = ROW + l
@@ -223,7 +237,7 @@ def residual_group(Z, T, R, vst, vside, active, M, IM, P, RES):
         p = o - ROW
         c, s = M[o + _C * NL], M[o + _S * NL]
         b = 0.5 * M[p + _G * NL] * (1.0 + M[p + _EPS * NL])
-        lev = s * M[p + _QX * NL] - c * M[p + _QY * NL]
+        lev = s * (M[p + _QX * NL] + M[p + _WX * NL]) - c * (M[p + _QY * NL] + M[p + _WY * NL])
         base = M[o + _MOM * NL] + b * lev
         base += M[o + _ARM * NL] * (s * M[o + _FY * NL] + c * M[o + _FX * NL])
         r = RES[l]
@@ -243,6 +257,8 @@ def residual_group(Z, T, R, vst, vside, active, M, IM, P, RES):
             length += math.sqrt(cx * cx + cy * cy)
             px, py = qxv, qyv
         r[nv + 1] = length - T[l]
+        if IK is not None and IK[l] != 0.0:  # a spring tendon: it stretches by T / k
+            r[nv + 1] -= Z[l, 1] / R[l] * IK[l]
 
 
 @njit(cache=True)
@@ -280,7 +296,7 @@ def _forces_friction(z, R, P):
 
 
 @njit(cache=True, fastmath=FAST_MATH)
-def residual_group_friction(Z, T, R, vst, vside, active, M, IM, P, RES, CG):
+def residual_group_friction(Z, T, R, vst, vside, active, M, IM, P, RES, CG, IK=None):
     """`residual_group` of the friction shooting system on a slip branch (the residual of
     `cr_design.models.batch.friction_kernel.evaluate` without stuck guides).
 
@@ -289,6 +305,8 @@ def residual_group_friction(Z, T, R, vst, vside, active, M, IM, P, RES, CG):
             vst: vertex stations, (NL, V + 1). vside: each lane's taut tendon's sides, (NL, V + 1)
             (lane_setup with the same). active: (NL,) bool. M, IM: the group's work. P: (NL, 6, n)
             work space. RES: (NL, n). CG: the slip law's c_g per lane and guide, (NL, V - 1).
+            IK: EI / (k L^3) of each lane's spring tendon, (NL,) (None or 0: inextensible;
+            `cr_design.models.batch.friction_kernel.evaluate`'s ``ik``).
     """
     K = IM.shape[1] - 1
     for l in range(NL):
@@ -311,7 +329,8 @@ def residual_group_friction(Z, T, R, vst, vside, active, M, IM, P, RES, CG):
         g0, a2 = M[_G * NL + l], M[_A2 * NL + l]
         th = Z[l, 0] if M[_GC * NL + l] != 0.0 else 0.0  # theta_1 = 0 where the first interval is rigid
         c, s = math.cos(th), math.sin(th)
-        e = a2 * (0.5 * (1.0 + c) * M[_QX * NL + l] + 0.5 * s * M[_QY * NL + l])
+        e = a2 * (0.5 * (1.0 + c) * (M[_QX * NL + l] + M[_WX * NL + l])
+                  + 0.5 * s * (M[_QY * NL + l] + M[_WY * NL + l]))
         M[_EPS * NL + l] = e
         h = 0.5 * g0 * (1.0 + e)
         o = ROW + l
@@ -335,14 +354,14 @@ def residual_group_friction(Z, T, R, vst, vside, active, M, IM, P, RES, CG):
         p = o - ROW
         c, s = M[o + _C * NL], M[o + _S * NL]
         b = 0.5 * M[p + _G * NL] * (1.0 + M[p + _EPS * NL])
-        lev = s * M[p + _QX * NL] - c * M[p + _QY * NL]
+        lev = s * (M[p + _QX * NL] + M[p + _WX * NL]) - c * (M[p + _QY * NL] + M[p + _WY * NL])
         base = M[o + _MOM * NL] + b * lev
         base += M[o + _ARM * NL] * (s * M[o + _FY * NL] + c * M[o + _FX * NL])
         r = RES[l]
         z = Z[l]
         r[0] = base
         ux, uy = P[l, 0], P[l, 1]
-        length = 0.0
+        length = tl = 0.0
         off = vside[l, 0] * R[l]
         q = l  # guide 0 is held by the clamp, (g_0 - gc_0, 0) from station 0
         px = M[q + _X * NL] + (M[q + _G * NL] - M[q + _GC * NL]) - off * M[q + _S * NL]
@@ -353,9 +372,13 @@ def residual_group_friction(Z, T, R, vst, vside, active, M, IM, P, RES, CG):
             qxv, qyv = M[q + _X * NL] - offv * M[q + _S * NL], M[q + _Y * NL] + offv * M[q + _C * NL]
             cx, cy = qxv - px, qyv - py
             r[v] = ux[v - 1] * cy - uy[v - 1] * cx
-            length += math.sqrt(cx * cx + cy * cy)
+            ln = math.sqrt(cx * cx + cy * cy)
+            length += ln
+            tl += z[v] * ln
             px, py = qxv, qyv
         r[nv + 1] = length - T[l]
+        if IK is not None and IK[l] != 0.0:  # a spring tendon: it stretches by its length-weighted mean tension / k
+            r[nv + 1] -= tl / (R[l] * length) * IK[l]
         for gi in range(nv - 1):
             d = z[2 + nv + gi] - z[1 + nv + gi]
             r[nv + 2 + gi] = z[2 + gi] - z[1 + gi] * math.exp(CG[l, gi] * abs(d))

@@ -26,7 +26,8 @@ from numba import njit
 
 from cr_design.models.batch.friction_kernel import evaluate_into, work
 from cr_design.models.batch.friction_sweep import check, newton, newton_work
-from cr_design.models.batch.newton import NO_CONVERGENCE, OK
+from cr_design.models.batch.gravity import settle_one
+from cr_design.models.batch.newton import NEGATIVE_TENSION, NO_CONVERGENCE, OK
 from cr_design.models.batch.path_memo import memo_clear, memo_find, memo_put, memo_tables, memo_take
 from cr_design.models.reduced.hysteresis import MAX_HALVINGS, SLIP_TOL
 
@@ -36,20 +37,21 @@ MEMO = 64  # halving solves remembered per last state (a run of failures needs a
 
 
 @njit(cache=True)
-def settle(z, t, t_other, g, gc, vst, vside, R, a2, mu, signs, stuck, beyond, tol, refresh, H, jok, r, W, D, cnt, wk,
-           nk):
+def settle(z, t, t_other, g, gc, vst, vside, R, a2, gw, mu, signs, stuck, beyond, tol, refresh, H, jok, r, W, D, cnt,
+           wk, nk, ik=0.0):
     """Solve at target t with the guide modes (signs, stuck: 1.0 where stuck, beyond); where a
-    stuck guide's log tension ratio passes +-mu phi_g by more than SLIP_TOL, the worst one slips
-    (signs and stuck are updated in place) and the step is solved again. A status code; z, W the
-    state."""
+    stuck guide's log tension ratio passes +-mu_g phi_g by more than SLIP_TOL, the worst one slips
+    (signs and stuck are updated in place) and the step is solved again. gw: the weights beyond
+    each interval (2, K + 1); mu: each guide's coefficient (V - 1,); ik: EI / (k L^3) of a spring
+    tendon (0: inextensible). A status code; z, W the state."""
     n = z.shape[0]
     nv = (n - 1) // 2
     cg = np.empty(max(nv - 1, 0))
     for _ in range(nv):
         for gi in range(nv - 1):
-            cg[gi] = signs[gi] * mu
-        conv, its = newton(z, t, g, gc, vst, vside, R, a2, cg, stuck, beyond, tol, refresh, H, jok, r, W, D, cnt, wk,
-                           nk)
+            cg[gi] = signs[gi] * mu[gi]
+        conv, its = newton(z, t, g, gc, vst, vside, R, a2, gw, cg, stuck, beyond, tol, refresh, H, jok, r, W, D, cnt,
+                           wk, nk, ik)
         if not conv:
             return NO_CONVERGENCE
         code = check(z, t_other, vst, vside, R, W, tol, g[0] - gc[0])
@@ -59,7 +61,7 @@ def settle(z, t, t_other, g, gc, vst, vside, R, a2, mu, signs, stuck, beyond, to
         for gi in range(nv - 1):
             if stuck[gi] > 0.0:
                 lr = np.log(max(z[2 + gi], 1e-300) / max(z[1 + gi], 1e-300))
-                bound = mu * abs(z[2 + nv + gi] - z[1 + nv + gi])
+                bound = mu[gi] * abs(z[2 + nv + gi] - z[1 + nv + gi])
                 o = max(lr - bound, -bound - lr)
                 if o > over:
                     worst, over, sgn = gi, o, 1.0 if lr > bound else -1.0
@@ -72,14 +74,14 @@ def settle(z, t, t_other, g, gc, vst, vside, R, a2, mu, signs, stuck, beyond, to
 
 
 @njit(cache=True)
-def _solve(z, w, signs, stuck, beyond, g, gc, vst, side0, R, a2, L, l0, mu, tol, refresh, H, jok, r, W, D, cnt, wk,
-           nk, sides):
+def _solve(z, w, signs, stuck, beyond, g, gc, vst, side0, R, a2, gw, L, l0, mu, tol, refresh, H, jok, r, W, D, cnt,
+           wk, nk, sides, ik):
     """`settle` at winding w (the taut tendon's sides from the sign of w)."""
     sw = np.sign(w)
     for v in range(side0.shape[0]):
         sides[v] = sw * side0[v]
-    return settle(z, (l0 - abs(w)) / L, (l0 + abs(w)) / L, g, gc, vst, sides, R, a2, mu, signs, stuck, beyond, tol,
-                  refresh, H, jok, r, W, D, cnt, wk, nk)
+    return settle(z, (l0 - abs(w)) / L, (l0 + abs(w)) / L, g, gc, vst, sides, R, a2, gw, mu, signs, stuck, beyond,
+                  tol, refresh, H, jok, r, W, D, cnt, wk, nk, ik)
 
 
 @njit(cache=True)
@@ -96,15 +98,17 @@ def _predict(hw, hz, nh, w, z):
 
 
 @njit(cache=True)
-def walk(z0, rows, first_sign, g, gc, vst, side0, R, a2, L, l0, mu, tol, refresh, s_mm, sample, scale, points,
-         status, tension, stuck_out, cnt, ramp_cap, memo_rows=MEMO):
+def walk(z0, rows, first_sign, g, gc, vst, side0, R, a2, gw, L, l0, mu, tol, refresh, s_mm, sample, scale, points,
+         status, tension, stuck_out, cnt, ramp_cap, ik, grav, memo_rows=MEMO):
     """Every design b walked through rows[b] (`cr_design.models.batch.hysteresis.sweep_path`).
 
     Args:
         z0: straight starts per taut tendon (main: 1, antagonist: 0), shape (2, B, n).
         rows: windings, shape (B, W), mm. first_sign: the first step's slip law (-1 wind, +1 release).
-        g, gc: (B, K). vst: (B, V + 1). side0: the main tendon's sides (V + 1,). R, a2, L, l0, mu:
-            (B,). s_mm: stations' arc lengths (B, K + 1), mm. sample: sample arc lengths (M,), mm.
+        g, gc: (B, K). vst: (B, V + 1). side0: the main tendon's sides (V + 1,). R, a2, L, l0, ik
+            (spring compliances, 0: inextensible): (B,). gw: the weights beyond each interval
+            (B, 2, K + 1). mu: each guide's coefficient (B, V - 1). grav: under gravity (each ramp
+            from w = 0 starts at the rod settled under its weight, `cr_design.models.batch.gravity`). s_mm: stations' arc lengths (B, K + 1), mm. sample: sample arc lengths (M,), mm.
         scale: piece tension per tau, N (B,). ramp_cap: rows of each ramp table. memo_rows: of the
             table of halving solves (0: none; the same results, solved again).
         points (B, W, M, 2), status (B, W), tension (B, W, V), stuck_out (B, W, V - 1), cnt (B, 2): filled.
@@ -127,6 +131,7 @@ def walk(z0, rows, first_sign, g, gc, vst, side0, R, a2, L, l0, mu, tol, refresh
     memo = memo_tables(n, ng, K, memo_rows)
     for b in range(nb):
         gb, gcb, vb, Rb, ab, Lb, lb, mb = g[b], gc[b], vst[b], R[b], a2[b], L[b], l0[b], mu[b]
+        gwb, ikb = gw[b], ik[b]
         H[:] = 0.0
         jok[0] = False
         W[:] = 0.0
@@ -149,8 +154,8 @@ def walk(z0, rows, first_sign, g, gc, vst, side0, R, a2, L, l0, mu, tol, refresh
                     points[b, i, m, 0], points[b, i, m, 1] = sample[m], 0.0
                 tension[b, i] = 0.0
             elif not has:
-                code = _slip_branch(w, step_dir, b, z0, zn, rw, rz, rn, gb, gcb, vb, side0, Rb, ab, Lb, lb, mb, tol,
-                                    refresh, H, jok, r, W, D, c2, wk, nk, sides, zi)
+                code = _slip_branch(w, step_dir, b, z0, zn, rw, rz, rn, gb, gcb, vb, side0, Rb, ab, gwb, Lb, lb, mb,
+                                    tol, refresh, H, jok, r, W, D, c2, wk, nk, sides, zi, ikb, grav)
                 if code == OK:
                     has = True
                     z[:] = zn
@@ -163,13 +168,14 @@ def walk(z0, rows, first_sign, g, gc, vst, side0, R, a2, L, l0, mu, tol, refresh
             else:
                 if step_dir != prev_dir:  # a reversal: the tendon sticks at every guide
                     stuck[:] = 1.0
-                    _beyond(z, hw[nh - 1], gb, gcb, vb, side0, Rb, ab, Lb, lb, r, H, W, D, wk, sides, beyond)
+                    _beyond(z, hw[nh - 1], gb, gcb, vb, side0, Rb, ab, gwb, Lb, lb, r, H, W, D, wk, sides, beyond)
                     hw[0], hz[0] = hw[nh - 1], hz[nh - 1]
                     nh = 1
                     jok[0] = False  # another system: its Jacobian
                     memo_clear(memo)
                 code = _advance(w, z, hw, hz, nh, signs, stuck, beyond, zn, cur, zi, sg, st, msg, mst, memo, gb, gcb,
-                                vb, side0, Rb, ab, Lb, lb, mb, tol, refresh, H, jok, r, W, D, c2, wk, nk, sides)
+                                vb, side0, Rb, ab, gwb, Lb, lb, mb, tol, refresh, H, jok, r, W, D, c2, wk, nk, sides,
+                                ikb)
                 if code == OK:
                     same = True
                     for gi in range(ng):
@@ -225,14 +231,14 @@ def _record(b, i, z, W, sb, sample, L, scale, points, tension):
 
 
 @njit(cache=True)
-def _beyond(z, w, g, gc, vst, side0, R, a2, L, l0, r, H, W, D, wk, sides, out):
+def _beyond(z, w, g, gc, vst, side0, R, a2, gw, L, l0, r, H, W, D, wk, sides, out):
     """The length of the taut tendon beyond each guide at state z (scaled by L), into out."""
     nv = (z.shape[0] - 1) // 2
     sw = np.sign(w)
     for v in range(side0.shape[0]):
         sides[v] = sw * side0[v]
     zero = np.zeros(max(nv - 1, 0))
-    evaluate_into(z, (l0 - abs(w)) / L, g, gc, vst, sides, R, a2, zero, zero, zero, False, r, H, W, D, wk)
+    evaluate_into(z, (l0 - abs(w)) / L, g, gc, vst, sides, R, a2, gw, zero, zero, zero, False, r, H, W, D, wk)
     pieces = wk[0][7]
     acc = 0.0
     for j in range(nv - 1, 0, -1):
@@ -241,8 +247,8 @@ def _beyond(z, w, g, gc, vst, side0, R, a2, L, l0, r, H, W, D, wk, sides, out):
 
 
 @njit(cache=True)
-def _slip_branch(w, sign, b, z0, zn, rw, rz, rn, g, gc, vst, side0, R, a2, L, l0, mu, tol, refresh, H, jok, r, W, D,
-                 cnt, wk, nk, sides, zb):
+def _slip_branch(w, sign, b, z0, zn, rw, rz, rn, g, gc, vst, side0, R, a2, gw, L, l0, mu, tol, refresh, H, jok, r, W,
+                 D, cnt, wk, nk, sides, zb, ik, grav):
     """The slip branch ``sign`` at w into zn, from the straight rod in steps of at most RAMP_MM
     (resumed from the furthest state of an earlier ramp of the same branch below |w|: a slip
     branch does not depend on the path that reached it); the ramp tables (rw, rz, rn: windings,
@@ -260,10 +266,16 @@ def _slip_branch(w, sign, b, z0, zn, rw, rz, rn, g, gc, vst, side0, R, a2, L, l0
     else:
         w_from = 0.0
         zn[:] = z0[1 if w > 0.0 else 0, b]
+        if grav:  # the rod settled under its weight at w = 0 on this branch with this tendon taut
+            sw = np.sign(w)
+            for v in range(side0.shape[0]):
+                sides[v] = sw * side0[v]
+            if settle_one(True, zn, l0 / L, g, gc, vst, sides, R, a2, gw, sign * mu, tol, cnt, ik) != OK:
+                return NEGATIVE_TENSION
     signs, stuck, beyond = np.full(ng, sign), np.zeros(ng), np.zeros(ng)
     if w_from == w:
-        return _solve(zn, w, signs, stuck, beyond, g, gc, vst, side0, R, a2, L, l0, mu, tol, refresh, H, jok, r, W,
-                      D, cnt, wk, nk, sides)
+        return _solve(zn, w, signs, stuck, beyond, g, gc, vst, side0, R, a2, gw, L, l0, mu, tol, refresh, H, jok, r,
+                      W, D, cnt, wk, nk, sides, ik)
     jok[0] = False
     wa, wb = 0.0, 0.0
     za = np.zeros(n)
@@ -278,8 +290,8 @@ def _slip_branch(w, sign, b, z0, zn, rw, rz, rn, g, gc, vst, side0, R, a2, L, l0
             c = (wi - wb) / (wb - wa)
             for q in range(n):
                 zn[q] = zb[q] + c * (zb[q] - za[q])
-        code = _solve(zn, wi, signs, stuck, beyond, g, gc, vst, side0, R, a2, L, l0, mu, tol, refresh, H, jok, r, W,
-                      D, cnt, wk, nk, sides)
+        code = _solve(zn, wi, signs, stuck, beyond, g, gc, vst, side0, R, a2, gw, L, l0, mu, tol, refresh, H, jok, r,
+                      W, D, cnt, wk, nk, sides, ik)
         if code != OK:
             return code
         wa = wb
@@ -296,8 +308,8 @@ def _slip_branch(w, sign, b, z0, zn, rw, rz, rn, g, gc, vst, side0, R, a2, L, l0
 
 
 @njit(cache=True)
-def _advance(w, z, hw, hz, nh, signs, stuck, beyond, zn, cur, zi, sg, st, msg, mst, memo, g, gc, vst, side0, R, a2, L,
-             l0, mu, tol, refresh, H, jok, r, W, D, cnt, wk, nk, sides):
+def _advance(w, z, hw, hz, nh, signs, stuck, beyond, zn, cur, zi, sg, st, msg, mst, memo, g, gc, vst, side0, R, a2, gw,
+             L, l0, mu, tol, refresh, H, jok, r, W, D, cnt, wk, nk, sides, ik):
     """One step from the last state z to w in the current modes (signs, stuck) into zn and (sg, st);
     on failure in halvings of the step (`cr_design.models.reduced.hysteresis._advance`), each
     halving's solve taken from ``memo`` where it was solved before from the same state. A status code."""
@@ -311,8 +323,8 @@ def _advance(w, z, hw, hz, nh, signs, stuck, beyond, zn, cur, zi, sg, st, msg, m
         zn[:] = z
     sg[:] = signs
     st[:] = stuck
-    code = _solve(zn, w, sg, st, beyond, g, gc, vst, side0, R, a2, L, l0, mu, tol, refresh, H, jok, r, W, D, cnt, wk,
-                  nk, sides)
+    code = _solve(zn, w, sg, st, beyond, g, gc, vst, side0, R, a2, gw, L, l0, mu, tol, refresh, H, jok, r, W, D, cnt,
+                  wk, nk, sides, ik)
     w_last = hw[nh - 1]
     if code == OK or abs(w - w_last) < 1e-9:
         return code
@@ -333,8 +345,8 @@ def _advance(w, z, hw, hz, nh, signs, stuck, beyond, zn, cur, zi, sg, st, msg, m
             code = memo_take(memo, e, zi, sg, st, H, jok, W)
         else:
             jok[0] = False
-            code = _solve(zi, wi, sg, st, beyond, g, gc, vst, side0, R, a2, L, l0, mu, tol, refresh, H, jok, r, W, D,
-                          cnt, wk, nk, sides)
+            code = _solve(zi, wi, sg, st, beyond, g, gc, vst, side0, R, a2, gw, L, l0, mu, tol, refresh, H, jok, r, W,
+                          D, cnt, wk, nk, sides, ik)
             e = memo_put(memo, parent, wi, code, zi, sg, st, H, jok, W)
         if code != OK:
             step *= 0.5

@@ -133,3 +133,19 @@ def test_verify_prints_every_motors_winding(tmp_path, capsys):
     path.write_text(json.dumps(design))
     main(["verify", str(path), "--pose", "1", "--resolution", "5", "--element-length", "10"])
     assert "winding       12 3.5 mm (one per motor), L = 180 mm" in capsys.readouterr().out
+
+
+def test_exhaustive_takes_the_problems_point_count(tmp_path):
+    """`exhaustive --points M` certifies the problem with M representative points (as optimize
+    --points does): another M gives another optimum, and the report records it."""
+    import json
+
+    args = ["exhaustive", "--motors", "2", "--target", "circle", "--target", "two-half-circles", "--segments", "2",
+            "--d-grid", "60:120:60", "--w-grid", "30:60:30", "--crossings", "none", "--no-progress"]
+    z = {}
+    for m in (6, 9):
+        assert main([*args, "--points", str(m), "--out", str(tmp_path / str(m))]) == 0
+        report = json.loads((tmp_path / str(m) / "report.json").read_text())
+        assert report["problem"]["points"] == m
+        z[m] = report["z_mm2"]
+    assert abs(z[6] / z[9] - 1.0) > 0.01

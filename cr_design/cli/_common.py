@@ -130,12 +130,17 @@ def apply_model_calibration(design, path: str | None):
     return apply_calibration(design, cal)
 
 
-def announce_first_compile() -> None:
-    """One line on stderr when the batched solver is about to be compiled (once per installation)."""
+def announce_first_compile(kernels: list | None = None) -> None:
+    """One line on stderr when a batched kernel the command needs is about to be compiled (once per
+    installation): ``kernels`` (Numba dispatchers; default the frictionless sweep's)."""
     import sys
 
-    from cr_design.models.batch.solver import compiled
+    from cr_design.models.batch.shapes import kernel_cached
 
-    if not compiled():
-        print("cr-design: compiling the batched solver for this installation (once; about 1-2 min) ...",
+    if kernels is None:
+        from cr_design.models.batch.sweep_kernel import sweep_many
+
+        kernels = [sweep_many]
+    if not all(kernel_cached(k) for k in kernels):
+        print("cr-design: compiling the batched solver for this installation (once; about 1-3 min) ...",
               file=sys.stderr, flush=True)

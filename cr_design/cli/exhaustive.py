@@ -23,12 +23,14 @@ def register(subparsers) -> None:
     p.add_argument("--target", action="append", metavar="SPEC",
                    help="target spec (one target; several only with --motors K >= 2)")
     p.add_argument("--motors", type=positive_int("--motors"), default=1, metavar="K",
-                   help="motors (2..4, one tendon each): every body and every K-tuple of windings per target "
-                        "on one CPU (cr_design.optimize.motor_exhaustive; small grids only); default 1")
+                   help="motors (1..4, one tendon each; with 2..4: every body and every K-tuple of windings per "
+                        "target on one CPU, cr_design.optimize.motor_exhaustive; small grids only); default 1")
     p.add_argument("--study", default="plain", help="plain | penetration-1 | penetration-2 (default plain)")
     p.add_argument("--crossings", type=crossings, default="auto", metavar="SPEC",
                    help="auto (the study's) | none | free | free:K (every placement of K crossings) | 2,4")
     p.add_argument("--segments", type=positive_int("--segments"), metavar="N", help="number of segments N")
+    p.add_argument("--points", type=positive_int("--points"), metavar="M",
+                   help="representative points M (default: the study's)")
     p.add_argument("--d-grid", type=grid("--d-grid"), metavar="MIN:MAX:STEP", help="segment-length grid, mm")
     p.add_argument("--w-grid", type=grid("--w-grid"), metavar="MIN:MAX:STEP", help="winding grid, mm")
     p.add_argument("--friction", type=float, metavar="MU",
@@ -70,7 +72,7 @@ def _problem(args):
         base = load_design(args.base_design)
         hardware = {"rod": base.rod, "disc_template": base.discs, "tendon": base.tendon,
                     "radius_mm": base.discs.radius_mm}
-    return study_problem(args.study, args.target[0], n_segments=args.segments, d_grid=args.d_grid,
+    return study_problem(args.study, args.target[0], n_segments=args.segments, points=args.points, d_grid=args.d_grid,
                          w_grid=args.w_grid, **crossing_settings(args.crossings), **friction, **hardware)
 
 

@@ -33,7 +33,7 @@ def run_motors(args) -> int:
     t0 = time.perf_counter()
     targets = list(args.target)
     problem = study_problem(args.study, targets if len(targets) > 1 else targets[0], n_segments=args.segments,
-                            d_grid=args.d_grid, w_grid=args.w_grid, motors=args.motors,
+                            points=args.points, d_grid=args.d_grid, w_grid=args.w_grid, motors=args.motors,
                             **crossing_settings(args.crossings))
     out = Path(args.out or "exhaustive-out")
     check_out(out, args.force)

@@ -11,10 +11,14 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from cr_design.cli._common import announce_first_compile, non_negative_float, positive_float, positive_int
 from cr_design.cli.problem_args import check_out, crossing_settings, crossings, friction_coefficient, grid
 from cr_design.errors import InputError
+
+if TYPE_CHECKING:
+    from cr_design.optimize.problem import Problem
 
 OUTPUTS = ("design.json", "report.json", "shape.png", "convergence.png", "checkpoint.json")
 #: What ``--budget-s`` keeps for after the search, s: the recompute of the best design by the
@@ -184,6 +188,26 @@ def _config_overrides(args) -> dict:
     return {k: v for k, v in keys.items() if v is not None}
 
 
+def _kernels(problem: Problem) -> list:
+    """The batched kernels the problem's fitness runs (for the first-run compile's announcement)."""
+    if problem.motors > 1:
+        from cr_design.models.batch.several_newton import sweep_rows
+
+        return [sweep_rows]
+    from cr_design.models.batch.sweep_kernel import sweep_many
+
+    kernels = [sweep_many]
+    if problem.gravity:
+        from cr_design.models.batch.gravity import settle_many
+
+        kernels.append(settle_many)
+    if problem.friction_coefficient > 0.0:
+        from cr_design.models.batch.friction_lanes import sweep_lanes
+
+        kernels.append(sweep_lanes)
+    return kernels
+
+
 def _build(args):
     from cr_design.optimize import OptimizerConfig, study_problem
 
@@ -270,8 +294,8 @@ def run(args) -> int:
     deadline = None if args.budget_s is None else process_started() + args.budget_s - finish_s(problem)
     from cr_design.optimize.batch_fitness import REDUCED_MODEL
 
-    if REDUCED_MODEL.capabilities(problem).batched:
-        announce_first_compile()
+    if problem.motors > 1 or REDUCED_MODEL.capabilities(problem).batched:
+        announce_first_compile(_kernels(problem))
     if fitness is not None:
         fitness.capabilities(problem)  # a problem robust optimization does not take: one line, before the run
     from cr_design.cli.plot_ahead import PlotAhead

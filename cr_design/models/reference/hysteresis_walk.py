@@ -15,13 +15,13 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from cr_design.design import Design, check_direction, direction_sign
-from cr_design.errors import InputError
+from cr_design.design import Design, direction_sign
 from cr_design.models.batch.friction import FrictionSweep, straight_start
 from cr_design.models.batch.friction_kernel import evaluate_into, work
 from cr_design.models.batch.friction_sweep import check, newton, newton_work
+from cr_design.models.batch.hysteresis import path_inputs
 from cr_design.models.batch.newton import NEGATIVE_TENSION, NO_CONVERGENCE, OK
-from cr_design.models.batch.solver import applies, prepare_for, settled_start
+from cr_design.models.batch.solver import settled_start
 from cr_design.models.batch.sweep_kernel import REFRESH
 from cr_design.models.batch.tendon import compliance, guide_laws
 from cr_design.models.reduced.config import ReducedConfig
@@ -173,21 +173,7 @@ def sweep_path_python(designs: list[Design], windings_mm: NDArray[np.float64] | 
     Raises:
         InputError: a configuration or design the kernel does not cover, or bad windings.
     """
-    config = config or ReducedConfig()
-    check_direction(direction)
-    if not applies(config):
-        raise InputError("config: the batched solver covers only the model with its "
-                         "antagonist and the shooting solver (use ReducedModel)")
-    chain = prepare_for(designs, config, friction=True)
-    ws = np.atleast_2d(np.asarray(windings_mm, dtype=float))
-    if ws.shape[0] != chain.size or not np.all(np.isfinite(ws)) or np.any(np.abs(ws) >= chain.l0_mm[:, None]):
-        raise InputError(f"windings_mm: expected {chain.size} rows of finite windings with |w| below l0")
-    if config.gravity and np.any(ws == 0.0):
-        raise InputError("windings_mm: under gravity the batched path takes no w = 0 (the rod settled under its "
-                         "weight there: use ReducedModel)")
-    s = np.asarray(sample_s_mm, dtype=float).ravel()
-    if len(s) == 0 or np.any(~np.isfinite(s)) or np.any(s < 0) or np.any(s > chain.length_mm.min() + 1e-9):
-        raise InputError("sample_s_mm: expected arc lengths in [0, L] mm")
+    config, chain, ws, s = path_inputs(designs, windings_mm, sample_s_mm, direction, config)
     nb, nw, nv = chain.size, ws.shape[1], len(chain.vertex_side) - 1
     points = np.full((nb, nw, len(s), 2), np.nan)
     status = np.zeros((nb, nw), dtype=np.int8)

@@ -195,7 +195,7 @@ def _rigid_rows(designs, ws, s, args, totals, sweep, sweep_slip) -> None:
     of the first segmentation at every fourth winding."""
     from dataclasses import replace
 
-    from cr_design.models import ReducedConfig, ReducedModel
+    from cr_design.models import ReducedConfig
 
     rd = [replace(d, discs=replace(d.discs, rigid=True, thickness_mm=args.rigid_mm)) for d in designs]
     fr = [replace(d, tendon=replace(d.tendon, friction_coefficient=args.mu)) for d in rd]
@@ -204,23 +204,37 @@ def _rigid_rows(designs, ws, s, args, totals, sweep, sweep_slip) -> None:
     for key, ds, direction in runs:
         solve = (lambda d_, w_, s_: sweep(d_, w_, s_)) if direction is None else (
             lambda d_, w_, s_, direction=direction: sweep_slip(d_, w_, s_, direction))
-        solve(ds[:1], ws[:1], s)  # compile / load the kernel
-        t0, c0 = time.perf_counter(), time.process_time()
-        res = solve(ds, ws, s)
-        tb, cb = time.perf_counter() - t0, time.process_time() - c0
-        dev = 0.0
-        model = ReducedModel(ReducedConfig())
-        for w in range(0, ws.shape[1], 4):
-            sh = model.solve(replace(ds[0], winding_mm=float(ws[0, w])), direction=direction or "wind")
-            if sh.converged and res.converged[0, w]:
-                dev = max(dev, float(np.abs(sh.point_at(s) - res.points_mm[0, w]).max()))
-        n = ws.size
-        for i, v in enumerate((n, cb, tb)):
-            totals[key][i] += v
-        ev = res.evaluations.sum(axis=0) / n
-        label = "rigid" if direction is None else "rg " + direction[:4]
-        print(f"{'':34s} {label:8s} {n:10d} {cb:7.2f} {tb:7.2f} {n / cb:8.0f} {ev[0]:6.2f} {ev[1]:6.2f} "
-              f"{'':>6s} {int((~res.converged).sum()):6d} {dev:10.2e}", flush=True)
+        _timed_row(key, "rigid" if direction is None else "rg " + direction[:4], ds, ws, s, solve,
+                   ReducedConfig(), direction, totals)
+
+
+def _timed_row(key, label, ds, ws, s, solve, config, direction, totals, fresh=False) -> None:
+    """One row of extra options: ``solve(designs, windings, s)`` timed on the whole batch (after a
+    first call that compiles or loads its kernels), its counts added to ``totals[key]``, and its
+    largest centreline deviation against single-design solves with ``config`` of the first design at
+    every fourth winding (``fresh``: a new reduced model for each, nothing remembered), printed."""
+    from dataclasses import replace
+
+    from cr_design.models import ReducedModel
+
+    solve(ds[:1], ws[:1], s)  # compile / load the kernels
+    t0, c0 = time.perf_counter(), time.process_time()
+    res = solve(ds, ws, s)
+    tb, cb = time.perf_counter() - t0, time.process_time() - c0
+    dev = 0.0
+    model = ReducedModel(config)
+    for w in range(0, ws.shape[1], 4):
+        sh = (ReducedModel(config) if fresh else model).solve(replace(ds[0], winding_mm=float(ws[0, w])),
+                                                              direction=direction or "wind")
+        if sh.converged and res.converged[0, w]:
+            dev = max(dev, float(np.abs(sh.point_at(s) - res.points_mm[0, w]).max()))
+    n = ws.size
+    row = totals.setdefault(key, [0, 0.0, 0.0])
+    for i, v in enumerate((n, cb, tb)):
+        row[i] += v
+    ev = res.evaluations.sum(axis=0) / n
+    print(f"{'':34s} {label:8s} {n:10d} {cb:7.2f} {tb:7.2f} {n / cb:8.0f} {ev[0]:6.2f} {ev[1]:6.2f} "
+          f"{'':>6s} {int((~res.converged).sum()):6d} {dev:10.2e}", flush=True)
 
 
 def _gravity_rows(designs, ws, s, args, totals, sweep, sweep_slip) -> None:
@@ -229,7 +243,7 @@ def _gravity_rows(designs, ws, s, args, totals, sweep, sweep_slip) -> None:
     cold single-design solves with gravity of the first segmentation at every fourth winding."""
     from dataclasses import replace
 
-    from cr_design.models import ReducedConfig, ReducedModel
+    from cr_design.models import ReducedConfig
 
     config = ReducedConfig(gravity=True, gravity_direction_deg=args.gravity_deg)
     runs = [("gravity", designs, None)]
@@ -242,22 +256,8 @@ def _gravity_rows(designs, ws, s, args, totals, sweep, sweep_slip) -> None:
     for key, ds, direction in runs:
         solve = (lambda d_, w_, s_: sweep(d_, w_, s_, config)) if direction is None else (
             lambda d_, w_, s_, direction=direction: sweep_slip(d_, w_, s_, direction, config))
-        solve(ds[:1], ws[:1], s)  # compile / load the kernels
-        t0, c0 = time.perf_counter(), time.process_time()
-        res = solve(ds, ws, s)
-        tb, cb = time.perf_counter() - t0, time.process_time() - c0
-        dev = 0.0
-        for w in range(0, ws.shape[1], 4):
-            sh = ReducedModel(config).solve(replace(ds[0], winding_mm=float(ws[0, w])), direction=direction or "wind")
-            if sh.converged and res.converged[0, w]:
-                dev = max(dev, float(np.abs(sh.point_at(s) - res.points_mm[0, w]).max()))
-        n = ws.size
-        for i, v in enumerate((n, cb, tb)):
-            totals[key][i] += v
-        ev = res.evaluations.sum(axis=0) / n
         label = {"gravity": "gravity", "rigid gravity": "rg grav", "friction gravity": "fr grav"}[key]
-        print(f"{'':34s} {label:8s} {n:10d} {cb:7.2f} {tb:7.2f} {n / cb:8.0f} {ev[0]:6.2f} {ev[1]:6.2f} "
-              f"{'':>6s} {int((~res.converged).sum()):6d} {dev:10.2e}", flush=True)
+        _timed_row(key, label, ds, ws, s, solve, config, direction, totals, fresh=True)
 
 
 def _loop_row(fr, ws, s, args, totals, model) -> None:
@@ -294,7 +294,7 @@ def _spring_rows(designs, ws, s, args, totals, sweep, sweep_slip) -> None:
     solves of the first segmentation at every fourth winding."""
     from dataclasses import replace
 
-    from cr_design.models import ReducedConfig, ReducedModel
+    from cr_design.models import ReducedConfig
     from cr_design.models.reduced.topology import guide_holes
 
     d0 = designs[0]
@@ -308,24 +308,7 @@ def _spring_rows(designs, ws, s, args, totals, sweep, sweep_slip) -> None:
     for key, ds, direction, cfg in runs:
         solve = (lambda d_, w_, s_, cfg=cfg: sweep(d_, w_, s_, cfg)) if direction is None else (
             lambda d_, w_, s_, cfg=cfg: sweep_slip(d_, w_, s_, "wind", cfg))
-        solve(ds[:1], ws[:1], s)  # compile / load the kernel
-        t0, c0 = time.perf_counter(), time.process_time()
-        res = solve(ds, ws, s)
-        tb, cb = time.perf_counter() - t0, time.process_time() - c0
-        dev = 0.0
-        model = ReducedModel(cfg)
-        for w in range(0, ws.shape[1], 4):
-            sh = model.solve(replace(ds[0], winding_mm=float(ws[0, w])), direction="wind")
-            if sh.converged and res.converged[0, w]:
-                dev = max(dev, float(np.abs(sh.point_at(s) - res.points_mm[0, w]).max()))
-        n = ws.size
-        row = totals.setdefault(key, [0, 0.0, 0.0])
-        for i, v in enumerate((n, cb, tb)):
-            row[i] += v
-        ev = res.evaluations.sum(axis=0) / n
-        label = "spring" if direction is None else "sp guide"
-        print(f"{'':34s} {label:8s} {n:10d} {cb:7.2f} {tb:7.2f} {n / cb:8.0f} {ev[0]:6.2f} {ev[1]:6.2f} "
-              f"{'':>6s} {int((~res.converged).sum()):6d} {dev:10.2e}", flush=True)
+        _timed_row(key, "spring" if direction is None else "sp guide", ds, ws, s, solve, cfg, direction, totals)
 
 
 if __name__ == "__main__":
